@@ -1,0 +1,40 @@
+# shipid: the two commands of the README are `make demo` and `make test`.
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+APT_STAMP := $(VENV)/.apt
+
+.PHONY: demo test bench venv clean
+
+$(VENV)/bin/python:
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+
+# ecospy needs Debian's libtbb12; installed here so that a fresh machine needs nothing by hand.
+$(APT_STAMP): | $(VENV)/bin/python
+	@if ! ldconfig -p | grep -q libtbb.so.12; then \
+	  if command -v apt-get >/dev/null; then \
+	    SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
+	    $$SUDO apt-get update -qq && $$SUDO apt-get install -y -qq libtbb12; \
+	  else echo "warning: libtbb12 missing and no apt-get: ecospy tests will skip"; fi; \
+	fi
+	touch $@
+
+$(STAMP): pyproject.toml | $(APT_STAMP)
+	$(PY) -m pip install --quiet -e '.[test]'
+	touch $@
+
+venv: $(STAMP)
+
+demo: $(STAMP)
+	$(VENV)/bin/shipid demo --out reports/demo
+
+test: $(STAMP)
+	$(PY) -m pytest -q -p no:cacheprovider
+
+bench: $(STAMP)
+	$(PY) benchmarks/run_all.py --out BENCHMARKS.md
+
+clean:
+	rm -rf $(VENV) reports build *.egg-info

@@ -1,0 +1,1 @@
+"""shipid: sparse nonparametric ship maneuvering models exported as FMUs."""

@@ -1,0 +1,13 @@
+"""Errors and warnings of shipid; each refines the built-in it subclasses."""
+
+
+class RecordError(ValueError):
+    """A maneuver record (or the file it came from) is not what was expected."""
+
+
+class ModelError(ValueError):
+    """A model file or a model's inputs are not what was expected."""
+
+
+class ExtrapolationWarning(UserWarning):
+    """A model was asked to predict outside the envelope of its training data."""

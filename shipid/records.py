@@ -1,0 +1,344 @@
+"""The maneuver record: the one currency of shipid.
+
+A :class:`Record` holds the time series of one maneuver in SI units and radians, in the MMG sign
+convention (positive rudder turns the ship to starboard, heading ``psi`` clockwise from north,
+``x`` north, ``y`` east, ``r = dpsi/dt``), with the metadata that says what ship, at what scale,
+from what source, and in what sign convention the source was written.
+
+Loaders and the virtual tank produce Records; metrics, pre-processing and identification consume
+them. Nothing downstream knows which file format a Record came from.
+
+CSV format (``Record.to_csv`` / ``Record.from_csv``)::
+
+    # shipid-record 1
+    # ship: "KVLCC2"
+    # lpp_m: 7.0
+    # scale: 45.714
+    # ...               (one JSON value per metadata key)
+    t[s],u[m/s],v[m/s],r[rad/s],psi[rad],x[m],y[m],delta[rad],n[1/s]
+    0.0,1.179,...
+
+Numbers are written with 17 significant digits so that a round trip is exact.
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from shipid.errors import RecordError
+from shipid.maneuvers import Maneuver
+
+#: Channels of a record with their SI units, in file order.
+CHANNELS = {
+    "t": "s",
+    "u": "m/s",
+    "v": "m/s",
+    "r": "rad/s",
+    "psi": "rad",
+    "x": "m",
+    "y": "m",
+    "delta": "rad",
+    "n": "1/s",
+}
+STATE = ("u", "v", "r", "psi", "x", "y")
+CSV_MAGIC = "# shipid-record 1"
+
+#: Rudder angles beyond this (rad) cannot be radians: 90 deg.
+_MAX_RUDDER_RAD = math.pi / 2
+#: Yaw rates beyond this (rad/s) are taken for deg/s put where rad/s was expected.
+_MAX_YAW_RATE_RAD = 2.0
+
+
+@dataclass(frozen=True)
+class RecordMeta:
+    """What a record is about.
+
+    Attributes
+    ----------
+    ship : str
+        Ship name, e.g. ``"KVLCC2"`` or ``"KCS"``; records of one model must share it.
+    lpp : float
+        Length between perpendiculars at the record's scale, m.
+    scale : float
+        Scale ratio lambda of the record (1.0 at full scale, 45.714 for the HSVA KVLCC2 model).
+    source : str
+        Where the record came from (file name, ``"virtual tank"``, ...).
+    maneuver : str
+        SIMMAN-style maneuver name, e.g. ``"zigzag -20 -20"`` or ``"turning -35"``.
+    rudder_convention : str
+        Sign convention of the *source*: ``"mmg"`` (positive to starboard) or ``"simman"``
+        (positive to port). The channels of the record are always MMG.
+    extra : dict
+        Any other facts (test facility, noise seed, ...), JSON-serialisable.
+    """
+
+    ship: str
+    lpp: float
+    scale: float = 1.0
+    source: str = ""
+    maneuver: str = "other"
+    rudder_convention: str = "mmg"
+    extra: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        if self.rudder_convention not in ("mmg", "simman"):
+            raise RecordError(
+                f"rudder_convention must be 'mmg' or 'simman', got {self.rudder_convention!r}"
+            )
+        if not (self.lpp > 0 and math.isfinite(self.lpp)):
+            raise RecordError(f"lpp must be a positive length in m, got {self.lpp!r}")
+        if not (self.scale > 0 and math.isfinite(self.scale)):
+            raise RecordError(f"scale must be a positive ratio (1 = full scale), got {self.scale!r}")
+
+    @property
+    def parsed_maneuver(self) -> Maneuver:
+        """The maneuver name as a :class:`~shipid.maneuvers.Maneuver`."""
+        return Maneuver.parse(self.maneuver)
+
+
+@dataclass(frozen=True, eq=False)
+class Record:
+    """One maneuver: time series in SI units and radians, MMG sign convention.
+
+    Parameters
+    ----------
+    t : array, s
+    u, v : arrays, m/s (surge and sway speed in the body frame)
+    r : array, rad/s (yaw rate, positive turning to starboard)
+    psi : array, rad (heading, clockwise from north, unwrapped)
+    x, y : arrays, m (earth-fixed position, x north, y east)
+    delta : array, rad (rudder angle, positive turns to starboard)
+    n : array, 1/s (propeller revolutions per second)
+    meta : RecordMeta
+    name : str, optional
+        Label used in error messages (usually the file it came from).
+
+    Raises
+    ------
+    RecordError
+        If channels differ in length, hold NaN or infinity, time is not strictly increasing,
+        or angles look like degrees.
+    """
+
+    t: np.ndarray
+    u: np.ndarray
+    v: np.ndarray
+    r: np.ndarray
+    psi: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    delta: np.ndarray
+    n: np.ndarray
+    meta: RecordMeta
+    name: str = ""
+
+    def __post_init__(self):
+        label = self.name or self.meta.source or "record"
+        length = None
+        for channel in CHANNELS:
+            value = np.array(getattr(self, channel), dtype=float)
+            if value.ndim == 0:
+                value = np.full(1 if length is None else length, float(value))
+            if value.ndim != 1:
+                raise RecordError(f"{label}: channel {channel!r} must be 1-D, got shape {value.shape}")
+            if length is None:
+                length = value.size
+            elif value.size != length:
+                raise RecordError(
+                    f"{label}: channel {channel!r} has {value.size} samples, expected {length} like 't'"
+                )
+            bad = np.flatnonzero(~np.isfinite(value))
+            if bad.size:
+                raise RecordError(
+                    f"{label}: channel {channel!r} holds NaN or infinity at sample {bad[0]} "
+                    f"({bad.size} in all); expected finite numbers"
+                )
+            value.setflags(write=False)
+            object.__setattr__(self, channel, value)
+        if length < 2:
+            raise RecordError(f"{label}: a record needs at least 2 samples, got {length}")
+        steps = np.diff(self.t)
+        if np.any(steps <= 0):
+            i = int(np.flatnonzero(steps <= 0)[0])
+            raise RecordError(
+                f"{label}: time is not strictly increasing at sample {i + 1} "
+                f"(t = {self.t[i]:g} s then {self.t[i + 1]:g} s)"
+            )
+        if np.max(np.abs(self.delta)) > _MAX_RUDDER_RAD:
+            raise RecordError(
+                f"{label}: channel 'delta' reaches {np.max(np.abs(self.delta)):.3g} rad; expected "
+                "radians within +-pi/2 (were degrees given?)"
+            )
+        if np.max(np.abs(self.r)) > _MAX_YAW_RATE_RAD:
+            raise RecordError(
+                f"{label}: channel 'r' reaches {np.max(np.abs(self.r)):.3g} rad/s; expected rad/s "
+                "(were deg/s given?)"
+            )
+
+    # ------------------------------------------------------------------ basic facts
+    def __len__(self) -> int:
+        return self.t.size
+
+    @property
+    def label(self) -> str:
+        """A short name for messages: the record's name, else its source."""
+        return self.name or self.meta.source or "record"
+
+    @property
+    def dt(self) -> float:
+        """Median time step, s."""
+        return float(np.median(np.diff(self.t)))
+
+    @property
+    def speed(self) -> np.ndarray:
+        """Total speed sqrt(u^2 + v^2), m/s."""
+        return np.hypot(self.u, self.v)
+
+    @property
+    def maneuver(self) -> Maneuver:
+        """The record's maneuver."""
+        return self.meta.parsed_maneuver
+
+    def channels(self) -> dict[str, np.ndarray]:
+        """All channels by name, in file order."""
+        return {c: getattr(self, c) for c in CHANNELS}
+
+    def state(self) -> np.ndarray:
+        """The state matrix ``(n_samples, 6)`` of u, v, r, psi, x, y."""
+        return np.column_stack([getattr(self, c) for c in STATE])
+
+    def equals(self, other: "Record") -> bool:
+        """Exact equality of every channel and of the metadata."""
+        return self.meta == other.meta and all(
+            np.array_equal(getattr(self, c), getattr(other, c)) for c in CHANNELS
+        )
+
+    # ------------------------------------------------------------------ selections
+    def with_channels(self, **channels) -> "Record":
+        """A copy with some channels (or ``meta``/``name``) replaced."""
+        return replace(self, **channels)
+
+    def window(self, t0: float | None = None, t1: float | None = None) -> "Record":
+        """The samples with ``t0 <= t <= t1`` (either bound may be None)."""
+        keep = np.ones(len(self), bool)
+        if t0 is not None:
+            keep &= self.t >= t0
+        if t1 is not None:
+            keep &= self.t <= t1
+        return self._take(keep)
+
+    def every(self, k: int) -> "Record":
+        """Every k-th sample, starting with the first."""
+        if int(k) != k or k < 1:
+            raise RecordError(f"k must be a positive integer, got {k!r}")
+        return self._take(slice(None, None, int(k)))
+
+    def _take(self, index) -> "Record":
+        values = {c: getattr(self, c)[index] for c in CHANNELS}
+        if values["t"].size < 2:
+            raise RecordError(f"{self.label}: selection keeps {values['t'].size} samples; expected at least 2")
+        return replace(self, **values)
+
+    # ------------------------------------------------------------------ scaling
+    def froude_scaled(self, scale: float) -> "Record":
+        """The same maneuver at another scale ratio, by Froude similarity.
+
+        Lengths scale with lambda, time and speeds with sqrt(lambda), yaw rate and propeller
+        revolutions with 1/sqrt(lambda); angles are unchanged. ``scale`` is the target ratio
+        (1.0 for full scale).
+        """
+        from shipid.scaling import FroudeScaling
+
+        f = FroudeScaling(self.meta.scale, scale)
+        return replace(
+            self,
+            t=f.time(self.t),
+            u=f.speed(self.u),
+            v=f.speed(self.v),
+            r=f.rate(self.r),
+            psi=self.psi,
+            x=f.length(self.x),
+            y=f.length(self.y),
+            delta=self.delta,
+            n=f.rate(self.n),
+            meta=replace(self.meta, lpp=f.length(self.meta.lpp), scale=float(scale)),
+        )
+
+    # ------------------------------------------------------------------ CSV
+    def to_csv(self, path: str | Path) -> Path:
+        """Write the record as a shipid CSV file (see the module docstring); returns the path."""
+        path = Path(path)
+        meta = {
+            "ship": self.meta.ship,
+            "lpp_m": self.meta.lpp,
+            "scale": self.meta.scale,
+            "source": self.meta.source,
+            "maneuver": self.meta.maneuver,
+            "rudder_convention_of_source": self.meta.rudder_convention,
+            "extra": self.meta.extra,
+            "name": self.name,
+        }
+        lines = [CSV_MAGIC]
+        lines += [f"# {k}: {json.dumps(v, sort_keys=True)}" for k, v in meta.items()]
+        lines.append(",".join(f"{c}[{u}]" for c, u in CHANNELS.items()))
+        data = np.column_stack([getattr(self, c) for c in CHANNELS])
+        lines += [",".join(repr(float(v)) for v in row) for row in data]
+        path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+        return path
+
+    @classmethod
+    def from_csv(cls, path: str | Path) -> "Record":
+        """Read a shipid CSV file written by :meth:`to_csv`."""
+        path = Path(path)
+        text = path.read_text(encoding="utf-8").splitlines()
+        if not text or text[0].strip() != CSV_MAGIC:
+            raise RecordError(f"{path}: line 1 is not {CSV_MAGIC!r}; not a shipid record CSV")
+        meta = {}
+        i = 1
+        while i < len(text) and text[i].startswith("#"):
+            key, sep, value = text[i][1:].partition(":")
+            if not sep:
+                raise RecordError(f"{path}: line {i + 1}: expected '# key: json-value'")
+            try:
+                meta[key.strip()] = json.loads(value)
+            except json.JSONDecodeError as err:
+                raise RecordError(f"{path}: line {i + 1}: metadata value is not JSON ({err})") from None
+            i += 1
+        expected_header = ",".join(f"{c}[{u}]" for c, u in CHANNELS.items())
+        if i >= len(text) or text[i].strip() != expected_header:
+            got = text[i].strip() if i < len(text) else "end of file"
+            raise RecordError(f"{path}: line {i + 1}: expected column header {expected_header!r}, got {got!r}")
+        rows = []
+        for j, line in enumerate(text[i + 1 :], start=i + 2):
+            if not line.strip():
+                continue
+            fields = line.split(",")
+            if len(fields) != len(CHANNELS):
+                raise RecordError(
+                    f"{path}: line {j}: {len(fields)} fields, expected {len(CHANNELS)} ({', '.join(CHANNELS)})"
+                )
+            try:
+                rows.append([float(v) for v in fields])
+            except ValueError:
+                raise RecordError(f"{path}: line {j}: a field is not a number: {line[:80]!r}") from None
+        if not rows:
+            raise RecordError(f"{path}: no data rows after the header")
+        data = np.array(rows)
+        missing = {"ship", "lpp_m"} - meta.keys()
+        if missing:
+            raise RecordError(f"{path}: metadata lacks {sorted(missing)}")
+        record_meta = RecordMeta(
+            ship=meta["ship"],
+            lpp=float(meta["lpp_m"]),
+            scale=float(meta.get("scale", 1.0)),
+            source=meta.get("source", ""),
+            maneuver=meta.get("maneuver", "other"),
+            rudder_convention=meta.get("rudder_convention_of_source", "mmg"),
+            extra=meta.get("extra", {}),
+        )
+        columns = {c: data[:, k] for k, c in enumerate(CHANNELS)}
+        return cls(**columns, meta=record_meta, name=meta.get("name", "") or str(path))
