@@ -1,0 +1,310 @@
+"""Kernel expansions: the one portable shape of a trained RVR, SVR or NuSVR regressor.
+
+A :class:`KernelExpansion` predicts, for a raw input vector ``x`` of ``d`` features,
+
+    z      = (x - input_mean) / input_scale
+    phi(z) = [1, k(c_1, z), ..., k(c_M, z)]
+    f(z)   = bias + sum_i weights[i] * k(c_i, z)
+    y      = output_mean + output_scale * f(z)
+
+with ``k(a, b) = exp(-gamma ||a - b||^2)`` (``"rbf"``) or ``a . b`` (``"linear"``). For an RVR it
+also carries the posterior covariance ``sigma`` of ``[bias, weights]`` and the noise variance, so
+that the predictive variance is
+
+    var(y) = output_scale^2 * (noise_variance + phi(z)^T sigma phi(z)).
+
+JSON format (``to_dict``/``from_dict``; ``SCHEMA`` is its JSON Schema)::
+
+    {"format": "shipid-kernel-expansion", "schema_version": 1,
+     "estimator": "RVR" | "SVR" | "NuSVR",
+     "kernel": "rbf" | "linear", "gamma": float,
+     "centres": [[d floats] x M], "weights": [M floats], "bias": float,
+     "input_mean": [d], "input_scale": [d], "output_mean": float, "output_scale": float,
+     "noise_variance": float | null, "sigma": [[M+1 floats] x (M+1)] | null,
+     "hyperparameters": {...}}
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from shipid.errors import ModelError
+
+FORMAT = "shipid-kernel-expansion"
+SCHEMA_VERSION = 1
+KERNELS = ("rbf", "linear")
+ESTIMATORS = ("RVR", "SVR", "NuSVR")
+
+_NUMBER = {"type": "number"}
+_VECTOR = {"type": "array", "items": _NUMBER}
+_MATRIX = {"type": "array", "items": _VECTOR}
+#: JSON Schema (draft 2020-12) of the expansion format.
+SCHEMA = {
+    "$schema": "https://json-schema.org/draft/2020-12/schema",
+    "title": "shipid kernel expansion",
+    "type": "object",
+    "required": [
+        "format", "schema_version", "estimator", "kernel", "gamma", "centres", "weights",
+        "bias", "input_mean", "input_scale", "output_mean", "output_scale",
+    ],
+    "properties": {
+        "format": {"const": FORMAT},
+        "schema_version": {"const": SCHEMA_VERSION},
+        "estimator": {"enum": list(ESTIMATORS)},
+        "kernel": {"enum": list(KERNELS)},
+        "gamma": _NUMBER,
+        "centres": _MATRIX,
+        "weights": _VECTOR,
+        "bias": _NUMBER,
+        "input_mean": _VECTOR,
+        "input_scale": _VECTOR,
+        "output_mean": _NUMBER,
+        "output_scale": _NUMBER,
+        "noise_variance": {"type": ["number", "null"]},
+        "sigma": {"type": ["array", "null"], "items": _VECTOR},
+        "hyperparameters": {"type": "object"},
+    },
+}
+
+
+@dataclass(frozen=True, eq=False)
+class KernelExpansion:
+    """A trained kernel regressor reduced to its numbers.
+
+    Parameters
+    ----------
+    centres : ndarray of shape (M, d)
+        Relevance or support vectors, in the standardised input space.
+    weights : ndarray of shape (M,)
+        Their weights (RVR posterior means, SVR dual coefficients).
+    bias : float
+        Constant term, in standardised output units.
+    kernel : {"rbf", "linear"}
+    gamma : float
+        RBF width in ``exp(-gamma ||a - b||^2)``; ignored for ``"linear"``.
+    input_mean, input_scale : ndarray of shape (d,)
+        Standardisation of the inputs (``z = (x - mean) / scale``).
+    output_mean, output_scale : float
+        Standardisation of the output (``y = mean + scale * f``).
+    estimator : {"RVR", "SVR", "NuSVR"}
+    noise_variance : float or None
+        RVR noise variance 1/beta in standardised output units; None for SVRs.
+    sigma : ndarray of shape (M + 1, M + 1) or None
+        RVR posterior covariance of ``[bias, weights]``; None for SVRs.
+    hyperparameters : dict
+        The settings the regressor was fitted with (gamma, C, epsilon, nu, ...).
+    """
+
+    centres: np.ndarray
+    weights: np.ndarray
+    bias: float
+    kernel: str = "rbf"
+    gamma: float = 1.0
+    input_mean: np.ndarray | None = None
+    input_scale: np.ndarray | None = None
+    output_mean: float = 0.0
+    output_scale: float = 1.0
+    estimator: str = "RVR"
+    noise_variance: float | None = None
+    sigma: np.ndarray | None = None
+    hyperparameters: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        centres = np.atleast_2d(np.asarray(self.centres, dtype=float))
+        if centres.size == 0:
+            centres = centres.reshape(0, len(self.input_mean) if self.input_mean is not None else 0)
+        m, d = centres.shape
+        weights = np.asarray(self.weights, dtype=float).reshape(-1)
+        if weights.size != m:
+            raise ModelError(f"weights: {weights.size} values, expected {m} (one per centre)")
+        mean = np.zeros(d) if self.input_mean is None else np.asarray(self.input_mean, float).reshape(-1)
+        scale = np.ones(d) if self.input_scale is None else np.asarray(self.input_scale, float).reshape(-1)
+        for name, value in (("input_mean", mean), ("input_scale", scale)):
+            if value.size != d:
+                raise ModelError(f"{name}: {value.size} values, expected {d} (one per input)")
+        if np.any(scale <= 0):
+            raise ModelError("input_scale: every value must be positive")
+        if self.kernel not in KERNELS:
+            raise ModelError(f"kernel {self.kernel!r} is not portable; expected one of {KERNELS}")
+        if self.estimator not in ESTIMATORS:
+            raise ModelError(f"estimator {self.estimator!r}; expected one of {ESTIMATORS}")
+        if not self.output_scale > 0:
+            raise ModelError(f"output_scale must be positive, got {self.output_scale!r}")
+        sigma = self.sigma
+        if sigma is not None:
+            sigma = np.asarray(sigma, dtype=float)
+            if sigma.shape != (m + 1, m + 1):
+                raise ModelError(f"sigma: shape {sigma.shape}, expected {(m + 1, m + 1)} ([bias, weights])")
+        values = [centres, weights, mean, scale] + ([sigma] if sigma is not None else [])
+        if not all(np.all(np.isfinite(v)) for v in values) or not math.isfinite(self.bias):
+            raise ModelError("a kernel expansion must hold finite numbers only")
+        for name, value in (("centres", centres), ("weights", weights), ("input_mean", mean),
+                            ("input_scale", scale), ("sigma", sigma)):
+            object.__setattr__(self, name, value)
+        object.__setattr__(self, "bias", float(self.bias))
+
+    # ------------------------------------------------------------------ facts
+    @property
+    def n_features(self) -> int:
+        """Number of raw inputs d."""
+        return self.centres.shape[1]
+
+    @property
+    def n_vectors(self) -> int:
+        """Number of relevance or support vectors M."""
+        return self.centres.shape[0]
+
+    @property
+    def has_variance(self) -> bool:
+        """True when the expansion can give a predictive variance (an RVR)."""
+        return self.sigma is not None and self.noise_variance is not None
+
+    # ------------------------------------------------------------------ prediction
+    def standardise(self, X) -> np.ndarray:
+        """Raw inputs ``(n, d)`` to the standardised space of the centres."""
+        X = np.asarray(X, dtype=float)
+        if X.ndim != 2 or X.shape[1] != self.n_features:
+            raise ModelError(f"X: wrong shape {X.shape}, expected (n_samples, {self.n_features})")
+        return (X - self.input_mean) / self.input_scale
+
+    def design(self, X) -> np.ndarray:
+        """The basis matrix ``(n, M + 1)``: a column of ones, then the kernel columns."""
+        Z = self.standardise(X)
+        if self.kernel == "linear":
+            K = Z @ self.centres.T
+        else:
+            sq = (
+                np.sum(Z**2, axis=1)[:, None]
+                + np.sum(self.centres**2, axis=1)[None, :]
+                - 2.0 * Z @ self.centres.T
+            )
+            K = np.exp(-self.gamma * np.maximum(sq, 0.0))
+        return np.hstack([np.ones((Z.shape[0], 1)), K])
+
+    def predict(self, X, return_std: bool = False):
+        """Predict raw outputs for raw inputs ``X`` of shape ``(n, d)``.
+
+        With ``return_std=True`` also returns the predictive standard deviation (RVR only).
+        """
+        Phi = self.design(X)
+        f = Phi @ np.concatenate([[self.bias], self.weights])
+        y = self.output_mean + self.output_scale * f
+        if not return_std:
+            return y
+        if not self.has_variance:
+            raise ModelError(f"a {self.estimator} expansion carries no predictive variance")
+        var = self.noise_variance + np.einsum("ij,jk,ik->i", Phi, self.sigma, Phi)
+        return y, self.output_scale * np.sqrt(np.maximum(var, 0.0))
+
+    # ------------------------------------------------------------------ JSON
+    def to_dict(self) -> dict:
+        """The JSON-ready dictionary of the format in the module docstring."""
+        return {
+            "format": FORMAT,
+            "schema_version": SCHEMA_VERSION,
+            "estimator": self.estimator,
+            "kernel": self.kernel,
+            "gamma": float(self.gamma),
+            "centres": self.centres.tolist(),
+            "weights": self.weights.tolist(),
+            "bias": self.bias,
+            "input_mean": self.input_mean.tolist(),
+            "input_scale": self.input_scale.tolist(),
+            "output_mean": float(self.output_mean),
+            "output_scale": float(self.output_scale),
+            "noise_variance": None if self.noise_variance is None else float(self.noise_variance),
+            "sigma": None if self.sigma is None else self.sigma.tolist(),
+            "hyperparameters": dict(self.hyperparameters),
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict, where: str = "expansion") -> "KernelExpansion":
+        """Build from :meth:`to_dict` output; refuses another format, version or shape."""
+        if not isinstance(data, dict):
+            raise ModelError(f"{where}: expected a JSON object, got {type(data).__name__}")
+        if data.get("format") != FORMAT:
+            raise ModelError(f"{where}: format {data.get('format')!r}, expected {FORMAT!r}")
+        if data.get("schema_version") != SCHEMA_VERSION:
+            raise ModelError(
+                f"{where}: schema_version {data.get('schema_version')!r}, this shipid reads {SCHEMA_VERSION}"
+            )
+        missing = [k for k in SCHEMA["required"] if k not in data]
+        if missing:
+            raise ModelError(f"{where}: missing keys {missing}")
+        try:
+            return cls(
+                centres=np.asarray(data["centres"], float).reshape(len(data["centres"]), -1)
+                if data["centres"] else np.zeros((0, len(data["input_mean"]))),
+                weights=data["weights"],
+                bias=data["bias"],
+                kernel=data["kernel"],
+                gamma=data["gamma"],
+                input_mean=data["input_mean"],
+                input_scale=data["input_scale"],
+                output_mean=data["output_mean"],
+                output_scale=data["output_scale"],
+                estimator=data["estimator"],
+                noise_variance=data.get("noise_variance"),
+                sigma=data.get("sigma"),
+                hyperparameters=data.get("hyperparameters", {}),
+            )
+        except ModelError as err:
+            raise ModelError(f"{where}: {err}") from None
+        except (TypeError, ValueError) as err:
+            raise ModelError(f"{where}: malformed numbers ({err})") from None
+
+    def save(self, path: str | Path) -> Path:
+        """Write the expansion as JSON; returns the path."""
+        path = Path(path)
+        path.write_text(json.dumps(self.to_dict(), indent=1), encoding="utf-8")
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path) -> "KernelExpansion":
+        """Read an expansion JSON file."""
+        path = Path(path)
+        try:
+            data = json.loads(path.read_text(encoding="utf-8"))
+        except json.JSONDecodeError as err:
+            raise ModelError(f"{path}: not JSON ({err})") from None
+        return cls.from_dict(data, where=str(path))
+
+    # ------------------------------------------------------------------ from estimators
+    @classmethod
+    def from_estimator(cls, estimator, input_mean=None, input_scale=None,
+                       output_mean: float = 0.0, output_scale: float = 1.0) -> "KernelExpansion":
+        """Reduce a fitted single-output ``RVR``, ``SVR`` or ``NuSVR`` to its expansion.
+
+        The estimator must have been fitted on standardised inputs ``(x - input_mean) /
+        input_scale`` and targets ``(y - output_mean) / output_scale``; pass those here.
+        """
+        from sklearn.svm import SVR, NuSVR
+        from sklearn.utils.validation import check_is_fitted
+
+        check_is_fitted(estimator)
+        name = type(estimator).__name__
+        common = dict(input_mean=input_mean, input_scale=input_scale,
+                      output_mean=output_mean, output_scale=output_scale)
+        if isinstance(estimator, (SVR, NuSVR)):
+            kernel = estimator.kernel
+            if kernel not in KERNELS:
+                raise ModelError(f"{name} kernel {kernel!r} is not portable; expected one of {KERNELS}")
+            gamma = estimator._gamma if kernel == "rbf" else 0.0
+            params = {k: v for k, v in estimator.get_params().items() if isinstance(v, (int, float, str))}
+            return cls(
+                centres=estimator.support_vectors_,
+                weights=estimator.dual_coef_.ravel(),
+                bias=float(np.ravel(estimator.intercept_)[0]),
+                kernel=kernel,
+                gamma=float(gamma),
+                estimator="SVR" if isinstance(estimator, SVR) else "NuSVR",
+                hyperparameters=params,
+                **common,
+            )
+        if name == "RVR":
+            return estimator.to_expansion(**common)
+        raise ModelError(f"cannot reduce a {name} to a kernel expansion; expected RVR, SVR or NuSVR")
