@@ -1,0 +1,117 @@
+"""Record: exact CSV round trip, validation messages, selections and Froude scaling."""
+import math
+
+import numpy as np
+import pytest
+
+from shipid.errors import RecordError
+from shipid.maneuvers import Maneuver
+from shipid.records import Record, RecordMeta
+from shipid.scaling import FroudeScaling
+
+
+def make_record(n=50, **overrides):
+    t = np.arange(n) * 0.1
+    channels = dict(
+        t=t, u=1.0 + 0.01 * np.sin(t), v=0.02 * np.cos(t), r=0.01 * np.sin(0.3 * t),
+        psi=0.1 * t, x=np.cumsum(np.full(n, 0.1)), y=0.05 * t**2, delta=0.3 * np.sin(t),
+        n=np.full(n, 10.23),
+    )
+    channels.update(overrides)
+    meta = RecordMeta(ship="KVLCC2", lpp=7.0, scale=45.714, source="unit test",
+                      maneuver="zigzag -10 -5", rudder_convention="simman", extra={"seed": 3})
+    return Record(**channels, meta=meta, name="synthetic")
+
+
+def test_csv_round_trip_is_exact(tmp_path):
+    # 1/3-like values need all 17 significant digits: the round trip must be bit-exact.
+    rec = make_record(u=np.full(50, 1.0 / 3.0))
+    back = Record.from_csv(rec.to_csv(tmp_path / "rec.csv"))
+    assert back.equals(rec)
+    assert back.u[0] == 1.0 / 3.0
+    assert back.name == "synthetic"
+
+
+def test_csv_header_carries_units(tmp_path):
+    lines = make_record().to_csv(tmp_path / "rec.csv").read_text().splitlines()
+    header = next(line for line in lines if not line.startswith("#"))
+    assert header == "t[s],u[m/s],v[m/s],r[rad/s],psi[rad],x[m],y[m],delta[rad],n[1/s]"
+
+
+@pytest.mark.parametrize(
+    "overrides, words",
+    [
+        ({"u": np.r_[1.0, np.nan, np.ones(48)]}, ["'u'", "NaN", "sample 1"]),
+        ({"t": np.r_[0.0, 0.2, 0.1, np.arange(3, 50) * 0.1]}, ["not strictly increasing", "sample 2"]),
+        ({"delta": np.full(50, 35.0)}, ["'delta'", "radians", "degrees"]),
+        ({"r": np.full(50, 5.0)}, ["'r'", "rad/s", "deg/s"]),
+        ({"v": np.zeros(49)}, ["'v'", "49", "expected 50"]),
+    ],
+)
+def test_bad_channels_are_named(overrides, words):
+    with pytest.raises(RecordError) as err:
+        make_record(**overrides)
+    for word in words:
+        assert word in str(err.value)
+    assert "synthetic" in str(err.value)
+
+
+def test_bad_csv_lines_are_named(tmp_path):
+    path = make_record().to_csv(tmp_path / "rec.csv")
+    lines = path.read_text().splitlines()
+    lines[15] = "1.0,2.0"
+    path.write_text("\n".join(lines))
+    with pytest.raises(RecordError, match=r"line 16: 2 fields, expected 9"):
+        Record.from_csv(path)
+    path.write_text("time,u\n0,1\n")
+    with pytest.raises(RecordError, match="not a shipid record CSV"):
+        Record.from_csv(path)
+
+
+def test_window_and_every():
+    rec = make_record()
+    part = rec.window(1.0, 2.0)
+    assert part.t[0] == pytest.approx(1.0) and part.t[-1] == pytest.approx(2.0)
+    assert len(part) == 11
+    assert np.array_equal(rec.every(5).t, rec.t[::5])
+    with pytest.raises(RecordError, match="at least 2"):
+        rec.window(1.0, 1.0)
+
+
+def test_froude_scaling_of_hsva_to_full_scale():
+    rec = make_record()
+    full = rec.froude_scaled(1.0)
+    root = math.sqrt(45.714)
+    # Froude similarity: L x lambda, t and U x sqrt(lambda), rates / sqrt(lambda), angles kept.
+    assert full.meta.lpp == pytest.approx(7.0 * 45.714, rel=1e-15)
+    assert np.allclose(full.t, rec.t * root, rtol=1e-15)
+    assert np.allclose(full.u, rec.u * root, rtol=1e-15)
+    assert np.allclose(full.r, rec.r / root, rtol=1e-15)
+    assert np.array_equal(full.delta, rec.delta) and np.array_equal(full.psi, rec.psi)
+    back = full.froude_scaled(45.714)
+    assert np.allclose(back.x, rec.x, rtol=1e-14) and back.meta.scale == 45.714
+
+
+def test_froude_scaling_factors():
+    f = FroudeScaling(37.89, 1.0)
+    # KCS SIMMAN 2020 model: 6.0702 m, 2.006 m/s -> 230 m, 12.35 m/s (SPEC.md section 1a/3).
+    assert f.length(6.0702) == pytest.approx(230.0, rel=1e-3)
+    assert f.speed(2.006) == pytest.approx(12.35, rel=1e-3)
+    with pytest.raises(ValueError, match="positive scale ratio"):
+        FroudeScaling(0.0, 1.0)
+
+
+@pytest.mark.parametrize(
+    "name, kind, first_mmg_deg, starboard",
+    [("zigzag -20 -20", "zigzag", 20.0, True), ("zigzag 20/20", "zigzag", -20.0, False),
+     ("turning -35", "turning", 35.0, True), ("turning 35", "turning", -35.0, False)],
+)
+def test_simman_names(name, kind, first_mmg_deg, starboard):
+    m = Maneuver.parse(name)
+    assert (m.kind, m.first_rudder_mmg_deg, m.starboard_first) == (kind, first_mmg_deg, starboard)
+    assert Maneuver.parse(m.name) == m
+
+
+def test_unknown_maneuver_lists_kinds():
+    with pytest.raises(ValueError, match="expected one of"):
+        Maneuver.parse("spiral 10")
