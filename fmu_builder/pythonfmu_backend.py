@@ -1,0 +1,142 @@
+"""The pythonfmu backend: a shipid model JSON as a PythonFMU co-simulation FMU (FMI 2.0).
+
+The FMU holds PythonFMU's generic binary, the slave script :mod:`fmu_builder.pythonfmu_slave`
+(numpy only, no shipid import, so a user can read and change it), the model JSON as
+``resources/model.json`` and a short ``documentation/index.html``. Its variables, units and time
+stepping are those of the C backend's FMU; see the slave's module docstring.
+
+Running it needs a Python with numpy in the importing process: PythonFMU's binary calls into the
+host's libpython (the model description says ``needsExecutionTool="true"``).
+"""
+from __future__ import annotations
+
+import html
+import json
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+SLAVE_SOURCE = Path(__file__).with_name("pythonfmu_slave.py")
+#: Module name of the slave inside the FMU (``resources/<name>.py``, ``slavemodule.txt``).
+SLAVE_MODULE = "pythonfmu_slave"
+MODEL_FORMAT = "shipid-model"
+FMI_VERSIONS = (2,)
+
+
+def build(model_json, out_fmu, fmi_version: int = 2) -> Path:
+    """Pack a model JSON into a PythonFMU co-simulation FMU.
+
+    Parameters
+    ----------
+    model_json : str or Path
+        A shipid model JSON (``shipid.model.ShipModel.save``).
+    out_fmu : str or Path
+        The FMU file to write (``.fmu``); its folder is created if needed.
+    fmi_version : {2}
+        PythonFMU exports FMI 2.0 only; use the C backend for FMI 3.0.
+
+    Returns
+    -------
+    Path
+        ``out_fmu``.
+
+    Raises
+    ------
+    ValueError
+        For another ``fmi_version``, an ``out_fmu`` not ending in ``.fmu``, or a file that is not a
+        shipid model JSON.
+    FileNotFoundError
+        When ``model_json`` does not exist.
+
+    Notes
+    -----
+    The model description that PythonFMU writes is completed by the slave's ``to_xml``: units
+    (``UnitDefinitions`` and ``unit`` attributes), descriptions, ``ModelStructure/InitialUnknowns``
+    (the outputs are ``initial="calculated"`` from the parameters ``u0 ... y0``), a GUID made from
+    the SHA-256 of the model JSON and a DefaultExperiment whose step is the model's ``dt``.
+    ``canGetAndSetFMUstate`` and ``canSerializeFMUstate`` are declared and implemented.
+    """
+    if fmi_version not in FMI_VERSIONS:
+        raise ValueError(f"fmi_version {fmi_version!r}: the pythonfmu backend builds FMI 2.0 only "
+                         f"(expected one of {FMI_VERSIONS}); use backend='c' for FMI 3.0")
+    model_json, out_fmu = Path(model_json), Path(out_fmu)
+    if out_fmu.suffix != ".fmu":
+        raise ValueError(f"out_fmu {str(out_fmu)!r}: expected a file name ending in '.fmu'")
+    if not model_json.is_file():
+        raise FileNotFoundError(f"model JSON not found: {model_json}")
+    try:
+        data = json.loads(model_json.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise ValueError(f"{model_json}: not a JSON file ({err})") from None
+    if not isinstance(data, dict) or data.get("format") != MODEL_FORMAT:
+        got = data.get("format") if isinstance(data, dict) else type(data).__name__
+        raise ValueError(f"{model_json}: format {got!r}, expected {MODEL_FORMAT!r}")
+
+    from pythonfmu import FmuBuilder
+
+    out_fmu.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="shipid_pythonfmu_") as tmp:
+        tmp = Path(tmp)
+        src = tmp / "src"
+        src.mkdir()
+        script = src / f"{SLAVE_MODULE}.py"
+        shutil.copyfile(SLAVE_SOURCE, script)
+        model_copy = src / "model.json"
+        shutil.copyfile(model_json, model_copy)
+        docs = tmp / "documentation"
+        docs.mkdir()
+        (docs / "index.html").write_text(_documentation(data), encoding="utf-8")
+        # FmuBuilder imports the script by module name from its folder and leaves that folder on
+        # sys.path: isolate the import and undo both afterwards.
+        saved_path = list(sys.path)
+        saved_module = sys.modules.pop(SLAVE_MODULE, None)
+        try:
+            FmuBuilder.build_FMU(script, dest=out_fmu, project_files=[model_copy],
+                                 documentation_folder=docs,
+                                 canGetAndSetFMUstate=True, canSerializeFMUstate=True,
+                                 canHandleVariableCommunicationStepSize=True)
+        finally:
+            sys.path[:] = saved_path
+            sys.modules.pop(SLAVE_MODULE, None)
+            if saved_module is not None:
+                sys.modules[SLAVE_MODULE] = saved_module
+    return out_fmu
+
+
+def _documentation(data: dict) -> str:
+    """A short HTML page: what the FMU is, its variables, the model's provenance."""
+    ship = html.escape(str(data.get("ship", "")))
+    integrator = data.get("integrator", {})
+    rows = "".join(
+        f"<tr><td>{name}</td><td>{kind}</td><td>{unit}</td><td>{html.escape(text)}</td></tr>"
+        for name, kind, unit, text in _VARIABLE_TABLE
+    )
+    provenance = html.escape(json.dumps(data.get("provenance", {}), indent=1))
+    return (
+        "<!DOCTYPE html><html><head><meta charset='utf-8'>"
+        f"<title>{ship} maneuvering model (PythonFMU)</title></head><body>"
+        f"<h1>{ship} 3-DOF maneuvering model</h1>"
+        "<p>Kernel-expansion model identified by shipid, exported with PythonFMU (FMI 2.0 "
+        "co-simulation). The slave script is <code>resources/pythonfmu_slave.py</code>; the model's "
+        "numbers are in <code>resources/model.json</code>. Over a communication step the rudder is "
+        "held and the state advances by n = ceil(H / dt - 1e-9) equal sub-steps with the "
+        f"integrator ({html.escape(str(integrator.get('method')))}, dt = {integrator.get('dt')} s).</p>"
+        "<table border='1'><tr><th>variable</th><th>causality</th><th>unit</th><th>meaning</th></tr>"
+        f"{rows}</table><h2>Provenance</h2><pre>{provenance}</pre></body></html>\n"
+    )
+
+
+_VARIABLE_TABLE = (
+    ("delta", "input", "rad", "rudder angle, MMG sign (positive turns to starboard)"),
+    ("u, v", "output", "m/s", "surge and sway speed"),
+    ("r", "output", "rad/s", "yaw rate"),
+    ("psi", "output", "rad", "heading"),
+    ("x, y", "output", "m", "earth-fixed position"),
+    ("std_du, std_dv, std_dr", "output", "m/s2, m/s2, rad/s2",
+     "RVR predictive standard deviation of the accelerations (0 for SVR)"),
+    ("out_of_envelope", "output", "", "true while (u, v, r, delta) is outside the training range"),
+    ("u0, v0, r0, psi0, x0, y0", "parameter", "SI", "initial state"),
+    ("dt", "parameter", "s", "internal integration step"),
+    ("integrator", "parameter", "", "0 explicit Euler, 1 classical RK4"),
+)

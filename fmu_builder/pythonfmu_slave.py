@@ -1,0 +1,352 @@
+"""A shipid model as a PythonFMU co-simulation slave (FMI 2.0).
+
+This file is packed, unchanged, into the FMU by ``fmu_builder.pythonfmu_backend``; the model's
+numbers travel next to it as ``resources/model.json`` (the shipid model JSON). It needs numpy and
+PythonFMU only (no shipid), so a user can read it, change it and rebuild the FMU with
+``pythonfmu build -f pythonfmu_slave.py model.json``.
+
+The model: three kernel expansions give the accelerations from ``(u, v, r, delta)``
+
+    z = (x - input_mean) / input_scale
+    f = output_mean + output_scale * (bias + sum_i weights[i] * k(centres[i], z))
+
+with ``k(a, b) = exp(-gamma ||a - b||^2)`` (rbf) or ``a . b`` (linear); the kinematics are
+``psi' = r``, ``x' = u cos psi - v sin psi``, ``y' = u sin psi + v cos psi``.
+
+Time stepping (the same contract as ``shipid.model.ShipModel.advance``): over a communication
+step ``H`` the rudder is held and the state advances by ``n = max(1, ceil(H / dt - 1e-9))``
+equal sub-steps of ``H / n`` with explicit Euler or classical RK4. The arithmetic is written in
+the same order as shipid's so that both give the same numbers to round-off.
+
+Variables (value references in this order):
+
+- input ``delta`` (rad, MMG sign: positive turns to starboard);
+- outputs ``u``, ``v`` (m/s), ``r`` (rad/s), ``psi`` (rad), ``x``, ``y`` (m);
+- outputs ``std_du``, ``std_dv`` (m/s2), ``std_dr`` (rad/s2): the RVR predictive standard
+  deviation of each acceleration at the current state and rudder (0 for an SVR);
+- output ``out_of_envelope``: true while the current ``(u, v, r, delta)`` lies outside the
+  training range (a warning goes to the FMI logger the first time a step leaves it);
+- parameters ``u0 v0 r0 psi0 x0 y0`` (initial state), ``dt`` (internal step, s),
+  ``integrator`` (0 Euler, 1 RK4).
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import uuid
+from pathlib import Path
+from xml.etree.ElementTree import Element, SubElement
+
+import numpy as np
+from pythonfmu import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Initial, Fmi2Slave
+from pythonfmu import Fmi2Variability, Integer, Real
+from pythonfmu.enums import Fmi2Status
+
+MODEL_FILE = "model.json"
+MODEL_FORMAT = "shipid-model"
+INTEGRATORS = ("euler", "rk4")
+STATE = ("u", "v", "r", "psi", "x", "y")
+INITIAL = ("u0", "v0", "r0", "psi0", "x0", "y0")
+
+#: FMI 2 unit definitions: name -> exponents of the SI base units (kg, m, s, A, K, mol, cd, rad).
+UNITS = {
+    "m": {"m": 1},
+    "m/s": {"m": 1, "s": -1},
+    "m/s2": {"m": 1, "s": -2},
+    "rad": {"rad": 1},
+    "rad/s": {"rad": 1, "s": -1},
+    "rad/s2": {"rad": 1, "s": -2},
+    "s": {"s": 1},
+}
+
+#: name -> (unit, description) of every Real variable.
+REAL_VARIABLES = {
+    "delta": ("rad", "Rudder angle, MMG sign (positive turns to starboard)"),
+    "u": ("m/s", "Surge speed"),
+    "v": ("m/s", "Sway speed"),
+    "r": ("rad/s", "Yaw rate"),
+    "psi": ("rad", "Heading"),
+    "x": ("m", "Earth-fixed position x (along psi = 0)"),
+    "y": ("m", "Earth-fixed position y (to starboard of psi = 0)"),
+    "std_du": ("m/s2", "Predictive standard deviation of du/dt (0 without RVR variance)"),
+    "std_dv": ("m/s2", "Predictive standard deviation of dv/dt (0 without RVR variance)"),
+    "std_dr": ("rad/s2", "Predictive standard deviation of dr/dt (0 without RVR variance)"),
+    "u0": ("m/s", "Initial surge speed"),
+    "v0": ("m/s", "Initial sway speed"),
+    "r0": ("rad/s", "Initial yaw rate"),
+    "psi0": ("rad", "Initial heading"),
+    "x0": ("m", "Initial earth-fixed x"),
+    "y0": ("m", "Initial earth-fixed y"),
+    "dt": ("s", "Internal integration step"),
+}
+
+
+def substeps(interval: float, h: float) -> int:
+    """Number of equal internal steps for a communication interval."""
+    return max(1, math.ceil(interval / h - 1e-9))
+
+
+def model_token(raw: bytes) -> str:
+    """GUID of the FMU: a UUID made from the SHA-256 of the model JSON's bytes."""
+    return "{" + str(uuid.UUID(bytes=hashlib.sha256(raw).digest()[:16], version=4)) + "}"
+
+
+def _identifier(text: str) -> str:
+    """A C identifier (the FMI modelIdentifier) made from a ship name."""
+    ident = "".join(c if (c.isascii() and c.isalnum()) else "_" for c in str(text)) or "ship"
+    return ident if not ident[0].isdigit() else "ship_" + ident
+
+
+class _Expansion:
+    """One kernel expansion of the model JSON, as arrays."""
+
+    def __init__(self, data: dict, name: str):
+        if data.get("kernel") not in ("rbf", "linear"):
+            raise ValueError(f"outputs.{name}: kernel {data.get('kernel')!r}, expected 'rbf' or 'linear'")
+        mean = np.asarray(data["input_mean"], dtype=float).reshape(-1)
+        if mean.size != 4:
+            raise ValueError(f"outputs.{name}: {mean.size} inputs, expected 4 (u, v, r, delta)")
+        self.mean = mean
+        self.scale = np.asarray(data["input_scale"], dtype=float).reshape(-1)
+        self.centres = np.asarray(data["centres"], dtype=float).reshape(-1, 4)
+        self.weights = np.asarray(data["weights"], dtype=float).reshape(-1)
+        self.bias = float(data["bias"])
+        self.kernel = data["kernel"]
+        self.gamma = float(data["gamma"])
+        self.output_mean = float(data["output_mean"])
+        self.output_scale = float(data["output_scale"])
+        sigma, noise = data.get("sigma"), data.get("noise_variance")
+        self.sigma = None if sigma is None or noise is None else np.asarray(sigma, dtype=float)
+        self.noise = None if noise is None else float(noise)
+
+    def kernel_vector(self, x: np.ndarray) -> np.ndarray:
+        z = (x - self.mean) / self.scale
+        if self.kernel == "rbf":
+            diff = self.centres - z
+            return np.exp(-self.gamma * np.einsum("ij,ij->i", diff, diff))
+        return self.centres @ z
+
+    def value(self, x: np.ndarray) -> float:
+        return self.output_mean + self.output_scale * (self.bias + self.kernel_vector(x) @ self.weights)
+
+    def std(self, x: np.ndarray) -> float:
+        if self.sigma is None:
+            return 0.0
+        phi = np.concatenate([[1.0], self.kernel_vector(x)])
+        var = self.noise + phi @ self.sigma @ phi
+        return self.output_scale * math.sqrt(max(var, 0.0))
+
+
+class ShipModelSlave(Fmi2Slave):
+    """3-DOF ship maneuvering model from kernel expansions (``resources/model.json``)."""
+
+    author = "shipid"
+    license = "MIT"
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        path = Path(self.resources) / MODEL_FILE
+        raw = path.read_bytes()
+        data = json.loads(raw.decode("utf-8"))
+        if not isinstance(data, dict) or data.get("format") != MODEL_FORMAT:
+            got = data.get("format") if isinstance(data, dict) else type(data).__name__
+            raise ValueError(f"{path}: format {got!r}, expected {MODEL_FORMAT!r}")
+        self._expansions = [_Expansion(data["outputs"][k], k) for k in ("u", "v", "r")]
+        envelope = data.get("envelope") or {}
+        self._low = np.array([-math.inf if v is None else float(v) for v in envelope.get("low") or [None] * 4])
+        self._high = np.array([math.inf if v is None else float(v) for v in envelope.get("high") or [None] * 4])
+        method = data["integrator"]["method"]
+        if method not in INTEGRATORS:
+            raise ValueError(f"{path}: integrator {method!r}, expected one of {INTEGRATORS}")
+
+        self.guid = model_token(raw)
+        self.modelName = _identifier(data.get("ship", "ship"))
+        self.description = f"shipid {data.get('ship', '')} maneuvering model (PythonFMU backend)".strip()
+        self.default_experiment = DefaultExperiment(start_time=0.0, stop_time=100.0,
+                                                    step_size=float(data["integrator"]["dt"]))
+
+        initial = data.get("initial_state") or {}
+        self.delta = 0.0
+        self.u0, self.v0, self.r0, self.psi0, self.x0, self.y0 = (float(initial.get(k, 0.0)) for k in INITIAL)
+        self.dt = float(data["integrator"]["dt"])
+        self.integrator = INTEGRATORS.index(method)
+        self._state = np.array([getattr(self, k) for k in INITIAL])
+        self._initialized = False
+        self._warned = False
+        self._time = 0.0
+
+        ro = self._read_only
+        self.register_variable(Real("delta", causality=Fmi2Causality.input, variability=Fmi2Variability.continuous,
+                                    description=REAL_VARIABLES["delta"][1], setter=self._set_delta))
+        for i, name in enumerate(STATE):
+            self.register_variable(Real(name, causality=Fmi2Causality.output,
+                                        variability=Fmi2Variability.continuous, initial=Fmi2Initial.calculated,
+                                        description=REAL_VARIABLES[name][1],
+                                        getter=(lambda i=i: float(self._state[i])), setter=ro(name)))
+        for k, name in enumerate(("std_du", "std_dv", "std_dr")):
+            self.register_variable(Real(name, causality=Fmi2Causality.output,
+                                        variability=Fmi2Variability.continuous, initial=Fmi2Initial.calculated,
+                                        description=REAL_VARIABLES[name][1],
+                                        getter=(lambda k=k: self._std(k)), setter=ro(name)))
+        self.register_variable(Boolean("out_of_envelope", causality=Fmi2Causality.output,
+                                       variability=Fmi2Variability.discrete, initial=Fmi2Initial.calculated,
+                                       description="True while (u, v, r, delta) is outside the training range",
+                                       getter=self._outside, setter=ro("out_of_envelope")))
+        for name in INITIAL:
+            self.register_variable(Real(name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
+                                        initial=Fmi2Initial.exact, description=REAL_VARIABLES[name][1],
+                                        setter=self._parameter_setter(name)))
+        self.register_variable(Real("dt", causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
+                                    initial=Fmi2Initial.exact, description=REAL_VARIABLES["dt"][1],
+                                    setter=self._parameter_setter("dt")))
+        self.register_variable(Integer("integrator", causality=Fmi2Causality.parameter,
+                                       variability=Fmi2Variability.fixed, initial=Fmi2Initial.exact,
+                                       description="Integrator: 0 explicit Euler, 1 classical RK4",
+                                       setter=self._parameter_setter("integrator")))
+
+    # ------------------------------------------------------------------ setters
+    def _set_delta(self, value):
+        value = float(value)
+        if not math.isfinite(value):
+            raise ValueError(f"delta must be a finite rudder angle in rad, got {value!r}")
+        self.delta = value
+
+    def _read_only(self, name):
+        def refuse(value):
+            raise ValueError(f"{name} is an output (causality='output'): it cannot be set")
+        return refuse
+
+    def _parameter_setter(self, name):
+        def setter(value):
+            if self._initialized:
+                raise ValueError(f"{name} has variability 'fixed': set it before exitInitializationMode")
+            if name == "integrator":
+                if int(value) not in (0, 1):
+                    raise ValueError(f"integrator must be 0 (euler) or 1 (rk4), got {value!r}")
+                self.integrator = int(value)
+                return
+            value = float(value)
+            if not math.isfinite(value) or (name == "dt" and value <= 0.0):
+                raise ValueError(f"{name} must be a finite {'positive step in s' if name == 'dt' else 'number'}, "
+                                 f"got {value!r}")
+            setattr(self, name, value)
+            if name in INITIAL:
+                self._state[INITIAL.index(name)] = value
+        return setter
+
+    # ------------------------------------------------------------------ model
+    def _point(self) -> np.ndarray:
+        return np.array([self._state[0], self._state[1], self._state[2], self.delta])
+
+    def _std(self, k: int) -> float:
+        return float(self._expansions[k].std(self._point()))
+
+    def _outside(self) -> bool:
+        x = self._point()
+        return bool(np.any(x < self._low) or np.any(x > self._high))
+
+    def accelerations(self, u: float, v: float, r: float, delta: float) -> np.ndarray:
+        """(du/dt, dv/dt, dr/dt) at one point, SI units."""
+        x = np.array([u, v, r, delta])
+        out = np.empty(3)
+        for k, expansion in enumerate(self._expansions):
+            out[k] = expansion.value(x)
+        return out
+
+    def derivatives(self, s: np.ndarray, delta: float) -> np.ndarray:
+        """Time derivative of the state (u, v, r, psi, x, y)."""
+        u, v, r, psi = s[0], s[1], s[2], s[3]
+        acc = self.accelerations(u, v, r, delta)
+        c, sn = math.cos(psi), math.sin(psi)
+        return np.array([acc[0], acc[1], acc[2], r, u * c - v * sn, u * sn + v * c])
+
+    def advance(self, s: np.ndarray, delta: float, interval: float) -> np.ndarray:
+        """The state after ``interval`` s with the rudder held at ``delta``."""
+        n = substeps(interval, self.dt)
+        h = interval / n
+        s = np.asarray(s, dtype=float).copy()
+        f = self.derivatives
+        for _ in range(n):
+            if self.integrator == 0:
+                s = s + h * f(s, delta)
+            else:
+                k1 = f(s, delta)
+                k2 = f(s + 0.5 * h * k1, delta)
+                k3 = f(s + 0.5 * h * k2, delta)
+                k4 = f(s + h * k3, delta)
+                s = s + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        return s
+
+    # ------------------------------------------------------------------ FMI
+    def enter_initialization_mode(self):
+        self._state = np.array([getattr(self, k) for k in INITIAL])
+
+    def exit_initialization_mode(self):
+        self._state = np.array([getattr(self, k) for k in INITIAL])
+        self._initialized = True
+
+    def setup_experiment(self, start_time, stop_time, tolerance):
+        self._time = float(start_time)
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        if not (math.isfinite(step_size) and step_size > 0.0):
+            self.log(f"doStep: communicationStepSize must be a positive finite number of s, got {step_size!r}",
+                     Fmi2Status.error)
+            return False
+        if not self._initialized:
+            self.log("doStep: expected a call after exitInitializationMode", Fmi2Status.error)
+            return False
+        if self._outside() and not self._warned:
+            self._warned = True
+            self.log(f"t = {current_time:g} s: (u, v, r, delta) = {self._point().tolist()} left the training "
+                     f"envelope [{self._low.tolist()}, {self._high.tolist()}]; the model extrapolates",
+                     Fmi2Status.warning)
+        new = self.advance(self._state, self.delta, step_size)
+        if not np.all(np.isfinite(new)):
+            self.log(f"doStep at t = {current_time:g} s: the state became non-finite {new.tolist()}",
+                     Fmi2Status.error)
+            return False
+        self._state = new
+        self._time = current_time + step_size
+        return True
+
+    def _get_fmu_state(self):
+        return {"state": self._state.tolist(), "delta": self.delta, "time": self._time,
+                "initial": [getattr(self, k) for k in INITIAL], "dt": self.dt, "integrator": self.integrator,
+                "initialized": self._initialized, "warned": self._warned}
+
+    def _set_fmu_state(self, state):
+        self._state = np.array(state["state"], dtype=float)
+        self.delta, self._time = float(state["delta"]), float(state["time"])
+        for k, value in zip(INITIAL, state["initial"]):
+            setattr(self, k, float(value))
+        self.dt, self.integrator = float(state["dt"]), int(state["integrator"])
+        self._initialized, self._warned = bool(state["initialized"]), bool(state["warned"])
+
+    # ------------------------------------------------------------------ model description
+    def to_xml(self, model_options=None):
+        """PythonFMU's model description plus units, descriptions and the initial unknowns."""
+        root = super().to_xml(model_options or {})
+        cosim = root.find("CoSimulation")
+        units = Element("UnitDefinitions")
+        for name, exponents in UNITS.items():
+            SubElement(SubElement(units, "Unit", name=name), "BaseUnit",
+                       {k: str(v) for k, v in exponents.items()})
+        root.insert(list(root).index(cosim) + 1, units)
+        index = {}
+        for i, var in enumerate(root.find("ModelVariables")):
+            index[var.get("name")] = str(i + 1)
+            if var.get("name") in REAL_VARIABLES:
+                var.find("Real").set("unit", REAL_VARIABLES[var.get("name")][0])
+        structure = root.find("ModelStructure")
+        for unknown in structure.find("Outputs"):
+            name = next(n for n, i in index.items() if i == unknown.get("index"))
+            unknown.set("dependencies", "" if name in STATE else index["delta"])
+        initial = SubElement(structure, "InitialUnknowns")
+        for name in STATE:
+            SubElement(initial, "Unknown", index=index[name], dependencies=index[name + "0"])
+        for name in ("std_du", "std_dv", "std_dr", "out_of_envelope"):
+            SubElement(initial, "Unknown", index=index[name],
+                       dependencies=" ".join(index[k] for k in ("delta", "u0", "v0", "r0")))
+        return root
