@@ -24,17 +24,26 @@ Model JSON (``ShipModel.save`` / ``ShipModel.load``)::
      "provenance": {...}}
 
 where ``expansion`` is the format of :mod:`shipid.expansion`.
+
+Whole maneuvers (:meth:`ShipModel.simulate`): closed-loop rudder programs of
+:mod:`shipid.programs`, replays of a record's rudder (a record at another scale is converted by
+Froude similarity), an uncertainty band from the RVR posterior (sampling), and an
+:class:`~shipid.errors.ExtrapolationWarning` when the inputs leave the training envelope. The
+provenance key ``"pairing"`` (``"same"`` or ``"next"``) says which rudder sample the regressors were
+trained with; ``"rudder"`` holds the actuator (``rate_rad_s``, ``limit_rad``) of the training records.
 """
 from __future__ import annotations
 
+import copy
 import json
 import math
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from shipid.errors import ModelError
+from shipid.errors import ExtrapolationWarning, ModelError
 from shipid.expansion import KernelExpansion
 
 FORMAT = "shipid-model"
@@ -196,6 +205,287 @@ class ShipModel:
             raise ModelError(f"state0: {s.size} values, expected 6 (u, v, r, psi, x, y)")
         return s
 
+    # ------------------------------------------------------------------ whole maneuvers
+    @property
+    def pairing(self) -> str:
+        """Input pairing of the training set: ``"same"`` rudder sample or ``"next"`` one."""
+        return str(self.provenance.get("pairing", "same"))
+
+    def simulate(self, rudder, duration: float | None = None, *, dt: float | None = None,
+                 state0=None, t0: float = 0.0, rudder_rate: float | None = None,
+                 rudder_limit: float | None = None, delta0: float = 0.0,
+                 uncertainty: bool = False, level: float = 0.95, n_samples: int = 200,
+                 seed: int | None = 0, scale: float | None = None, warn: bool = True,
+                 envelope_margin: float = 0.05):
+        """Free-running simulation of a whole maneuver.
+
+        Parameters
+        ----------
+        rudder : program, maneuver name, Record or (t, delta)
+            What drives the rudder:
+
+            - a rudder program of :mod:`shipid.programs` (an object with ``reset(t0, state)`` and
+              ``command(t, state)``) or a maneuver name such as ``"zigzag 20 20"`` or
+              ``"turning -35"`` (SIMMAN sign): closed loop on the simulated state, the ordered
+              rudder passed through a rate-limited actuator;
+            - a :class:`~shipid.records.Record`: replay of its rudder from its first state, on its
+              time base; a record of the same ship at another scale is converted by Froude
+              similarity and the prediction is returned at the record's scale;
+            - a pair ``(t, delta)`` of arrays (s, rad, MMG sign, model scale): replay.
+        duration : float, optional
+            Simulated time, s; required for programs; for replays it cuts the record short.
+        dt : float, optional
+            Output step of a closed-loop simulation, s (default: the model's ``dt``).
+        state0 : dict or sequence of 6, optional
+            Initial state; default the record's first sample for replays, else the model's.
+        rudder_rate, rudder_limit : float, optional
+            Actuator of closed-loop simulations, rad/s and rad; default the training records'
+            (``provenance["rudder"]``).
+        delta0 : float
+            Rudder angle at the start of a closed-loop simulation, rad.
+        uncertainty : bool
+            Also return the uncertainty band (RVR models only; see Notes).
+        level : float
+            Probability of the central band, e.g. 0.95.
+        n_samples : int
+            Posterior samples of the band.
+        seed : int or None
+            Seed of the posterior sampling.
+        scale : float, optional
+            Scale ratio of the returned record (default: the record's for replays of a record,
+            else the model's).
+        warn : bool
+            Issue an :class:`~shipid.errors.ExtrapolationWarning` when the inputs (u, v, r, delta)
+            leave the training envelope by more than ``envelope_margin`` of its width.
+
+        Returns
+        -------
+        Record, or (Record, UncertaintyBand) with ``uncertainty=True``
+
+        Notes
+        -----
+        The rudder of interval ``[t_k, t_k+1]`` is held at ``delta_k`` (the contract of
+        :meth:`simulate_rudder`); for a model trained with ``pairing="next"`` it is
+        ``delta_k+1``, as the regressors were fitted.
+
+        The band propagates the RVR posterior by sampling: ``n_samples`` weight vectors
+        ``[bias, weights]`` are drawn from ``N(mu, Sigma)`` of each output, every sampled model is
+        simulated with the same rudder program, and the band is the central ``level`` interval
+        of the sampled trajectories at every step. The noise variance ``1/beta`` describes the
+        scatter of the training targets (differentiated sensor noise), not a disturbance of the
+        ship, and is not propagated.
+        """
+        from shipid.records import Record
+
+        if isinstance(rudder, Record):
+            return self._simulate_record(rudder, duration, state0=state0, uncertainty=uncertainty,
+                                         level=level, n_samples=n_samples, seed=seed,
+                                         scale=scale, warn=warn, envelope_margin=envelope_margin)
+        if isinstance(rudder, tuple) and len(rudder) == 2:
+            t = np.asarray(rudder[0], dtype=float)
+            delta = np.asarray(rudder[1], dtype=float)
+            if t.ndim != 1 or delta.shape != t.shape:
+                raise ModelError(f"rudder (t, delta): wrong shape {delta.shape}, expected {t.shape} like t")
+            if duration is not None:
+                keep = t <= t[0] + duration + 1e-9
+                t, delta = t[keep], delta[keep]
+            return self._run(t, self.state_vector(state0), replay=delta, program=None,
+                             maneuver="replay", uncertainty=uncertainty, level=level,
+                             n_samples=n_samples, seed=seed, out_scale=scale, warn=warn,
+                             margin=envelope_margin, n_channel=None)
+        program, maneuver = _program(rudder)
+        if duration is None or not duration > 0:
+            raise ModelError(f"duration: a closed-loop simulation needs a positive duration in s, got {duration!r}")
+        step = float(dt if dt is not None else self.dt)
+        n = max(1, int(round(duration / step)))
+        t = t0 + step * np.arange(n + 1)
+        rate, limit = self._actuator(rudder_rate, rudder_limit)
+        return self._run(t, self.state_vector(state0), replay=None, program=program,
+                         maneuver=maneuver, actuator=(rate, limit, float(delta0)),
+                         uncertainty=uncertainty, level=level, n_samples=n_samples, seed=seed,
+                         out_scale=scale, warn=warn, margin=envelope_margin, n_channel=None)
+
+    def _actuator(self, rate, limit):
+        info = self.provenance.get("rudder", {}) if isinstance(self.provenance, dict) else {}
+        rate = rate if rate is not None else info.get("rate_rad_s")
+        limit = limit if limit is not None else info.get("limit_rad", math.radians(35.0))
+        if rate is None or not rate > 0:
+            raise ModelError("rudder_rate: this model stores no rudder rate (provenance['rudder']); "
+                             "pass rudder_rate in rad/s")
+        return float(rate), max(float(limit), math.radians(35.0))
+
+    def _simulate_record(self, record, duration, *, state0, uncertainty, level, n_samples, seed,
+                         scale, warn, envelope_margin):
+        if record.meta.ship.lower() != self.ship.lower():
+            raise ModelError(f"{record.label}: ship {record.meta.ship!r}, but the model is of {self.ship!r}")
+        own_scale = record.meta.scale
+        rec = record
+        if not math.isclose(rec.meta.scale, self.scale, rel_tol=1e-9):
+            rec = rec.froude_scaled(self.scale)
+        t, delta = rec.t, rec.delta
+        if duration is not None:
+            keep = t <= t[0] + duration + 1e-9
+            t, delta = t[keep], delta[keep]
+        s0 = rec.state()[0] if state0 is None else self.state_vector(state0)
+        result = self._run(t, s0, replay=delta, program=None, maneuver=rec.meta.maneuver,
+                           uncertainty=uncertainty, level=level, n_samples=n_samples, seed=seed,
+                           out_scale=own_scale if scale is None else scale, warn=warn,
+                           margin=envelope_margin, n_channel=rec.n[: t.size],
+                           source=f"shipid model replay of {record.label}")
+        return result
+
+    def _run(self, t, s0, *, replay, program, maneuver, uncertainty, level, n_samples, seed,
+             out_scale, warn, margin, n_channel, actuator=None, source="shipid model simulation"):
+        from shipid.records import Record, RecordMeta
+
+        next_rudder = self.pairing == "next"
+        steps = np.diff(t)
+        if np.any(steps <= 0):
+            raise ModelError("t must be strictly increasing")
+        if replay is not None and not np.all(np.isfinite(replay)):
+            raise ModelError("delta holds NaN or infinity; expected finite rudder angles in rad")
+        states = np.empty((t.size, 6))
+        deltas = np.empty(t.size)
+        states[0] = s0
+        violations = np.zeros(4, bool)
+        first = None
+        width = self.envelope_high - self.envelope_low
+        low = self.envelope_low - margin * np.where(np.isfinite(width), width, 0.0)
+        high = self.envelope_high + margin * np.where(np.isfinite(width), width, 0.0)
+        if program is not None:
+            rate, limit, d = actuator
+            program.reset(float(t[0]), states[0].copy())
+            deltas[0] = d
+        else:
+            deltas[:] = replay
+        s = states[0]
+        for k in range(t.size - 1):
+            h = steps[k]
+            if program is not None:
+                cmd = float(np.clip(program.command(float(t[k]), s.copy()), -limit, limit))
+                deltas[k + 1] = _rate_limit(deltas[k], cmd, rate * h)
+            held = deltas[k + 1] if next_rudder else deltas[k]
+            x = np.array([s[0], s[1], s[2], held])
+            out = (x < low) | (x > high)
+            if out.any():
+                if first is None:
+                    first = (float(t[k]), x.copy())
+                violations |= out
+            s = self.advance(s, held, h)
+            states[k + 1] = s
+        if not np.all(np.isfinite(states)):
+            bad = int(np.flatnonzero(~np.all(np.isfinite(states), axis=1))[0])
+            raise ModelError(f"the simulation diverged (non-finite state at t = {t[bad]:g} s); "
+                             "the model is far outside its training envelope")
+        if warn and first is not None:
+            names = [INPUTS[j] for j in np.flatnonzero(violations)]
+            tk, x = first
+            detail = ", ".join(
+                f"{INPUTS[j]} = {x[j]:.4g} outside [{self.envelope_low[j]:.4g}, {self.envelope_high[j]:.4g}]"
+                for j in range(4) if x[j] < low[j] or x[j] > high[j])
+            warnings.warn(f"{maneuver}: inputs {names} leave the training envelope (first at t = {tk:g} s: "
+                          f"{detail}); the model extrapolates", ExtrapolationWarning, stacklevel=3)
+        meta = RecordMeta(ship=self.ship, lpp=self.lpp, scale=self.scale, source=source,
+                          maneuver=maneuver, rudder_convention="mmg",
+                          extra={"model_method": self.provenance.get("method", ""),
+                                 "integrator": self.method, "dt": self.dt, "pairing": self.pairing})
+        n = np.zeros(t.size) if n_channel is None else np.asarray(n_channel, float)
+        record = Record(t=t, u=states[:, 0], v=states[:, 1], r=states[:, 2], psi=states[:, 3],
+                        x=states[:, 4], y=states[:, 5], delta=deltas, n=n, meta=meta,
+                        name=f"prediction: {maneuver}")
+        band = None
+        if uncertainty:
+            band = self._band(t, s0, deltas if program is None else None, program, actuator,
+                              level=level, n_samples=n_samples, seed=seed)
+        if out_scale is not None and not math.isclose(out_scale, self.scale, rel_tol=1e-9):
+            record = record.froude_scaled(out_scale)
+            if band is not None:
+                band = band.froude_scaled(self.scale, out_scale)
+        return (record, band) if uncertainty else record
+
+    # ------------------------------------------------------------------ uncertainty band
+    def posterior_samples(self, n_samples: int, seed=None) -> dict:
+        """``{"u": (S, M+1), ...}``: samples of ``[bias, weights]`` from each RVR posterior."""
+        rng = np.random.default_rng(seed)
+        out = {}
+        for name in OUTPUTS:
+            e = self.expansions[name]
+            if not e.has_variance:
+                raise ModelError(f"output {name!r} is a {e.estimator} expansion without a posterior; "
+                                 "an uncertainty band needs an RVR model")
+            mean = np.concatenate([[e.bias], e.weights])
+            cov = 0.5 * (e.sigma + e.sigma.T)
+            vals, vecs = np.linalg.eigh(cov)
+            root = vecs * np.sqrt(np.maximum(vals, 0.0))
+            out[name] = mean + rng.standard_normal((int(n_samples), mean.size)) @ root.T
+        return out
+
+    def _batch_accelerations(self, S, delta, W):
+        """Accelerations of ``S`` states ``(n, 6)`` and rudders ``(n,)`` with sampled weights."""
+        X = np.column_stack([S[:, 0], S[:, 1], S[:, 2], delta])
+        out = np.empty((S.shape[0], 3))
+        for k, name in enumerate(OUTPUTS):
+            e = self.expansions[name]
+            Z = (X - e.input_mean) / e.input_scale
+            if e.kernel == "rbf":
+                diff = e.centres[None, :, :] - Z[:, None, :]
+                K = np.exp(-e.gamma * np.einsum("nij,nij->ni", diff, diff))
+            else:
+                K = Z @ e.centres.T
+            w = W[name]
+            out[:, k] = e.output_mean + e.output_scale * (w[:, 0] + np.einsum("ni,ni->n", K, w[:, 1:]))
+        return out
+
+    def _batch_derivatives(self, S, delta, W):
+        acc = self._batch_accelerations(S, delta, W)
+        c, s = np.cos(S[:, 3]), np.sin(S[:, 3])
+        return np.column_stack([acc, S[:, 2], S[:, 0] * c - S[:, 1] * s, S[:, 0] * s + S[:, 1] * c])
+
+    def _band(self, t, s0, replay, program, actuator, *, level, n_samples, seed):
+        if not 0 < level < 1:
+            raise ModelError(f"level must be a probability in (0, 1), got {level!r}")
+        W = self.posterior_samples(n_samples, seed)
+        n_s = int(n_samples)
+        S = np.tile(np.asarray(s0, float), (n_s, 1))
+        traj = np.empty((t.size, n_s, 6))
+        traj[0] = S
+        next_rudder = self.pairing == "next"
+        if program is not None:
+            rate, limit, d = actuator
+            programs = [copy.deepcopy(program) for _ in range(n_s)]
+            for p in programs:
+                p.reset(float(t[0]), S[0].copy())
+            current = np.full(n_s, d)
+        f = self._batch_derivatives
+        for k in range(t.size - 1):
+            H = t[k + 1] - t[k]
+            if program is not None:
+                cmd = np.array([np.clip(p.command(float(t[k]), S[i].copy()), -limit, limit)
+                                for i, p in enumerate(programs)])
+                nxt = current + np.clip(cmd - current, -rate * H, rate * H)
+                held = nxt if next_rudder else current
+                current = nxt
+            else:
+                held = np.full(n_s, replay[k + 1] if next_rudder else replay[k])
+            m = substeps(H, self.dt)
+            h = H / m
+            for _ in range(m):
+                if self.method == "euler":
+                    S = S + h * f(S, held, W)
+                else:
+                    k1 = f(S, held, W)
+                    k2 = f(S + 0.5 * h * k1, held, W)
+                    k3 = f(S + 0.5 * h * k2, held, W)
+                    k4 = f(S + h * k3, held, W)
+                    S = S + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            traj[k + 1] = S
+        q = 0.5 * (1.0 - level)
+        with np.errstate(invalid="ignore"):
+            lower = np.nanquantile(traj, q, axis=1)
+            upper = np.nanquantile(traj, 1.0 - q, axis=1)
+        return UncertaintyBand(t=np.asarray(t, float).copy(), lower=lower, upper=upper,
+                               level=float(level), n_samples=n_s, method="posterior sampling")
+
     # ------------------------------------------------------------------ JSON
     def to_dict(self) -> dict:
         """The JSON-ready dictionary of the model format (module docstring)."""
@@ -273,3 +563,70 @@ def _none_to_inf(values, fill):
     if values is None:
         return None
     return np.array([fill if v is None else float(v) for v in values])
+
+
+@dataclass(eq=False)
+class UncertaintyBand:
+    """Per-step band of a simulated maneuver (central ``level`` interval of sampled models).
+
+    Attributes
+    ----------
+    t : ndarray (n,)
+        Times, s.
+    lower, upper : ndarray (n, 6)
+        Bounds of the state ``(u, v, r, psi, x, y)`` (SI units).
+    level : float
+    n_samples : int
+    method : str
+    """
+
+    t: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    level: float = 0.95
+    n_samples: int = 0
+    method: str = "posterior sampling"
+
+    def channel(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """``(lower, upper)`` of one state channel (``"u"``, ..., ``"y"``)."""
+        j = STATE_CHANNELS.index(name)
+        return self.lower[:, j], self.upper[:, j]
+
+    def covers(self, name: str, t, values) -> np.ndarray:
+        """Boolean per sample: ``values`` at times ``t`` inside the band of channel ``name``."""
+        lo, hi = self.channel(name)
+        t = np.asarray(t, float)
+        return (np.asarray(values) >= np.interp(t, self.t, lo)) & (np.asarray(values) <= np.interp(t, self.t, hi))
+
+    def froude_scaled(self, from_scale: float, to_scale: float) -> "UncertaintyBand":
+        """The band at another scale ratio (Froude similarity, as :meth:`Record.froude_scaled`)."""
+        from shipid.scaling import FroudeScaling
+
+        f = FroudeScaling(from_scale, to_scale)
+        factors = np.array([f.speed(1.0), f.speed(1.0), f.rate(1.0), 1.0, f.length(1.0), f.length(1.0)])
+        return UncertaintyBand(t=f.time(self.t), lower=self.lower * factors, upper=self.upper * factors,
+                               level=self.level, n_samples=self.n_samples, method=self.method)
+
+
+STATE_CHANNELS = ("u", "v", "r", "psi", "x", "y")
+
+
+def _rate_limit(current: float, command: float, max_step: float) -> float:
+    return current + min(max(command - current, -max_step), max_step)
+
+
+def _program(rudder):
+    """A rudder program and its maneuver name from a program object or a maneuver name."""
+    from shipid.maneuvers import Maneuver
+
+    if hasattr(rudder, "command") and hasattr(rudder, "reset"):
+        name = getattr(rudder, "maneuver", None)
+        name = getattr(name, "name", name) or type(rudder).__name__.lower()
+        return rudder, str(name)
+    if isinstance(rudder, (str, Maneuver)):
+        from shipid.programs import program_from_maneuver
+
+        maneuver = Maneuver.parse(rudder) if isinstance(rudder, str) else rudder
+        return program_from_maneuver(maneuver), maneuver.name
+    raise ModelError(f"rudder: a {type(rudder).__name__}; expected a rudder program, a maneuver name, "
+                     "a Record or a (t, delta) pair")

@@ -1,0 +1,423 @@
+"""Identification: from maneuver records to a :class:`~shipid.model.ShipModel`.
+
+The regressors and targets of SPEC.md section 1: for every selected sample ``n`` of a
+pre-processed record, the inputs are ``(u[n], v[n], r[n], delta[n])`` (or, with the RVM paper's
+pairing ``pairing="next"``, ``(u[n], v[n], r[n], delta[n+1])``) and the targets are the
+accelerations ``(du/dt, dv/dt, dr/dt)`` at ``n``, obtained by differentiating the smoothed speeds
+(:mod:`shipid.preprocess`). One kernel regressor per acceleration (RVR, epsilon-SVR or nu-SVR) is
+fitted on standardised inputs and targets; the standardisation is stored in each
+:class:`~shipid.expansion.KernelExpansion` of the model.
+
+Records of one training set must be of one ship; a record at another scale ratio is converted by
+Froude similarity to the scale of the first record. This module never imports the virtual tank.
+
+Examples
+--------
+>>> from shipid.identify import identify                       # doctest: +SKIP
+>>> model = identify(records, method="rvm", gamma=(0.09, 0.08, 0.01))   # doctest: +SKIP
+>>> model.save("models/kcs_rvm.json")                          # doctest: +SKIP
+"""
+from __future__ import annotations
+
+import datetime as _dt
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from shipid.errors import ModelError, RecordError
+from shipid.expansion import KernelExpansion
+from shipid.model import INPUTS, OUTPUTS, ShipModel
+from shipid.records import Record
+
+#: Regression methods and the estimator each one fits.
+METHODS = ("rvm", "eps-svr", "nu-svr")
+#: Input pairings: the rudder of the same sample, or of the next one (RVM paper, Eq. 3).
+PAIRINGS = ("same", "next")
+#: Fewest samples a training set may have (a kernel model of 4 inputs fitted on fewer is noise).
+MIN_SAMPLES = 20
+#: Relative difference of Lpp (after Froude conversion) beyond which two records are different ships.
+_LPP_RTOL = 0.01
+
+#: Default hyperparameters per method (inputs and targets are standardised to unit variance).
+DEFAULTS = {
+    "rvm": {"gamma": 0.1},
+    "eps-svr": {"gamma": 0.1, "C": 5.0, "epsilon": 0.01},
+    "nu-svr": {"gamma": 0.1, "C": 5.0, "nu": 0.5},
+}
+_ALLOWED = {"rvm": ("gamma",), "eps-svr": ("gamma", "C", "epsilon"), "nu-svr": ("gamma", "C", "nu")}
+
+
+# ---------------------------------------------------------------------------- training sets
+@dataclass
+class TrainingSet:
+    """Inputs and targets of one identification problem, in SI units at one scale.
+
+    Attributes
+    ----------
+    X : ndarray of shape (n_samples, 4)
+        Inputs ``(u, v, r, delta)`` in m/s, m/s, rad/s, rad.
+    Y : ndarray of shape (n_samples, 3)
+        Targets ``(du/dt, dv/dt, dr/dt)`` in m/s^2, m/s^2, rad/s^2.
+    ship : str
+    lpp : float
+        Length between perpendiculars at ``scale``, m.
+    scale : float
+        Scale ratio of every sample (1.0 = full scale).
+    dt : float
+        Sample step of the pre-processed records, s.
+    pairing : {"same", "next"}
+    sources : list of dict
+        One entry per record: label, maneuver, original scale, samples used, selection.
+    """
+
+    X: np.ndarray
+    Y: np.ndarray
+    ship: str = ""
+    lpp: float = 1.0
+    scale: float = 1.0
+    dt: float = 0.1
+    pairing: str = "same"
+    sources: list = field(default_factory=list)
+    initial_state: dict = field(default_factory=dict)
+    rudder: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        X = np.asarray(self.X, dtype=float)
+        Y = np.asarray(self.Y, dtype=float)
+        if X.ndim != 2 or X.shape[1] != len(INPUTS):
+            raise RecordError(f"X: wrong shape {X.shape}, expected (n_samples, {len(INPUTS)}) for {INPUTS}")
+        if Y.ndim != 2 or Y.shape != (X.shape[0], len(OUTPUTS)):
+            raise RecordError(f"Y: wrong shape {Y.shape}, expected ({X.shape[0]}, {len(OUTPUTS)}) "
+                              f"(d{'/dt, d'.join(OUTPUTS)}/dt)")
+        for name, values, columns in (("X", X, INPUTS), ("Y", Y, [f"d{c}/dt" for c in OUTPUTS])):
+            bad = ~np.isfinite(values)
+            if bad.any():
+                row, col = np.argwhere(bad)[0]
+                raise RecordError(
+                    f"training set: {name} column {columns[col]!r} holds NaN or infinity at sample "
+                    f"{row} ({int(bad.sum())} in all); expected finite numbers"
+                )
+        if X.shape[0] < MIN_SAMPLES:
+            raise RecordError(
+                f"training set has {X.shape[0]} samples, expected at least {MIN_SAMPLES} "
+                "(select a longer window, a smaller 'every' or more records)"
+            )
+        if self.pairing not in PAIRINGS:
+            raise RecordError(f"pairing {self.pairing!r}; expected one of {PAIRINGS}")
+        self.X, self.Y = X, Y
+
+    def __len__(self) -> int:
+        return self.X.shape[0]
+
+    @property
+    def envelope(self) -> tuple[np.ndarray, np.ndarray]:
+        """Training range ``(low, high)`` of the inputs (u, v, r, delta)."""
+        return self.X.min(axis=0), self.X.max(axis=0)
+
+
+def check_records(records) -> tuple[list[Record], float]:
+    """Put records of one ship on the scale of the first one.
+
+    Returns the converted records and that scale. Raises :class:`RecordError` when the records
+    are of different ships (by name, or by Lpp once the scales agree) or when none is given.
+    """
+    records = list(records)
+    if not records:
+        raise RecordError("no records given; expected at least one Record")
+    for k, rec in enumerate(records):
+        if not isinstance(rec, Record):
+            raise RecordError(f"records[{k}] is a {type(rec).__name__}, expected a shipid Record")
+    first = records[0]
+    scale = first.meta.scale
+    out = []
+    for rec in records:
+        if rec.meta.ship != first.meta.ship:
+            raise RecordError(
+                f"{rec.label}: ship {rec.meta.ship!r}, expected {first.meta.ship!r} like {first.label}; "
+                "a training set holds one ship (records of one ship at other scales are converted)"
+            )
+        if not math.isclose(rec.meta.scale, scale, rel_tol=1e-9):
+            rec = rec.froude_scaled(scale)
+        if not math.isclose(rec.meta.lpp, first.meta.lpp, rel_tol=_LPP_RTOL):
+            raise RecordError(
+                f"{rec.label}: Lpp {rec.meta.lpp:.4g} m at scale {scale:g}, expected {first.meta.lpp:.4g} m "
+                f"like {first.label}; different hulls cannot share a training set"
+            )
+        out.append(rec)
+    return out, scale
+
+
+def _selection(spec, k, n_records, what):
+    """The per-record value of a selection argument (one for all, or a list, one per record)."""
+    if isinstance(spec, (list, tuple)) and len(spec) == n_records and (
+        spec == [] or isinstance(spec[0], (list, tuple)) or spec[0] is None or what == "every"
+    ):
+        return spec[k]
+    return spec
+
+
+def prepare_record(record: Record, *, smoothing=None, resample_dt=None):
+    """Smooth (and optionally resample) a record and differentiate its speeds.
+
+    Returns ``(record, accelerations)`` where ``record`` has the smoothed speeds on the new time
+    base and ``accelerations`` is ``(n_samples, 3)`` of du/dt, dv/dt, dr/dt (SI).
+    """
+    from shipid import preprocess
+
+    return preprocess.prepare(record, smoothing=smoothing, resample_dt=resample_dt)
+
+
+def training_set(records, *, window=None, every=1, pairing="same", smoothing=None,
+                 resample_dt=None) -> TrainingSet:
+    """Inputs and targets from records (SPEC.md section 1).
+
+    Parameters
+    ----------
+    records : sequence of Record
+        Records of one ship; other scales are converted to the first record's scale.
+    window : (t0, t1) or list of them, optional
+        Part of each record used (s, in the record's own time after Froude conversion); one
+        tuple for all records or one per record; either bound may be None.
+    every : int or list of int
+        Keep every k-th sample of the selected part (after resampling).
+    pairing : {"same", "next"}
+        ``"same"``: inputs ``(u, v, r, delta)[n]``; ``"next"``: ``(u, v, r)[n]`` with
+        ``delta[n+1]`` (the RVM paper's Eq. 3). Targets are the accelerations at ``n``.
+    smoothing : float, optional
+        Smoothing of the cubic spline (passed to :func:`shipid.preprocess.prepare`).
+    resample_dt : float, optional
+        Resample every record to this step (s) before selecting, as the nu-SVR paper does.
+
+    Returns
+    -------
+    TrainingSet
+    """
+    if pairing not in PAIRINGS:
+        raise RecordError(f"pairing {pairing!r}; expected one of {PAIRINGS}")
+    records, scale = check_records(records)
+    X, Y, sources, dts = [], [], [], []
+    for k, rec in enumerate(records):
+        prepared, acc = prepare_record(rec, smoothing=smoothing, resample_dt=resample_dt)
+        t = prepared.t
+        inputs = np.column_stack([prepared.u, prepared.v, prepared.r, prepared.delta])
+        if pairing == "next":
+            inputs = np.column_stack([inputs[:-1, :3], inputs[1:, 3]])
+            acc, t = acc[:-1], t[:-1]
+        keep = np.ones(t.size, bool)
+        win = _selection(window, k, len(records), "window")
+        if win is not None:
+            t0, t1 = win
+            if t0 is not None:
+                keep &= t >= t0
+            if t1 is not None:
+                keep &= t <= t1
+        index = np.flatnonzero(keep)
+        step = _selection(every, k, len(records), "every")
+        if int(step) != step or step < 1:
+            raise RecordError(f"every must be a positive integer, got {step!r}")
+        index = index[:: int(step)]
+        if index.size == 0:
+            raise RecordError(f"{rec.label}: the selection {win} keeps no sample "
+                              f"(record spans {t[0]:g} to {t[-1]:g} s)")
+        X.append(inputs[index])
+        Y.append(acc[index])
+        dts.append(prepared.dt)
+        sources.append({
+            "label": rec.label, "source": rec.meta.source, "maneuver": rec.meta.maneuver,
+            "scale_of_record": records[k].meta.scale if k < len(records) else scale,
+            "samples": int(index.size), "window_s": None if win is None else list(win),
+            "every": int(step), "t_first_s": float(t[index[0]]), "t_last_s": float(t[index[-1]]),
+        })
+    first = records[0]
+    # Default initial state of the model: the approach of the first record (straight course).
+    u0 = float(np.median(first.u[: max(3, min(10, len(first) // 20))]))
+    rates = []
+    for rec in records:
+        d = np.abs(np.diff(rec.delta)) / np.diff(rec.t)
+        rates.append(float(np.percentile(d, 99.5)) if d.size else 0.0)
+    limit = max(float(np.max(np.abs(rec.delta))) for rec in records)
+    return TrainingSet(
+        X=np.vstack(X), Y=np.vstack(Y), ship=first.meta.ship, lpp=first.meta.lpp, scale=scale,
+        dt=float(np.median(dts)), pairing=pairing, sources=sources,
+        initial_state={"u0": u0},
+        rudder={"rate_rad_s": max(rates), "limit_rad": limit},
+    )
+
+
+# ---------------------------------------------------------------------------- hyperparameters
+def per_output(value, name: str) -> dict:
+    """One value per output from a scalar, a sequence of 3, a ``"a,b,c"`` string or a dict."""
+    if value is None:
+        return {k: None for k in OUTPUTS}
+    if isinstance(value, str):
+        parts = [p for p in value.split(",") if p.strip()]
+        try:
+            value = [float(p) for p in parts]
+        except ValueError:
+            raise ValueError(f"{name}: cannot read {value!r}; expected a number or three comma-separated numbers") from None
+        if len(value) == 1:
+            value = value[0]
+    if isinstance(value, dict):
+        unknown = set(value) - set(OUTPUTS)
+        if unknown:
+            raise ValueError(f"{name}: unknown outputs {sorted(unknown)}; expected keys {list(OUTPUTS)}")
+        return {k: value.get(k) for k in OUTPUTS}
+    if np.ndim(value) == 0:
+        return {k: float(value) for k in OUTPUTS}
+    values = list(value)
+    if len(values) != len(OUTPUTS):
+        raise ValueError(f"{name}: {len(values)} values, expected 1 or {len(OUTPUTS)} (u, v, r)")
+    return {k: (None if v is None else float(v)) for k, v in zip(OUTPUTS, values)}
+
+
+def hyperparameters(method: str, **given) -> dict:
+    """The per-output settings ``{"u": {...}, "v": {...}, "r": {...}}`` of a method.
+
+    Unset values take :data:`DEFAULTS`; a setting the method does not use raises.
+    """
+    if method not in METHODS:
+        raise ValueError(f"method {method!r}; expected one of {METHODS}")
+    out = {k: dict(DEFAULTS[method]) for k in OUTPUTS}
+    for name, value in given.items():
+        if value is None:
+            continue
+        if name not in _ALLOWED[method]:
+            raise ValueError(f"{method} takes {_ALLOWED[method]}, not {name!r}")
+        for k, v in per_output(value, name).items():
+            if v is not None:
+                out[k][name] = v
+    return out
+
+
+def make_estimator(method: str, params: dict, *, rvr_options=None):
+    """An unfitted estimator for one output."""
+    if method == "rvm":
+        from shipid.rvr import RVR
+
+        return RVR(kernel="rbf", gamma=float(params["gamma"]), **(rvr_options or {}))
+    from sklearn.svm import SVR, NuSVR
+
+    if method == "eps-svr":
+        return SVR(kernel="rbf", gamma=float(params["gamma"]), C=float(params["C"]),
+                   epsilon=float(params["epsilon"]))
+    if method == "nu-svr":
+        return NuSVR(kernel="rbf", gamma=float(params["gamma"]), C=float(params["C"]),
+                     nu=float(params["nu"]))
+    raise ValueError(f"method {method!r}; expected one of {METHODS}")
+
+
+def _standardisation(values):
+    mean = values.mean(axis=0)
+    scale = values.std(axis=0)
+    return mean, np.where(scale > 1e-12 * np.maximum(1.0, np.abs(mean)), scale, 1.0)
+
+
+def fit_expansion(ts: TrainingSet, output: str, method: str, params: dict, *,
+                  rvr_options=None) -> KernelExpansion:
+    """Fit the regressor of one acceleration and reduce it to a kernel expansion."""
+    j = OUTPUTS.index(output)
+    x_mean, x_scale = _standardisation(ts.X)
+    y = ts.Y[:, j]
+    y_mean, y_scale = _standardisation(y[:, None])
+    Z = (ts.X - x_mean) / x_scale
+    target = (y - y_mean[0]) / y_scale[0]
+    estimator = make_estimator(method, params, rvr_options=rvr_options)
+    estimator.fit(Z, target)
+    expansion = KernelExpansion.from_estimator(
+        estimator, input_mean=x_mean, input_scale=x_scale,
+        output_mean=float(y_mean[0]), output_scale=float(y_scale[0]),
+    )
+    hyper = dict(expansion.hyperparameters)
+    hyper.update({k: float(v) for k, v in params.items()})
+    hyper["method"] = method
+    return KernelExpansion(**{**_fields(expansion), "hyperparameters": hyper})
+
+
+def _fields(expansion: KernelExpansion) -> dict:
+    return {name: getattr(expansion, name) for name in (
+        "centres", "weights", "bias", "kernel", "gamma", "input_mean", "input_scale",
+        "output_mean", "output_scale", "estimator", "noise_variance", "sigma", "hyperparameters")}
+
+
+def model_from_training_set(ts: TrainingSet, method: str = "rvm", *, settings=None,
+                            integrator: str = "euler", dt: float | None = None,
+                            rvr_options=None, provenance=None) -> ShipModel:
+    """Fit the three expansions of a training set into a :class:`ShipModel`."""
+    settings = settings if settings is not None else hyperparameters(method)
+    start = time.perf_counter()
+    expansions = {k: fit_expansion(ts, k, method, settings[k], rvr_options=rvr_options)
+                  for k in OUTPUTS}
+    fit_time = time.perf_counter() - start
+    low, high = ts.envelope
+    prov = {
+        "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "shipid_version": _version(),
+        "method": method,
+        "hyperparameters": {k: dict(settings[k]) for k in OUTPUTS},
+        "pairing": ts.pairing,
+        "samples": len(ts),
+        "sample_dt_s": ts.dt,
+        "records": ts.sources,
+        "rudder": dict(ts.rudder),
+        "n_vectors": {k: expansions[k].n_vectors for k in OUTPUTS},
+        "fit_time_s": fit_time,
+    }
+    prov.update(provenance or {})
+    return ShipModel(
+        expansions=expansions, ship=ts.ship, lpp=ts.lpp, scale=ts.scale, method=integrator,
+        dt=float(dt if dt is not None else ts.dt), envelope_low=low, envelope_high=high,
+        initial_state=ts.initial_state, provenance=prov,
+    )
+
+
+def identify(records, method: str = "rvm", *, gamma=None, C=None, epsilon=None, nu=None,
+             window=None, every=1, pairing="same", smoothing=None, resample_dt=None,
+             integrator: str = "euler", dt: float | None = None, rvr_options=None,
+             provenance=None) -> ShipModel:
+    """Identify a ship model from maneuver records.
+
+    Parameters
+    ----------
+    records : sequence of Record
+        Records of one ship (any source, any scale; converted to the first record's scale).
+    method : {"rvm", "eps-svr", "nu-svr"}
+        RVR (Tipping & Faul fast marginal likelihood), epsilon-SVR or nu-SVR (libsvm).
+    gamma, C, epsilon, nu : float, sequence of 3, ``"a,b,c"`` or dict, optional
+        RBF width and SVR settings, one for all outputs or one per output (u, v, r), in the
+        standardised space (inputs and targets of unit variance). Unset: :data:`DEFAULTS`.
+    window, every, pairing, smoothing, resample_dt
+        Selection and pre-processing, see :func:`training_set`.
+    integrator : {"euler", "rk4"}
+        Integrator stored in the model (the papers use Euler).
+    dt : float, optional
+        Internal step of the model, s; default the sample step of the training records.
+    rvr_options : dict, optional
+        Extra keyword arguments of :class:`shipid.rvr.RVR` (e.g. ``max_iter``).
+    provenance : dict, optional
+        Extra facts stored in the model's provenance.
+
+    Returns
+    -------
+    ShipModel
+        With provenance: the records used and their selections, the settings, the number of
+        vectors per output and the fit time.
+    """
+    settings = hyperparameters(method, gamma=gamma, C=C, epsilon=epsilon, nu=nu)
+    ts = training_set(records, window=window, every=every, pairing=pairing,
+                      smoothing=smoothing, resample_dt=resample_dt)
+    extra = {"selection": {"window": window, "every": every, "smoothing": smoothing,
+                           "resample_dt": resample_dt}}
+    extra.update(provenance or {})
+    return model_from_training_set(ts, method, settings=settings, integrator=integrator, dt=dt,
+                                   rvr_options=rvr_options, provenance=extra)
+
+
+def _version() -> str:
+    try:
+        from importlib.metadata import version
+
+        return version("shipid")
+    except Exception:  # noqa: BLE001 - an uninstalled checkout has no version
+        return "unknown"

@@ -1,0 +1,341 @@
+"""Hyperparameter search: dynamic-simulation hold-out (nu-SVR paper) and k-fold cross-validation.
+
+Dynamic-simulation tuning (Wang et al. 2020, Sec. 3.3, Fig. 1): for each candidate setting, fit
+the three regressors on the training set, then from ``k`` starting points of a hold-out record
+simulate the free-running motion forward with the record's rudder and score the mean RMSE of the
+displacements ``x`` and ``y`` (m, at the hold-out record's scale) over the simulated segments.
+The grid is over ``C`` and ``gamma`` for the SVRs (``nu`` or ``epsilon`` fixed) and over
+``gamma`` alone for the RVR. With ``mode="shared"`` one setting serves the three outputs; with
+``mode="coordinate"`` the shared optimum is then refined output by output (the others held).
+
+Cross-validation (:func:`cross_validation_search`) scores the one-step error of each output on
+``cv`` contiguous folds, as the paper compares it with; it tends to pick large ``gamma``.
+
+Parallel execution uses joblib (``n_jobs``); ``scheduler="tcp://host:8786"`` sends the same jobs
+to a Dask cluster through joblib's ``"dask"`` backend (needs ``distributed``)::
+
+    from shipid.tuning import dynamic_simulation_search
+    result = dynamic_simulation_search(train, holdout, method="nu-svr",
+                                       scheduler="tcp://10.0.0.5:8786", progress=True)
+
+``progress=True`` draws a one-line progress bar on standard error.
+"""
+from __future__ import annotations
+
+import contextlib
+import itertools
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from shipid.errors import ModelError, RecordError
+from shipid.identify import (
+    OUTPUTS, TrainingSet, fit_expansion, hyperparameters, model_from_training_set,
+    prepare_record, training_set,
+)
+from shipid.records import Record
+
+#: Default grids in the standardised space (targets of unit variance: C up to |mean +- 5 std| = 5).
+DEFAULT_C_GRID = (0.5, 1.0, 2.0, 3.0, 4.0, 5.0)
+DEFAULT_GAMMA_GRID = (0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0)
+MODES = ("shared", "coordinate")
+
+
+@dataclass
+class SearchResult:
+    """Outcome of a hyperparameter search.
+
+    Attributes
+    ----------
+    kind : str
+        ``"dynamic-simulation"`` or ``"<cv>-fold CV"``.
+    method : str
+    best : dict
+        Per-output settings ``{"u": {...}, "v": {...}, "r": {...}}`` of the best candidate.
+    best_score : float or dict
+        Its score (mean displacement RMSE, m; or per-output CV MSE in standardised units).
+    candidates : list of dict
+        Every setting tried with its score (``{"settings": ..., "score": ...}``).
+    elapsed_s : float
+    """
+
+    kind: str
+    method: str
+    best: dict
+    best_score: float | dict
+    candidates: list = field(default_factory=list)
+    elapsed_s: float = 0.0
+
+    def to_dict(self) -> dict:
+        """JSON-ready summary (for a model's provenance)."""
+        return {"kind": self.kind, "method": self.method, "best": self.best,
+                "best_score": self.best_score, "n_candidates": len(self.candidates),
+                "elapsed_s": self.elapsed_s}
+
+
+# ---------------------------------------------------------------------------- scoring
+def segment_starts(n_samples: int, k: int, length: int) -> np.ndarray:
+    """``k`` evenly spaced start indices leaving room for segments of ``length`` samples."""
+    if k < 1:
+        raise ValueError(f"k must be a positive number of starting points, got {k!r}")
+    last = n_samples - length - 1
+    if last < 0:
+        raise RecordError(f"hold-out record has {n_samples} samples, fewer than one segment of {length + 1}")
+    return np.unique(np.linspace(0, last, k).round().astype(int))
+
+
+def holdout_score(model, holdout: Record, *, k: int = 5, horizon_s: float | None = None) -> float:
+    """Mean RMSE of the displacements x, y (m) over ``k`` simulated segments of a record.
+
+    Each segment starts from the record's state at its start and replays the record's rudder
+    for ``horizon_s`` seconds (default: the record's duration divided by ``k``, at least 10
+    samples); the RMSE of x and of y over the segment are averaged, then over the segments. A
+    simulation that diverges scores ``inf``.
+    """
+    t = holdout.t
+    if horizon_s is None:
+        horizon_s = (t[-1] - t[0]) / k
+    length = max(10, int(round(horizon_s / holdout.dt)))
+    length = min(length, len(holdout) - 1)
+    scores = []
+    for i in segment_starts(len(holdout), k, length):
+        part = holdout._take(slice(i, i + length + 1))
+        try:
+            import warnings
+
+            from shipid.errors import ExtrapolationWarning
+
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", ExtrapolationWarning)
+                pred = model.simulate(part, warn=False)
+        except ModelError:
+            return math.inf
+        ex = pred.x - part.x
+        ey = pred.y - part.y
+        scores.append(0.5 * (math.sqrt(np.mean(ex**2)) + math.sqrt(np.mean(ey**2))))
+    value = float(np.mean(scores))
+    return value if math.isfinite(value) else math.inf
+
+
+def _score_candidate(ts, holdout, method, settings, k, horizon_s, integrator, dt, rvr_options,
+                     cache=None):
+    """Fit one candidate and score it on the hold-out record (a joblib job)."""
+    import warnings
+
+    start = time.perf_counter()
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            model = model_from_training_set(ts, method, settings=settings, integrator=integrator,
+                                            dt=dt, rvr_options=rvr_options)
+            score = holdout_score(model, holdout, k=k, horizon_s=horizon_s)
+    except (ValueError, np.linalg.LinAlgError, FloatingPointError):
+        score = math.inf
+    return score, time.perf_counter() - start
+
+
+def _cv_candidate(ts, output, method, params, cv, rvr_options):
+    """Mean one-step MSE (standardised target units) of one output over ``cv`` folds."""
+    import warnings
+
+    from sklearn.model_selection import KFold
+
+    errors = []
+    for train, test in KFold(n_splits=cv).split(ts.X):
+        part = TrainingSet(X=ts.X[train], Y=ts.Y[train], ship=ts.ship, lpp=ts.lpp, scale=ts.scale,
+                           dt=ts.dt, pairing=ts.pairing)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                e = fit_expansion(part, output, method, params, rvr_options=rvr_options)
+            except (ValueError, np.linalg.LinAlgError):
+                return math.inf
+        j = OUTPUTS.index(output)
+        y = ts.Y[test, j]
+        errors.append(np.mean(((e.predict(ts.X[test]) - y) / e.output_scale) ** 2))
+    return float(np.mean(errors))
+
+
+# ---------------------------------------------------------------------------- parallel plumbing
+class Progress:
+    """A one-line text progress bar (``[#####.....] 12/40 3.1 s``) on a stream."""
+
+    def __init__(self, total: int, label: str = "search", stream=None, width: int = 30):
+        self.total, self.label, self.width = int(total), label, width
+        self.stream = stream if stream is not None else sys.stderr
+        self.done = 0
+        self.start = time.perf_counter()
+
+    def update(self, n: int = 1) -> None:
+        self.done += n
+        filled = int(self.width * self.done / max(1, self.total))
+        self.stream.write(f"\r{self.label} [{'#' * filled}{'.' * (self.width - filled)}] "
+                          f"{self.done}/{self.total} {time.perf_counter() - self.start:.1f} s")
+        if self.done >= self.total:
+            self.stream.write("\n")
+        self.stream.flush()
+
+
+@contextlib.contextmanager
+def _backend(scheduler):
+    """joblib's default backend, or the Dask backend on the cluster at ``scheduler``."""
+    if scheduler is None:
+        yield
+        return
+    import joblib
+    from distributed import Client
+
+    client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
+    try:
+        with joblib.parallel_config(backend="dask"):
+            yield
+    finally:
+        if client is not scheduler:
+            client.close()
+
+
+def run_jobs(function, jobs, *, n_jobs=1, scheduler=None, progress=False, label="search"):
+    """Run ``function(*job)`` for every job (joblib, or Dask with a scheduler address);
+    results in job order."""
+    from joblib import Parallel, delayed
+
+    jobs = list(jobs)
+    bar = Progress(len(jobs), label) if progress else None
+    results = [None] * len(jobs)
+    with _backend(scheduler):
+        parallel = Parallel(n_jobs=n_jobs if scheduler is None else -1, return_as="generator")
+        tasks = (delayed(_indexed)(i, function, job) for i, job in enumerate(jobs))
+        for i, value in parallel(tasks):
+            results[i] = value
+            if bar:
+                bar.update()
+    return results
+
+
+def _indexed(i, function, job):
+    return i, function(*job)
+
+
+# ---------------------------------------------------------------------------- searches
+def _as_training_set(train, options) -> TrainingSet:
+    if isinstance(train, TrainingSet):
+        return train
+    if isinstance(train, Record):
+        train = [train]
+    return training_set(train, **options)
+
+
+def _grid(method, C_grid, gamma_grid):
+    gammas = tuple(DEFAULT_GAMMA_GRID if gamma_grid is None else gamma_grid)
+    if method == "rvm":
+        return [{"gamma": float(g)} for g in gammas]
+    Cs = tuple(DEFAULT_C_GRID if C_grid is None else C_grid)
+    return [{"C": float(c), "gamma": float(g)} for c, g in itertools.product(Cs, gammas)]
+
+
+def dynamic_simulation_search(train, holdout: Record, method: str = "nu-svr", *, C_grid=None,
+                              gamma_grid=None, fixed=None, mode: str = "shared", k: int = 5,
+                              horizon_s: float | None = None, integrator: str = "euler",
+                              dt: float | None = None, n_jobs: int = 1, scheduler=None,
+                              progress: bool = False, rvr_options=None,
+                              training_options=None) -> SearchResult:
+    """The nu-SVR paper's dynamic-simulation hold-out search.
+
+    Parameters
+    ----------
+    train : sequence of Record, Record or TrainingSet
+        Training records (pre-processed and selected with ``training_options``, see
+        :func:`shipid.identify.training_set`) or a ready training set.
+    holdout : Record
+        Hold-out maneuver of the same ship (any scale; smoothed like the training records).
+    method : {"rvm", "eps-svr", "nu-svr"}
+    C_grid, gamma_grid : sequence of float, optional
+        Candidate values (standardised space); defaults :data:`DEFAULT_C_GRID`,
+        :data:`DEFAULT_GAMMA_GRID`. ``C_grid`` is ignored for the RVR.
+    fixed : dict, optional
+        Settings held fixed for every candidate (default ``nu=0.5`` / ``epsilon=0.01``).
+    mode : {"shared", "coordinate"}
+        One setting for all outputs, or that followed by a per-output refinement.
+    k : int
+        Starting points in the hold-out record.
+    horizon_s : float, optional
+        Length of each simulated segment, s (default: the record's duration over ``k``).
+    integrator, dt
+        Integrator and step of the candidate models.
+    n_jobs : int
+        joblib workers (``-1``: all cores).
+    scheduler : str or distributed.Client, optional
+        Dask scheduler address (``"tcp://host:8786"``): run the candidates on that cluster.
+    progress : bool
+        Progress bar on standard error.
+
+    Returns
+    -------
+    SearchResult
+        ``best_score`` is the mean displacement RMSE in m at the hold-out record's scale.
+    """
+    if mode not in MODES:
+        raise ValueError(f"mode {mode!r}; expected one of {MODES}")
+    start = time.perf_counter()
+    options = dict(training_options or {})
+    ts = _as_training_set(train, options)
+    prepared, _ = prepare_record(holdout, smoothing=options.get("smoothing"),
+                                 resample_dt=options.get("resample_dt"))
+    base = hyperparameters(method, **(fixed or {}))
+    grid = _grid(method, C_grid, gamma_grid)
+
+    def settings_of(candidate, outputs=OUTPUTS, current=None):
+        current = current or base
+        return {o: {**current[o], **(candidate if o in outputs else {})} for o in OUTPUTS}
+
+    common = (k, horizon_s, integrator, dt, rvr_options)
+    candidates = [settings_of(c) for c in grid]
+    scores = run_jobs(_score_candidate, [(ts, prepared, method, s) + common for s in candidates],
+                      n_jobs=n_jobs, scheduler=scheduler, progress=progress, label="shared grid")
+    tried = [{"settings": s, "score": sc} for s, (sc, _) in zip(candidates, scores)]
+    best_i = int(np.argmin([sc for sc, _ in scores]))
+    best, best_score = candidates[best_i], scores[best_i][0]
+    if mode == "coordinate":
+        for output in OUTPUTS:
+            cands = [settings_of(c, (output,), best) for c in grid]
+            scores = run_jobs(_score_candidate, [(ts, prepared, method, s) + common for s in cands],
+                              n_jobs=n_jobs, scheduler=scheduler, progress=progress,
+                              label=f"output {output}")
+            tried += [{"settings": s, "score": sc} for s, (sc, _) in zip(cands, scores)]
+            i = int(np.argmin([sc for sc, _ in scores]))
+            if scores[i][0] < best_score:
+                best, best_score = cands[i], scores[i][0]
+    if not math.isfinite(best_score):
+        raise ModelError("every candidate diverged on the hold-out record; widen or shift the grid")
+    return SearchResult(kind="dynamic-simulation", method=method, best=best,
+                        best_score=float(best_score), candidates=tried,
+                        elapsed_s=time.perf_counter() - start)
+
+
+def cross_validation_search(train, method: str = "nu-svr", *, C_grid=None, gamma_grid=None,
+                            fixed=None, cv: int = 10, n_jobs: int = 1, scheduler=None,
+                            progress: bool = False, rvr_options=None,
+                            training_options=None) -> SearchResult:
+    """Grid search per output on the one-step error with ``cv`` contiguous folds.
+
+    Same grid and arguments as :func:`dynamic_simulation_search`; ``best_score`` is the
+    per-output mean squared error in standardised target units.
+    """
+    start = time.perf_counter()
+    ts = _as_training_set(train, dict(training_options or {}))
+    base = hyperparameters(method, **(fixed or {}))
+    grid = _grid(method, C_grid, gamma_grid)
+    jobs = [(ts, o, method, {**base[o], **c}, cv, rvr_options) for o in OUTPUTS for c in grid]
+    scores = run_jobs(_cv_candidate, jobs, n_jobs=n_jobs, scheduler=scheduler, progress=progress,
+                      label=f"{cv}-fold CV")
+    best, best_score, tried = {}, {}, []
+    for o in OUTPUTS:
+        rows = [(job[3], sc) for job, sc in zip(jobs, scores) if job[1] == o]
+        tried += [{"output": o, "settings": p, "score": sc} for p, sc in rows]
+        p, sc = min(rows, key=lambda row: row[1])
+        best[o], best_score[o] = p, sc
+    return SearchResult(kind=f"{cv}-fold CV", method=method, best=best, best_score=best_score,
+                        candidates=tried, elapsed_s=time.perf_counter() - start)
