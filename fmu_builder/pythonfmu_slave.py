@@ -339,6 +339,9 @@ class ShipModelSlave(Fmi2Slave):
             index[var.get("name")] = str(i + 1)
             if var.get("name") in REAL_VARIABLES:
                 var.find("Real").set("unit", REAL_VARIABLES[var.get("name")][0])
+            elif var.get("name") == "integrator":
+                var.find("Integer").set("min", "0")
+                var.find("Integer").set("max", str(len(INTEGRATORS) - 1))
         structure = root.find("ModelStructure")
         for unknown in structure.find("Outputs"):
             name = next(n for n, i in index.items() if i == unknown.get("index"))
