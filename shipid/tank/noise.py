@@ -1,0 +1,109 @@
+"""Seeded sensor noise: white noise through a first-order low-pass filter, per measured channel.
+
+Each measured channel ``c`` of a record gets ``c + e_c`` where ``e_c`` is Gaussian white noise
+filtered by a first-order low-pass with time constant ``tau_s``, sampled at the record's step
+``h``: ``e[k] = a e[k-1] + sqrt(1 - a^2) sigma w[k]``, ``a = exp(-h / tau_s)``, ``w ~ N(0, 1)``,
+started from the stationary distribution. The stationary standard deviation of ``e_c`` is
+``sigma`` exactly, whatever ``tau_s`` (``tau_s = 0`` gives white noise), so the configured numbers
+are the standard deviations a user measures on the channels. The correlation time ``tau_s`` is
+what a sensor's own filter leaves in its output.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from scipy.signal import lfilter
+
+#: Channels that sensors measure, in the order the generator draws them.
+MEASURED = ("u", "v", "r", "psi", "x", "y", "delta")
+
+
+@dataclass(frozen=True)
+class SensorNoise:
+    """Standard deviations of the sensor noise per channel, and its correlation time.
+
+    Defaults suit a free-running model of 6-7 m (SIMMAN-like tracking and gyro accuracy).
+
+    Attributes
+    ----------
+    u, v : float
+        Surge and sway speed noise, m/s (default 0.003).
+    r : float
+        Yaw rate noise, rad/s (default 0.0005, about 0.03 deg/s).
+    psi : float
+        Heading noise, rad (default 0.0017, about 0.1 deg).
+    x, y : float
+        Position noise, m (default 0.01).
+    delta : float
+        Rudder-angle sensor noise, rad (default 0.0017, about 0.1 deg).
+    tau_s : float
+        Time constant of the low-pass filter, s (default 0.2; 0 = white noise).
+    """
+
+    u: float = 0.003
+    v: float = 0.003
+    r: float = 0.0005
+    psi: float = 0.0017
+    x: float = 0.01
+    y: float = 0.01
+    delta: float = 0.0017
+    tau_s: float = 0.2
+
+    def __post_init__(self):
+        for name, value in asdict(self).items():
+            if not (value >= 0 and math.isfinite(value)):
+                raise ValueError(f"SensorNoise.{name} must be a non-negative number, got {value!r}")
+
+    def to_dict(self) -> dict:
+        """The settings as a JSON-ready dict (units in the attribute docs)."""
+        return asdict(self)
+
+    def scaled(self, factor: float) -> "SensorNoise":
+        """All standard deviations times ``factor`` (the same correlation time)."""
+        values = {c: getattr(self, c) * factor for c in MEASURED}
+        return SensorNoise(**values, tau_s=self.tau_s)
+
+    def sample(self, n_samples: int, step_s: float, rng: np.random.Generator) -> dict:
+        """Noise sequences ``{channel: array (n_samples,)}`` for every channel in :data:`MEASURED`.
+
+        Parameters
+        ----------
+        n_samples : int
+        step_s : float
+            Sampling step of the record, s.
+        rng : numpy.random.Generator
+        """
+        if not step_s > 0:
+            raise ValueError(f"step_s must be positive, got {step_s!r}")
+        a = math.exp(-step_s / self.tau_s) if self.tau_s > 0 else 0.0
+        gain = math.sqrt(1.0 - a * a)
+        white = rng.standard_normal((len(MEASURED), n_samples))
+        out = {}
+        for row, channel in zip(white, MEASURED):
+            sigma = getattr(self, channel)
+            if a == 0.0:
+                e = row
+            else:
+                e = np.empty(n_samples)
+                e[0] = row[0]
+                # e[k] = a e[k-1] + gain w[k], started from the stationary state e[0] = w[0].
+                e[1:] = lfilter([gain], [1.0, -a], row[1:], zi=[a * row[0]])[0]
+            out[channel] = sigma * e
+        return out
+
+
+def add_noise(record, noise: SensorNoise, seed) -> "object":
+    """A copy of ``record`` with seeded sensor noise on the measured channels.
+
+    Parameters
+    ----------
+    record : Record
+    noise : SensorNoise
+    seed : int or None
+        Seed of ``numpy.random.default_rng``; the same seed gives the same noise.
+    """
+    rng = np.random.default_rng(seed)
+    e = noise.sample(len(record), record.dt, rng)
+    return record.with_channels(**{c: getattr(record, c) + e[c] for c in MEASURED})

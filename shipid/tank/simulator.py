@@ -1,0 +1,209 @@
+"""The virtual tank's integrator: fixed-step RK4 of the MMG model under a rudder program.
+
+Per step ``[t, t + dt]`` the program orders a rudder from the state at ``t``, the steering gear
+(:class:`~shipid.programs.RudderActuator`) moves the rudder toward it at its rate limit, and the
+rudder is taken linear in time over the step (its value at ``t``, the mid-point and ``t + dt``
+enter the RK4 stages). The propeller turns at a constant ``n``, by default the self-propulsion
+point at the initial speed (the root of ``X_H + X_P = 0`` in straight running).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.optimize import brentq
+
+from shipid.programs import RudderActuator
+from shipid.records import Record, RecordMeta
+from shipid.tank.mmg import forces, make_derivative
+from shipid.tank.noise import SensorNoise, add_noise
+from shipid.tank.ships import KCS, KVLCC2L7, MMGParameters
+
+SOURCE = "virtual tank (MMG)"
+
+#: The ships of the tank at the scale they are simulated (KCS at the SIMMAN 2020 model 1:37.89).
+SHIPS = {
+    "kvlcc2": KVLCC2L7().to_mmg(),
+    "kcs": KCS().to_mmg(),
+}
+
+
+def get_ship(ship) -> MMGParameters:
+    """An :class:`MMGParameters` from a registry name, a ship dataclass or the parameters."""
+    if isinstance(ship, MMGParameters):
+        return ship
+    if isinstance(ship, str):
+        key = ship.lower()
+        if key not in SHIPS:
+            raise ValueError(f"unknown ship {ship!r}; expected one of {sorted(SHIPS)}")
+        return SHIPS[key]
+    if hasattr(ship, "to_mmg"):
+        return ship.to_mmg()
+    raise TypeError(f"ship must be a name, a ship dataclass or MMGParameters, got {type(ship).__name__}")
+
+
+def self_propulsion_n(ship, U: float | None = None) -> float:
+    """Propeller revolutions (1/s) at which straight running at speed ``U`` is in equilibrium.
+
+    Solves ``X_H(U, 0, 0) + X_P(U, n) = 0`` (rudder at midships gives no surge force) by Brent's
+    method on ``n`` in [0.01, 1000] * U / D_P.
+
+    Parameters
+    ----------
+    ship : str, ship dataclass or MMGParameters
+    U : float, optional
+        Speed, m/s; default the ship's approach speed ``u0``.
+
+    Examples
+    --------
+    >>> round(self_propulsion_n("kvlcc2"), 2)
+    11.85
+    """
+    p = get_ship(ship)
+    U = p.u0 if U is None else float(U)
+    if not (U > 0 and math.isfinite(U)):
+        raise ValueError(f"U must be a positive speed in m/s, got {U!r}")
+
+    def surplus(n):
+        f = forces(p, U, 0.0, 0.0, 0.0, n)
+        return f.hull[0] + f.propeller
+
+    lo, hi = 0.01 * U / p.d_p, 1000.0 * U / p.d_p
+    if surplus(lo) * surplus(hi) > 0:
+        raise ValueError(f"{p.name}: no self-propulsion point for U = {U:g} m/s with n in [{lo:g}, {hi:g}] 1/s")
+    return float(brentq(surplus, lo, hi, xtol=1e-12, rtol=1e-14))
+
+
+def _resolve_noise(noise):
+    if noise is None or noise is False:
+        return None
+    if noise is True:
+        return SensorNoise()
+    if isinstance(noise, SensorNoise):
+        return noise
+    if isinstance(noise, dict):
+        return SensorNoise(**noise)
+    raise TypeError(f"noise must be None, a bool, a dict or SensorNoise, got {type(noise).__name__}")
+
+
+def simulate(ship, program, duration_s: float, dt: float = 0.01, output_dt: float = 0.1,
+             state0=None, noise=None, seed=None, *, n: float | None = None, delta0: float = 0.0,
+             maneuver: str | None = None) -> Record:
+    """Simulate a maneuver in the virtual tank.
+
+    Parameters
+    ----------
+    ship : str, ship dataclass or MMGParameters
+        ``"kvlcc2"``, ``"kcs"`` (see :data:`SHIPS`) or a parameter set.
+    program : rudder program
+        An object with ``reset(t0, state)`` and ``command(t, state)`` (:mod:`shipid.programs`).
+        It is reset at t = 0 (the first execute).
+    duration_s : float
+        Simulated time, s.
+    dt : float
+        Integration step, s.
+    output_dt : float
+        Sampling step of the record, s; a whole multiple of ``dt``.
+    state0 : sequence of 6 floats, optional
+        Initial ``(u, v, r, psi, x, y)``; default straight running at the ship's ``u0``.
+    noise : None, bool, dict or SensorNoise
+        Sensor noise on the recorded channels (True: the default :class:`SensorNoise`).
+    seed : int, optional
+        Seed of the sensor noise.
+    n : float, optional
+        Propeller revolutions, 1/s; default :func:`self_propulsion_n` at the initial surge speed.
+    delta0 : float
+        Rudder angle at t = 0, rad.
+    maneuver : str, optional
+        Maneuver name for the record; default the program's own (``program.maneuver.name``).
+
+    Returns
+    -------
+    Record
+        MMG sign convention, channel ``delta`` the actual (rate-limited) rudder; meta.extra holds
+        ``n_rps``, ``dt_s``, ``integrator``, ``noise`` (settings or None) and ``seed``.
+    """
+    p = get_ship(ship)
+    for name, value in (("duration_s", duration_s), ("dt", dt), ("output_dt", output_dt)):
+        if not (value > 0 and math.isfinite(value)):
+            raise ValueError(f"{name} must be a positive time in s, got {value!r}")
+    every = int(round(output_dt / dt))
+    if every < 1 or abs(every * dt - output_dt) > 1e-9 * output_dt:
+        raise ValueError(f"output_dt must be a whole multiple of dt; got output_dt={output_dt!r}, dt={dt!r}")
+    n_steps = int(math.ceil(duration_s / dt - 1e-9))
+    n_out = n_steps // every + 1
+    if n_out < 2:
+        raise ValueError(f"duration_s={duration_s!r} gives fewer than 2 samples at output_dt={output_dt!r}")
+    if state0 is None:
+        state0 = (p.u0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    state0 = tuple(float(s) for s in state0)
+    if len(state0) != 6 or not all(math.isfinite(s) for s in state0):
+        raise ValueError(f"state0 must be 6 finite numbers (u, v, r, psi, x, y), got {state0!r}")
+    if n is None:
+        n = self_propulsion_n(p, state0[0])
+    noise = _resolve_noise(noise)
+    f = make_derivative(p, n)
+    gear = RudderActuator(p.rudder_rate, p.rudder_limit)
+    step = gear.step
+    command = program.command
+    program.reset(0.0, state0)
+
+    out = np.empty((n_out, 7))
+    u, v, r, psi, x, y = state0
+    delta = float(delta0)
+    h = dt
+    h2 = 0.5 * dt
+    h6 = dt / 6.0
+    j = 0
+    for k in range(n_out * every - every + 1):
+        if k % every == 0:
+            out[j] = (u, v, r, psi, x, y, delta)
+            j += 1
+            if j == n_out:
+                break
+        t = k * h
+        d1 = step(delta, command(t, (u, v, r, psi, x, y)), h)
+        dm = 0.5 * (delta + d1)
+        a1, b1, c1, e1, f1, g1 = f(u, v, r, psi, delta)
+        a2, b2, c2, e2, f2, g2 = f(u + h2 * a1, v + h2 * b1, r + h2 * c1, psi + h2 * e1, dm)
+        a3, b3, c3, e3, f3, g3 = f(u + h2 * a2, v + h2 * b2, r + h2 * c2, psi + h2 * e2, dm)
+        a4, b4, c4, e4, f4, g4 = f(u + h * a3, v + h * b3, r + h * c3, psi + h * e3, d1)
+        u += h6 * (a1 + 2.0 * (a2 + a3) + a4)
+        v += h6 * (b1 + 2.0 * (b2 + b3) + b4)
+        r += h6 * (c1 + 2.0 * (c2 + c3) + c4)
+        psi += h6 * (e1 + 2.0 * (e2 + e3) + e4)
+        x += h6 * (f1 + 2.0 * (f2 + f3) + f4)
+        y += h6 * (g1 + 2.0 * (g2 + g3) + g4)
+        delta = d1
+        if not (abs(u) < 1e6 and abs(r) < 1e3):
+            raise FloatingPointError(f"{p.name}: the simulation diverged at t = {t:g} s (u = {u!r}, r = {r!r})")
+
+    if maneuver is None:
+        m = getattr(program, "maneuver", None)
+        maneuver = m.name if m is not None else "other"
+    meta = RecordMeta(
+        ship=p.name,
+        lpp=p.lpp,
+        scale=p.scale,
+        source=SOURCE,
+        maneuver=maneuver,
+        rudder_convention="mmg",
+        extra={
+            "n_rps": float(n),
+            "dt_s": float(dt),
+            "integrator": "rk4",
+            "rudder_rate_rad_s": float(p.rudder_rate),
+            "noise": None if noise is None else noise.to_dict(),
+            "seed": None if seed is None else int(seed),
+        },
+    )
+    record = Record(
+        t=np.arange(n_out) * (every * dt),
+        u=out[:, 0], v=out[:, 1], r=out[:, 2], psi=out[:, 3], x=out[:, 4], y=out[:, 5],
+        delta=out[:, 6], n=np.full(n_out, float(n)),
+        meta=meta,
+        name=f"{p.name} {maneuver} ({SOURCE})",
+    )
+    if noise is not None:
+        record = add_noise(record, noise, seed)
+    return record
