@@ -34,6 +34,8 @@ __all__ = [
     "maneuver_metrics",
     "channel_errors",
     "rudder_execute_time",
+    "approach_speed",
+    "full_scale_l_over_v",
 ]
 
 
@@ -491,8 +493,17 @@ def approach_speed(record: Record, t_ex: float | None = None) -> float:
     return float(np.median(speed[before])) if np.any(before) else float(speed[0])
 
 
+def full_scale_l_over_v(lpp: float, speed: float, scale: float = 1.0) -> float:
+    """L/V of the full-scale ship (s) from a record's length (m), speed (m/s) and scale ratio.
+
+    IMO's criteria concern the ship, and L/V is not Froude-invariant (it is a time): the model's
+    L/V is multiplied by sqrt(scale).
+    """
+    return lpp / speed * math.sqrt(scale)
+
+
 def imo_check(record_or_metrics, *, lpp: float | None = None, speed: float | None = None,
-              maneuver=None) -> dict[str, ImoCriterion]:
+              scale: float | None = None, maneuver=None) -> dict[str, ImoCriterion]:
     """The IMO MSC.137(76) criteria that apply to a maneuver, with value, limit and pass.
 
     Parameters
@@ -504,6 +515,9 @@ def imo_check(record_or_metrics, *, lpp: float | None = None, speed: float | Non
     speed : float, optional
         Approach speed, m/s; from the record when one is given (median speed before the execute).
         Required with zigzag metrics alone (the L/V bands of the overshoot limits need it).
+    scale : float, optional
+        Scale ratio of ``lpp`` and ``speed`` (1 = full scale, the default without a record); the
+        L/V bands use the full-scale L/V (:func:`full_scale_l_over_v`).
     maneuver : Maneuver, optional
         Needed with metrics alone to tell a 10/10 from a 20/20 zigzag; for ZigzagMetrics the
         amplitude fields are used when this is None.
@@ -519,6 +533,7 @@ def imo_check(record_or_metrics, *, lpp: float | None = None, speed: float | Non
     if isinstance(record_or_metrics, Record):
         record = record_or_metrics
         lpp = record.meta.lpp if lpp is None else lpp
+        scale = record.meta.scale if scale is None else scale
         kind = record.maneuver.kind
         if kind == "turning":
             metrics = turning_metrics(record)
@@ -547,7 +562,7 @@ def imo_check(record_or_metrics, *, lpp: float | None = None, speed: float | Non
         if (amp, sw) == (10.0, 10.0):
             if lpp is None or speed is None:
                 raise ValueError("imo_check of 10/10 zigzag metrics needs lpp (m) and speed (m/s) for L/V")
-            lim1, lim2 = _overshoot_limits(lpp / speed)
+            lim1, lim2 = _overshoot_limits(full_scale_l_over_v(lpp, speed, 1.0 if scale is None else scale))
             return {
                 "first_overshoot": ImoCriterion("first_overshoot", first, lim1, "deg"),
                 "second_overshoot": ImoCriterion("second_overshoot", second, lim2, "deg"),
@@ -565,9 +580,10 @@ def maneuver_metrics(record: Record) -> dict:
     Keys: ``file`` (the record's label), ``ship``, ``maneuver`` (``"zigzag"``, ``"turning"`` or
     the record's kind), ``scale``, ``overshoots_deg``, ``initial_turning_time_s``,
     ``time_to_check_yaw_s``, ``advance_L``, ``transfer_L``, ``tactical_diameter_L``,
-    ``steady_diameter_L``, ``T90_s``, ``T180_s``, ``T360_s``, ``imo`` (criterion name to
-    ``{"value", "limit", "unit", "passed"}``, plus ``"L_over_V_s"``). Keys that do not apply
-    are None.
+    ``steady_diameter_L``, ``T90_s``, ``T180_s``, ``T360_s``, ``imo``. Keys that do not apply
+    are None. ``imo`` is ``{"L_over_V_s": full-scale L/V (s) with V the approach speed, "criteria": {name:
+    {"value", "limit", "unit", "passed"}}, "passed": all criteria met (None if there are none
+    or a value is missing)}``; the criteria are those of :func:`imo_check`.
     """
     kind = record.maneuver.kind
     out = {
@@ -585,7 +601,7 @@ def maneuver_metrics(record: Record) -> dict:
         "T90_s": None,
         "T180_s": None,
         "T360_s": None,
-        "imo": {},
+        "imo": None,
     }
     if kind == "zigzag":
         zz = zigzag_metrics(record)
@@ -593,7 +609,7 @@ def maneuver_metrics(record: Record) -> dict:
         out["initial_turning_time_s"] = zz.initial_turning_time_s
         out["time_to_check_yaw_s"] = zz.time_to_check_yaw_s
         speed = approach_speed(record, zz.execute_times_s[0])
-        imo = imo_check(zz, lpp=record.meta.lpp, speed=speed, maneuver=record.maneuver)
+        imo = imo_check(zz, lpp=record.meta.lpp, speed=speed, scale=record.meta.scale, maneuver=record.maneuver)
     elif kind == "turning":
         tm = turning_metrics(record)
         for key in ("advance_L", "transfer_L", "tactical_diameter_L", "steady_diameter_L", "T90_s", "T180_s", "T360_s"):
@@ -603,8 +619,12 @@ def maneuver_metrics(record: Record) -> dict:
     else:
         speed = approach_speed(record, float(record.t[0]))
         imo = {}
-    out["imo"] = {name: c.as_dict() for name, c in imo.items()}
-    out["imo"]["L_over_V_s"] = float(record.meta.lpp / speed) if speed > 0 else None
+    verdicts = [c.passed for c in imo.values()]
+    out["imo"] = {
+        "L_over_V_s": full_scale_l_over_v(record.meta.lpp, speed, record.meta.scale) if speed > 0 else None,
+        "criteria": {name: c.as_dict() for name, c in imo.items()},
+        "passed": None if not verdicts or None in verdicts else all(verdicts),
+    }
     return out
 
 
