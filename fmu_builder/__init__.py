@@ -1,1 +1,49 @@
-"""fmu_builder: turn a shipid model JSON into an FMI co-simulation unit."""
+"""fmu_builder: turn a shipid model JSON into an FMI co-simulation unit.
+
+>>> from fmu_builder import build                     # doctest: +SKIP
+>>> build("kcs_model.json", "KCS.fmu")                # native C, FMI 2.0   # doctest: +SKIP
+>>> build("kcs_model.json", "KCS3.fmu", fmi_version=3)                      # doctest: +SKIP
+
+fmu_builder reads the model JSON file only; it never imports shipid's internals.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+BACKENDS = ("c", "pythonfmu")
+
+
+def build(model_json, out_fmu, backend: str = "c", fmi_version: int = 2) -> Path:
+    """Build an FMU from a shipid model JSON.
+
+    Parameters
+    ----------
+    model_json : str or Path
+        Model file written by ``shipid.model.ShipModel.save``.
+    out_fmu : str or Path
+        FMU to write; for the C backend its stem becomes the model identifier.
+    backend : {"c", "pythonfmu"}
+        ``"c"``: native shared library compiled with the system C compiler (FMI 2 or 3);
+        ``"pythonfmu"``: a PythonFMU FMU (FMI 2).
+    fmi_version : {2, 3}
+
+    Returns
+    -------
+    Path
+        The FMU written.
+    """
+    if backend == "c":
+        from fmu_builder.c_backend import build as build_c
+
+        return build_c(model_json, out_fmu, fmi_version=int(fmi_version))
+    if backend == "pythonfmu":
+        try:
+            from fmu_builder.pythonfmu_backend import build as build_py
+        except ImportError as err:
+            raise NotImplementedError(
+                f"the pythonfmu backend is not available ({err}); use backend='c'") from None
+        return build_py(model_json, out_fmu, fmi_version=int(fmi_version))
+    raise ValueError(f"backend {backend!r}, expected one of {BACKENDS}")
+
+
+__all__ = ["build", "BACKENDS"]

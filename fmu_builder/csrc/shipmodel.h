@@ -1,0 +1,166 @@
+/* shipmodel.h: the model-independent engine of every shipid FMU.
+ *
+ * A ship model is three kernel expansions (du/dt, dv/dt, dr/dt as functions of u, v, r, delta)
+ * plus the 3-DOF kinematics. The numbers of one model live in static arrays generated from the
+ * model JSON (model_data.c); this engine evaluates them. It reproduces shipid.model.ShipModel:
+ *
+ *   z = (x - input_mean) / input_scale,  k_i = exp(-gamma ||c_i - z||^2)  (rbf) or c_i . z,
+ *   y = output_mean + output_scale * (bias + sum_i w_i k_i),
+ *   var(y) = output_scale^2 (noise_variance + phi^T sigma phi),  phi = [1, k_1..k_M],
+ *
+ * and over a communication interval H the rudder is held and the state advances by
+ * n = ceil(H / dt - 1e-9) equal sub-steps of H / n (explicit Euler or classical RK4).
+ *
+ * The engine holds no global state: every instance owns an sm_instance. Nothing here logs from
+ * the hot path (sm_do_step) except the first envelope warning, and nothing allocates after
+ * sm_instance_init.
+ */
+#ifndef SHIPMODEL_H
+#define SHIPMODEL_H
+
+#include <stddef.h>
+
+#define SM_N_INPUTS 4
+#define SM_N_STATES 6
+
+/* Value references (shared by the FMI 2 and FMI 3 descriptions). */
+enum {
+    SM_VR_DELTA = 0,
+    SM_VR_U = 1, SM_VR_V = 2, SM_VR_R = 3, SM_VR_PSI = 4, SM_VR_X = 5, SM_VR_Y = 6,
+    SM_VR_U0 = 7, SM_VR_V0 = 8, SM_VR_R0 = 9, SM_VR_PSI0 = 10, SM_VR_X0 = 11, SM_VR_Y0 = 12,
+    SM_VR_DT = 13,
+    SM_VR_STD_DU = 14, SM_VR_STD_DV = 15, SM_VR_STD_DR = 16,
+    SM_VR_INTEGRATOR = 17,
+    SM_VR_OUT_OF_ENVELOPE = 18,
+    SM_VR_TIME = 19,
+    SM_N_VR = 20
+};
+
+enum { SM_KERNEL_RBF = 0, SM_KERNEL_LINEAR = 1 };
+enum { SM_EULER = 0, SM_RK4 = 1 };
+
+/* Life-cycle modes; a bit each so that a call can name the modes that allow it. */
+enum {
+    SM_MODE_INSTANTIATED = 1,
+    SM_MODE_INIT = 2,
+    SM_MODE_STEP = 4,
+    SM_MODE_TERMINATED = 8,
+    SM_MODE_ERROR = 16,
+    SM_MODE_ANY = 31
+};
+
+/* Status codes, numerically equal to fmi2Status / fmi3Status. */
+enum { SM_OK = 0, SM_WARNING = 1, SM_DISCARD = 2, SM_ERROR = 3, SM_FATAL = 4 };
+
+typedef struct {
+    int n_vectors;
+    int kernel;
+    double gamma;
+    const double *centres;      /* n_vectors x 4, row-major, standardised space */
+    const double *weights;      /* n_vectors */
+    double bias;
+    const double *input_mean;   /* 4 */
+    const double *input_scale;  /* 4 */
+    double output_mean;
+    double output_scale;
+    int has_variance;
+    double noise_variance;
+    const double *sigma;        /* (n_vectors + 1)^2, row-major, [bias, weights] */
+} sm_expansion;
+
+typedef struct {
+    const char *model_name;
+    const char *token;          /* instantiation token / GUID, from the model JSON's hash */
+    sm_expansion expansion[3];  /* du/dt, dv/dt, dr/dt */
+    double envelope_low[SM_N_INPUTS];
+    double envelope_high[SM_N_INPUTS];
+    int integrator;
+    double dt;
+    double initial_state[SM_N_STATES];
+    int max_vectors;
+} sm_model;
+
+/* Defined once per model by the generated model_data.c. */
+extern const sm_model sm_model_data;
+
+/* Everything that makes up the FMU state (copied whole by get/set/serialize FMU state). */
+typedef struct {
+    int mode;
+    int envelope_warned;
+    int integrator;
+    double time;
+    double start_time;
+    double delta;
+    double dt;
+    double state[SM_N_STATES];
+    double start[SM_N_STATES];
+} sm_state;
+
+struct sm_instance;
+typedef void (*sm_log_fn)(struct sm_instance *inst, int status, const char *category,
+                          const char *message);
+
+typedef struct sm_instance {
+    const sm_model *model;
+    sm_state s;
+    double *work;               /* max_vectors + 1 doubles, for the predictive variance */
+    sm_log_fn log;              /* set by the FMI glue; NULL = silent */
+    void *owner;                /* the glue's instance */
+    int has_time_variable;      /* FMI 3 declares the independent variable `time` */
+    char message[512];
+} sm_instance;
+
+/* Serialised FMU state: a fixed layout with a magic and the model's token. */
+#define SM_MAGIC "shipid-state-1"
+typedef struct {
+    char magic[16];
+    char token[64];
+    sm_state s;
+} sm_snapshot;
+
+/* ------------------------------------------------------------------ numerics */
+double sm_expansion_predict(const sm_expansion *e, const double x[SM_N_INPUTS]);
+double sm_expansion_std(const sm_expansion *e, const double x[SM_N_INPUTS], double *work);
+void sm_accelerations(const sm_model *m, double u, double v, double r, double delta,
+                      double acc[3]);
+void sm_derivatives(const sm_model *m, const double s[SM_N_STATES], double delta,
+                    double ds[SM_N_STATES]);
+/* Advances s over an interval H with delta held; returns the number of sub-steps. */
+long sm_advance(const sm_model *m, int integrator, double dt, double s[SM_N_STATES],
+                double delta, double H);
+int sm_outside_envelope(const sm_model *m, const double s[SM_N_STATES], double delta);
+
+/* ------------------------------------------------------------------ instance API
+ * Each function checks its arguments, logs an error naming expected vs got, and returns an
+ * SM_* status. `fname` is the FMI function name used in messages. */
+void sm_instance_init(sm_instance *inst, const sm_model *m, double *work);
+void sm_reset(sm_instance *inst);
+void sm_logf(sm_instance *inst, int status, const char *category, const char *fmt, ...);
+/* SM_OK when inst->s.mode is one of `allowed`; otherwise logs and returns SM_ERROR. */
+int sm_require_mode(sm_instance *inst, int allowed, const char *fname);
+/* Marks the instance as failed after an error (FMI error state) and passes the status on. */
+int sm_fail(sm_instance *inst, int status);
+
+int sm_set_real(sm_instance *inst, const unsigned int vr[], size_t nvr, const double value[],
+                const char *fname);
+int sm_get_real(sm_instance *inst, const unsigned int vr[], size_t nvr, double value[],
+                const char *fname);
+int sm_set_int(sm_instance *inst, const unsigned int vr[], size_t nvr, const int value[],
+               const char *fname);
+int sm_get_int(sm_instance *inst, const unsigned int vr[], size_t nvr, int value[],
+               const char *fname);
+int sm_set_bool(sm_instance *inst, const unsigned int vr[], size_t nvr, const int value[],
+                const char *fname);
+int sm_get_bool(sm_instance *inst, const unsigned int vr[], size_t nvr, int value[],
+                const char *fname);
+
+int sm_enter_init(sm_instance *inst, double start_time, const char *fname);
+int sm_exit_init(sm_instance *inst, const char *fname);
+int sm_do_step(sm_instance *inst, double t, double H, const char *fname);
+
+int sm_serialize(sm_instance *inst, const sm_state *st, unsigned char *buf, size_t size,
+                 const char *fname);
+int sm_deserialize(sm_instance *inst, const unsigned char *buf, size_t size, sm_state *st,
+                   const char *fname);
+
+#endif /* SHIPMODEL_H */
