@@ -149,12 +149,17 @@ def check_records(records) -> tuple[list[Record], float]:
     return out, scale
 
 
-def _selection(spec, k, n_records, what):
-    """The per-record value of a selection argument (one for all, or a list, one per record)."""
-    if isinstance(spec, (list, tuple)) and len(spec) == n_records and (
-        spec == [] or isinstance(spec[0], (list, tuple)) or spec[0] is None or what == "every"
-    ):
-        return spec[k]
+def _per_record(spec, n_records: int, what: str) -> list:
+    """One selection per record from a single value or a list with one entry per record."""
+    if what == "window":
+        single = spec is None or (len(spec) == 2 and all(v is None or np.ndim(v) == 0 for v in spec))
+    else:
+        single = np.ndim(spec) == 0
+    if single:
+        return [spec] * n_records
+    spec = list(spec)
+    if len(spec) != n_records:
+        raise RecordError(f"{what}: {len(spec)} entries, expected one for all records or {n_records} (one per record)")
     return spec
 
 
@@ -196,7 +201,10 @@ def training_set(records, *, window=None, every=1, pairing="same", smoothing=Non
     """
     if pairing not in PAIRINGS:
         raise RecordError(f"pairing {pairing!r}; expected one of {PAIRINGS}")
-    records, scale = check_records(records)
+    originals = list(records)
+    records, scale = check_records(originals)
+    windows = _per_record(window, len(records), "window")
+    steps = _per_record(every, len(records), "every")
     X, Y, sources, dts = [], [], [], []
     for k, rec in enumerate(records):
         prepared, acc = prepare_record(rec, smoothing=smoothing, resample_dt=resample_dt)
@@ -206,7 +214,7 @@ def training_set(records, *, window=None, every=1, pairing="same", smoothing=Non
             inputs = np.column_stack([inputs[:-1, :3], inputs[1:, 3]])
             acc, t = acc[:-1], t[:-1]
         keep = np.ones(t.size, bool)
-        win = _selection(window, k, len(records), "window")
+        win = windows[k]
         if win is not None:
             t0, t1 = win
             if t0 is not None:
@@ -214,7 +222,7 @@ def training_set(records, *, window=None, every=1, pairing="same", smoothing=Non
             if t1 is not None:
                 keep &= t <= t1
         index = np.flatnonzero(keep)
-        step = _selection(every, k, len(records), "every")
+        step = steps[k]
         if int(step) != step or step < 1:
             raise RecordError(f"every must be a positive integer, got {step!r}")
         index = index[:: int(step)]
@@ -226,7 +234,7 @@ def training_set(records, *, window=None, every=1, pairing="same", smoothing=Non
         dts.append(prepared.dt)
         sources.append({
             "label": rec.label, "source": rec.meta.source, "maneuver": rec.meta.maneuver,
-            "scale_of_record": records[k].meta.scale if k < len(records) else scale,
+            "scale_of_record": originals[k].meta.scale,
             "samples": int(index.size), "window_s": None if win is None else list(win),
             "every": int(step), "t_first_s": float(t[index[0]]), "t_last_s": float(t[index[-1]]),
         })

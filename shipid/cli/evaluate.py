@@ -1,0 +1,43 @@
+"""``shipid evaluate``: a model's free-running prediction against records."""
+from __future__ import annotations
+
+import json
+
+
+def register(subparsers):
+    p = subparsers.add_parser(
+        "evaluate", help="compare a model's predictions with records",
+        description="Replay each record's rudder through the model from the record's first state; "
+                    "report MSE/RMSE of u, v, r, psi (SI units at the record's scale) and the "
+                    "maneuver metrics of the prediction and of the record.")
+    p.add_argument("model", help="model JSON")
+    p.add_argument("records", nargs="+", metavar="RECORD")
+    p.add_argument("--format", default=None, help="force the record format (default: detect)")
+    p.add_argument("--plots", default=None, metavar="DIR", help="write measured-vs-predicted PNGs here")
+    p.add_argument("--no-band", action="store_true", help="skip the RVR uncertainty band")
+    p.add_argument("--json", action="store_true",
+                   help='one JSON object per record: {"file", "mse", "rmse", "metrics", "measured"}')
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    import sys
+
+    from shipid.evaluate import evaluate, summary_table
+    from shipid.io import read_record
+    from shipid.model import ShipModel
+
+    model = ShipModel.load(args.model)
+    records = [read_record(path, format=args.format) for path in args.records]
+    options = {"uncertainty": False} if args.no_band else {}
+    results = evaluate(model, records, plot_dir=args.plots, **options)
+    for res, path in zip(results, args.records):
+        res["file"] = path
+        if res.get("extrapolation"):
+            print(f"shipid evaluate: warning: {path}: {res['extrapolation']}", file=sys.stderr)
+    if args.json:
+        for res in results:
+            print(json.dumps({k: res[k] for k in ("file", "mse", "rmse", "metrics", "measured")}))
+    else:
+        print(summary_table(results))
+    return 0

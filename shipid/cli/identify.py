@@ -1,0 +1,101 @@
+"""``shipid identify``: records in, a model JSON out (optionally tuned by dynamic simulation)."""
+from __future__ import annotations
+
+import json
+import sys
+
+from shipid.identify import METHODS, PAIRINGS
+
+
+def _floats(text):
+    return [float(v) for v in str(text).split(",") if v.strip()]
+
+
+def _window(text):
+    if text is None:
+        return None
+    lo, sep, hi = text.partition(":")
+    if not sep:
+        raise ValueError(f"--window {text!r}: expected T0:T1 in s (either side may be empty)")
+    return (float(lo) if lo.strip() else None, float(hi) if hi.strip() else None)
+
+
+def register(subparsers):
+    p = subparsers.add_parser(
+        "identify", help="identify a model from maneuver records",
+        description="Fit one kernel regressor per acceleration (RVR, eps-SVR or nu-SVR) on the "
+                    "records and write the model JSON. Hyperparameters are in the standardised "
+                    "space; give one value or three comma-separated values (u, v, r).")
+    p.add_argument("records", nargs="+", metavar="RECORD", help="record files (any supported format)")
+    p.add_argument("--format", default=None, help="force the record format (default: detect)")
+    p.add_argument("--method", choices=METHODS, default="rvm")
+    p.add_argument("--gamma", default=None, help="RBF width(s), e.g. 0.176,0.0312,0.0442")
+    p.add_argument("--C", dest="C", default=None, help="SVR penalty(ies), e.g. 5,5,4.5")
+    p.add_argument("--epsilon", default=None, help="eps-SVR tube width(s)")
+    p.add_argument("--nu", default=None, help="nu-SVR nu(s), e.g. 0.5")
+    p.add_argument("--window", default=None, help="part of every record used, T0:T1 in s")
+    p.add_argument("--every", type=int, default=1, help="keep every k-th sample")
+    p.add_argument("--pairing", choices=PAIRINGS, default="same",
+                   help="rudder of the same sample, or of the next (RVM paper)")
+    p.add_argument("--resample-dt", type=float, default=None, help="resample to this step, s")
+    p.add_argument("--smoothing", type=float, default=None, help="smoothing spline parameter")
+    p.add_argument("--integrator", choices=("euler", "rk4"), default="euler")
+    p.add_argument("--dt", type=float, default=None, help="model step, s (default: sample step)")
+    p.add_argument("--tune", action="store_true",
+                   help="grid search by dynamic simulation on --holdout (nu-SVR paper)")
+    p.add_argument("--holdout", default=None, help="hold-out record of the tuning")
+    p.add_argument("--C-grid", default=None, help="tuning grid of C, comma-separated")
+    p.add_argument("--gamma-grid", default=None, help="tuning grid of gamma, comma-separated")
+    p.add_argument("--tune-mode", choices=("shared", "coordinate"), default="shared")
+    p.add_argument("--k", type=int, default=5, help="starting points in the hold-out record")
+    p.add_argument("--n-jobs", type=int, default=1, help="joblib workers (-1: all cores)")
+    p.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://host:port")
+    p.add_argument("-o", "--output", required=True, help="model JSON to write")
+    p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from shipid.identify import identify
+    from shipid.io import read_record
+
+    records = [read_record(path, format=args.format) for path in args.records]
+    options = dict(window=_window(args.window), every=args.every, pairing=args.pairing,
+                   smoothing=args.smoothing, resample_dt=args.resample_dt)
+    hyper = dict(gamma=args.gamma, C=args.C, epsilon=args.epsilon, nu=args.nu)
+    provenance = {"command": "shipid identify " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["identify"] else None}
+    if args.tune:
+        from shipid.tuning import dynamic_simulation_search
+
+        if args.holdout is None:
+            raise FileNotFoundError("--tune needs --holdout RECORD (the hold-out maneuver)")
+        holdout = read_record(args.holdout, format=args.format)
+        fixed = {k: v for k, v in hyper.items() if v is not None and k not in ("gamma", "C")}
+        result = dynamic_simulation_search(
+            records, holdout, method=args.method,
+            C_grid=_floats(args.C_grid) if args.C_grid else None,
+            gamma_grid=_floats(args.gamma_grid) if args.gamma_grid else None,
+            fixed=fixed, mode=args.tune_mode, k=args.k, integrator=args.integrator, dt=args.dt,
+            n_jobs=args.n_jobs, scheduler=args.scheduler, progress=True,
+            training_options=options)
+        hyper = {name: {o: s.get(name) for o, s in result.best.items()}
+                 for name in ("gamma", "C", "epsilon", "nu")}
+        hyper = {k: v for k, v in hyper.items() if any(x is not None for x in v.values())}
+        provenance["tuning"] = result.to_dict()
+        provenance["tuning"]["holdout"] = holdout.label
+    model = identify(records, method=args.method, integrator=args.integrator, dt=args.dt,
+                     provenance=provenance, **hyper, **options)
+    model.save(args.output)
+    prov = model.provenance
+    summary = {"model": args.output, "ship": model.ship, "scale": model.scale,
+               "method": args.method, "samples": prov["samples"], "n_vectors": prov["n_vectors"],
+               "hyperparameters": prov["hyperparameters"], "fit_time_s": prov["fit_time_s"]}
+    if "tuning" in prov:
+        summary["tuning"] = prov["tuning"]
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        vec = ", ".join(f"{k} {v}" for k, v in prov["n_vectors"].items())
+        print(f"{args.output}: {model.ship} at scale {model.scale:g}, {args.method}, "
+              f"{prov['samples']} samples, vectors {vec}, fit {prov['fit_time_s']:.3f} s")
+    return 0

@@ -1,0 +1,76 @@
+"""``shipid report``: one markdown file with a model's summary, errors, metrics and figures."""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+
+def register(subparsers):
+    p = subparsers.add_parser(
+        "report", help="markdown report of a model against records",
+        description="Evaluate the model on the records and write a markdown report with the "
+                    "model's provenance, the error and metrics tables and the figures.")
+    p.add_argument("model", help="model JSON")
+    p.add_argument("records", nargs="+", metavar="RECORD")
+    p.add_argument("--format", default=None, help="force the record format (default: detect)")
+    p.add_argument("-o", "--output", default="report.md", help="markdown file to write")
+    p.set_defaults(func=run)
+
+
+def model_section(model) -> list[str]:
+    """Markdown lines describing a model and its provenance."""
+    prov = model.provenance
+    lines = [f"## Model: {model.ship} at scale 1:{model.scale:g} (Lpp {model.lpp:g} m)", "",
+             f"- method: {prov.get('method', '?')}, integrator {model.method}, dt {model.dt:g} s, "
+             f"pairing {model.pairing}",
+             f"- training samples: {prov.get('samples', '?')}, fit time {prov.get('fit_time_s', float('nan')):.3f} s",
+             "", "| output | estimator | vectors | hyperparameters |", "|---|---|---|---|"]
+    for name, e in model.expansions.items():
+        hyper = ", ".join(f"{k} {v:g}" for k, v in prov.get("hyperparameters", {}).get(name, {}).items())
+        lines.append(f"| d{name}/dt | {e.estimator} | {e.n_vectors} | {hyper} |")
+    records = prov.get("records", [])
+    if records:
+        lines += ["", "Training records:", ""]
+        lines += [f"- {r.get('label')}: {r.get('maneuver')}, {r.get('samples')} samples "
+                  f"({r.get('t_first_s', 0):.4g} to {r.get('t_last_s', 0):.4g} s, every {r.get('every')})"
+                  for r in records]
+    if "tuning" in prov:
+        lines += ["", f"Tuning: `{json.dumps(prov['tuning'])}`"]
+    return lines
+
+
+def run(args) -> int:
+    from shipid.evaluate import evaluate, summary_table
+    from shipid.io import read_record
+    from shipid.model import ShipModel
+
+    model = ShipModel.load(args.model)
+    out = Path(args.output)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    figures = out.parent / (out.stem + "_figures")
+    records = [read_record(path, format=args.format) for path in args.records]
+    results = evaluate(model, records, plot_dir=figures)
+    lines = [f"# shipid report: {Path(args.model).name}", ""] + model_section(model)
+    lines += ["", "## Free-running predictions against the records", "",
+              "Rudder of each record replayed from its first state; units SI at the record's scale "
+              "(r and psi shown in deg/s and deg).", "", summary_table(results), ""]
+    for res, path in zip(results, args.records):
+        lines += [f"### {Path(path).name}", ""]
+        mse = ", ".join(f"{k} {v:.4g}" for k, v in res["mse"].items())
+        lines.append(f"- MSE (SI): {mse}")
+        if res.get("band_coverage"):
+            cov = ", ".join(f"{k} {100 * v:.0f}%" for k, v in res["band_coverage"].items())
+            lines.append(f"- samples inside the 95% band: {cov}")
+        if res.get("extrapolation"):
+            lines.append(f"- warning: {res['extrapolation']}")
+        for key in ("overshoots_deg", "advance_L", "tactical_diameter_L", "T90_s"):
+            a, b = res["metrics"].get(key), res["measured"].get(key)
+            if a is not None or b is not None:
+                lines.append(f"- {key}: predicted {a}, measured {b}")
+        if "figure" in res:
+            lines += ["", f"![{Path(path).name}]({Path(res['figure']).relative_to(out.parent)})"]
+        lines.append("")
+    out.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    print(f"wrote {out} ({len(results)} records, figures in {figures})")
+    return 0

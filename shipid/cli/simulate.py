@@ -1,0 +1,79 @@
+"""``shipid simulate``: a model JSON driven by a maneuver program or a record's rudder."""
+from __future__ import annotations
+
+import json
+import math
+import warnings
+
+
+def register(subparsers):
+    p = subparsers.add_parser(
+        "simulate", help="simulate a maneuver with an identified model",
+        description="Closed-loop zigzag/turning maneuvers (SIMMAN names: 'zigzag -20 -20' and "
+                    "'turning -35' put the first rudder to starboard) or a replay of a record's "
+                    "rudder, written as a shipid record CSV.")
+    p.add_argument("model", help="model JSON")
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--maneuver", nargs="+", metavar="WORD",
+                     help="e.g. --maneuver zigzag 20 20, --maneuver turning -35")
+    src.add_argument("--rudder-from", metavar="RECORD", help="replay the rudder of a record")
+    p.add_argument("--format", default=None, help="format of --rudder-from (default: detect)")
+    p.add_argument("--duration", type=float, default=None,
+                   help="simulated time, s (default: 25 L/U0 for programs, the record's for replays)")
+    p.add_argument("--dt", type=float, default=None, help="output step, s (default: the model's)")
+    p.add_argument("--rudder-rate", type=float, default=None, help="rudder rate, deg/s (default: the model's)")
+    p.add_argument("--band", action="store_true", help="also write the RVR uncertainty band (CSV)")
+    p.add_argument("--level", type=float, default=0.95, help="probability of the band")
+    p.add_argument("-o", "--output", default=None, help="record CSV to write")
+    p.add_argument("--plot", default=None, help="PNG of the simulated maneuver")
+    p.add_argument("--json", action="store_true", help="print the metrics of the prediction as JSON")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    import sys
+
+    import numpy as np
+
+    from shipid.errors import ExtrapolationWarning
+    from shipid.metrics import maneuver_metrics
+    from shipid.model import ShipModel
+
+    model = ShipModel.load(args.model)
+    rate = None if args.rudder_rate is None else math.radians(args.rudder_rate)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", ExtrapolationWarning)
+        if args.rudder_from:
+            from shipid.io import read_record
+
+            rudder = read_record(args.rudder_from, format=args.format)
+            out = model.simulate(rudder, args.duration, uncertainty=args.band, level=args.level)
+        else:
+            name = " ".join(args.maneuver)
+            u0 = model.initial_state.get("u0") or 1.0
+            duration = args.duration or 25.0 * model.lpp / max(abs(u0), 1e-6)
+            out = model.simulate(name, duration, dt=args.dt, rudder_rate=rate,
+                                 uncertainty=args.band, level=args.level)
+    for w in caught:
+        print(f"shipid simulate: warning: {w.message}", file=sys.stderr)
+    record, band = out if args.band else (out, None)
+    if args.output:
+        record.to_csv(args.output)
+        if band is not None:
+            path = args.output.rsplit(".", 1)[0] + "_band.csv"
+            names = ("u", "v", "r", "psi", "x", "y")
+            header = "t[s]," + ",".join(f"{n}_low,{n}_high" for n in names)
+            cols = [band.t] + [c for j in range(6) for c in (band.lower[:, j], band.upper[:, j])]
+            np.savetxt(path, np.column_stack(cols), delimiter=",", header=header, comments="")
+    if args.plot:
+        from shipid.evaluate import plot_comparison
+
+        plot_comparison(record, record, band, path=args.plot, title=f"{model.ship}: {record.meta.maneuver} (model)")
+    metrics = maneuver_metrics(record)
+    if args.json:
+        print(json.dumps(metrics))
+    else:
+        keys = ("overshoots_deg", "advance_L", "transfer_L", "tactical_diameter_L", "steady_diameter_L")
+        shown = ", ".join(f"{k} {metrics[k]}" for k in keys if metrics.get(k) is not None)
+        print(f"{record.meta.maneuver}: {len(record)} samples, {record.t[-1] - record.t[0]:g} s; {shown}")
+    return 0

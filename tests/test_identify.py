@@ -1,0 +1,127 @@
+"""Identification: training sets from records, checks on bad input, fits reduced to a ShipModel."""
+import math
+
+import numpy as np
+import pytest
+
+from shipid.errors import RecordError
+from shipid.identify import (
+    MIN_SAMPLES, TrainingSet, check_records, hyperparameters, identify, per_output, training_set,
+)
+from shipid.tank import run_maneuver
+
+
+@pytest.fixture(scope="module")
+def kcs_zigzag():
+    return run_maneuver("kcs", "zigzag -20 -20", 60.0)
+
+
+@pytest.fixture(scope="module")
+def kcs_noisy():
+    return run_maneuver("kcs", "zigzag -10 -10", 60.0, noise=True, seed=3)
+
+
+def test_selection_window_and_every(kcs_zigzag):
+    ts = training_set([kcs_zigzag], window=(10.0, 40.05), every=3)
+    # 0.1 s samples from 10.0 to 40.0 s inclusive: 301 samples, every 3rd of them: 101.
+    assert len(ts) == 101
+    assert ts.sources[0]["t_first_s"] == pytest.approx(10.0)
+    assert ts.sources[0]["t_last_s"] == pytest.approx(40.0)
+    # Two records, one selection each.
+    ts2 = training_set([kcs_zigzag, kcs_zigzag], window=[(0, 9.95), None], every=[1, 10])
+    assert len(ts2) == 100 + math.ceil(len(kcs_zigzag) / 10)
+
+
+def test_pairing_next_takes_the_following_rudder(kcs_zigzag):
+    same = training_set([kcs_zigzag])
+    nxt = training_set([kcs_zigzag], pairing="next")
+    assert len(nxt) == len(same) - 1
+    # State columns identical, rudder shifted by one sample (exactly: the same arrays).
+    assert np.array_equal(nxt.X[:, :3], same.X[:-1, :3])
+    assert np.array_equal(nxt.X[:, 3], same.X[1:, 3])
+    assert np.array_equal(nxt.Y, same.Y[:-1])
+
+
+def test_targets_are_the_true_accelerations(kcs_zigzag):
+    """On a noise-free tank record the targets equal the derivatives of the speeds."""
+    ts = training_set([kcs_zigzag], window=(5.0, 55.0))
+    # Reference: central differences of the noise-free speeds (0.1 s, error O(h^2 u''') ~ 1e-5 m/s^2).
+    t = kcs_zigzag.t
+    keep = (t >= 5.0) & (t <= 55.0)
+    ref = np.column_stack([np.gradient(getattr(kcs_zigzag, c), t)[keep] for c in ("u", "v", "r")])
+    scale = ref.std(axis=0)
+    # The smoothing spline (cutoff 0.2 L/U) keeps the maneuvering band: error below 3% of the spread.
+    assert np.all(np.sqrt(np.mean((ts.Y - ref) ** 2, axis=0)) < 0.03 * scale)
+
+
+def test_mixed_ships_refused(kcs_zigzag):
+    other = run_maneuver("kvlcc2", "zigzag -10 -10", 20.0)
+    with pytest.raises(RecordError, match=r"ship 'KVLCC2', expected 'KCS'.*one ship"):
+        training_set([kcs_zigzag, other])
+    fake = kcs_zigzag.with_channels(meta=kcs_zigzag.meta.__class__(
+        ship="KCS", lpp=7.0, scale=kcs_zigzag.meta.scale, maneuver=kcs_zigzag.meta.maneuver))
+    with pytest.raises(RecordError, match=r"Lpp 7 m at scale 37.89, expected 6.07 m"):
+        check_records([kcs_zigzag, fake])
+
+
+def test_other_scale_is_converted_by_froude(kcs_zigzag, kcs_noisy):
+    full = kcs_noisy.froude_scaled(1.0)
+    a = training_set([kcs_zigzag, kcs_noisy])
+    b = training_set([kcs_zigzag, full])
+    assert b.scale == kcs_zigzag.meta.scale
+    # The spline cutoff is in L/U, so smoothing is scale-invariant: equal up to round-off
+    # of the time-axis rescaling (spline solve conditioning ~1e-9 relative).
+    assert np.allclose(a.X, b.X, rtol=1e-7, atol=1e-10)
+    assert np.allclose(a.Y, b.Y, rtol=1e-6, atol=1e-9)
+    assert b.sources[1]["scale_of_record"] == 1.0
+
+
+def test_too_few_samples_and_nan(kcs_zigzag):
+    with pytest.raises(RecordError, match=rf"1[0-9] samples, expected at least {MIN_SAMPLES}"):
+        training_set([kcs_zigzag], window=(0.0, 1.5))
+    X = np.ones((30, 4))
+    X[7, 3] = np.nan
+    with pytest.raises(RecordError, match=r"X column 'delta' holds NaN or infinity at sample 7"):
+        TrainingSet(X=X, Y=np.zeros((30, 3)))
+    with pytest.raises(RecordError, match=r"Y: wrong shape \(30, 2\), expected \(30, 3\)"):
+        TrainingSet(X=np.ones((30, 4)), Y=np.zeros((30, 2)))
+    with pytest.raises(RecordError, match="pairing 'later'"):
+        training_set([kcs_zigzag], pairing="later")
+
+
+def test_per_output_hyperparameters():
+    assert per_output("0.176,0.0312,0.0442", "gamma") == {"u": 0.176, "v": 0.0312, "r": 0.0442}
+    assert per_output(0.5, "nu") == {"u": 0.5, "v": 0.5, "r": 0.5}
+    with pytest.raises(ValueError, match="gamma: 2 values, expected 1 or 3"):
+        per_output([1, 2], "gamma")
+    h = hyperparameters("nu-svr", C="5,5,4.5", gamma=(0.176, 0.0312, 0.0442), nu=0.5)
+    assert h["r"] == {"gamma": 0.0442, "C": 4.5, "nu": 0.5}
+    with pytest.raises(ValueError, match=r"rvm takes \('gamma',\), not 'C'"):
+        hyperparameters("rvm", C=1.0)
+    with pytest.raises(ValueError, match="method 'svm'"):
+        hyperparameters("svm")
+
+
+def test_svr_model_equals_a_direct_fit(kcs_noisy):
+    """The model's acceleration is sklearn's SVR on the standardised data, de-standardised."""
+    from sklearn.svm import SVR
+
+    model = identify([kcs_noisy], "eps-svr", gamma=0.2, C=2.0, epsilon=0.05, every=2)
+    ts = training_set([kcs_noisy], every=2)
+    mx, sx = ts.X.mean(0), ts.X.std(0)
+    y = ts.Y[:, 2]
+    ref = SVR(gamma=0.2, C=2.0, epsilon=0.05).fit((ts.X - mx) / sx, (y - y.mean()) / y.std())
+    x = ts.X[::37]
+    got = np.array([model.accelerations(*row)[2] for row in x])
+    want = y.mean() + y.std() * ref.predict((x - mx) / sx)
+    assert np.allclose(got, want, rtol=1e-10, atol=1e-14)  # same numbers, summation order only
+    prov = model.provenance
+    assert prov["n_vectors"]["r"] == ref.support_vectors_.shape[0]
+    assert prov["samples"] == len(ts)
+    assert prov["records"][0]["maneuver"] == "zigzag -10 -10"
+    assert prov["hyperparameters"]["r"] == {"gamma": 0.2, "C": 2.0, "epsilon": 0.05}
+    assert model.scale == 37.89 and model.ship == "KCS" and model.method == "euler"
+    # Envelope = training range; rudder rate of the records (tank: 14.28 deg/s model scale,
+    # the 99.5th percentile of the noisy differences lands within 15%).
+    assert model.envelope_high[3] == pytest.approx(ts.X[:, 3].max())
+    assert math.degrees(prov["rudder"]["rate_rad_s"]) == pytest.approx(14.28, rel=0.15)
