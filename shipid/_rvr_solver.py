@@ -1,0 +1,468 @@
+"""Fast sequential sparse Bayesian learning (Tipping & Faul 2003), private engine of the RVR.
+
+Model: ``t = Phi w + e``, ``e ~ N(0, 1/beta)``, ``w_i ~ N(0, 1/alpha_i)``, with the basis a column
+of ones (the bias, never pruned) and kernel columns ``k(X, c_p)`` centred on candidate samples.
+The log marginal likelihood ``L(alpha, beta) = -1/2 [N log 2 pi + log|C| + t^T C^-1 t]``,
+``C = I/beta + Phi A^-1 Phi^T``, is increased one basis function at a time: for every candidate the
+sparsity and quality factors ``S_i = phi_i^T C^-1 phi_i`` and ``Q_i = phi_i^T C^-1 t`` give the
+exact gain of adding it, re-estimating its ``alpha_i`` or deleting it; the best action is applied
+and ``Sigma``, ``mu``, ``S`` and ``Q`` are updated by the rank-one formulas of Tipping & Faul's
+appendix.
+
+Memory is O(N M + L^2), never N x N: the sequential updates run on a *working set* of at most
+``L`` candidates whose Gram matrix ``Phi_W^T Phi_W`` is kept; every other candidate is visited by
+a *sweep* that computes its kernel column in blocks and its exact ``S``, ``Q`` against the current
+model (one pass over the ``N x P`` kernel, never stored). The working set is refilled from a sweep
+with the candidates of largest gain, and the fit ends only when a sweep finds no candidate outside
+the working set worth adding: the result is a fixed point of the full algorithm over all
+candidates. Each applied action has a positive exact gain, and a noise update is kept only if it
+raises ``L``, so the log marginal likelihood never decreases.
+"""
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import linalg
+
+logger = logging.getLogger("shipid.rvr")
+
+BIAS = -1
+#: Cap on alpha (standardised units): a bias the evidence would prune is held here instead.
+ALPHA_MAX = 1e12
+#: Bounds on beta (standardised targets of unit RMS): noise std between 1e-6 and 1e3.
+BETA_MIN, BETA_MAX = 1e-6, 1e12
+LOG_2PI = math.log(2.0 * math.pi)
+
+
+@dataclass
+class SolverResult:
+    """What the engine returns (standardised target units)."""
+
+    basis: np.ndarray          # candidate positions of the kernel basis, order of Sigma[1:]
+    alpha: np.ndarray          # (M+1,), bias first
+    mu: np.ndarray             # (M+1,)
+    sigma: np.ndarray          # (M+1, M+1)
+    beta: float
+    log_ml: float
+    scores: list = field(default_factory=list)
+    n_iter: int = 0
+    converged: bool = False
+    n_sweeps: int = 0
+
+
+def inverse_spd(H: np.ndarray):
+    """``(H^-1, log|H|)`` of a symmetric positive definite matrix, robustly.
+
+    The matrix is first scaled to unit diagonal (alphas and kernel Gram entries differ by many
+    orders of magnitude); Cholesky is tried, then Cholesky with a growing jitter, then a clipped
+    eigendecomposition.
+    """
+    d = np.sqrt(np.diag(H))
+    Hs = H / d[:, None] / d[None, :]
+    logd = 2.0 * np.sum(np.log(d))
+    eye = np.eye(len(H))
+    for jitter in (0.0, 1e-12, 1e-10, 1e-8, 1e-6):
+        try:
+            c, lower = linalg.cho_factor(Hs + jitter * eye if jitter else Hs, lower=True,
+                                         check_finite=False)
+        except linalg.LinAlgError:
+            continue
+        if not np.all(np.diag(c) > 0):
+            continue
+        inv = linalg.cho_solve((c, lower), eye, check_finite=False)
+        logdet = 2.0 * np.sum(np.log(np.diag(c)))
+        if jitter:
+            logger.debug("Cholesky needed a jitter of %g", jitter)
+        break
+    else:
+        w, V = np.linalg.eigh(Hs)
+        w = np.maximum(w, 1e-12 * max(w.max(), 1.0))
+        inv = (V / w) @ V.T
+        logdet = float(np.sum(np.log(w)))
+        logger.debug("Cholesky failed; eigendecomposition used")
+    inv = inv / d[:, None] / d[None, :]
+    inv = 0.5 * (inv + inv.T)
+    return inv, logdet + logd
+
+
+class FastSBL:
+    """One fit of the fast sequential algorithm (see the module docstring).
+
+    Parameters
+    ----------
+    kernel : callable
+        ``kernel(A, B) -> (len(A), len(B))``.
+    X : ndarray (N, d)
+    centres : ndarray (P, d)
+        Candidate centres (rows of X, or a pool of them).
+    t : ndarray (N,)
+        Standardised targets.
+    beta : float
+        Initial (or fixed) noise precision.
+    fix_beta : bool
+    tol : float
+        Stop when no action gains more than ``tol`` (nats).
+    max_iter : int
+    update_beta_every : int
+    working_set_size : int
+    block_size : int
+        Kernel columns per block in a sweep, rows per block (times 8) in Gram computations.
+    init : (basis positions, alphas with bias first) or None
+    """
+
+    def __init__(self, kernel, X, centres, t, beta, fix_beta, tol, max_iter, update_beta_every,
+                 working_set_size, block_size, init=None):
+        self.kernel = kernel
+        self.X = X
+        self.centres = centres
+        self.t = t
+        self.N = len(t)
+        self.P = len(centres)
+        self.beta = float(beta)
+        self.fix_beta = fix_beta
+        self.tol = tol
+        self.max_iter = max_iter
+        self.update_beta_every = update_beta_every
+        self.L = max(1, int(working_set_size))
+        self.block = max(1, int(block_size))
+        self.init = init
+        self.tt = float(t @ t)
+        self.n_sweeps = 0
+        self._cand_diag = None      # phi_p^T phi_p of every candidate (sweep cache)
+        self._cand_proj = None      # phi_p^T t
+
+    # ------------------------------------------------------------------ basis columns
+    def columns(self, ids: np.ndarray, rows=slice(None)) -> np.ndarray:
+        """Basis columns (bias = ones) for ``ids`` over the sample ``rows``."""
+        Xr = self.X[rows]
+        out = np.empty((Xr.shape[0], len(ids)))
+        bias = ids == BIAS
+        out[:, bias] = 1.0
+        if not bias.all():
+            out[:, ~bias] = self.kernel(Xr, self.centres[ids[~bias]])
+        return out
+
+    def _row_chunks(self, width: int):
+        step = max(1, (self.block * 8192) // max(width, 1))
+        for start in range(0, self.N, step):
+            yield slice(start, min(start + step, self.N))
+
+    def gram(self, ids: np.ndarray):
+        """``Phi_W^T Phi_W`` and ``Phi_W^T t`` of the working set, rows computed in blocks."""
+        G = np.zeros((len(ids), len(ids)))
+        b = np.zeros(len(ids))
+        for rows in self._row_chunks(len(ids)):
+            Kr = self.columns(ids, rows)
+            G += Kr.T @ Kr
+            b += Kr.T @ self.t[rows]
+        return 0.5 * (G + G.T), b
+
+    # ------------------------------------------------------------------ working set
+    def set_working_set(self, ids: np.ndarray):
+        """Make ``ids`` (bias first, containing the active set) the working set."""
+        old = getattr(self, "W", None)
+        self.W = np.asarray(ids, dtype=np.intp)
+        self.G, self.b = self.gram(self.W)
+        self.diagG = np.diag(self.G).copy()
+        pos = {int(p): i for i, p in enumerate(self.W)}
+        if old is not None:
+            # carry the active set over (Sigma order unchanged)
+            alpha_act = self.alpha[self.act]
+            self.act = np.array([pos[int(old[i])] for i in self.act], dtype=np.intp)
+            alpha = np.full(len(self.W), np.inf)
+            alpha[self.act] = alpha_act
+            self.alpha = alpha
+        self.pos = pos
+
+    @property
+    def alpha_act(self) -> np.ndarray:
+        return self.alpha[self.act]
+
+    # ------------------------------------------------------------------ full (re)computation
+    def recompute(self):
+        """Sigma, mu, S, Q and the log evidence from scratch for the current active set and beta."""
+        a = self.act
+        beta = self.beta
+        Gaa = self.G[np.ix_(a, a)]
+        H = beta * Gaa + np.diag(self.alpha[a])
+        self.Sigma, self.logdetH = inverse_spd(H)
+        self.mu = beta * (self.Sigma @ self.b[a])
+        GWA = self.G[:, a]
+        Z = GWA @ self.Sigma
+        self.S = beta * self.diagG - beta**2 * np.einsum("ij,ij->i", Z, GWA)
+        self.Q = beta * self.b - beta * (GWA @ self.mu)
+        self.logml = self.closed_form()
+
+    def residual_sq(self) -> float:
+        """``||t - Phi mu||^2`` computed from the stored active columns."""
+        e = self.t - self.PhiA[:, : len(self.act)] @ self.mu
+        return float(e @ e)
+
+    def closed_form(self, ee=None) -> float:
+        """Log marginal likelihood at the current alphas and beta (needs a fresh ``recompute``)."""
+        a = self.act
+        if ee is None:
+            ee = self.residual_sq()
+        alpha = self.alpha[a]
+        return -0.5 * (
+            self.N * LOG_2PI - self.N * math.log(self.beta) - float(np.sum(np.log(alpha)))
+            + self.logdetH + self.beta * ee + float(self.mu @ (alpha * self.mu))
+        )
+
+    # ------------------------------------------------------------------ actions
+    def gains(self):
+        """For every working-set member: the best new 1/alpha and its exact gain in L."""
+        S, Q = self.S, self.Q
+        active = np.zeros(len(self.W), dtype=bool)
+        active[self.act] = True
+        s = S.copy()
+        q = Q.copy()
+        inv_old = np.zeros(len(self.W))
+        al = self.alpha[active]
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            den = np.maximum(al - S[active], 1e-300)
+            s[active] = al * S[active] / den
+            q[active] = al * Q[active] / den
+            inv_old[active] = 1.0 / al
+            theta = q * q - s
+            good = (theta > 0) & (s > 0)
+            inv_new = np.where(good, theta / np.where(good, s * s, 1.0), 0.0)
+            inv_new = np.maximum(inv_new, np.where(good, 1.0 / ALPHA_MAX, 0.0))
+            bias = self.act[0]
+            if not good[bias]:
+                inv_new[bias] = 1.0 / ALPHA_MAX
+            d = inv_new - inv_old
+            Sd = S * d
+            gain = 0.5 * (Q * Q * d / (1.0 + Sd) - np.log1p(Sd))
+        gain[~np.isfinite(gain)] = 0.0
+        gain[d == 0.0] = 0.0
+        return inv_new, gain, active
+
+    def apply(self, i: int, inv_new: float, active: bool):
+        """Apply the action at working-set position ``i`` (rank-one updates)."""
+        beta = self.beta
+        a = self.act
+        GWA = self.G[:, a]
+        if active and inv_new > 0.0:                       # re-estimate
+            j = int(np.flatnonzero(a == i)[0])
+            a_old = self.alpha[i]
+            a_new = 1.0 / inv_new
+            Sj = self.Sigma[:, j].copy()
+            kappa = (a_new - a_old) / (self.Sigma[j, j] * (a_new - a_old) + 1.0)
+            mu_j = self.mu[j]
+            self.Sigma -= kappa * np.outer(Sj, Sj)
+            self.mu -= kappa * mu_j * Sj
+            v = beta * (GWA @ Sj)
+            self.S += kappa * v * v
+            self.Q += kappa * mu_j * v
+            self.alpha[i] = a_new
+            return "re-estimate"
+        if active:                                           # delete
+            j = int(np.flatnonzero(a == i)[0])
+            Sj = self.Sigma[:, j].copy()
+            sjj = Sj[j]
+            mu_j = self.mu[j]
+            v = beta * (GWA @ Sj)
+            self.S += v * v / sjj
+            self.Q += (mu_j / sjj) * v
+            self.Sigma -= np.outer(Sj, Sj) / sjj
+            self.mu -= (mu_j / sjj) * Sj
+            keep = np.ones(len(a), dtype=bool)
+            keep[j] = False
+            self.Sigma = self.Sigma[np.ix_(keep, keep)]
+            self.mu = self.mu[keep]
+            self.act = a[keep]
+            M = len(a)
+            self.PhiA[:, j: M - 1] = self.PhiA[:, j + 1: M]
+            self.alpha[i] = np.inf
+            return "delete"
+        # add
+        alpha_i = 1.0 / inv_new
+        sii = 1.0 / (alpha_i + self.S[i])
+        mu_i = sii * self.Q[i]
+        u = beta * (self.Sigma @ self.G[a, i])
+        w = beta * (self.G[:, i] - GWA @ u)
+        M = len(a)
+        Sig = np.empty((M + 1, M + 1))
+        Sig[:M, :M] = self.Sigma + sii * np.outer(u, u)
+        Sig[:M, M] = -sii * u
+        Sig[M, :M] = -sii * u
+        Sig[M, M] = sii
+        self.Sigma = Sig
+        self.mu = np.append(self.mu - mu_i * u, mu_i)
+        self.S -= sii * w * w
+        self.Q -= mu_i * w
+        self.act = np.append(a, i)
+        self.alpha[i] = alpha_i
+        self._append_column(self.W[i])
+        return "add"
+
+    def _append_column(self, cand: int):
+        M = len(self.act)
+        if M > self.PhiA.shape[1]:
+            grown = np.empty((self.N, max(2 * self.PhiA.shape[1], M)))
+            grown[:, : M - 1] = self.PhiA[:, : M - 1]
+            self.PhiA = grown
+        self.PhiA[:, M - 1] = self.columns(np.array([cand]))[:, 0]
+
+    # ------------------------------------------------------------------ noise
+    def update_beta(self) -> float:
+        """MacKay's update of beta, kept only if it raises L (with backtracking). Returns gain."""
+        if self.fix_beta:
+            return 0.0
+        ee = self.residual_sq()
+        gamma = 1.0 - self.alpha_act * np.diag(self.Sigma)
+        dof = max(self.N - float(np.sum(gamma)), 1e-12 * self.N)
+        beta_new = dof / ee if ee > 0 else BETA_MAX
+        beta_new = float(np.clip(beta_new, BETA_MIN, BETA_MAX))
+        old = (self.beta, self.Sigma, self.mu, self.S, self.Q, self.logdetH, self.logml)
+        for _ in range(8):
+            if abs(math.log(beta_new / old[0])) < 1e-10:
+                break
+            self.beta = beta_new
+            self.recompute()
+            if self.logml >= old[6]:
+                return self.logml - old[6]
+            beta_new = math.sqrt(beta_new * old[0])
+        self.beta, self.Sigma, self.mu, self.S, self.Q, self.logdetH, self.logml = old
+        return 0.0
+
+    # ------------------------------------------------------------------ sweeps
+    def sweep(self, exclude: np.ndarray):
+        """Exact add-gains of every candidate not in ``exclude`` (one blocked kernel pass)."""
+        M = len(self.act)
+        PhiA = self.PhiA[:, :M]
+        beta = self.beta
+        first = self._cand_diag is None
+        if first:
+            self._cand_diag = np.empty(self.P)
+            self._cand_proj = np.empty(self.P)
+        todo = np.ones(self.P, dtype=bool)
+        todo[exclude[exclude >= 0]] = False
+        idx = np.flatnonzero(todo) if not first else np.arange(self.P)
+        gain = np.zeros(self.P)
+        S_all = np.zeros(self.P)
+        Q_all = np.zeros(self.P)
+        for start in range(0, len(idx), self.block):
+            blk = idx[start: start + self.block]
+            Kb = self.kernel(self.X, self.centres[blk])
+            if first:
+                self._cand_diag[blk] = np.einsum("ij,ij->j", Kb, Kb)
+                self._cand_proj[blk] = Kb.T @ self.t
+            Gab = PhiA.T @ Kb
+            S = beta * self._cand_diag[blk] - beta**2 * np.einsum("ij,ij->j", self.Sigma @ Gab, Gab)
+            Q = beta * self._cand_proj[blk] - beta * (Gab.T @ self.mu)
+            S_all[blk] = S
+            Q_all[blk] = Q
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x = Q_all**2 / np.maximum(S_all, 1e-300)
+            g = np.where(x > 1.0, 0.5 * (x - 1.0 - np.log(np.maximum(x, 1e-300))), 0.0)
+        gain[todo] = g[todo]
+        ratio = np.where(todo, x, -np.inf)
+        ratio[~np.isfinite(ratio)] = -np.inf
+        self.n_sweeps += 1
+        return gain, ratio
+
+    def refill(self, gain_out, ratio_out):
+        """New working set: bias, the active set, then the best of the rest (by gain, then x)."""
+        inv_new, gain_in, active = self.gains()
+        score = np.array(ratio_out)  # over candidates; working-set members get their own
+        g = np.array(gain_out)
+        inactive_w = np.flatnonzero(~active)
+        cw = self.W[inactive_w]
+        g[cw] = gain_in[inactive_w]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            score[cw] = (self.Q[inactive_w] ** 2) / np.maximum(self.S[inactive_w], 1e-300)
+        act_c = self.W[self.act[1:]]
+        g[act_c] = -np.inf
+        score[act_c] = -np.inf
+        room = self.L - len(self.act) + 1
+        order = np.lexsort((-score, -g))
+        chosen = [c for c in order[: max(room, 0)] if np.isfinite(score[c]) or g[c] > 0]
+        ids = np.concatenate([[BIAS], act_c, np.asarray(chosen, dtype=np.intp)]).astype(np.intp)
+        self.set_working_set(ids)
+        self.recompute()
+
+    # ------------------------------------------------------------------ main loop
+    def run(self) -> SolverResult:
+        P, L = self.P, self.L
+        full = P + 1 <= L
+        init_basis, init_alpha = (np.zeros(0, dtype=np.intp), None) if self.init is None else self.init
+        init_basis = np.asarray(init_basis, dtype=np.intp)
+        # the first working set: everything, or the initial active set (filled by a sweep)
+        first = np.concatenate([[BIAS], np.arange(P) if full else init_basis]).astype(np.intp)
+        self.W = None
+        self.set_working_set(first)
+        if init_alpha is None:
+            # bias only, alpha from the single-basis optimum (Tipping & Faul eq. 20)
+            s = self.beta * self.diagG[0]
+            q = self.beta * self.b[0]
+            alpha0 = s * s / (q * q - s) if q * q > s else ALPHA_MAX
+            self.act = np.array([0], dtype=np.intp)
+            self.alpha = np.full(len(self.W), np.inf)
+            self.alpha[0] = min(alpha0, ALPHA_MAX)
+        else:
+            self.act = np.array([0] + [self.pos[int(p)] for p in init_basis], dtype=np.intp)
+            self.alpha = np.full(len(self.W), np.inf)
+            self.alpha[self.act] = np.clip(init_alpha, 1.0 / ALPHA_MAX, ALPHA_MAX)
+        ids = self.W[self.act]
+        self.PhiA = np.empty((self.N, max(16, 2 * len(ids))))
+        for start in range(0, len(ids), self.block):
+            self.PhiA[:, start: start + self.block] = self.columns(ids[start: start + self.block])
+        self.recompute()
+        if not full:
+            gain, ratio = self.sweep(self.W)
+            self.refill(gain, ratio)
+        scores = [self.logml]
+        converged = False
+        n_iter = 0
+        since_recompute = 0
+        while n_iter < self.max_iter:
+            inv_new, gain, active = self.gains()
+            i = int(np.argmax(gain))
+            if gain[i] <= self.tol:
+                g_beta = self.update_beta()
+                if g_beta > self.tol:
+                    n_iter += 1
+                    scores.append(self.logml)
+                    continue
+                if not full and len(self.W) - 1 < P:
+                    g_out, ratio = self.sweep(self.W)
+                    if g_out.max() > self.tol:
+                        logger.debug("sweep %d: %d candidates outside the working set gain > tol",
+                                     self.n_sweeps, int(np.sum(g_out > self.tol)))
+                        self.refill(g_out, ratio)
+                        continue
+                converged = True
+                break
+            what = self.apply(i, float(inv_new[i]), bool(active[i]))
+            self.logml += float(gain[i])
+            n_iter += 1
+            since_recompute += 1
+            if not self.fix_beta and n_iter % self.update_beta_every == 0:
+                self.update_beta()
+                since_recompute = 0
+            elif since_recompute >= 50:
+                self.recompute()
+                since_recompute = 0
+            scores.append(self.logml)
+            logger.debug("iteration %d: %s basis %d, M=%d, L=%.6f", n_iter, what, self.W[i],
+                         len(self.act) - 1, self.logml)
+        self.recompute()
+        order = np.argsort(self.W[self.act[1:]], kind="stable")
+        perm = np.concatenate([[0], 1 + order])
+        return SolverResult(
+            basis=self.W[self.act[1:]][order],
+            alpha=self.alpha[self.act][perm],
+            mu=self.mu[perm],
+            sigma=self.Sigma[np.ix_(perm, perm)],
+            beta=self.beta,
+            log_ml=self.logml,
+            scores=scores,
+            n_iter=n_iter,
+            converged=converged,
+            n_sweeps=self.n_sweeps,
+        )

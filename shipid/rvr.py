@@ -1,0 +1,415 @@
+"""Relevance vector regression: sparse Bayesian kernel regression with a predictive variance.
+
+:class:`RVR` is Tipping's relevance vector machine for regression, fitted with the fast
+sequential marginal-likelihood algorithm of Tipping & Faul (2003). Its kernel columns are
+computed in blocks on demand, so memory grows as O(N M) in the number of samples N and relevance
+vectors M, never as N x N.
+"""
+from __future__ import annotations
+
+import logging
+import math
+import warnings
+from numbers import Integral, Real
+
+import numpy as np
+from sklearn.base import BaseEstimator, RegressorMixin, _fit_context, clone
+from sklearn.exceptions import ConvergenceWarning
+from sklearn.utils import check_random_state
+from sklearn.utils._param_validation import Interval, StrOptions
+from sklearn.utils.validation import check_is_fitted, validate_data
+
+from shipid._rvr_kernel import Kernel
+from shipid._rvr_solver import BETA_MAX, BETA_MIN, FastSBL
+from shipid.errors import ModelError
+
+__all__ = ["RVR"]
+
+logger = logging.getLogger("shipid.rvr")
+
+
+class RVR(RegressorMixin, BaseEstimator):
+    """Relevance vector regression (sparse Bayesian kernel regression).
+
+    The model is ``y = w_0 + sum_i w_i k(x, x_i) + e`` with Gaussian noise ``e`` of variance
+    ``1/beta`` and independent priors ``w_i ~ N(0, 1/alpha_i)``. The hyperparameters ``alpha``
+    and ``beta`` maximise the log marginal likelihood (the evidence); most ``alpha_i`` go to
+    infinity and the few samples left with finite ``alpha_i`` are the relevance vectors. The bias
+    ``w_0`` is a basis function (a column of ones) that is never pruned.
+
+    The evidence is maximised by the fast sequential algorithm of Tipping & Faul (2003): at each
+    iteration the basis function whose addition, re-estimation or deletion raises the log
+    marginal likelihood most is updated, so ``scores_`` never decreases.
+
+    Parameters
+    ----------
+    kernel : {"rbf", "linear"} or callable, default="rbf"
+        ``"rbf"``: ``exp(-gamma ||x - x'||^2)``; ``"linear"``: ``x . x'``; a callable
+        ``kernel(A, B)`` must return the ``(len(A), len(B))`` kernel matrix (such a model cannot be
+        exported with :meth:`to_expansion`).
+    gamma : float or "scale", default="scale"
+        RBF width. ``"scale"`` uses ``1 / (n_features * X.var())`` as scikit-learn's SVR does.
+    noise_variance : float or None, default=None
+        None estimates the noise variance from the data; a positive float fixes it, in the units
+        of the targets squared (as given to ``fit``).
+    tol : float, default=1e-3
+        The fit stops when no single addition, re-estimation, deletion or noise update would raise
+        the log marginal likelihood by more than ``tol`` (nats).
+    max_iter : int, default=5000
+        Cap on the number of iterations (actions); a :class:`~sklearn.exceptions.ConvergenceWarning`
+        is issued when it is hit.
+    update_noise_every : int, default=5
+        Re-estimate the noise variance every this many iterations (and once more at the end);
+        unused when ``noise_variance`` is given. A noise update is kept only if it raises the
+        evidence.
+    candidates : int or None, default=None
+        Candidate centres of the basis functions. None: every training sample. An int: a pool of
+        that many training samples, chosen by ``candidate_method``; this bounds the cost of the
+        sweeps (O(N * candidates) kernel evaluations each) for very large N.
+    candidate_method : {"random", "kmeans"}, default="random"
+        How a candidate pool is chosen: a random subsample, or the training samples nearest to
+        k-means centres of the inputs (spread over the input space).
+    working_set_size : int, default=1000
+        Number of candidates whose Gram matrix is held for the sequential updates (memory
+        ``8 * working_set_size**2`` bytes). Candidates outside it are scanned in blocked sweeps.
+    block_size : int, default=256
+        Kernel columns computed at once in a sweep (memory ``8 * N * block_size`` bytes).
+    warm_start : bool, default=False
+        Start from the relevance vectors, alphas and noise of the previous fit (those of its
+        relevance vectors found among the new training samples), so that a model updated with new
+        data converges in few iterations.
+    random_state : int, RandomState instance or None, default=None
+        Seeds the choice of a candidate pool.
+
+    Attributes
+    ----------
+    relevance_vectors_ : ndarray of shape (M, n_features)
+        The relevance vectors (centres of the kernel basis functions kept).
+    relevance_ : ndarray of shape (M,)
+        Their indices in the training set.
+    coef_ : ndarray of shape (M,)
+        Posterior mean weights of the kernel basis functions.
+    intercept_ : float
+        Posterior mean weight of the bias.
+    sigma_ : ndarray of shape (M + 1, M + 1)
+        Posterior covariance of ``[intercept_, coef_]``.
+    alpha_ : ndarray of shape (M + 1,)
+        Prior precisions of ``[intercept_, coef_]`` (bias first).
+    noise_variance_ : float
+        Noise variance ``1/beta_`` (target units squared).
+    beta_ : float
+        Noise precision.
+    log_marginal_likelihood_ : float
+        Log evidence of the training targets at the final hyperparameters.
+    scores_ : ndarray of shape (n_iter_ + 1,)
+        Log marginal likelihood at the start and after every iteration (never decreasing).
+    n_iter_ : int
+        Number of iterations run.
+    n_features_in_ : int
+        Number of features seen during ``fit``.
+    estimators_ : list of RVR
+        Multi-output only (``y`` of shape ``(n, k)``): one independently fitted RVR per output;
+        the single-output attributes above are then found on each of them.
+    n_outputs_ : int
+        Multi-output only: number of outputs ``k``.
+
+    Notes
+    -----
+    Internally the targets are divided by their root mean square (not centred, so that the bias
+    carries their mean) and every attribute is converted back to target units; the fit is
+    therefore invariant to the scale of ``y``. The predictive distribution at ``x`` is Gaussian
+    with mean ``phi(x)^T mu`` and variance ``1/beta + phi(x)^T Sigma phi(x)``, where
+    ``phi(x) = [1, k(x, x_1), ..., k(x, x_M)]``.
+
+    Every action's gain is exact for all candidates; for large N the sequential updates run on a
+    working set of ``working_set_size`` candidates and the others are visited by sweeps, and the
+    fit stops only when a sweep finds none of them worth adding.
+
+    References
+    ----------
+    M. E. Tipping, "Sparse Bayesian learning and the relevance vector machine", Journal of
+    Machine Learning Research 1 (2001) 211-244.
+
+    M. E. Tipping and A. C. Faul, "Fast marginal likelihood maximisation for sparse Bayesian
+    models", Proceedings of the Ninth International Workshop on Artificial Intelligence and
+    Statistics (AISTATS), 2003.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from shipid.rvr import RVR
+    >>> x = np.arange(-20.0, 20.01, 0.2)[1::2, None]
+    >>> y = np.sinc(x[:, 0] / np.pi)
+    >>> model = RVR(gamma=0.5).fit(x, y)
+    >>> bool(len(model.relevance_) < 20)
+    True
+    >>> mean, std = model.predict([[0.0]], return_std=True)
+    >>> bool(abs(mean[0] - 1.0) < 0.05)
+    True
+    """
+
+    _parameter_constraints: dict = {
+        "kernel": [StrOptions({"rbf", "linear"}), callable],
+        "gamma": [StrOptions({"scale"}), Interval(Real, 0, None, closed="neither")],
+        "noise_variance": [None, Interval(Real, 0, None, closed="neither")],
+        "tol": [Interval(Real, 0, None, closed="left")],
+        "max_iter": [Interval(Integral, 1, None, closed="left")],
+        "update_noise_every": [Interval(Integral, 1, None, closed="left")],
+        "candidates": [None, Interval(Integral, 1, None, closed="left")],
+        "candidate_method": [StrOptions({"random", "kmeans"})],
+        "working_set_size": [Interval(Integral, 1, None, closed="left")],
+        "block_size": [Interval(Integral, 1, None, closed="left")],
+        "warm_start": ["boolean"],
+        "random_state": ["random_state"],
+    }
+
+    def __init__(
+        self,
+        *,
+        kernel="rbf",
+        gamma="scale",
+        noise_variance=None,
+        tol=1e-3,
+        max_iter=5000,
+        update_noise_every=5,
+        candidates=None,
+        candidate_method="random",
+        working_set_size=1000,
+        block_size=256,
+        warm_start=False,
+        random_state=None,
+    ):
+        self.kernel = kernel
+        self.gamma = gamma
+        self.noise_variance = noise_variance
+        self.tol = tol
+        self.max_iter = max_iter
+        self.update_noise_every = update_noise_every
+        self.candidates = candidates
+        self.candidate_method = candidate_method
+        self.working_set_size = working_set_size
+        self.block_size = block_size
+        self.warm_start = warm_start
+        self.random_state = random_state
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.target_tags.multi_output = True
+        tags.target_tags.single_output = True
+        return tags
+
+    # ------------------------------------------------------------------ fit
+    @_fit_context(prefer_skip_nested_validation=True)
+    def fit(self, X, y):
+        """Fit the relevance vector regression.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+            Training inputs.
+        y : array-like of shape (n_samples,) or (n_samples, n_outputs)
+            Targets; a 2-D ``y`` fits one independent regressor per column.
+
+        Returns
+        -------
+        self : RVR
+            The fitted estimator.
+        """
+        X, y = validate_data(self, X, y, multi_output=True, y_numeric=True, dtype=np.float64)
+        if y.ndim == 1:
+            for name in ("estimators_", "n_outputs_"):
+                self.__dict__.pop(name, None)
+            self._fit_single(X, y)
+            return self
+        k = y.shape[1]
+        previous = getattr(self, "estimators_", None)
+        if not (self.warm_start and previous is not None and len(previous) == k):
+            previous = [clone(self) for _ in range(k)]
+        for est, column in zip(previous, y.T):
+            est.n_features_in_ = self.n_features_in_
+            est._fit_single(X, np.ascontiguousarray(column))
+        for name in list(self.__dict__):
+            if name.endswith("_") and not name.startswith("_") and name not in ("n_features_in_",
+                                                                              "feature_names_in_"):
+                del self.__dict__[name]
+        self.estimators_ = previous
+        self.n_outputs_ = k
+        self.n_iter_ = np.array([est.n_iter_ for est in previous])
+        return self
+
+    def _make_kernel(self, X) -> Kernel:
+        if callable(self.kernel):
+            return Kernel("callable", function=self.kernel)
+        if self.kernel == "linear":
+            return Kernel("linear")
+        if isinstance(self.gamma, str):
+            var = float(X.var()) if X.size else 0.0
+            gamma = 1.0 / (X.shape[1] * var) if var > 0 else 1.0
+        else:
+            gamma = float(self.gamma)
+        return Kernel("rbf", gamma)
+
+    def _candidate_pool(self, X, rng) -> np.ndarray:
+        n = X.shape[0]
+        if self.candidates is None or self.candidates >= n:
+            return np.arange(n)
+        if self.candidate_method == "random":
+            return np.sort(rng.choice(n, size=self.candidates, replace=False))
+        from sklearn.cluster import MiniBatchKMeans
+        from sklearn.metrics import pairwise_distances_argmin
+
+        km = MiniBatchKMeans(n_clusters=self.candidates, random_state=rng, n_init=1,
+                             batch_size=max(1024, 3 * self.candidates)).fit(X)
+        return np.unique(pairwise_distances_argmin(km.cluster_centers_, X))
+
+    def _fit_single(self, X, y):
+        n = X.shape[0]
+        rng = check_random_state(self.random_state)
+        kernel = self._make_kernel(X)
+        scale = float(np.sqrt(np.mean(y**2)))
+        if not (scale > 0 and math.isfinite(scale)):
+            scale = 1.0
+        t = y / scale
+        pool = self._candidate_pool(X, rng)
+
+        init = None
+        beta0 = None
+        if self.warm_start and hasattr(self, "relevance_vectors_") and \
+                self.relevance_vectors_.shape[1] == X.shape[1]:
+            rows = {X[i].tobytes(): i for i in range(n)}
+            found = [(rows[v.tobytes()], a) for v, a in zip(self.relevance_vectors_, self.alpha_[1:])
+                     if v.tobytes() in rows]
+            extra = np.array([i for i, _ in found], dtype=np.intp)
+            pool = np.union1d(pool, extra)
+            where = {int(p): k for k, p in enumerate(pool)}
+            basis = np.array(sorted({where[int(i)] for i, _ in found}), dtype=np.intp)
+            alpha_of = {where[int(i)]: a for i, a in found}
+            alphas = np.array([self.alpha_[0]] + [alpha_of[int(b)] for b in basis]) * scale**2
+            init = (basis, alphas)
+            beta0 = self.beta_ * scale**2
+
+        fix_beta = self.noise_variance is not None
+        if fix_beta:
+            beta0 = scale**2 / self.noise_variance
+        elif beta0 is None:
+            var = float(np.var(t))
+            beta0 = 1.0 / max(0.01 * var, 1e-6)
+        beta0 = float(np.clip(beta0, BETA_MIN, BETA_MAX)) if not fix_beta else float(beta0)
+
+        solver = FastSBL(kernel, X, X[pool], t, beta=beta0, fix_beta=fix_beta, tol=self.tol,
+                         max_iter=self.max_iter, update_beta_every=self.update_noise_every,
+                         working_set_size=self.working_set_size, block_size=self.block_size,
+                         init=init)
+        res = solver.run()
+        if not res.converged:
+            warnings.warn(
+                f"RVR did not converge in max_iter={self.max_iter} iterations; increase max_iter "
+                f"or tol", ConvergenceWarning, stacklevel=3)
+
+        self._kernel = kernel
+        self._gamma = kernel.gamma if kernel.name == "rbf" else 0.0
+        self.relevance_ = pool[res.basis]
+        self.relevance_vectors_ = X[self.relevance_].copy()
+        self.intercept_ = float(res.mu[0] * scale)
+        self.coef_ = res.mu[1:] * scale
+        self.sigma_ = res.sigma * scale**2
+        self.alpha_ = res.alpha / scale**2
+        self.beta_ = float(res.beta / scale**2)
+        self.noise_variance_ = float(scale**2 / res.beta)
+        self.log_marginal_likelihood_ = float(res.log_ml - n * math.log(scale))
+        self.scores_ = np.asarray(res.scores) - n * math.log(scale)
+        self.n_iter_ = int(res.n_iter)
+        self.n_sweeps_ = int(res.n_sweeps)
+        return self
+
+    # ------------------------------------------------------------------ predict
+    def _design(self, X) -> np.ndarray:
+        K = self._kernel(X, self.relevance_vectors_) if len(self.relevance_) else np.zeros((len(X), 0))
+        return np.hstack([np.ones((X.shape[0], 1)), K])
+
+    def _predict_single(self, X, return_std):
+        Phi = self._design(X)
+        mean = Phi @ np.concatenate([[self.intercept_], self.coef_])
+        if not return_std:
+            return mean
+        var = self.noise_variance_ + np.einsum("ij,jk,ik->i", Phi, self.sigma_, Phi)
+        return mean, np.sqrt(np.maximum(var, 0.0))
+
+    def predict(self, X, return_std=False):
+        """Predictive mean (and standard deviation) at ``X``.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+        return_std : bool, default=False
+            Also return the predictive standard deviation ``sqrt(1/beta + phi^T Sigma phi)``.
+
+        Returns
+        -------
+        y_mean : ndarray of shape (n_samples,) or (n_samples, n_outputs)
+        y_std : ndarray of the same shape
+            Only with ``return_std=True``.
+        """
+        check_is_fitted(self)
+        X = validate_data(self, X, reset=False, dtype=np.float64)
+        if hasattr(self, "estimators_"):
+            out = [est._predict_single(X, return_std) for est in self.estimators_]
+            if not return_std:
+                return np.column_stack(out)
+            return np.column_stack([m for m, _ in out]), np.column_stack([s for _, s in out])
+        return self._predict_single(X, return_std)
+
+    # ------------------------------------------------------------------ export
+    def to_expansion(self, input_mean=None, input_scale=None, output_mean=0.0, output_scale=1.0):
+        """This fitted RVR as a portable :class:`~shipid.expansion.KernelExpansion`.
+
+        The RVR must have been fitted on standardised inputs ``(x - input_mean) / input_scale``
+        and targets ``(y - output_mean) / output_scale``; the expansion then predicts raw ``y``
+        (and its standard deviation) from raw ``x``.
+
+        Parameters
+        ----------
+        input_mean, input_scale : array-like of shape (n_features,) or None
+            Input standardisation (None: zeros and ones).
+        output_mean, output_scale : float
+            Output standardisation.
+
+        Returns
+        -------
+        KernelExpansion
+            Estimator ``"RVR"`` with ``sigma`` and ``noise_variance``.
+
+        Raises
+        ------
+        ModelError
+            For a multi-output fit (pick one of ``estimators_``) or a callable kernel.
+        """
+        from shipid.expansion import KernelExpansion
+
+        check_is_fitted(self)
+        if hasattr(self, "estimators_"):
+            raise ModelError(
+                f"this RVR fits {self.n_outputs_} outputs; a kernel expansion holds one: call "
+                f"estimators_[j].to_expansion(...) for output j"
+            )
+        if callable(self.kernel):
+            raise ModelError("an RVR with a callable kernel is not portable; expected kernel "
+                             "'rbf' or 'linear'")
+        params = {k: v for k, v in self.get_params().items()
+                  if isinstance(v, (bool, int, float, str)) or v is None}
+        params["gamma_fitted"] = float(self._gamma)
+        return KernelExpansion(
+            centres=self.relevance_vectors_,
+            weights=self.coef_,
+            bias=self.intercept_,
+            kernel=self.kernel,
+            gamma=float(self._gamma),
+            input_mean=input_mean,
+            input_scale=input_scale,
+            output_mean=float(output_mean),
+            output_scale=float(output_scale),
+            estimator="RVR",
+            noise_variance=self.noise_variance_,
+            sigma=self.sigma_,
+            hyperparameters=params,
+        )
