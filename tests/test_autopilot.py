@@ -1,0 +1,118 @@
+"""Autopilot design: pole placement, stated margins, limits, anti-windup, Nomoto fit."""
+import math
+
+import numpy as np
+import pytest
+
+from shipid.autopilot import HeadingAutopilot, Nomoto, design_pid, fit_nomoto
+from shipid.records import Record, RecordMeta
+
+# A KCS-like model-scale Nomoto plant (K, T) and a 0.1 s co-simulation step.
+PLANT = Nomoto(K=0.3, T=8.0)
+LIMIT, RATE = math.radians(35.0), math.radians(14.28)
+
+
+def closed_loop(pilot, nomoto, psi_ref, duration, dt_plant=0.01):
+    """Heading, yaw rate and rudder of the Nomoto plant under the pilot (Euler, 0.01 s)."""
+    steps = int(round(pilot.design.dt / dt_plant))
+    psi = r = 0.0
+    out = []
+    for _ in range(int(round(duration / pilot.design.dt))):
+        delta = pilot.update(psi_ref, psi, r)
+        for _ in range(steps):
+            r += dt_plant * (nomoto.K * delta - r) / nomoto.T
+            psi += dt_plant * r
+        out.append((psi, r, delta))
+    return np.array(out)
+
+
+def test_poles_are_placed_where_the_rule_says():
+    d = design_pid(PLANT, dt=0.1, rudder_limit=LIMIT, rudder_rate=RATE, wn=0.125, zeta=0.9)
+    wn, zeta = 0.125, 0.9
+    target = np.roots(np.polymul([1, 2 * zeta * wn, wn**2], [1, wn / 10]))
+    assert np.allclose(np.sort_complex(d.closed_loop_poles()), np.sort_complex(target), atol=1e-12)
+
+
+@pytest.mark.parametrize("K, T, dt", [(0.3, 8.0, 0.1), (0.05, 20.0, 0.5), (0.2, 3.0, 0.05)])
+def test_designed_loop_meets_its_stated_margins(K, T, dt):
+    # The stated design margins: phase margin >= 45 deg and gain margin >= 6 dB, discrete loop.
+    d = design_pid(Nomoto(K, T), dt=dt, rudder_limit=LIMIT, rudder_rate=RATE)
+    m = d.margins()
+    assert m["phase_margin_deg"] >= 45.0
+    assert m["gain_margin_db"] >= 6.0
+
+
+def test_rudder_never_exceeds_its_limits():
+    d = design_pid(PLANT, dt=0.1, rudder_limit=math.radians(20), rudder_rate=RATE)
+    run = closed_loop(HeadingAutopilot(d), PLANT, math.radians(60), 200.0)
+    delta = run[:, 2]
+    assert np.max(np.abs(delta)) <= math.radians(20) + 1e-15
+    # Rate limit: consecutive orders differ by at most rate * dt (plus round-off).
+    assert np.max(np.abs(np.diff(delta))) <= RATE * 0.1 + 1e-12
+
+
+class FreeIntegral(HeadingAutopilot):
+    """The same PID with the integral running during saturation (no anti-windup)."""
+
+    def update(self, psi_ref, psi, r):
+        d = self.design
+        error = math.remainder(psi_ref - psi, 2 * math.pi)
+        self.integral += error * d.dt
+        cmd = min(max(d.Kp * error + d.Ki * self.integral - d.Kd * r, -d.rudder_limit), d.rudder_limit)
+        step = d.rudder_rate * d.dt
+        self.delta = min(max(cmd, self.delta - step), self.delta + step)
+        return self.delta
+
+
+def test_saturated_rudder_does_not_wind_up():
+    # A 90 deg course change with a 10 deg rudder saturates for tens of seconds.
+    d = design_pid(PLANT, dt=0.1, rudder_limit=math.radians(10), rudder_rate=RATE)
+    ref = math.radians(90)
+    with_aw = closed_loop(HeadingAutopilot(d), PLANT, ref, 400.0)
+    without = closed_loop(FreeIntegral(d), PLANT, ref, 400.0)
+    overshoot_aw = math.degrees(with_aw[:, 0].max() - ref)
+    overshoot_free = math.degrees(without[:, 0].max() - ref)
+    # Conditional integration: 3.2 deg measured (under 4 % of the step; the linear loop's PID
+    # zero gives 12 % on a small step); the free integral winds up to about 20 deg.
+    assert overshoot_aw < 5.0
+    assert overshoot_free > 3 * overshoot_aw
+    assert abs(math.degrees(with_aw[-1, 0] - ref)) < 0.1  # settles on the new course
+
+
+def test_iosystem_equals_update():
+    d = design_pid(PLANT, dt=0.1, rudder_limit=LIMIT, rudder_rate=RATE)
+    pilot = HeadingAutopilot(d)
+    sys = pilot.as_iosystem()
+    x = np.zeros(2)
+    for k in range(50):
+        u = np.array([0.3, 0.01 * k, 0.001 * k])
+        expected = pilot.update(*u)
+        assert sys._out(0.0, x, u)[0] == pytest.approx(expected, abs=1e-15)
+        x = sys._rhs(0.0, x, u)
+
+
+def test_nomoto_fit_recovers_known_plant():
+    # A 10/10-like zigzag of the exact Nomoto plant: the least-squares fit returns K and T.
+    dt, n = 0.05, 4000
+    t = np.arange(n) * dt
+    r = np.zeros(n)
+    psi = np.zeros(n)
+    delta = np.zeros(n)
+    rudder = math.radians(10)
+    for k in range(n - 1):
+        if psi[k] > math.radians(10):
+            rudder = -math.radians(10)
+        elif psi[k] < -math.radians(10):
+            rudder = math.radians(10)
+        delta[k] = rudder
+        # Exact zero-order-hold solution of T r' + r = K delta over one step.
+        decay = math.exp(-dt / PLANT.T)
+        r[k + 1] = r[k] * decay + PLANT.K * rudder * (1 - decay)
+        psi[k + 1] = psi[k] + dt * 0.5 * (r[k] + r[k + 1])
+    delta[-1] = rudder
+    rec = Record(t=t, u=np.ones(n), v=0, r=r, psi=psi, x=t, y=0, delta=delta, n=10,
+                 meta=RecordMeta(ship="NOMOTO", lpp=6.0, maneuver="zigzag -10 -10"))
+    fit = fit_nomoto(rec)
+    # The zero-order-hold fit is exact for this data: round-off only.
+    assert fit.K == pytest.approx(PLANT.K, rel=1e-9)
+    assert fit.T == pytest.approx(PLANT.T, rel=1e-9)
