@@ -215,10 +215,23 @@ def _smooth_crossing(t: np.ndarray, y: np.ndarray, level: float, start: int, hal
     poly = _local_fit(t, y, t0, half_width)
     if poly is None:
         return raw
-    roots = [float(z.real) for z in (poly - level).roots() if abs(z.imag) < 1e-12 and abs(z.real) <= half_width]
-    if not roots:
+    c0, c1, c2 = (list(poly.coef) + [0.0, 0.0, 0.0])[:3]
+    tau = _quadratic_root_near_zero(c2, c1, c0 - level)
+    if tau is None or abs(tau) > half_width:
         return raw
-    return t0 + min(roots, key=abs), k
+    return t0 + tau, k
+
+
+def _quadratic_root_near_zero(a: float, b: float, c: float) -> float | None:
+    """The real root of ``a x^2 + b x + c`` nearest 0, computed without cancellation."""
+    if a == 0.0:
+        return None if b == 0.0 else -c / b
+    disc = b * b - 4 * a * c
+    if disc < 0:
+        return None
+    q = -0.5 * (b + math.copysign(math.sqrt(disc), b))
+    roots = [r for r in ((q / a) if q != 0 else None, (c / q) if q != 0 else None) if r is not None]
+    return min(roots, key=abs) if roots else 0.0
 
 
 def _smooth_value(t: np.ndarray, y: np.ndarray, when: float, half_width: float) -> float:
