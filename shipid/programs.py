@@ -7,7 +7,9 @@ loop on the heading (the zigzag) keep their switching state between calls, so ``
 called once per time step, in time order.
 
 The ordered rudder goes through a :class:`RudderActuator` (rate and angle limits) to become the
-rudder angle. Both the virtual tank and an identified ``ShipModel`` use these programs, so this
+rudder angle. A program whose order depends on time only says so with ``open_loop = True``; a
+simulator may then sample its order at the end of each step, so that the rudder follows a
+replayed series without a step of lag (the virtual tank does). Both the virtual tank and an identified ``ShipModel`` use these programs, so this
 module depends on nothing else of shipid but the maneuver names.
 
 Examples
@@ -113,6 +115,8 @@ class Zigzag:
         Time and ordered rudder of every execute so far, the first at ``t0``.
     """
 
+    open_loop = False
+
     def __init__(self, delta0_rad: float, psi_sw_rad: float, starboard_first: bool = True):
         self.delta0_rad = _check_angle("delta0_rad", delta0_rad)
         self.psi_sw_rad = _check_angle("psi_sw_rad", psi_sw_rad, high=math.pi)
@@ -165,6 +169,8 @@ class Turning:
         Seconds after ``t0`` at which the rudder is ordered back to zero.
     """
 
+    open_loop = True
+
     def __init__(self, delta_rad: float, pull_out_after_s: float | None = None):
         self.delta_rad = _check_angle("delta_rad", delta_rad, low=-math.pi / 2)
         if pull_out_after_s is not None and not (pull_out_after_s >= 0 and math.isfinite(pull_out_after_s)):
@@ -195,6 +201,8 @@ class Turning:
 
 class Constant:
     """A constant ordered rudder (0 by default: a straight run)."""
+
+    open_loop = True
 
     def __init__(self, delta_rad: float = 0.0):
         self.delta_rad = _check_angle("delta_rad", delta_rad, low=-math.pi / 2)
@@ -230,6 +238,8 @@ class Replay:
     delta : array of float
         Rudder angles, rad, MMG sign.
     """
+
+    open_loop = True
 
     def __init__(self, t, delta):
         t = np.asarray(t, dtype=float)
@@ -309,6 +319,8 @@ class PseudoRandom:
     seed : int
         Seed of the generator (``numpy.random.default_rng``).
     """
+
+    open_loop = True
 
     def __init__(self, amplitude_rad: float, min_hold_s: float, max_hold_s: float, seed: int = 0):
         self.amplitude_rad = _check_angle("amplitude_rad", amplitude_rad)

@@ -1,6 +1,8 @@
 """The virtual tank's integrator: fixed-step RK4 of the MMG model under a rudder program.
 
-Per step ``[t, t + dt]`` the program orders a rudder from the state at ``t``, the steering gear
+Per step ``[t, t + dt]`` the program orders a rudder from the state at ``t`` (an open-loop program,
+``program.open_loop`` true, is asked for its order at ``t + dt``, so that a replayed rudder series
+is followed without a step of lag), the steering gear
 (:class:`~shipid.programs.RudderActuator`) moves the rudder toward it at its rate limit, and the
 rudder is taken linear in time over the step (its value at ``t``, the mid-point and ``t + dt``
 enter the RK4 stages). The propeller turns at a constant ``n``, by default the self-propulsion
@@ -146,6 +148,7 @@ def simulate(ship, program, duration_s: float, dt: float = 0.01, output_dt: floa
     gear = RudderActuator(p.rudder_rate, p.rudder_limit)
     step = gear.step
     command = program.command
+    ahead = bool(getattr(program, "open_loop", False))
     program.reset(0.0, state0)
 
     out = np.empty((n_out, 7))
@@ -162,7 +165,7 @@ def simulate(ship, program, duration_s: float, dt: float = 0.01, output_dt: floa
             if j == n_out:
                 break
         t = k * h
-        d1 = step(delta, command(t, (u, v, r, psi, x, y)), h)
+        d1 = step(delta, command(t + h if ahead else t, (u, v, r, psi, x, y)), h)
         dm = 0.5 * (delta + d1)
         a1, b1, c1, e1, f1, g1 = f(u, v, r, psi, delta)
         a2, b2, c2, e2, f2, g2 = f(u + h2 * a1, v + h2 * b1, r + h2 * c1, psi + h2 * e1, dm)
