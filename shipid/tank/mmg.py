@@ -165,9 +165,7 @@ def make_derivative(ship: MMGParameters, n: float):
     if not (n > 0 and math.isfinite(n)):
         raise ValueError(f"propeller revolutions n must be positive and finite (1/s), got {n!r}")
     L, d, rho = p.lpp, p.draft, p.rho
-    m = p.mass
-    m_u, m_v, m_xg, i_z = mass_matrix(p)
-    m_ux = p.m_x * 0.5 * rho * L * L * d + m  # m + m_x, multiplies u r in sway
+    m_u, m_v, m_xg, i_z = mass_matrix(p)  # m + m_x, m + m_y, x_G m, I_zG + x_G^2 m + J_z
     det = m_v * i_z - m_xg * m_xg
     inv_vv, inv_vr, inv_rr = i_z / det, -m_xg / det, m_v / det
     u_min = _MIN_SPEED_PER_LENGTH * L
@@ -225,7 +223,7 @@ def make_derivative(ship: MMGParameters, n: float):
         fy = yh + yr_k * f_n * cd
         fz = nh + nr_k * f_n * cd
         du = (fx + m_v * v * r + m_xg * r * r) / m_u
-        rhs_v = fy - m_ux * u * r
+        rhs_v = fy - m_u * u * r
         rhs_r = fz - m_xg * u * r
         dv = inv_vv * rhs_v + inv_vr * rhs_r
         dr = inv_vr * rhs_v + inv_rr * rhs_r

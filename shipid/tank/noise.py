@@ -13,8 +13,13 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from scipy.signal import lfilter
+
+if TYPE_CHECKING:
+    from shipid.records import Record
 
 #: Channels that sensors measure, in the order the generator draws them.
 MEASURED = ("u", "v", "r", "psi", "x", "y", "delta")
@@ -94,7 +99,7 @@ class SensorNoise:
         return out
 
 
-def add_noise(record, noise: SensorNoise, seed) -> "object":
+def add_noise(record: "Record", noise: SensorNoise, seed) -> "Record":
     """A copy of ``record`` with seeded sensor noise on the measured channels.
 
     Parameters
