@@ -330,3 +330,14 @@ def test_cli_tank_rejects_bad_maneuver(tmp_path, capsys):
     assert status == 2
     assert "share their sign" in capsys.readouterr().err
     assert not (tmp_path / "x.csv").exists()
+
+
+def test_bad_arguments_say_what_was_expected():
+    with pytest.raises(ValueError, match=r"unknown ship 'kvlcc1'; expected one of \['kcs', 'kvlcc2'\]"):
+        simulate("kvlcc1", Constant(0.0), 10.0)
+    with pytest.raises(ValueError, match="output_dt must be a whole multiple of dt"):
+        simulate("kcs", Constant(0.0), 10.0, dt=0.01, output_dt=0.015)
+    with pytest.raises(ValueError, match=r"state0 must be 6 finite numbers"):
+        simulate("kcs", Constant(0.0), 10.0, state0=(2.0, 0.0, 0.0))
+    with pytest.raises(ValueError, match="SensorNoise.u must be a non-negative number"):
+        SensorNoise(u=-1.0)
