@@ -52,6 +52,8 @@ INPUTS = ("u", "v", "r", "delta")
 OUTPUTS = ("u", "v", "r")
 INTEGRATORS = ("euler", "rk4")
 INITIAL_STATE = ("u0", "v0", "r0", "psi0", "x0", "y0")
+#: Correlation time of the band's model-error process, in units of L / u0 (see ShipModel.simulate).
+CORRELATION_LU = 0.25
 
 
 def substeps(interval: float, h: float) -> int:
@@ -216,7 +218,7 @@ class ShipModel:
                  rudder_limit: float | None = None, delta0: float = 0.0,
                  uncertainty: bool = False, level: float = 0.95, n_samples: int = 200,
                  seed: int | None = 0, scale: float | None = None, warn: bool = True,
-                 envelope_margin: float = 0.05):
+                 envelope_margin: float = 0.05, correlation_time: float | None = None):
         """Free-running simulation of a whole maneuver.
 
         Parameters
@@ -249,6 +251,9 @@ class ShipModel:
             Probability of the central band, e.g. 0.95.
         n_samples : int
             Posterior samples of the band.
+        correlation_time : float, optional
+            Correlation time of the model-error process of the band, s (default
+            ``CORRELATION_LU * L / u0``).
         seed : int or None
             Seed of the posterior sampling.
         scale : float, optional
@@ -271,14 +276,17 @@ class ShipModel:
         The band propagates the RVR posterior by sampling: ``n_samples`` weight vectors
         ``[bias, weights]`` are drawn from ``N(mu, Sigma)`` of each output, every sampled model is
         simulated with the same rudder program, and the band is the central ``level`` interval
-        of the sampled trajectories at every step. The noise variance ``1/beta`` describes the
-        scatter of the training targets (differentiated sensor noise), not a disturbance of the
-        ship, and is not propagated.
+        of the sampled trajectories at every step. The residual variance ``1/beta`` of each
+        output is carried as a model error: every sampled model gets an acceleration offset
+        ``sqrt(1/beta) xi(t)`` with ``xi`` a unit Ornstein-Uhlenbeck process of correlation time
+        ``CORRELATION_LU * L / u0`` (a misfit of a smooth regression is a smooth function of the state, so it
+        persists over a maneuver's time scale instead of averaging out step by step); where
+        ``1/beta`` is mostly sensor noise of the targets this makes the band conservative.
         """
         from shipid.records import Record
 
         if isinstance(rudder, Record):
-            return self._simulate_record(rudder, duration, state0=state0, uncertainty=uncertainty,
+            return self._simulate_record(rudder, duration, state0=state0, uncertainty=uncertainty, tau=correlation_time,
                                          level=level, n_samples=n_samples, seed=seed,
                                          scale=scale, warn=warn, envelope_margin=envelope_margin)
         if isinstance(rudder, tuple) and len(rudder) == 2:
@@ -290,7 +298,7 @@ class ShipModel:
                 keep = t <= t[0] + duration + 1e-9
                 t, delta = t[keep], delta[keep]
             return self._run(t, self.state_vector(state0), replay=delta, program=None,
-                             maneuver="replay", uncertainty=uncertainty, level=level,
+                             maneuver="replay", uncertainty=uncertainty, level=level, tau=correlation_time,
                              n_samples=n_samples, seed=seed, out_scale=scale, warn=warn,
                              margin=envelope_margin, n_channel=None)
         program, maneuver = _program(rudder)
@@ -301,7 +309,7 @@ class ShipModel:
         t = t0 + step * np.arange(n + 1)
         rate, limit = self._actuator(rudder_rate, rudder_limit)
         return self._run(t, self.state_vector(state0), replay=None, program=program,
-                         maneuver=maneuver, actuator=(rate, limit, float(delta0)),
+                         maneuver=maneuver, actuator=(rate, limit, float(delta0)), tau=correlation_time,
                          uncertainty=uncertainty, level=level, n_samples=n_samples, seed=seed,
                          out_scale=scale, warn=warn, margin=envelope_margin, n_channel=None)
 
@@ -315,7 +323,7 @@ class ShipModel:
         return float(rate), max(float(limit), math.radians(35.0))
 
     def _simulate_record(self, record, duration, *, state0, uncertainty, level, n_samples, seed,
-                         scale, warn, envelope_margin):
+                         scale, warn, envelope_margin, tau=None):
         if record.meta.ship.lower() != self.ship.lower():
             raise ModelError(f"{record.label}: ship {record.meta.ship!r}, but the model is of {self.ship!r}")
         own_scale = record.meta.scale
@@ -330,12 +338,13 @@ class ShipModel:
         result = self._run(t, s0, replay=delta, program=None, maneuver=rec.meta.maneuver,
                            uncertainty=uncertainty, level=level, n_samples=n_samples, seed=seed,
                            out_scale=own_scale if scale is None else scale, warn=warn,
-                           margin=envelope_margin, n_channel=rec.n[: t.size],
+                           margin=envelope_margin, n_channel=rec.n[: t.size], tau=tau,
                            source=f"shipid model replay of {record.label}")
         return result
 
     def _run(self, t, s0, *, replay, program, maneuver, uncertainty, level, n_samples, seed,
-             out_scale, warn, margin, n_channel, actuator=None, source="shipid model simulation"):
+             out_scale, warn, margin, n_channel, actuator=None, source="shipid model simulation",
+             tau=None):
         from shipid.records import Record, RecordMeta
 
         next_rudder = self.pairing == "next"
@@ -396,7 +405,7 @@ class ShipModel:
         band = None
         if uncertainty:
             band = self._band(t, s0, deltas if program is None else None, program, actuator,
-                              level=level, n_samples=n_samples, seed=seed)
+                              level=level, n_samples=n_samples, seed=seed, correlation_time=tau)
         if out_scale is not None and not math.isclose(out_scale, self.scale, rel_tol=1e-9):
             record = record.froude_scaled(out_scale)
             if band is not None:
@@ -420,7 +429,7 @@ class ShipModel:
             out[name] = mean + rng.standard_normal((int(n_samples), mean.size)) @ root.T
         return out
 
-    def _batch_accelerations(self, S, delta, W):
+    def _batch_accelerations(self, S, delta, W, offset=None):
         """Accelerations of ``S`` states ``(n, 6)`` and rudders ``(n,)`` with sampled weights."""
         X = np.column_stack([S[:, 0], S[:, 1], S[:, 2], delta])
         out = np.empty((S.shape[0], 3))
@@ -434,18 +443,27 @@ class ShipModel:
                 K = Z @ e.centres.T
             w = W[name]
             out[:, k] = e.output_mean + e.output_scale * (w[:, 0] + np.einsum("ni,ni->n", K, w[:, 1:]))
+        if offset is not None:
+            out += offset
         return out
 
-    def _batch_derivatives(self, S, delta, W):
-        acc = self._batch_accelerations(S, delta, W)
+    def _batch_derivatives(self, S, delta, W, offset=None):
+        acc = self._batch_accelerations(S, delta, W, offset)
         c, s = np.cos(S[:, 3]), np.sin(S[:, 3])
         return np.column_stack([acc, S[:, 2], S[:, 0] * c - S[:, 1] * s, S[:, 0] * s + S[:, 1] * c])
 
-    def _band(self, t, s0, replay, program, actuator, *, level, n_samples, seed):
+    def _band(self, t, s0, replay, program, actuator, *, level, n_samples, seed, correlation_time=None):
         if not 0 < level < 1:
             raise ModelError(f"level must be a probability in (0, 1), got {level!r}")
         W = self.posterior_samples(n_samples, seed)
         n_s = int(n_samples)
+        rng = np.random.default_rng(None if seed is None else seed + 1)
+        sd = np.array([self.expansions[o].output_scale * math.sqrt(self.expansions[o].noise_variance)
+                       for o in OUTPUTS])
+        if correlation_time is None:
+            u0 = abs(float(s0[0])) or 1.0
+            correlation_time = CORRELATION_LU * self.lpp / u0
+        xi = rng.standard_normal((n_s, 3))
         S = np.tile(np.asarray(s0, float), (n_s, 1))
         traj = np.empty((t.size, n_s, 6))
         traj[0] = S
@@ -469,22 +487,26 @@ class ShipModel:
                 held = np.full(n_s, replay[k + 1] if next_rudder else replay[k])
             m = substeps(H, self.dt)
             h = H / m
+            off = xi * sd
             for _ in range(m):
                 if self.method == "euler":
-                    S = S + h * f(S, held, W)
+                    S = S + h * f(S, held, W, off)
                 else:
-                    k1 = f(S, held, W)
-                    k2 = f(S + 0.5 * h * k1, held, W)
-                    k3 = f(S + 0.5 * h * k2, held, W)
-                    k4 = f(S + h * k3, held, W)
+                    k1 = f(S, held, W, off)
+                    k2 = f(S + 0.5 * h * k1, held, W, off)
+                    k3 = f(S + 0.5 * h * k2, held, W, off)
+                    k4 = f(S + h * k3, held, W, off)
                     S = S + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            a = math.exp(-H / correlation_time)
+            xi = a * xi + math.sqrt(1.0 - a * a) * rng.standard_normal(xi.shape)
             traj[k + 1] = S
         q = 0.5 * (1.0 - level)
         with np.errstate(invalid="ignore"):
             lower = np.nanquantile(traj, q, axis=1)
             upper = np.nanquantile(traj, 1.0 - q, axis=1)
         return UncertaintyBand(t=np.asarray(t, float).copy(), lower=lower, upper=upper,
-                               level=float(level), n_samples=n_s, method="posterior sampling")
+                               level=float(level), n_samples=n_s,
+                               method=f"posterior sampling + model error (tau {correlation_time:.3g} s)")
 
     # ------------------------------------------------------------------ JSON
     def to_dict(self) -> dict:

@@ -1,0 +1,111 @@
+"""ShipModel.simulate: programs, replays, Froude conversion, pairing, band, extrapolation."""
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+from shipid.errors import ExtrapolationWarning, ModelError
+from shipid.identify import identify
+from shipid.model import ShipModel
+from shipid.programs import RudderActuator, Zigzag
+from shipid.tank import run_maneuver
+
+
+@pytest.fixture(scope="module")
+def noisy_train():
+    return [run_maneuver("kcs", "zigzag -10 -10", noise=True, seed=1),
+            run_maneuver("kcs", "zigzag -20 -20", noise=True, seed=2)]
+
+
+@pytest.fixture(scope="module")
+def rvr_model(noisy_train):
+    return identify(noisy_train, "rvm", gamma=0.1, every=3, integrator="rk4", dt=0.05)
+
+
+@pytest.fixture(scope="module")
+def svr_model(noisy_train):
+    return identify(noisy_train[:1], "eps-svr", gamma=0.1, C=5.0, epsilon=0.05, every=4)
+
+
+def test_saved_and_loaded_model_simulates_identically(rvr_model, tmp_path):
+    back = ShipModel.load(rvr_model.save(tmp_path / "kcs.json"))
+    for rudder in ("zigzag 20 20", "zigzag -10 -10"):
+        a = rvr_model.simulate(rudder, 40.0, warn=False)
+        b = back.simulate(rudder, 40.0, warn=False)
+        for c in ("u", "v", "r", "psi", "x", "y", "delta"):
+            assert np.array_equal(getattr(a, c), getattr(b, c))  # bit-identical: same numbers, same order
+    rec = run_maneuver("kcs", "zigzag 15 15", 30.0, noise=True, seed=4)
+    assert np.array_equal(rvr_model.simulate(rec).x, back.simulate(rec).x)
+    pa, ba = rvr_model.simulate(rec, uncertainty=True, n_samples=20)
+    pb, bb = back.simulate(rec, uncertainty=True, n_samples=20)
+    assert np.array_equal(ba.lower, bb.lower) and np.array_equal(ba.upper, bb.upper)
+
+
+def test_closed_loop_equals_a_hand_written_loop(svr_model):
+    rate, limit = svr_model.provenance["rudder"]["rate_rad_s"], math.radians(35)
+    out = svr_model.simulate(Zigzag(math.radians(10), math.radians(10)), 20.0, dt=0.1)
+    program, gear = Zigzag(math.radians(10), math.radians(10)), RudderActuator(rate, limit)
+    s = svr_model.state_vector()
+    program.reset(0.0, s)
+    delta = 0.0
+    for k in range(200):
+        nxt = gear.step(delta, program.command(0.1 * k, s), 0.1)
+        s = svr_model.advance(s, delta, 0.1)  # pairing "same": the rudder of the interval start
+        delta = nxt
+    assert np.allclose(out.state()[-1], s, rtol=1e-12, atol=1e-12)  # same operations
+    # Rate limit respected to round-off, first rudder to starboard (positive MMG).
+    assert np.max(np.abs(np.diff(out.delta))) <= rate * 0.1 * (1 + 1e-12)
+    assert out.delta[5] > 0
+
+
+def test_replay_at_another_scale_uses_froude(svr_model):
+    rec = run_maneuver("kcs", "zigzag -10 -10", 30.0)
+    full = rec.froude_scaled(1.0)
+    p_model = svr_model.simulate(rec)
+    p_full = svr_model.simulate(full)
+    assert p_full.meta.scale == 1.0 and p_full.meta.lpp == pytest.approx(230.0, rel=1e-3)
+    back = p_full.froude_scaled(rec.meta.scale)
+    # Same simulation, times and speeds scaled there and back: equal to round-off.
+    assert np.allclose(back.x, p_model.x, rtol=1e-10, atol=1e-9)
+    assert np.allclose(back.r, p_model.r, rtol=1e-10, atol=1e-12)
+    other = run_maneuver("kvlcc2", "zigzag -10 -10", 10.0)
+    with pytest.raises(ModelError, match="ship 'KVLCC2', but the model is of 'KCS'"):
+        svr_model.simulate(other)
+
+
+def test_pairing_next_holds_the_following_rudder(noisy_train):
+    model = identify(noisy_train[:1], "eps-svr", gamma=0.1, C=5.0, epsilon=0.05, every=4, pairing="next")
+    t = np.arange(0.0, 10.0, 0.1)
+    delta = 0.2 * np.sin(0.5 * t)
+    out = model.simulate((t, delta), warn=False)
+    shifted = np.r_[delta[1:], delta[-1]]
+    assert np.array_equal(out.state(), model.simulate_rudder(t, shifted))
+
+
+def test_extrapolation_warning(svr_model, noisy_train):
+    with pytest.warns(ExtrapolationWarning, match=r"turning -35: inputs .*'delta'.* leave the training envelope"):
+        svr_model.simulate("turning -35", 5.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ExtrapolationWarning)
+        svr_model.simulate(noisy_train[0], 20.0)  # the training maneuver itself stays inside
+    with pytest.raises(ModelError, match="an uncertainty band needs an RVR model"):
+        svr_model.simulate("zigzag 10 10", 5.0, uncertainty=True)
+    with pytest.raises(ModelError, match="needs a positive duration"):
+        svr_model.simulate("zigzag 10 10")
+
+
+@pytest.mark.slow
+def test_band_covers_the_truth(rvr_model):
+    """95% band of a model identified from noisy records against the noise-free tank."""
+    for maneuver in ("zigzag 20 20", "zigzag -15 -15"):
+        truth = run_maneuver("kcs", maneuver, 60.0)
+        noisy = run_maneuver("kcs", maneuver, 60.0, noise=True, seed=9)
+        _, band = rvr_model.simulate(noisy, uncertainty=True, level=0.95, n_samples=200, warn=False)
+        for c in ("u", "v", "r", "psi", "x", "y"):
+            covered = np.mean(band.covers(c, truth.t, getattr(truth, c)))
+            # Stated level 95%; 200 samples give quantiles within ~1.5% and the sampled
+            # trajectories are correlated: accept 90% (measured 0.90-1.00 over channels).
+            assert covered >= 0.90, (maneuver, c, covered)
+        lo, hi = band.channel("u")
+        assert np.median(hi - lo) < 0.25  # m/s: the band is informative (u spans 1.46-2.0 m/s)
