@@ -174,6 +174,7 @@ class ShipModelSlave(Fmi2Slave):
         self._state = np.array([getattr(self, k) for k in INITIAL])
         self._initialized = False
         self._warned = False
+        self._refused = None
         self._time = 0.0
 
         ro = self._read_only
@@ -279,6 +280,67 @@ class ShipModelSlave(Fmi2Slave):
         return s
 
     # ------------------------------------------------------------------ FMI
+    # PythonFMU's binary answers any exception raised by the Python slave with fmi2Fatal and, in
+    # doing so, releases the slave object while keeping pointers to it: every later call on the
+    # instance (terminate, freeInstance) is a use-after-free that crashes the host. So nothing
+    # here raises. A refused call (unknown or mistyped value reference, NaN input, parameter set
+    # after initialization, output set) is logged with fmi2Error status, changes nothing, reads as
+    # NaN / 0 for a getter, and makes the next doStep return fmi2Discard with the reason.
+    def _problem(self, vr, kind, what):
+        var = self.vars.get(vr)
+        if var is None:
+            return f"{what}: unknown value reference {vr}; expected one of 0..{len(self.vars) - 1}"
+        if not isinstance(var, kind):
+            return f"{what}: value reference {vr} ({var.name}) is a {type(var).__name__}, not a {kind.__name__}"
+        return None
+
+    def _refuse(self, message):
+        self.log(message, Fmi2Status.error)
+        self._refused = message
+
+    def _get(self, vrs, kind, what, convert, missing):
+        values = []
+        for vr in vrs:
+            problem = self._problem(vr, kind, what)
+            if problem is None:
+                try:
+                    values.append(convert(self.vars[vr].getter()))
+                    continue
+                except Exception as err:  # nothing may raise into PythonFMU's binary (see above)
+                    problem = f"{what}: value reference {vr}: {err}"
+            self._refuse(problem)
+            values.append(missing)
+        return values
+
+    def _set(self, vrs, values, kind, what):
+        for vr, value in zip(vrs, values):
+            problem = self._problem(vr, kind, what)
+            if problem is None:
+                try:
+                    self.vars[vr].setter(value)
+                    continue
+                except Exception as err:  # nothing may raise into PythonFMU's binary (see above)
+                    problem = f"{what}: {err}"
+            self._refuse(problem)
+
+    def get_real(self, vrs):
+        return self._get(vrs, Real, "getReal", float, math.nan)
+
+    def get_integer(self, vrs):
+        return self._get(vrs, Integer, "getInteger", int, 0)
+
+    def get_boolean(self, vrs):
+        return self._get(vrs, Boolean, "getBoolean", bool, False)
+
+    def set_real(self, vrs, values):
+        self._set(vrs, values, Real, "setReal")
+
+    def set_integer(self, vrs, values):
+        self._set(vrs, values, Integer, "setInteger")
+
+    def set_boolean(self, vrs, values):
+        self._set(vrs, values, Boolean, "setBoolean")
+
     def enter_initialization_mode(self):
         self._state = np.array([getattr(self, k) for k in INITIAL])
 
@@ -290,6 +352,10 @@ class ShipModelSlave(Fmi2Slave):
         self._time = float(start_time)
 
     def do_step(self, current_time: float, step_size: float) -> bool:
+        if self._refused is not None:
+            self.log(f"doStep: refused because an earlier call was refused ({self._refused})", Fmi2Status.error)
+            self._refused = None
+            return False
         if not (math.isfinite(step_size) and step_size > 0.0):
             self.log(f"doStep: communicationStepSize must be a positive finite number of s, got {step_size!r}",
                      Fmi2Status.error)
@@ -302,7 +368,11 @@ class ShipModelSlave(Fmi2Slave):
             self.log(f"t = {current_time:g} s: (u, v, r, delta) = {self._point().tolist()} left the training "
                      f"envelope [{self._low.tolist()}, {self._high.tolist()}]; the model extrapolates",
                      Fmi2Status.warning)
-        new = self.advance(self._state, self.delta, step_size)
+        try:
+            new = self.advance(self._state, self.delta, step_size)
+        except Exception as err:  # nothing may raise into PythonFMU's binary (see above)
+            self.log(f"doStep at t = {current_time:g} s failed: {err!r}", Fmi2Status.error)
+            return False
         if not np.all(np.isfinite(new)):
             self.log(f"doStep at t = {current_time:g} s: the state became non-finite {new.tolist()}",
                      Fmi2Status.error)

@@ -300,7 +300,7 @@ class _Worker:
             fmu = FMU3Slave(**kwargs)
 
             def log_message(env, status, category, message):
-                self.log.append(f"[{status}] {message.decode(errors='replace') if message else ''}")
+                self.log.append((int(status), message.decode(errors="replace") if message else ""))
 
             fmu.instantiate(loggingOn=True, logMessage=log_message)
         else:
@@ -312,7 +312,7 @@ class _Worker:
             from fmpy.logging import addLoggerProxy
 
             def logger(env, instance, status, category, message):
-                self.log.append(f"[{status}] {message.decode(errors='replace') if message else ''}")
+                self.log.append((int(status), message.decode(errors="replace") if message else ""))
 
             callbacks = fmi2CallbackFunctions()
             callbacks.logger = fmi2CallbackLoggerTYPE(logger)
@@ -332,6 +332,15 @@ class _Worker:
             fmu.enterInitializationMode()
 
     def get(self, fmu, var):
+        """The variable's value; an error status or an error logged during the call raises."""
+        seen = len(self.log)
+        value = self._get(fmu, var)
+        errors = [m for s, m in self.log[seen:] if s >= 3]
+        if errors:
+            raise ValueError(f"the FMU logged an error: {errors[0]}")
+        return value
+
+    def _get(self, fmu, var):
         kind = self._kind(var)
         vr = [var.valueReference]
         if kind == "real":
@@ -372,7 +381,7 @@ class _Worker:
         return f"value reference {var.valueReference} ({var.name})"
 
     def fail(self, where: str, message: str):
-        tail = f" [FMU log: {' | '.join(self.log[-3:])}]".replace("\n", " ") if self.log else ""
+        tail = f" [FMU log: {' | '.join(m for _, m in self.log[-3:])}]".replace("\n", " ") if self.log else ""
         self.problems.append([where, message + tail])
         self.log.clear()
 

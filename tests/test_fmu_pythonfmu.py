@@ -1,0 +1,345 @@
+"""The pythonfmu backend: model description, outputs equal to the Python model, FMU state, errors.
+
+The FMU is loaded in this process through fmpy (PythonFMU's binary calls into the host's
+libpython, which is the interpreter running the tests).
+"""
+import json
+import math
+import zipfile
+from ctypes import byref
+
+import numpy as np
+import pytest
+
+fmpy = pytest.importorskip("fmpy")
+pytest.importorskip("pythonfmu")
+
+from fmpy.fmi1 import FMICallException  # noqa: E402
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,  # noqa: E402
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+
+from fmu_builder import pythonfmu_backend  # noqa: E402
+from fmu_builder.validate import validate  # noqa: E402
+from shipid.model import ShipModel  # noqa: E402
+
+
+def _fit_model(path, method, with_variance):
+    # TEMPORARY until tests/fmu_models.py lands
+    from sklearn.svm import SVR
+    from shipid.expansion import KernelExpansion
+    rng = np.random.default_rng(0)
+    X = rng.uniform(-1, 1, (80, 4))
+    u, v, r, d = X.T
+    targets = [-0.05 * u + 0.01 * v * r, -0.2 * v - 0.1 * r + 0.05 * d, -0.3 * r - 0.05 * v - 0.08 * d]
+    mean, scale = np.array([1.0, 0.0, 0.0, 0.0]), np.array([0.2, 0.1, 0.02, 0.3])
+    exps = {}
+    for name, y in zip("uvr", targets):
+        est = SVR(C=10, gamma=0.5, epsilon=0.01).fit(X, y / y.std())
+        e = KernelExpansion.from_estimator(est, input_mean=mean, input_scale=scale, output_scale=0.1 * y.std())
+        if with_variance and name == "r":
+            m = e.n_vectors
+            A = rng.normal(size=(m + 1, m + 1))
+            e = KernelExpansion(centres=e.centres, weights=e.weights, bias=e.bias, gamma=e.gamma, input_mean=mean,
+                                input_scale=scale, output_scale=e.output_scale, estimator="RVR",
+                                noise_variance=0.01, sigma=A @ A.T / (m + 1) * 0.01)
+        exps[name] = e
+    ShipModel(expansions=exps, ship="TEST", lpp=6.0, method=method, dt=0.1, envelope_low=[0.6, -0.2, -0.05, -0.6],
+              envelope_high=[1.4, 0.2, 0.05, 0.6], initial_state={"u0": 1.0}).save(path)
+    return path
+
+
+def rvr_like_model(path):
+    return _fit_model(path, "rk4", True)
+
+
+def svr_model(path):
+    return _fit_model(path, "euler", False)
+
+STATES = ("u", "v", "r", "psi", "x", "y")
+# Relative tolerance of the brief: the slave repeats shipid's arithmetic operation by operation,
+# with the same numpy, so the two agree to round-off; 1e-9 of each channel's largest magnitude
+# leaves room for a different BLAS path in the dot products and nothing more.
+RTOL = 1e-9
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    """Two models (RVR-like with RK4, SVR with Euler) and their pythonfmu FMUs, built once."""
+    tmp = tmp_path_factory.mktemp("pythonfmu")
+    out = {}
+    for name, make in (("rvr_rk4", rvr_like_model), ("svr_euler", svr_model)):
+        model_json = make(tmp / f"{name}.json")
+        out[name] = (model_json, pythonfmu_backend.build(model_json, tmp / f"{name}.fmu"))
+    return out
+
+
+class Instance:
+    """An fmpy FMU2Slave over an extracted FMU, with its log messages collected."""
+
+    def __init__(self, fmu_path, unzipdir, name="ship"):
+        from fmpy import calloc, free
+        from fmpy.logging import addLoggerProxy
+
+        self.md = fmpy.read_model_description(str(fmu_path))
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        self.log = []
+        callbacks = fmi2CallbackFunctions()
+        callbacks.logger = fmi2CallbackLoggerTYPE(
+            lambda env, inst, status, cat, msg: self.log.append((status, msg.decode())))
+        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        addLoggerProxy(byref(callbacks))
+        self.callbacks = callbacks
+        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=str(unzipdir), instanceName=name,
+                             modelIdentifier=self.md.coSimulation.modelIdentifier)
+        self.fmu.instantiate(callbacks=callbacks, loggingOn=True)
+        self.fmu.setupExperiment(startTime=0.0)
+
+    def start(self, **parameters):
+        for name, value in parameters.items():
+            if name == "integrator":
+                self.fmu.setInteger([self.vr[name]], [value])
+            else:
+                self.fmu.setReal([self.vr[name]], [value])
+        self.fmu.enterInitializationMode()
+        self.fmu.exitInitializationMode()
+        return self
+
+    def get(self, *names):
+        return np.array(self.fmu.getReal([self.vr[n] for n in names]))
+
+    def run(self, t, delta, extra=()):
+        """Outputs (states, then ``extra``) at every point of ``t``, rudder held per interval."""
+        rows = [self.get(*STATES, *extra)]
+        for k in range(t.size - 1):
+            self.fmu.setReal([self.vr["delta"]], [float(delta[k])])
+            self.fmu.doStep(float(t[k]), float(t[k + 1] - t[k]))
+            rows.append(self.get(*STATES, *extra))
+        return np.array(rows)
+
+    def close(self):
+        # fmi2FreeInstance without fmpy's freeLibrary: unloading PythonFMU's binary while the
+        # interpreter still holds objects made by it crashes the next garbage collection.
+        self.fmu.terminate()
+        self.fmu.fmi2FreeInstance(self.fmu.component)
+
+
+@pytest.fixture(scope="module")
+def unzipped(built, tmp_path_factory):
+    return {name: fmpy.extract(str(fmu), unzipdir=str(tmp_path_factory.mktemp(name)))
+            for name, (_, fmu) in built.items()}
+
+
+def zigzag_series(h=0.5, duration=40.0, amplitude=math.radians(20.0), period=8.0):
+    """An open-loop zigzag-like rudder: +-amplitude, flipped every period/2 s, rate-limited ramps."""
+    t = np.arange(int(round(duration / h)) + 1) * h
+    square = amplitude * np.sign(np.sin(2.0 * np.pi * t / period + 1e-9))
+    delta = np.zeros_like(t)
+    rate = math.radians(14.28) * h
+    for k in range(1, t.size):
+        delta[k] = delta[k - 1] + np.clip(square[k] - delta[k - 1], -rate, rate)
+    return t, delta
+
+
+def turn_series(h=0.25, duration=60.0, angle=math.radians(-35.0)):
+    """A turn: rudder ramped at 14.28 deg/s to ``angle`` after 1 s, then held (n = 3 sub-steps of dt 0.1)."""
+    t = np.arange(int(round(duration / h)) + 1) * h
+    delta = np.clip(-(t - 1.0) * math.radians(14.28), angle, 0.0)
+    return t, delta
+
+
+def assert_close(got, ref, names):
+    for j, name in enumerate(names):
+        scale = max(np.max(np.abs(ref[:, j])), 1e-300)
+        err = np.max(np.abs(got[:, j] - ref[:, j])) / scale
+        assert err <= RTOL, f"{name}: relative difference {err:.3g}"
+
+
+def test_both_models_validate_clean(built):
+    for name, (model_json, fmu) in built.items():
+        assert validate(fmu) == [], name
+        # and against the model JSON file given explicitly
+        assert validate(fmu, model_json=model_json) == [], name
+
+
+def test_model_description(built):
+    model_json, fmu = built["rvr_rk4"]
+    md = fmpy.read_model_description(str(fmu), validate=True)
+    assert md.fmiVersion == "2.0"
+    by_name = {v.name: v for v in md.modelVariables}
+    expected = {"delta": ("input", "rad"), "u": ("output", "m/s"), "v": ("output", "m/s"),
+                "r": ("output", "rad/s"), "psi": ("output", "rad"), "x": ("output", "m"),
+                "y": ("output", "m"), "std_du": ("output", "m/s2"), "std_dv": ("output", "m/s2"),
+                "std_dr": ("output", "rad/s2"), "u0": ("parameter", "m/s"), "v0": ("parameter", "m/s"),
+                "r0": ("parameter", "rad/s"), "psi0": ("parameter", "rad"), "x0": ("parameter", "m"),
+                "y0": ("parameter", "m"), "dt": ("parameter", "s")}
+    for name, (causality, unit) in expected.items():
+        assert (by_name[name].causality, by_name[name].unit) == (causality, unit), name
+    assert by_name["out_of_envelope"].type == "Boolean"
+    assert by_name["integrator"].type == "Integer" and by_name["integrator"].start == "1"  # rk4
+    assert all(by_name[n].initial == "calculated" for n in STATES)
+    assert {u.variable.name for u in md.initialUnknowns} == set(STATES) | {
+        "std_du", "std_dv", "std_dr", "out_of_envelope"}
+    model = json.loads(model_json.read_text())
+    assert float(md.defaultExperiment.stepSize) == model["integrator"]["dt"]
+    assert float(by_name["u0"].start) == model["initial_state"]["u0"]
+    assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
+    with zipfile.ZipFile(fmu) as zf:
+        names = set(zf.namelist())
+        assert json.loads(zf.read("resources/model.json")) == model
+    assert {"resources/pythonfmu_slave.py", "binaries/linux64/TEST.so", "documentation/index.html"} <= names
+
+
+def test_guid_is_derived_from_the_model(built, tmp_path):
+    model_json, fmu = built["rvr_rk4"]
+    again = pythonfmu_backend.build(model_json, tmp_path / "again.fmu")
+    guid = fmpy.read_model_description(str(fmu)).guid
+    assert fmpy.read_model_description(str(again)).guid == guid
+    other = fmpy.read_model_description(str(built["svr_euler"][1])).guid
+    assert other != guid
+
+
+@pytest.mark.parametrize("name", ["rvr_rk4", "svr_euler"])
+@pytest.mark.parametrize("series", [zigzag_series, turn_series], ids=["zigzag", "turn35"])
+def test_outputs_equal_python_model(built, unzipped, name, series):
+    model_json, fmu = built[name]
+    model = ShipModel.load(model_json)
+    t, delta = series()
+    inst = Instance(fmu, unzipped[name]).start()
+    try:
+        got = inst.run(t, delta, extra=("std_du", "std_dv", "std_dr"))
+    finally:
+        inst.close()
+    ref = model.simulate_rudder(t, delta)
+    assert_close(got[:, :6], ref, STATES)
+    assert np.max(np.abs(ref[:, 3])) > 0.01  # the series really turns the ship (psi in rad)
+    held = np.concatenate([[0.0], delta[:-1]])  # outputs after a step see the rudder of that step
+    point = np.column_stack([ref[:, :3], held])
+    for j, key in enumerate("uvr"):
+        expansion = model.expansions[key]
+        std = expansion.predict(point, return_std=True)[1] if expansion.has_variance else np.zeros(t.size)
+        assert_close(got[:, 6 + j:7 + j], std[:, None], [f"std_d{key}"])
+    if name == "rvr_rk4":
+        assert np.all(got[:, 8] > 0)  # the RVR-like r expansion carries a variance
+
+
+def test_parameters_set_the_initial_state_and_integrator(built, unzipped):
+    model_json, fmu = built["rvr_rk4"]
+    model = ShipModel.load(model_json)
+    model.method, model.dt = "euler", 0.05
+    state0 = {"u0": 1.1, "v0": 0.01, "r0": -0.002, "psi0": 0.3, "x0": 5.0, "y0": -2.0}
+    t, delta = zigzag_series(duration=10.0)
+    inst = Instance(fmu, unzipped["rvr_rk4"]).start(integrator=0, dt=0.05, **state0)
+    try:
+        got = inst.run(t, delta)
+    finally:
+        inst.close()
+    assert np.array_equal(got[0], list(state0.values()))  # outputs at t0 are the parameters, exactly
+    assert_close(got, model.simulate_rudder(t, delta, state0=state0), STATES)
+
+
+def test_state_rollback_and_two_instances(built, unzipped):
+    _, fmu = built["rvr_rk4"]
+    a = Instance(fmu, unzipped["rvr_rk4"], "a").start()
+    b = Instance(fmu, unzipped["rvr_rk4"], "b").start()
+    try:
+        a.fmu.setReal([a.vr["delta"]], [0.3])
+        a.fmu.doStep(0.0, 2.0)
+        assert np.array_equal(b.get(*STATES), a.get("u0", "v0", "r0", "psi0", "x0", "y0"))  # b untouched
+        state = a.fmu.getFMUstate()
+        a.fmu.doStep(2.0, 1.5)
+        first = a.get(*STATES)
+        a.fmu.setFMUstate(state)
+        a.fmu.doStep(2.0, 1.5)
+        assert np.array_equal(a.get(*STATES), first)  # rollback is exact
+        blob = a.fmu.serializeFMUstate(state)
+        a.fmu.setFMUstate(a.fmu.deSerializeFMUstate(blob))
+        a.fmu.doStep(2.0, 1.5)
+        assert np.array_equal(a.get(*STATES), first)  # and through the serialized bytes
+        a.fmu.freeFMUstate(state)
+    finally:
+        a.close()
+        b.close()
+
+
+def test_envelope_flag_and_warning(built, unzipped):
+    model_json, fmu = built["rvr_rk4"]
+    high = json.loads(model_json.read_text())["envelope"]["high"][3]
+    inst = Instance(fmu, unzipped["rvr_rk4"]).start()
+    try:
+        vr = inst.vr["out_of_envelope"]
+        assert inst.fmu.getBoolean([vr]) == [0]
+        inst.fmu.setReal([inst.vr["delta"]], [high + 0.1])
+        assert inst.fmu.getBoolean([vr]) == [1]
+        inst.fmu.doStep(0.0, 0.5)
+        inst.fmu.doStep(0.5, 0.5)
+    finally:
+        inst.close()
+    warnings = [m for s, m in inst.log if s == 1 and "envelope" in m]
+    assert len(warnings) == 1  # fmi2Warning, once
+
+
+def test_bad_calls_are_logged_refused_and_survived(built, unzipped):
+    model_json, fmu = built["rvr_rk4"]
+    inst = Instance(fmu, unzipped["rvr_rk4"]).start()
+    vr = inst.vr
+    try:
+        # PythonFMU's binary answers any Python exception with fmi2Fatal and leaves the instance
+        # unusable, so the slave never raises: a refused call logs an fmi2Error message (status 3),
+        # changes nothing, and the next doStep returns fmi2Discard (status 2) with the reason.
+        refused = {
+            "NaN rudder": (lambda: inst.fmu.setReal([vr["delta"]], [float("nan")]), "finite rudder"),
+            "set an output": (lambda: inst.fmu.setReal([vr["u"]], [2.0]), "is an output"),
+            "unknown value reference": (lambda: inst.fmu.setReal([999], [1.0]), "unknown value reference 999"),
+            "fixed parameter after init": (lambda: inst.fmu.setReal([vr["u0"]], [2.0]), "variability 'fixed'"),
+        }
+        for what, (call, text) in refused.items():
+            inst.log.clear()
+            call()
+            assert inst.log and inst.log[0][0] == 3 and text in inst.log[0][1], what
+            with pytest.raises(FMICallException, match="status 2"):
+                inst.fmu.doStep(0.0, 0.5)
+        for step in (0.0, -1.0, float("nan")):
+            inst.log.clear()
+            with pytest.raises(FMICallException, match="status 2"):
+                inst.fmu.doStep(0.0, step)
+            assert inst.log[0][0] == 3 and "communicationStepSize" in inst.log[0][1]
+        inst.log.clear()
+        assert math.isnan(inst.fmu.getReal([999])[0])  # a getter cannot fail in PythonFMU: NaN + error
+        assert inst.log[0][0] == 3 and "unknown value reference 999" in inst.log[0][1]
+        with pytest.raises(FMICallException, match="status 2"):
+            inst.fmu.doStep(0.0, 0.5)
+        # nothing moved, and the instance still works: one good step equals the Python model's
+        assert np.array_equal(inst.get(*STATES), inst.get("u0", "v0", "r0", "psi0", "x0", "y0"))
+        assert inst.fmu.getInteger([vr["integrator"]]) == [1]
+        inst.fmu.setReal([vr["delta"]], [0.2])
+        inst.fmu.doStep(0.0, 0.5)
+        ref = ShipModel.load(model_json).simulate_rudder(np.array([0.0, 0.5]), np.array([0.2, 0.2]))
+        assert_close(inst.get(*STATES)[None, :], ref[1:], STATES)
+    finally:
+        inst.close()
+    fresh = Instance(fmu, unzipped["rvr_rk4"], "fresh")  # before initialization
+    try:
+        for name, value, text in (("integrator", 7, "0 (euler) or 1 (rk4)"), ("dt", 0.0, "positive step"),
+                                  ("dt", -0.1, "positive step"), ("x0", float("inf"), "finite")):
+            fresh.log.clear()
+            (fresh.fmu.setInteger if name == "integrator" else fresh.fmu.setReal)([vr[name]], [value])
+            assert fresh.log[0][0] == 3 and text in fresh.log[0][1], (name, value)
+        fresh.start()
+        assert fresh.fmu.getInteger([vr["integrator"]]) == [1] and fresh.get("dt", "x0").tolist() == [0.1, 0.0]
+    finally:
+        fresh.close()
+
+
+def test_build_refuses_bad_arguments(built, tmp_path):
+    model_json, _ = built["rvr_rk4"]
+    with pytest.raises(ValueError, match="FMI 2.0 only"):
+        pythonfmu_backend.build(model_json, tmp_path / "x.fmu", fmi_version=3)
+    with pytest.raises(ValueError, match="ending in '.fmu'"):
+        pythonfmu_backend.build(model_json, tmp_path / "x.zip")
+    other = tmp_path / "other.json"
+    other.write_text(json.dumps({"format": "shipid-kernel-expansion"}))
+    with pytest.raises(ValueError, match="expected 'shipid-model'"):
+        pythonfmu_backend.build(other, tmp_path / "x.fmu")
+    with pytest.raises(FileNotFoundError):
+        pythonfmu_backend.build(tmp_path / "missing.json", tmp_path / "x.fmu")
