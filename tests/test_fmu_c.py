@@ -1,0 +1,379 @@
+"""The native C FMU (fmu_builder C backend, FMI 2.0 and 3.0) against the Python model.
+
+The oracle is ``shipid.model.ShipModel.simulate_rudder``. The C engine evaluates the expansions
+in the same order as ``ShipModel.accelerations`` and uses the same Euler/RK4 formulas, compiled
+without FMA contraction; what remains are libm vs numpy ``exp`` and the summation order of
+numpy's dot products, a few ulp per evaluation. ``RTOL = 1e-9`` of each channel's largest
+magnitude (the brief's figure) leaves about six orders of magnitude above that round-off.
+"""
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+fmpy = pytest.importorskip("fmpy")
+import fmpy.validation  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from fmu_models import (STATES, Slave, relative_error, rvr_like_model, svr_model,  # noqa: E402
+                        turn_series, zigzag_series)
+
+from fmu_builder import build  # noqa: E402
+from fmu_builder.c_backend import FMUBuildError, render_model_data  # noqa: E402
+from fmu_builder.inputs import write_rudder_csv  # noqa: E402
+from fmu_builder.model_json import ModelJSONError, load_model  # noqa: E402
+from shipid.model import ShipModel  # noqa: E402
+
+RTOL = 1e-9
+VENV_BIN = Path(sys.executable).parent
+
+pytestmark = pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler (cc)")
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    """RVR-like (RK4) and SVR (Euler) models, each as FMI 2 and FMI 3 C FMUs, extracted."""
+    tmp = tmp_path_factory.mktemp("fmu_c")
+    out = {}
+    for name, make in (("rvr", rvr_like_model), ("svr", svr_model)):
+        model_json = make(tmp / f"{name}.json")
+        for version in (2, 3):
+            fmu = build(model_json, tmp / f"{name.upper()}{version}.fmu", fmi_version=version)
+            unzip = tmp / f"{name}{version}"
+            with zipfile.ZipFile(fmu) as zf:
+                zf.extractall(unzip)
+            out[name, version] = (model_json, fmu, unzip)
+    return out
+
+
+def slave(built, name, version, instance="ship", **kw):
+    _, fmu, unzip = built[name, version]
+    return Slave(fmu, unzip, name=instance, **kw)
+
+
+# ---------------------------------------------------------------------- the archive
+@pytest.mark.parametrize("version", [2, 3])
+def test_fmpy_validates_and_describes(built, version):
+    model_json, fmu, _ = built["rvr", version]
+    # fmpy's validator (schema + semantic checks) reports no problem at all
+    assert fmpy.validation.validate_fmu(str(fmu)) == []
+    md = fmpy.read_model_description(str(fmu), validate=True)
+    model = load_model(model_json)
+    assert md.guid == model.token  # token = hash of the model JSON's content
+    assert float(md.defaultExperiment.stepSize) == model.dt
+    cs = md.coSimulation
+    assert cs.canHandleVariableCommunicationStepSize
+    assert cs.canGetAndSetFMUstate and cs.canSerializeFMUstate
+    variables = {v.name: v for v in md.modelVariables}
+    expected = {"delta": (0, "input", "rad"), "u": (1, "output", "m/s"), "v": (2, "output", "m/s"),
+                "r": (3, "output", "rad/s"), "psi": (4, "output", "rad"), "x": (5, "output", "m"),
+                "y": (6, "output", "m"), "u0": (7, "parameter", "m/s"), "psi0": (10, "parameter", "rad"),
+                "dt": (13, "parameter", "s"), "std_du": (14, "output", "m/s2"),
+                "std_dr": (16, "output", "rad/s2"), "integrator": (17, "parameter", None),
+                "out_of_envelope": (18, "output", None)}
+    for name, (vr, causality, unit) in expected.items():
+        var = variables[name]
+        assert (var.valueReference, var.causality, var.unit) == (vr, causality, unit), name
+    assert float(variables["u0"].start) == 1.5  # the model JSON's initial surge speed
+    names = {o.variable.name for o in md.outputs}
+    assert names == {"u", "v", "r", "psi", "x", "y", "std_du", "std_dv", "std_dr", "out_of_envelope"}
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_archive_layout(built, version):
+    model_json, fmu, _ = built["rvr", version]
+    with zipfile.ZipFile(fmu) as zf:
+        names = set(zf.namelist())
+        resources = zf.read("resources/model.json").decode()
+        md_text = zf.read("modelDescription.xml").decode()
+        build_xml = zf.read("sources/buildDescription.xml").decode() if version == 3 else ""
+        doc = zf.read("documentation/index.html").decode()
+    ident = f"RVR{version}"
+    binary = f"binaries/linux64/{ident}.so" if version == 2 else f"binaries/x86_64-linux/{ident}.so"
+    glue = f"sources/fmi{version}_glue.c"
+    headers = ({"fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"} if version == 2
+               else {"fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h"})
+    assert {binary, glue, "sources/shipmodel.c", "sources/shipmodel.h", "sources/model_data.c",
+            "modelDescription.xml", "resources/model.json", "documentation/index.html"} <= names
+    assert {f"sources/{h}" for h in headers} <= names
+    assert resources == Path(model_json).read_text()  # the model JSON ships unchanged
+    for source in ("shipmodel.c", "model_data.c", f"fmi{version}_glue.c"):
+        assert f'name="{source}"' in (md_text if version == 2 else build_xml)
+    assert "std_du" in doc and "m/s2" in doc
+
+
+def test_model_data_holds_the_numbers_exactly(built):
+    model_json = built["rvr", 2][0]
+    text = render_model_data(load_model(model_json))
+    model = ShipModel.load(model_json)
+    w = model.expansions["r"].weights
+    # repr() of a float is its shortest exact decimal: every weight appears verbatim
+    assert all(repr(float(x)) in text for x in w)
+    assert text.count("static const double") == 3 * 5  # centres, weights, mean, scale, sigma
+
+
+# ---------------------------------------------------------------------- against the Python model
+@pytest.mark.parametrize("version", [2, 3])
+@pytest.mark.parametrize("name", ["rvr", "svr"])
+@pytest.mark.parametrize("series", [zigzag_series, turn_series])
+def test_outputs_equal_python_model(built, version, name, series):
+    model = ShipModel.load(built[name, version][0])
+    t, delta = series()
+    ref = model.simulate_rudder(t, delta)
+    s = slave(built, name, version).start()
+    try:
+        got = s.run(t, delta)
+    finally:
+        s.close()
+    assert relative_error(got, ref) < RTOL
+    # and the maneuver really happened: the turn reaches a yaw rate of several deg/s
+    assert np.abs(ref[:, 2]).max() > math.radians(5.0)
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_parameters_change_the_trajectory(built, version):
+    """Initial state, internal step and integrator set through the FMU parameters."""
+    model_json = built["rvr", version][0]
+    t, delta = zigzag_series(t_end=30.0, step=1.0)
+    model = ShipModel.load(model_json)
+    model.method, model.dt = "euler", 0.25
+    state0 = {"u0": 1.8, "v0": 0.05, "r0": -0.01, "psi0": 0.3, "x0": 10.0, "y0": -5.0}
+    ref = model.simulate_rudder(t, delta, state0=state0)
+    s = slave(built, "rvr", version).start(integrator=0, dt=0.25, **state0)
+    try:
+        got = s.run(t, delta)
+    finally:
+        s.close()
+    assert relative_error(got, ref) < RTOL
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_variable_communication_step_sizes(built, version):
+    """Steps that are not multiples of dt take ceil(H/dt - 1e-9) equal sub-steps, like Python."""
+    model = ShipModel.load(built["rvr", version][0])
+    steps = np.array([0.1, 0.05, 0.37, 1.0, 0.3, 0.1000000001, 2.5, 0.01, 0.7] * 4)
+    t = np.concatenate([[0.0], np.cumsum(steps)])
+    delta = np.radians(25.0) * np.sign(np.sin(t / 3.0) + 0.1)
+    ref = model.simulate_rudder(t, delta)
+    s = slave(built, "rvr", version).start()
+    try:
+        got = s.run(t, delta)
+    finally:
+        s.close()
+    assert relative_error(got, ref) < RTOL
+
+
+def test_fmi3_equals_fmi2(built):
+    """Same engine, same numbers: the two interfaces give identical floats."""
+    t, delta = zigzag_series()
+    runs = []
+    for version in (2, 3):
+        s = slave(built, "rvr", version).start()
+        try:
+            runs.append(s.run(t, delta))
+        finally:
+            s.close()
+    assert np.array_equal(runs[0], runs[1])
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_std_outputs_equal_rvr_predictive_std(built, version):
+    model = ShipModel.load(built["rvr", version][0])
+    t, delta = turn_series(t_end=20.0)
+    s = slave(built, "rvr", version).start()
+    try:
+        for k in range(len(t) - 1):
+            state = s.step(delta[k], t[k + 1] - t[k])
+            x = np.array([[state[0], state[1], state[2], delta[k]]])
+            want = [model.expansions[n].predict(x, return_std=True)[1][0] for n in "uvr"]
+            got = s.get_real(["std_du", "std_dv", "std_dr"])
+            # Python's design() expands |z - c|^2 (cancellation ~1e-16 of |z|^2): 1e-9 relative
+            np.testing.assert_allclose(got, want, rtol=1e-9, atol=0)
+            assert min(got) > 0
+    finally:
+        s.close()
+    s = slave(built, "svr", version).start()
+    try:
+        s.step(0.1, 1.0)
+        assert s.get_real(["std_du", "std_dv", "std_dr"]).tolist() == [0.0, 0.0, 0.0]  # SVR: none
+    finally:
+        s.close()
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_out_of_envelope_flag_and_single_warning(built, version):
+    model = ShipModel.load(built["rvr", version][0])
+    t, delta = turn_series(t_end=60.0)
+    ref = model.simulate_rudder(t, delta)
+    outside = [model.outside_envelope(ref[k], delta[min(k, len(t) - 1)]) for k in range(len(t))]
+    assert not outside[0] and any(outside)  # the 35 deg turn leaves the r range of the box
+    s = slave(built, "rvr", version).start()
+    try:
+        flags = [s.get_boolean("out_of_envelope")]
+        for k in range(len(t) - 1):
+            s.step(delta[k], t[k + 1] - t[k])
+            s.set_real(["delta"], [delta[k + 1]])
+            flags.append(s.get_boolean("out_of_envelope"))
+    finally:
+        s.close()
+    assert flags == outside
+    warnings = [m for status, cat, m in s.log if status == 1]
+    assert len(warnings) == 1 and "training envelope" in warnings[0]
+
+
+# ---------------------------------------------------------------------- instances and state
+@pytest.mark.parametrize("version", [2, 3])
+def test_two_instances_stay_independent(built, version):
+    model = ShipModel.load(built["rvr", version][0])
+    t, d1 = zigzag_series()
+    _, d2 = turn_series()
+    a = slave(built, "rvr", version, instance="a").start()
+    b = slave(built, "rvr", version, instance="b").start(u0=1.2)
+    try:
+        ga, gb = [a.get_real(STATES)], [b.get_real(STATES)]
+        for k in range(len(t) - 1):  # interleaved steps
+            ga.append(a.step(d1[k], t[k + 1] - t[k]))
+            gb.append(b.step(d2[k], t[k + 1] - t[k]))
+    finally:
+        a.close()
+        b.close()
+    assert relative_error(ga, model.simulate_rudder(t, d1)) < RTOL
+    assert relative_error(gb, model.simulate_rudder(t, d2, state0={"u0": 1.2})) < RTOL
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_get_set_and_serialized_state_roll_back_exactly(built, version):
+    t, delta = zigzag_series(t_end=40.0)
+    half = len(t) // 2
+    s = slave(built, "rvr", version).start()
+    f = s.fmu
+    get_state = f.getFMUstate if version == 2 else f.getFMUState
+    set_state = f.setFMUstate if version == 2 else f.setFMUState
+    free_state = f.freeFMUstate if version == 2 else f.freeFMUState
+    serialize = f.serializeFMUstate if version == 2 else f.serializeFMUState
+    deserialize = f.deSerializeFMUstate if version == 2 else f.deserializeFMUState
+    try:
+        for k in range(half):
+            s.step(delta[k], t[k + 1] - t[k])
+        state = get_state()
+        blob = serialize(state)
+        t_mid = s.time
+        first = [s.step(delta[k], t[k + 1] - t[k]) for k in range(half, len(t) - 1)]
+        set_state(state)
+        s.time = t_mid
+        again = [s.step(delta[k], t[k + 1] - t[k]) for k in range(half, len(t) - 1)]
+        assert np.array_equal(first, again)  # bit for bit
+        if version == 2:
+            restored = deserialize(blob)
+        else:  # fmpy's FMI 3 wrapper fills a state passed in (and returns None)
+            from fmpy.fmi3 import fmi3FMUState
+
+            restored = fmi3FMUState()
+            deserialize(blob, restored)
+        set_state(restored)
+        s.time = t_mid
+        third = [s.step(delta[k], t[k + 1] - t[k]) for k in range(half, len(t) - 1)]
+        assert np.array_equal(first, third)
+        free_state(state)
+        free_state(restored)
+    finally:
+        s.close()
+
+
+# ---------------------------------------------------------------------- command lines
+@pytest.mark.parametrize("version", [2, 3])
+def test_fmpy_simulate_command_line_turn(built, version, tmp_path):
+    """``fmpy simulate X.fmu --input-file turn35.csv`` runs the -35 deg (starboard) turn."""
+    model_json, fmu, _ = built["rvr", version]
+    t, delta = turn_series(t_end=60.0, step=0.5)
+    csv = write_rudder_csv(tmp_path / "turn35.csv", t, delta)
+    out = tmp_path / "out.csv"
+    proc = subprocess.run(
+        [str(VENV_BIN / "fmpy"), "simulate", str(fmu), "--input-file", str(csv), "--output-file",
+         str(out), "--stop-time", "60", "--output-interval", "0.5"],
+        capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    res = np.genfromtxt(out, delimiter=",", names=True)
+    np.testing.assert_array_equal(res["time"], t)
+    got = np.column_stack([res[n] for n in STATES])
+    ref = ShipModel.load(model_json).simulate_rudder(t, delta)
+    assert relative_error(got, ref) < RTOL
+    assert ref[-1, 3] > math.radians(180)  # turned more than half a circle to starboard
+
+
+def test_fmu_builder_cli_build(built, tmp_path):
+    from fmu_builder.cli import main
+
+    model_json = built["svr", 2][0]
+    assert main(["build", str(model_json), "-o", str(tmp_path / "CLI.fmu"), "--fmi-version", "3"]) == 0
+    md = fmpy.read_model_description(str(tmp_path / "CLI.fmu"))
+    assert md.fmiVersion == "3.0" and md.coSimulation.modelIdentifier == "CLI"
+    assert main(["build", str(tmp_path / "missing.json"), "-o", str(tmp_path / "X.fmu")]) == 2
+
+
+def test_fmpy_compile_rebuilds_from_sources(built, tmp_path):
+    """The shipped sources (+ headers, buildDescription) rebuild a working binary."""
+    if shutil.which("cmake") is None:
+        pytest.skip("fmpy compile needs cmake")
+    model_json, fmu, _ = built["rvr", 3]
+    copy = tmp_path / "RVR3.fmu"
+    shutil.copy(fmu, copy)
+    with zipfile.ZipFile(copy) as zf:
+        old = zf.read("binaries/x86_64-linux/RVR3.so")
+    proc = subprocess.run([str(VENV_BIN / "fmpy"), "compile", str(copy)], capture_output=True,
+                          text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    with zipfile.ZipFile(copy) as zf:
+        assert zf.read("binaries/x86_64-linux/RVR3.so") != old  # really rebuilt
+    res = fmpy.simulate_fmu(str(copy), stop_time=10.0, output_interval=0.5)
+    t = res["time"]
+    ref = ShipModel.load(model_json).simulate_rudder(t, np.zeros_like(t))
+    assert relative_error(np.column_stack([res[n] for n in STATES]), ref) < RTOL
+
+
+# ---------------------------------------------------------------------- bad model files
+def test_model_json_errors_name_the_key(built, tmp_path):
+    data = json.loads(Path(built["rvr", 2][0]).read_text())
+    cases = [
+        (("outputs", "u", "kernel"), "poly", "outputs.u.kernel"),
+        (("outputs", "v", "input_scale"), [1.0, 0.0, 1.0, 1.0], "outputs.v.input_scale"),
+        (("integrator", "dt"), -0.1, "integrator.dt"),
+        (("integrator", "method"), "rk45", "integrator.method"),
+        (("schema_version",), 2, "schema_version"),
+    ]
+    for keys, value, where in cases:
+        bad = json.loads(json.dumps(data))
+        node = bad
+        for key in keys[:-1]:
+            node = node[key]
+        node[keys[-1]] = value
+        path = tmp_path / "bad.json"
+        path.write_text(json.dumps(bad))
+        with pytest.raises(ModelJSONError, match=where.replace(".", r"\.")):
+            build(path, tmp_path / "BAD.fmu")
+    bad = json.loads(json.dumps(data))
+    bad["outputs"]["r"]["weights"] = bad["outputs"]["r"]["weights"][:-1]
+    (tmp_path / "bad.json").write_text(json.dumps(bad))
+    with pytest.raises(ModelJSONError, match=r"outputs\.r\.centres: 10 rows, expected 9"):
+        build(tmp_path / "bad.json", tmp_path / "BAD.fmu")
+    with pytest.raises(FMUBuildError, match="fmi_version 4"):
+        build(built["rvr", 2][0], tmp_path / "BAD.fmu", fmi_version=4)
+    assert not (tmp_path / "BAD.fmu").exists()
+
+
+def test_write_rudder_csv_round_trip(tmp_path):
+    t, delta = zigzag_series(t_end=5.0, step=0.1)
+    path = write_rudder_csv(tmp_path / "in.csv", t, delta)
+    assert path.read_text().splitlines()[0] == "time,delta"
+    back = np.genfromtxt(path, delimiter=",", names=True)
+    assert np.array_equal(back["time"], t) and np.array_equal(back["delta"], delta)  # exact
+    with pytest.raises(ValueError, match="expected strictly increasing"):
+        write_rudder_csv(tmp_path / "x.csv", t[::-1], delta)
