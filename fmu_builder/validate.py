@@ -355,6 +355,14 @@ class _Worker:
         return fmu.getString(vr)[0]
 
     def set(self, fmu, var, value):
+        """Set the variable; an error status or an error logged during the call raises."""
+        seen = len(self.log)
+        self._set(fmu, var, value)
+        errors = [m for s, m in self.log[seen:] if s >= 3]
+        if errors:
+            raise ValueError(f"the FMU logged an error: {errors[0]}")
+
+    def _set(self, fmu, var, value):
         kind = self._kind(var)
         vr = [var.valueReference]
         if kind == "real":
@@ -433,13 +441,21 @@ class _Worker:
                 self.fail(self.where(var), f"setting {var.causality} {var.name} = {value!r} failed ({err})")
         try:
             self.enter_init(fmu)
-            for name, (var, value) in sent.items():
+        except Exception as err:
+            self.fail("initialization", f"enterInitializationMode with the probe values set failed ({err})")
+            return
+        for name, (var, value) in sent.items():
+            try:
                 got = self.get(fmu, var)
-                if got != value:
-                    self.fail(self.where(var), f"set {value!r}, read back {got!r} (expected the same value)")
+            except Exception as err:
+                self.fail(self.where(var), f"reading back {var.causality} {var.name} failed ({err})")
+                continue
+            if got != value:
+                self.fail(self.where(var), f"set {value!r}, read back {got!r} (expected the same value)")
+        try:
             fmu.exitInitializationMode()
         except Exception as err:
-            self.fail("initialization", f"with the probe values set: {err}")
+            self.fail("initialization", f"exitInitializationMode with the probe values set failed ({err})")
             return
         got_all = {}
         for var in self.variables:
