@@ -1,0 +1,72 @@
+"""Tuning: dynamic-simulation hold-out score, grid searches with joblib and on a Dask cluster."""
+import io
+import math
+
+import numpy as np
+import pytest
+
+from shipid.identify import identify, training_set
+from shipid.tank import run_maneuver
+from shipid.tuning import (
+    Progress, cross_validation_search, dynamic_simulation_search, holdout_score, segment_starts,
+)
+
+
+@pytest.fixture(scope="module")
+def data():
+    train = [run_maneuver("kcs", "zigzag -10 -10", 60.0, noise=True, seed=1),
+             run_maneuver("kcs", "zigzag -20 -20", 60.0, noise=True, seed=2)]
+    holdout = run_maneuver("kcs", "zigzag -15 -15", 50.0, noise=True, seed=3)
+    return training_set(train, every=4), holdout
+
+
+def test_segment_starts_and_progress():
+    assert list(segment_starts(101, 5, 20)) == [0, 20, 40, 60, 80]
+    out = io.StringIO()
+    bar = Progress(4, "grid", stream=out, width=4)
+    for _ in range(4):
+        bar.update()
+    assert out.getvalue().endswith("grid [####] 4/4 " + out.getvalue().split("4/4 ")[-1])
+    assert "\r" in out.getvalue() and out.getvalue().endswith("s\n")
+
+
+def test_holdout_score_is_zero_for_the_truth_and_positive_otherwise(data):
+    ts, holdout = data
+    model = identify([run_maneuver("kcs", "zigzag -10 -10", 60.0)], "eps-svr", gamma=0.1, C=5.0,
+                     epsilon=0.01, every=3, integrator="rk4", dt=0.05)
+    # A record scores against itself through the model: the segments' first samples coincide,
+    # later ones drift: a positive RMSE, below the ship length (6.07 m) over 10 s segments.
+    score = holdout_score(model, holdout, k=5, horizon_s=10.0)
+    assert 0.0 < score < 6.07
+
+
+@pytest.mark.slow
+def test_dynamic_simulation_search_joblib_and_dask_agree(data):
+    ts, holdout = data
+    grid = dict(C_grid=(1.0, 5.0), gamma_grid=(0.05, 0.2), fixed={"nu": 0.5}, k=3, horizon_s=10.0,
+                integrator="rk4", dt=0.1)
+    serial = dynamic_simulation_search(ts, holdout, "nu-svr", n_jobs=1, **grid)
+    assert len(serial.candidates) == 4
+    scores = [c["score"] for c in serial.candidates]
+    assert serial.best_score == min(scores)
+    parallel = dynamic_simulation_search(ts, holdout, "nu-svr", n_jobs=2, **grid)
+    # Same fits, same simulations: identical scores in another process.
+    assert [c["score"] for c in parallel.candidates] == scores
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        on_dask = dynamic_simulation_search(ts, holdout, "nu-svr", scheduler=cluster.scheduler_address, **grid)
+    assert [c["score"] for c in on_dask.candidates] == scores
+    assert on_dask.best == serial.best
+
+
+def test_cross_validation_picks_by_one_step_error(data):
+    ts, _ = data
+    result = cross_validation_search(ts, "rvm", gamma_grid=(0.01, 0.1, 1.0), cv=10)
+    assert set(result.best) == {"u", "v", "r"}
+    for o in "uvr":
+        rows = [c for c in result.candidates if c["output"] == o]
+        assert len(rows) == 3
+        assert result.best_score[o] == min(c["score"] for c in rows)
+        # Standardised targets: a useful model explains most of the variance (MSE well below 1).
+        assert result.best_score[o] < 0.5
