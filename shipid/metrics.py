@@ -191,6 +191,28 @@ def _interp(t: np.ndarray, y: np.ndarray, when: float) -> float:
     return float(np.interp(when, t, y))
 
 
+#: Window of the straight-line fits that give heading and position at the rudder execute, in L/U.
+APPROACH_WINDOW_LU = 0.5
+
+
+def _at_execute(record: Record, channel: np.ndarray, t_ex: float) -> float:
+    """``channel`` at the execute from a straight line fitted over the approach.
+
+    The line is fitted to the samples from ``t_ex - W`` to ``t_ex`` with
+    ``W = APPROACH_WINDOW_LU * L / U`` (U the speed at the start), so that sensor noise on the
+    initial heading and position averages out and nothing of the turn enters. With fewer than
+    3 samples there (a record that starts with the execute), plain interpolation.
+    """
+    t = record.t
+    speed = float(record.speed[0]) or float(np.max(record.speed)) or 1.0
+    width = APPROACH_WINDOW_LU * record.meta.lpp / speed
+    keep = (t >= t_ex - width) & (t <= t_ex)
+    if np.count_nonzero(keep) < 3:
+        return _interp(t, channel, t_ex)
+    slope, intercept = np.polyfit(t[keep] - t_ex, channel[keep], 1)
+    return float(intercept)
+
+
 def _local_fit(t: np.ndarray, y: np.ndarray, center: float, half_width: float, degree: int = 2):
     """Least-squares polynomial of ``y`` about ``center`` over ``|t - center| <= half_width``.
 
@@ -248,9 +270,10 @@ PEAK_BAND_DEG = 1.0
 def _heading_peak(t: np.ndarray, dev: np.ndarray, i0: int, i1: int, band: float, at_end: bool):
     """Maximum of ``dev`` (deg) over samples ``i0..i1``, refined by a quadratic over the top band.
 
-    The quadratic is fitted to the samples within ``band`` of the maximum, in a window
-    symmetric in time about the highest sample (so that the skew of a real peak does not bias
-    the vertex). When the window reaches the record's end (``at_end``), the peak is accepted if
+    A first quadratic is fitted to the run of samples within ``band`` of the maximum; a second
+    one over the window where the first lies within ``band`` of its vertex, symmetric in time
+    about that vertex (so that neither the skew of a real peak nor noisy samples at the edges of
+    the band bias the result); the second vertex is the peak. When the window reaches the record's end (``at_end``), the peak is accepted if
     the heading has turned back by at least a quarter of ``band`` by then. Returns
     ``(time, value)``, or None when there is no peak yet.
     """
@@ -269,18 +292,39 @@ def _heading_peak(t: np.ndarray, dev: np.ndarray, i0: int, i1: int, band: float,
         return None
     tt = t[i0 : i1 + 1]
     centre = float(tt[k])
-    half = min(centre - tt[lo], tt[hi] - centre)
+    # First pass: the whole run of samples within `band` of the top; if its vertex falls outside,
+    # the part of it symmetric about the highest sample.
+    mid = 0.5 * float(tt[lo] + tt[hi])
+    vertex = _vertex(tt, seg, mid, 0.5 * float(tt[hi] - tt[lo]))
+    if vertex is None:
+        vertex = _vertex(tt, seg, centre, min(centre - tt[lo], tt[hi] - centre))
+    if vertex is None:
+        return centre, float(top)
+    # Second pass: the window where the first fit lies within `band` of its top, centred on its
+    # vertex, so that noisy samples at the edges of the band do not shape the window.
+    (when, value, curvature) = vertex
+    if curvature < 0:
+        half2 = math.sqrt(band / -curvature)
+        half2 = min(half2, when - float(tt[0]), float(tt[-1]) - when)
+        second = _vertex(tt, seg, when, half2) if half2 > 0 else None
+        if second is not None and abs(second[0] - when) <= half2:
+            return second[0], second[1]
+    return when, value
+
+
+def _vertex(tt, seg, centre, half):
+    """Vertex ``(time, value, c2)`` of the quadratic fitted over ``|t - centre| <= half``, or None."""
     keep = np.abs(tt - centre) <= half
     if np.count_nonzero(keep) < 5:
-        return centre, float(top)
+        return None
     poly = np.polynomial.Polynomial.fit(tt[keep] - centre, seg[keep], 2, window=[-1, 1]).convert()
     c0, c1, c2 = (list(poly.coef) + [0.0, 0.0, 0.0])[:3]
     if c2 >= 0:
-        return centre, float(top)
+        return None
     tau = -c1 / (2 * c2)
     if abs(tau) > half:
-        return centre, float(top)
-    return centre + tau, float(c0 + c1 * tau + c2 * tau * tau)
+        return None
+    return centre + tau, float(c0 + c1 * tau + c2 * tau * tau), float(c2)
 
 
 def zigzag_metrics(record: Record, *, peak_band_deg: float = PEAK_BAND_DEG) -> ZigzagMetrics:
@@ -303,7 +347,9 @@ def zigzag_metrics(record: Record, *, peak_band_deg: float = PEAK_BAND_DEG) -> Z
     Notes
     -----
     The first execute is the start of the first rudder motion (:func:`rudder_execute_time`);
-    the initial heading is the heading then. Execute n+1 (n >= 1) is the time the heading change
+    the initial heading is the heading then, from a straight line fitted to the heading over
+    the approach (the half ship length of travel before the execute), which keeps sensor noise
+    out of every overshoot. Execute n+1 (n >= 1) is the time the heading change
     from the initial heading reaches +-psi_sw, alternately on the side of the first rudder and on
     the other. Overshoot n is the peak heading change beyond psi_sw after execute n+1, taken
     between that execute and the next one (or the end of the record, if the heading has turned
@@ -323,7 +369,7 @@ def zigzag_metrics(record: Record, *, peak_band_deg: float = PEAK_BAND_DEG) -> Z
         raise RecordError(f"{record.label}: zigzag switching heading is {m.psi_sw_deg}; expected a nonzero angle")
     t = record.t
     t_ex = rudder_execute_time(record, sign)
-    psi0 = math.degrees(_interp(t, record.psi, t_ex))
+    psi0 = math.degrees(_at_execute(record, record.psi, t_ex))
     dev = np.degrees(record.psi) - psi0
     executes = [t_ex]
     crossing_index = []
@@ -392,7 +438,8 @@ def turning_metrics(record: Record, *, window_s: float | None = None) -> Turning
     Notes
     -----
     The rudder execute is the start of the rudder motion (:func:`rudder_execute_time`); the
-    original course is the heading then and the origin its position. Heading crossings of 90,
+    original course is the heading then and the origin its position (both from straight lines
+    fitted over the approach, as for the zigzag's initial heading). Heading crossings of 90,
     180 and 360 deg are located by a local quadratic of the heading change about the first
     sample beyond the level; advance and transfer are the along-course and lateral (towards the
     turn) distances there, from local quadratics of x and y.
@@ -410,9 +457,9 @@ def turning_metrics(record: Record, *, window_s: float | None = None) -> Turning
     t = record.t
     lpp = record.meta.lpp
     t_ex = rudder_execute_time(record, sign)
-    psi0 = _interp(t, record.psi, t_ex)
+    psi0 = _at_execute(record, record.psi, t_ex)
     dev = sign * np.degrees(record.psi - psi0)
-    x0, y0 = _interp(t, record.x, t_ex), _interp(t, record.y, t_ex)
+    x0, y0 = _at_execute(record, record.x, t_ex), _at_execute(record, record.y, t_ex)
     along = (record.x - x0) * math.cos(psi0) + (record.y - y0) * math.sin(psi0)
     lateral = sign * (-(record.x - x0) * math.sin(psi0) + (record.y - y0) * math.cos(psi0))
     start = int(np.searchsorted(t, t_ex))

@@ -308,3 +308,17 @@ def test_channel_errors_refuse_disjoint_records_and_unknown_channels():
         channel_errors(a, b)
     with pytest.raises(RecordError, match=r"unknown channel\(s\) \['speed'\]"):
         channel_errors(a, a, channels=("speed",))
+
+
+def test_zigzag_with_heading_noise_and_an_approach():
+    # 50 s of straight approach, then the 15-deg heading sine, with 0.1 deg of white noise on
+    # the heading (the virtual tank's sensor level). The initial heading comes from a line over
+    # the approach (250 samples) and each peak from ~115 samples in its top band, so the
+    # overshoots stay within 0.06 deg of 5 deg (3 standard errors of ~0.02 deg), where single
+    # samples would scatter by 0.1-0.2 deg.
+    rec, _ = _sine_zigzag(t0=50.0)
+    rng = np.random.default_rng(7)
+    noisy = rec.with_channels(psi=rec.psi + np.radians(0.1) * rng.standard_normal(len(rec)))
+    zz = zigzag_metrics(noisy)
+    np.testing.assert_allclose(zz.overshoots_deg, [5.0] * 5, atol=0.06)
+    assert zz.execute_times_s[0] == pytest.approx(50.0, abs=1e-9)
