@@ -272,15 +272,20 @@ def combine(runs: Sequence[RunResult]) -> RunResult:
 
 
 def repeat_job(target: str, kwargs: dict | None = None, repeats: int = 3,
-               **options: Any) -> RunResult:
-    """Run a job ``repeats`` times (each in its own child) and return :func:`combine` of them.
+               budget_s: float | None = None, **options: Any) -> RunResult:
+    """Run a job up to ``repeats`` times (each in its own child); :func:`combine` of the runs.
 
-    Stops at the first run that does not finish.
+    Stops at the first run that does not finish, and before a repeat once the runs so far took
+    more than ``budget_s`` seconds of wall time (the result's ``repeats`` says how many ran).
     """
     runs = []
+    spent = 0.0
     for _ in range(repeats):
+        if runs and budget_s is not None and spent > budget_s:
+            break
         run = run_job(target, kwargs, **options)
         runs.append(run)
+        spent += run.wall_s or 0.0
         if not run.ok:
             break
     return combine(runs)
@@ -305,6 +310,8 @@ class Context:
         Per-run timeout, seconds.
     memory_cap : int
         Per-run ``RLIMIT_AS``, bytes.
+    repeat_budget_s : float
+        A job is not repeated once its runs took this many seconds (wall time) in all.
     log : callable
         ``log(text)`` writes progress to stderr.
     """
@@ -314,6 +321,7 @@ class Context:
     peers_problem: str = ""
     timeout: float = TIMEOUT_S
     memory_cap: int = MEMORY_CAP_BYTES
+    repeat_budget_s: float = 120.0
     log: Callable[[str], None] = lambda text: print(text, file=sys.stderr, flush=True)
 
     def run(self, target: str, kwargs: dict | None = None, repeats: int = 1,
@@ -323,9 +331,8 @@ class Context:
             return RunResult(NOT_RUN, message=f"peers' environment unavailable: "
                                               f"{self.peers_problem}")
         python = self.peers_python if peer else None
-        result = repeat_job(target, kwargs, repeats=repeats, python=python,
-                            timeout=self.timeout, memory_cap=self.memory_cap)
-        return result
+        return repeat_job(target, kwargs, repeats=repeats, budget_s=self.repeat_budget_s,
+                          python=python, timeout=self.timeout, memory_cap=self.memory_cap)
 
 
 @dataclasses.dataclass

@@ -30,9 +30,12 @@ PREDICT_REPEATS = 5
 TEST_SEED = 20260
 PEER_PACKAGES = ("fastrvm", "sklearn-rvm")
 
+POOL = 5000
+
 #: name -> (label, runs in the peers' venv, largest N run, why not beyond)
 ESTIMATORS = {
     "rvr": ("shipid.RVR", False, None, ""),
+    "rvr-pool": (f"shipid.RVR candidates={POOL}", False, None, ""),
     "fastrvm": ("fastrvm.RVR", True, 20000, "memory"),
     "sklearn-rvm": ("sklearn_rvm.EMRVR", True, 5000, "memory"),
     "svr": ("SVR C=10, eps=0.1", False, 20000, "time"),
@@ -40,6 +43,9 @@ ESTIMATORS = {
     "nusvr": ("NuSVR C=10, nu=0.3", False, 20000, "time"),
 }
 SVR_FAMILY = ("svr", "svr-c1", "nusvr")
+#: Estimator settings beyond the common kernel and gamma, and the smallest N each is run at.
+PARAMS = {"rvr-pool": {"candidates": POOL, "random_state": 0}}
+SMALLEST = {"rvr-pool": 20000}
 
 #: Numbers measured by others on one thread (issue 3), for the side-by-side column.
 REFERENCE = {
@@ -88,7 +94,7 @@ def _rvr_class():
 def make_estimator(name: str, params: dict | None = None):
     """The estimator ``name`` (a key of ``ESTIMATORS``) with the benchmark's settings."""
     params = dict(params or {})
-    if name == "rvr":
+    if name in ("rvr", "rvr-pool"):
         RVR = _rvr_class()
         return RVR(kernel="rbf", gamma=GAMMA, **params)
     if name == "fastrvm":
@@ -111,7 +117,7 @@ def make_estimator(name: str, params: dict | None = None):
 
 def n_vectors(name: str, model) -> int:
     """Relevance or support vectors kept by a fitted model."""
-    if name == "rvr":
+    if name in ("rvr", "rvr-pool"):
         return int(np.asarray(model.relevance_vectors_).shape[0])
     if name == "fastrvm":
         return int(model.n_relevance_)
@@ -129,7 +135,7 @@ def job(estimator: str, n: int, seed: int = 0, params: dict | None = None) -> di
     """
     X, y, _ = make_data(n, seed)
     X_test, _, f_test = make_data(N_TEST, TEST_SEED)
-    model = make_estimator(estimator, params)
+    model = make_estimator(estimator, PARAMS.get(estimator, {}) | dict(params or {}))
     # the estimator's package is imported by make_estimator, so import time is not in fit_s
     rss_before = peak_rss_bytes()
     _, fit_s = timed(model.fit, X, y)
@@ -145,7 +151,7 @@ def job(estimator: str, n: int, seed: int = 0, params: dict | None = None) -> di
         "n_vectors": n_vectors(estimator, model),
         "rss_before_fit": rss_before,
     }
-    if estimator == "rvr":
+    if estimator in ("rvr", "rvr-pool"):
         metrics["class"] = f"{type(model).__module__}.{type(model).__qualname__}"
         for attr in ("n_iter_",):
             value = getattr(model, attr, None)
@@ -157,16 +163,9 @@ def job(estimator: str, n: int, seed: int = 0, params: dict | None = None) -> di
 # ----------------------------------------------------------------------------- planning
 
 def repeats_for(name: str, n: int, quick: bool) -> int:
-    """Repeat count: 3 up to N = 5,000 (1 for sklearn-rvm there), 3 for RVR at 20,000, else 1."""
-    if quick:
-        return 1
-    if n <= 2000:
-        return 3
-    if n <= 5000:
-        return 1 if name == "sklearn-rvm" else 3
-    if n <= 20000:
-        return 3 if name == "rvr" else 1
-    return 1
+    """Repeat count: 1 in quick mode, else 3 (fewer once a job's runs took the context's
+    ``repeat_budget_s``: the table gives the count that ran)."""
+    return 1 if quick else 3
 
 
 def skip_reason(name: str, n: int, done: dict) -> str:
@@ -204,6 +203,8 @@ def run(ctx) -> list[Section]:
     done: dict[tuple[str, int], RunResult] = {}
     for n in sizes:
         for name, (label, peer, _, _) in ESTIMATORS.items():
+            if n < SMALLEST.get(name, 0):
+                continue
             reason = skip_reason(name, n, done)
             if reason:
                 done[(name, n)] = RunResult(NOT_RUN, message=reason)
@@ -239,6 +240,8 @@ def results_section(done: dict, sizes, ctx) -> Section:
     for n in sizes:
         rvr = done.get(("rvr", n))
         for name, (label, _, _, _) in ESTIMATORS.items():
+            if (name, n) not in done:
+                continue
             result = done[(name, n)]
             ref = REFERENCE.get((name, n), "")
             if not result.ok:
@@ -248,7 +251,8 @@ def results_section(done: dict, sizes, ctx) -> Section:
                     notes.append(f"{label} at N = {n:,}: {result.describe()} - {result.message}")
                 continue
             fit_ratio = ratio(result.get("fit_s"), rvr.get("fit_s")) if name != "rvr" else None
-            mem_ratio = ratio(result.peak_rss, rvr.peak_rss) if name != "rvr" else None
+            mem_ratio = ratio(result.get("peak_rss"), rvr.get("peak_rss")) if name != "rvr" \
+                else None
             rows.append([f"{n:,}", label, result.repeats, fmt_seconds(result.get("fit_s")),
                          fmt_ratio(fit_ratio), fmt_seconds(result.get("predict_s")),
                          fmt_bytes(result.peak_rss), fmt_ratio(mem_ratio),
@@ -294,17 +298,28 @@ def targets_section(done: dict, sizes) -> Section:
                  f"{fmt_seconds(fit(r2k))} vs {fmt_seconds(fit(s2k))}: {fmt_ratio(q)}",
                  _check(None if q is None else q >= 20.0)])
     for n, limit_s, limit_b in ((20000, 30.0, 1e9), (100000, 600.0, 4e9)):
-        r = res("rvr", n)
-        if r.ok:
-            measured = f"{fmt_seconds(fit(r))}, {fmt_bytes(r.peak_rss)}, MSE {fmt_float(r.get('mse'))}"
-            passed = fit(r) < limit_s and r.peak_rss < limit_b
-        elif (("rvr", n)) in done:
-            measured, passed = f"{r.describe()} {r.message}".strip(), False
-        else:
-            measured, passed = "", None
-        rows.append([f"N = {n:,}: RVR fit time and peak memory",
-                     f"< {fmt_seconds(limit_s)} and < {fmt_bytes(limit_b)}", measured,
-                     _check(passed)])
+        full = res("rvr", n)
+        for name in ("rvr", "rvr-pool"):
+            if (name, n) not in done:
+                continue
+            r = res(name, n)
+            if r.ok:
+                measured = (f"{fmt_seconds(fit(r))}, {fmt_bytes(r.peak_rss)}, "
+                            f"MSE {fmt_float(r.get('mse'))}")
+                if name == "rvr-pool" and full.ok:
+                    measured += (f" (accuracy cost of the pool: MSE "
+                                 f"{fmt_ratio(ratio(r.get('mse'), full.get('mse')))} the full "
+                                 f"RVR's {fmt_float(full.get('mse'))})")
+                passed = fit(r) < limit_s and r.peak_rss < limit_b
+            else:
+                measured, passed = f"{r.describe()}: {r.message}".strip(), False
+            rows.append([f"N = {n:,}: {ESTIMATORS[name][0]} fit time and peak memory",
+                         f"< {fmt_seconds(limit_s)} and < {fmt_bytes(limit_b)}", measured,
+                         _check(passed)])
+        if ("rvr", n) not in done:
+            rows.append([f"N = {n:,}: shipid.RVR fit time and peak memory",
+                         f"< {fmt_seconds(limit_s)} and < {fmt_bytes(limit_b)}", "",
+                         _check(None)])
     best = _prediction_pairs(done, sizes)
     for n, svr_name, rvr_r, svr_r in best:
         q = ratio(svr_r.get("predict_s"), rvr_r.get("predict_s"))

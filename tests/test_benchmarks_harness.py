@@ -83,3 +83,13 @@ def test_child_run_reports_metrics_timeout_and_memory(tmp_path):
     assert big.status == h.MEMORY, big.message
     bad = h.run_job(f"{job}:boom")
     assert bad.status == h.ERROR and "KeyError" in bad.message
+
+
+def test_repeat_budget_stops_repeating(tmp_path):
+    job = tmp_path / "jobs.py"
+    job.write_text("import time\ndef nap(s):\n    time.sleep(s)\n    return {'fit_s': s}\n")
+    # each child takes >= 0.2 s of wall time, beyond the 0.1 s budget: only the first runs
+    one = h.repeat_job(f"{job}:nap", {"s": 0.2}, repeats=3, budget_s=0.1)
+    assert one.ok and one.repeats == 1
+    three = h.repeat_job(f"{job}:nap", {"s": 0.0}, repeats=3, budget_s=None)
+    assert three.repeats == 3
