@@ -730,7 +730,6 @@ def channel_errors(measured: Record, predicted: Record, channels=("u", "v", "r",
     for c in channels:
         a = getattr(measured, c)[keep]
         b = getattr(predicted, c) if same else np.interp(tm[keep], tp, getattr(predicted, c))
-        b = b[keep] if same else b
         value = float(np.mean((a - b) ** 2))
         mse[c] = value
         rmse[c] = math.sqrt(value)
