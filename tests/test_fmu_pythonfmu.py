@@ -5,8 +5,9 @@ libpython, which is the interpreter running the tests).
 """
 import json
 import math
+import sys
 import zipfile
-from ctypes import byref
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,47 +16,15 @@ fmpy = pytest.importorskip("fmpy")
 pytest.importorskip("pythonfmu")
 
 from fmpy.fmi1 import FMICallException  # noqa: E402
-from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,  # noqa: E402
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 
 from fmu_builder import pythonfmu_backend  # noqa: E402
 from fmu_builder.validate import validate  # noqa: E402
 from shipid.model import ShipModel  # noqa: E402
 
-
-def _fit_model(path, method, with_variance):
-    # TEMPORARY until tests/fmu_models.py lands
-    from sklearn.svm import SVR
-    from shipid.expansion import KernelExpansion
-    rng = np.random.default_rng(0)
-    X = rng.uniform(-1, 1, (80, 4))
-    u, v, r, d = X.T
-    targets = [-0.05 * u + 0.01 * v * r, -0.2 * v - 0.1 * r + 0.05 * d, -0.3 * r - 0.05 * v - 0.08 * d]
-    mean, scale = np.array([1.0, 0.0, 0.0, 0.0]), np.array([0.2, 0.1, 0.02, 0.3])
-    exps = {}
-    for name, y in zip("uvr", targets):
-        est = SVR(C=10, gamma=0.5, epsilon=0.01).fit(X, y / y.std())
-        e = KernelExpansion.from_estimator(est, input_mean=mean, input_scale=scale, output_scale=0.1 * y.std())
-        if with_variance and name == "r":
-            m = e.n_vectors
-            A = rng.normal(size=(m + 1, m + 1))
-            e = KernelExpansion(centres=e.centres, weights=e.weights, bias=e.bias, gamma=e.gamma, input_mean=mean,
-                                input_scale=scale, output_scale=e.output_scale, estimator="RVR",
-                                noise_variance=0.01, sigma=A @ A.T / (m + 1) * 0.01)
-        exps[name] = e
-    ShipModel(expansions=exps, ship="TEST", lpp=6.0, method=method, dt=0.1, envelope_low=[0.6, -0.2, -0.05, -0.6],
-              envelope_high=[1.4, 0.2, 0.05, 0.6], initial_state={"u0": 1.0}).save(path)
-    return path
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from fmu_models import STATES, Slave, rvr_like_model, svr_model, turn_series, zigzag_series  # noqa: E402
 
 
-def rvr_like_model(path):
-    return _fit_model(path, "rk4", True)
-
-
-def svr_model(path):
-    return _fit_model(path, "euler", False)
-
-STATES = ("u", "v", "r", "psi", "x", "y")
 # Relative tolerance of the brief: the slave repeats shipid's arithmetic operation by operation,
 # with the same numpy, so the two agree to round-off; 1e-9 of each channel's largest magnitude
 # leaves room for a different BLAS path in the dot products and nothing more.
@@ -73,79 +42,32 @@ def built(tmp_path_factory):
     return out
 
 
-class Instance:
-    """An fmpy FMU2Slave over an extracted FMU, with its log messages collected."""
+class Instance(Slave):
+    """fmu_models.Slave with debug logging on (PythonFMU forwards messages only then)."""
 
-    def __init__(self, fmu_path, unzipdir, name="ship"):
-        from fmpy import calloc, free
-        from fmpy.logging import addLoggerProxy
-
-        self.md = fmpy.read_model_description(str(fmu_path))
-        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
-        self.log = []
-        callbacks = fmi2CallbackFunctions()
-        callbacks.logger = fmi2CallbackLoggerTYPE(
-            lambda env, inst, status, cat, msg: self.log.append((status, msg.decode())))
-        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        addLoggerProxy(byref(callbacks))
-        self.callbacks = callbacks
-        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=str(unzipdir), instanceName=name,
-                             modelIdentifier=self.md.coSimulation.modelIdentifier)
-        self.fmu.instantiate(callbacks=callbacks, loggingOn=True)
-        self.fmu.setupExperiment(startTime=0.0)
-
-    def start(self, **parameters):
-        for name, value in parameters.items():
-            if name == "integrator":
-                self.fmu.setInteger([self.vr[name]], [value])
-            else:
-                self.fmu.setReal([self.vr[name]], [value])
-        self.fmu.enterInitializationMode()
-        self.fmu.exitInitializationMode()
-        return self
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.fmu.setDebugLogging(True, [])
 
     def get(self, *names):
-        return np.array(self.fmu.getReal([self.vr[n] for n in names]))
+        return self.get_real(names)
 
     def run(self, t, delta, extra=()):
         """Outputs (states, then ``extra``) at every point of ``t``, rudder held per interval."""
         rows = [self.get(*STATES, *extra)]
         for k in range(t.size - 1):
-            self.fmu.setReal([self.vr["delta"]], [float(delta[k])])
-            self.fmu.doStep(float(t[k]), float(t[k + 1] - t[k]))
+            self.step(float(delta[k]), float(t[k + 1] - t[k]))
             rows.append(self.get(*STATES, *extra))
         return np.array(rows)
 
-    def close(self):
-        # fmi2FreeInstance without fmpy's freeLibrary: unloading PythonFMU's binary while the
-        # interpreter still holds objects made by it crashes the next garbage collection.
-        self.fmu.terminate()
-        self.fmu.fmi2FreeInstance(self.fmu.component)
+    def messages(self, status=None):
+        return [m for s, _, m in self.log if status is None or s == status]
 
 
 @pytest.fixture(scope="module")
 def unzipped(built, tmp_path_factory):
     return {name: fmpy.extract(str(fmu), unzipdir=str(tmp_path_factory.mktemp(name)))
             for name, (_, fmu) in built.items()}
-
-
-def zigzag_series(h=0.5, duration=40.0, amplitude=math.radians(20.0), period=8.0):
-    """An open-loop zigzag-like rudder: +-amplitude, flipped every period/2 s, rate-limited ramps."""
-    t = np.arange(int(round(duration / h)) + 1) * h
-    square = amplitude * np.sign(np.sin(2.0 * np.pi * t / period + 1e-9))
-    delta = np.zeros_like(t)
-    rate = math.radians(14.28) * h
-    for k in range(1, t.size):
-        delta[k] = delta[k - 1] + np.clip(square[k] - delta[k - 1], -rate, rate)
-    return t, delta
-
-
-def turn_series(h=0.25, duration=60.0, angle=math.radians(-35.0)):
-    """A turn: rudder ramped at 14.28 deg/s to ``angle`` after 1 s, then held (n = 3 sub-steps of dt 0.1)."""
-    t = np.arange(int(round(duration / h)) + 1) * h
-    delta = np.clip(-(t - 1.0) * math.radians(14.28), angle, 0.0)
-    return t, delta
 
 
 def assert_close(got, ref, names):
@@ -187,7 +109,9 @@ def test_model_description(built):
     with zipfile.ZipFile(fmu) as zf:
         names = set(zf.namelist())
         assert json.loads(zf.read("resources/model.json")) == model
-    assert {"resources/pythonfmu_slave.py", "binaries/linux64/TEST.so", "documentation/index.html"} <= names
+    ident = md.coSimulation.modelIdentifier
+    assert ident == "SYNTH_RVR"  # the ship name "SYNTH-RVR" made a C identifier
+    assert {"resources/pythonfmu_slave.py", f"binaries/linux64/{ident}.so", "documentation/index.html"} <= names
 
 
 def test_guid_is_derived_from_the_model(built, tmp_path):
@@ -200,7 +124,8 @@ def test_guid_is_derived_from_the_model(built, tmp_path):
 
 
 @pytest.mark.parametrize("name", ["rvr_rk4", "svr_euler"])
-@pytest.mark.parametrize("series", [zigzag_series, turn_series], ids=["zigzag", "turn35"])
+@pytest.mark.parametrize("series", [lambda: zigzag_series(step=0.5), lambda: turn_series(step=0.25, angle_deg=-35.0)],
+                         ids=["zigzag20", "turn-35"])
 def test_outputs_equal_python_model(built, unzipped, name, series):
     model_json, fmu = built[name]
     model = ShipModel.load(model_json)
@@ -212,7 +137,7 @@ def test_outputs_equal_python_model(built, unzipped, name, series):
         inst.close()
     ref = model.simulate_rudder(t, delta)
     assert_close(got[:, :6], ref, STATES)
-    assert np.max(np.abs(ref[:, 3])) > 0.01  # the series really turns the ship (psi in rad)
+    assert np.max(np.abs(ref[:, 3])) > 0.1  # the series really turns the ship (psi in rad)
     held = np.concatenate([[0.0], delta[:-1]])  # outputs after a step see the rudder of that step
     point = np.column_stack([ref[:, :3], held])
     for j, key in enumerate("uvr"):
@@ -228,7 +153,7 @@ def test_parameters_set_the_initial_state_and_integrator(built, unzipped):
     model = ShipModel.load(model_json)
     model.method, model.dt = "euler", 0.05
     state0 = {"u0": 1.1, "v0": 0.01, "r0": -0.002, "psi0": 0.3, "x0": 5.0, "y0": -2.0}
-    t, delta = zigzag_series(duration=10.0)
+    t, delta = zigzag_series(t_end=10.0, step=0.25)
     inst = Instance(fmu, unzipped["rvr_rk4"]).start(integrator=0, dt=0.05, **state0)
     try:
         got = inst.run(t, delta)
@@ -240,8 +165,8 @@ def test_parameters_set_the_initial_state_and_integrator(built, unzipped):
 
 def test_state_rollback_and_two_instances(built, unzipped):
     _, fmu = built["rvr_rk4"]
-    a = Instance(fmu, unzipped["rvr_rk4"], "a").start()
-    b = Instance(fmu, unzipped["rvr_rk4"], "b").start()
+    a = Instance(fmu, unzipped["rvr_rk4"], name="a").start()
+    b = Instance(fmu, unzipped["rvr_rk4"], name="b").start()
     try:
         a.fmu.setReal([a.vr["delta"]], [0.3])
         a.fmu.doStep(0.0, 2.0)
@@ -275,7 +200,7 @@ def test_envelope_flag_and_warning(built, unzipped):
         inst.fmu.doStep(0.5, 0.5)
     finally:
         inst.close()
-    warnings = [m for s, m in inst.log if s == 1 and "envelope" in m]
+    warnings = [m for m in inst.messages(status=1) if "envelope" in m]
     assert len(warnings) == 1  # fmi2Warning, once
 
 
@@ -296,17 +221,17 @@ def test_bad_calls_are_logged_refused_and_survived(built, unzipped):
         for what, (call, text) in refused.items():
             inst.log.clear()
             call()
-            assert inst.log and inst.log[0][0] == 3 and text in inst.log[0][1], what
+            assert inst.log and inst.log[0][0] == 3 and text in inst.log[0][2], what
             with pytest.raises(FMICallException, match="status 2"):
                 inst.fmu.doStep(0.0, 0.5)
         for step in (0.0, -1.0, float("nan")):
             inst.log.clear()
             with pytest.raises(FMICallException, match="status 2"):
                 inst.fmu.doStep(0.0, step)
-            assert inst.log[0][0] == 3 and "communicationStepSize" in inst.log[0][1]
+            assert inst.log[0][0] == 3 and "communicationStepSize" in inst.log[0][2]
         inst.log.clear()
         assert math.isnan(inst.fmu.getReal([999])[0])  # a getter cannot fail in PythonFMU: NaN + error
-        assert inst.log[0][0] == 3 and "unknown value reference 999" in inst.log[0][1]
+        assert inst.log[0][0] == 3 and "unknown value reference 999" in inst.log[0][2]
         with pytest.raises(FMICallException, match="status 2"):
             inst.fmu.doStep(0.0, 0.5)
         # nothing moved, and the instance still works: one good step equals the Python model's
@@ -318,13 +243,13 @@ def test_bad_calls_are_logged_refused_and_survived(built, unzipped):
         assert_close(inst.get(*STATES)[None, :], ref[1:], STATES)
     finally:
         inst.close()
-    fresh = Instance(fmu, unzipped["rvr_rk4"], "fresh")  # before initialization
+    fresh = Instance(fmu, unzipped["rvr_rk4"], name="fresh")  # before initialization
     try:
         for name, value, text in (("integrator", 7, "0 (euler) or 1 (rk4)"), ("dt", 0.0, "positive step"),
                                   ("dt", -0.1, "positive step"), ("x0", float("inf"), "finite")):
             fresh.log.clear()
             (fresh.fmu.setInteger if name == "integrator" else fresh.fmu.setReal)([vr[name]], [value])
-            assert fresh.log[0][0] == 3 and text in fresh.log[0][1], (name, value)
+            assert fresh.log[0][0] == 3 and text in fresh.log[0][2], (name, value)
         fresh.start()
         assert fresh.fmu.getInteger([vr["integrator"]]) == [1] and fresh.get("dt", "x0").tolist() == [0.1, 0.0]
     finally:
