@@ -1,0 +1,239 @@
+"""The RVM paper's KCS protocol (Meng et al. 2023, SPEC.md 1a) on the KCS virtual tank.
+
+Train on parts of the -10/-10 zigzag (183 samples) and the -20/-20 zigzag (282 samples) recorded
+with sensor noise at 0.1 s (model scale 1:37.89, 2.006 m/s); test on the 20/20 zigzag (61.7 s,
+618 samples) and the -35 deg turn (69.9 s, 700 samples), free-running from the first measured
+state with the measured rudder. RVR, eps-SVR and nu-SVR with the paper's settings (Table 7) and
+with settings tuned by dynamic simulation on a hold-out -15/-15 zigzag (not a test maneuver).
+
+The paper's "MSE" is of the predicted speeds along the whole simulation against the measured ones
+(u, v in m/s, r in deg/s); with the tank's sensor noise (u, v 0.003 m/s) an MSE against the
+noisy record cannot fall below about 9e-6 for u and v, so the MSE against the noise-free tank is
+given too.
+
+Choices: the training parts are every 4th sample of the first 72.8 s of the -10/-10 record and
+every 3rd of the first 84.3 s of the -20/-20 record (183 + 282 samples spread over the whole
+maneuvers rather than two short contiguous windows); inputs paired as in the paper (state n,
+rudder n+1) or at the same sample (``--pairing``); RK4 at 0.05 s (the targets are instantaneous
+spline derivatives, so Euler at the 0.1 s sample step adds an O(h) bias).
+
+Usage::
+
+    .venv/bin/python examples/kcs_rvm_paper.py --out reports/kcs [--no-tune] [--n-jobs 2]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from shipid.errors import ExtrapolationWarning, ModelError, RecordError
+from shipid.identify import hyperparameters, model_from_training_set, training_set
+from shipid.metrics import channel_errors, turning_metrics, zigzag_metrics
+from shipid.tank import run_maneuver
+
+PAPER_SETTINGS = {
+    "rvm": {"gamma": (0.09, 0.08, 0.01)},
+    "eps-svr": {"C": (1e3, 4e3, 150), "gamma": (1e-2, 1e-2, 1e-2), "epsilon": (1e-3, 1e-2, 1e-2)},
+    "nu-svr": {"C": (1e3, 1e3, 400), "gamma": (1e-2, 1e-4, 1e-3), "nu": 0.5},
+}
+#: Paper Tables 8-10 (vectors u/v/r; MSE u, v [m/s]^2, r [deg/s]^2; prediction time s).
+PAPER = {
+    "rvm": {"vectors": (3, 5, 4), "turn": (6.40e-4, 1.53e-4, 0.2373), "zigzag": (3.27e-6, 1.78e-4, 0.0709),
+            "time": 0.749, "overshoot": 32.28 - 20.0},
+    "eps-svr": {"vectors": (264, 37, 93), "turn": (2.72e-3, 2.48e-4, 0.3076),
+                "zigzag": (3.55e-5, 2.03e-4, 0.0814), "time": 4.307, "overshoot": None},
+    "nu-svr": {"vectors": (251, 239, 239), "turn": (3.54e-3, 1.87e-4, 0.3702),
+               "zigzag": (3.70e-5, 2.06e-4, 0.0813), "time": 3.985, "overshoot": None},
+}
+WINDOWS = [(0.0, 72.85), (0.0, 84.35)]
+EVERY = [4, 3]
+DEG = 180.0 / math.pi
+
+
+def make_data(seed: int = 0):
+    """Training records, hold-out record, test records (noisy) and their noise-free truths."""
+    train = [run_maneuver("kcs", "zigzag -10 -10", noise=True, seed=seed + 1),
+             run_maneuver("kcs", "zigzag -20 -20", noise=True, seed=seed + 2)]
+    holdout = run_maneuver("kcs", "zigzag -15 -15", 60.0, noise=True, seed=seed + 3)
+    tests = {"zigzag": run_maneuver("kcs", "zigzag 20 20", 61.7, noise=True, seed=seed + 5),
+             "turn": run_maneuver("kcs", "turning -35", 69.9, noise=True, seed=seed + 6)}
+    truth = {k: run_maneuver("kcs", r.meta.maneuver, r.t[-1]) for k, r in tests.items()}
+    return train, holdout, tests, truth
+
+
+def score_model(model, tests, truth) -> dict:
+    """MSE (paper units), prediction time and metrics of a model on the two test maneuvers."""
+    out = {"vectors": [model.expansions[k].n_vectors for k in "uvr"]}
+    start = time.perf_counter()
+    preds = {}
+    for name, rec in tests.items():
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", ExtrapolationWarning)
+            try:
+                preds[name] = model.simulate(rec)
+            except (ModelError, RecordError) as err:
+                preds[name] = None
+                out[f"{name}_error"] = str(err)
+        out[f"{name}_extrapolates"] = any(issubclass(w.category, ExtrapolationWarning) for w in caught)
+    out["time_s"] = time.perf_counter() - start
+    for name, pred in preds.items():
+        for ref_name, ref in (("measured", tests[name]), ("truth", truth[name])):
+            if pred is None:
+                out[f"{name}_mse_{ref_name}"] = None
+                continue
+            mse = channel_errors(ref, pred, channels=("u", "v", "r"))["mse"]
+            out[f"{name}_mse_{ref_name}"] = (mse["u"], mse["v"], mse["r"] * DEG**2)
+    zz_true = zigzag_metrics(truth["zigzag"]).overshoots_deg[0]
+    tc_true = turning_metrics(truth["turn"])
+    out["overshoot_tank"] = zz_true
+    out["advance_tank_L"], out["tactical_tank_L"] = tc_true.advance_L, tc_true.tactical_diameter_L
+    try:
+        out["overshoot"] = zigzag_metrics(preds["zigzag"]).overshoots_deg[0] if preds["zigzag"] else None
+    except (RecordError, ValueError, IndexError):
+        out["overshoot"] = None
+    try:
+        tc = turning_metrics(preds["turn"]) if preds["turn"] else None
+        out["advance_L"] = tc.advance_L if tc else None
+        out["tactical_L"] = tc.tactical_diameter_L if tc else None
+    except (RecordError, ValueError):
+        out["advance_L"] = out["tactical_L"] = None
+    out["preds"] = preds
+    return out
+
+
+def fmt(values, spec="{:.3g}"):
+    if values is None:
+        return "diverged"
+    return " / ".join(spec.format(v) for v in values)
+
+
+def num(value, spec="{:.2f}"):
+    return "-" if value is None else spec.format(value)
+
+
+def pct(a, b):
+    return "-" if a is None or b is None else f"{100 * (a / b - 1):+.1f}%"
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--out", default="reports/kcs")
+    parser.add_argument("--models", default="models", help="where the identified models are saved")
+    parser.add_argument("--no-tune", action="store_true", help="paper settings only")
+    parser.add_argument("--pairing", choices=("same", "next"), default="next")
+    parser.add_argument("--n-jobs", type=int, default=2)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    Path(args.models).mkdir(parents=True, exist_ok=True)
+
+    train, holdout, tests, truth = make_data(args.seed)
+    ts = training_set(train, window=WINDOWS, every=EVERY, pairing=args.pairing)
+    protocol = {"train": [r.meta.maneuver for r in train], "samples": len(ts),
+                "samples_per_record": [s["samples"] for s in ts.sources], "pairing": args.pairing,
+                "integrator": "rk4", "dt": 0.05, "noise_seed": args.seed}
+    rows = []
+    for method in ("rvm", "eps-svr", "nu-svr"):
+        variants = [("paper", hyperparameters(method, **PAPER_SETTINGS[method]), None)]
+        if not args.no_tune:
+            from shipid.tuning import dynamic_simulation_search
+
+            grid = dict(gamma_grid=(0.01, 0.03, 0.1, 0.3))
+            if method != "rvm":
+                grid["C_grid"] = (1.0, 5.0, 20.0)
+            fixed = {"nu": 0.5} if method == "nu-svr" else ({"epsilon": 0.01} if method == "eps-svr" else None)
+            result = dynamic_simulation_search(ts, holdout, method, fixed=fixed, mode="coordinate",
+                                               k=4, horizon_s=12.0, integrator="rk4", dt=0.05,
+                                               n_jobs=args.n_jobs, progress=True, **grid)
+            variants.append(("tuned", result.best, result.to_dict()))
+        for label, settings, tuning in variants:
+            provenance = {"experiment": "examples/kcs_rvm_paper.py", "protocol": protocol,
+                          "settings_source": "paper Table 7" if label == "paper" else "dynamic-simulation tuning"}
+            if tuning:
+                provenance["tuning"] = tuning
+            model = model_from_training_set(ts, method, settings=settings, integrator="rk4", dt=0.05,
+                                            provenance=provenance)
+            res = score_model(model, tests, truth)
+            model.provenance["scores"] = {k: v for k, v in res.items() if k != "preds"}
+            model.save(Path(args.models) / f"kcs_{method}_{label}.json")
+            res.update(method=method, label=label, settings=settings,
+                       fit_s=model.provenance["fit_time_s"])
+            rows.append(res)
+
+    lines = ["# KCS, RVM paper protocol on the virtual tank", "",
+             f"Training: {protocol['samples']} samples ({' + '.join(map(str, protocol['samples_per_record']))}) "
+             f"of the noisy -10/-10 and -20/-20 zigzags; pairing {args.pairing}; RK4 0.05 s. "
+             "Test: 20/20 zigzag (61.7 s) and -35 deg turn (69.9 s), free running with the measured rudder.",
+             "", "MSE units: u, v (m/s)^2, r (deg/s)^2. 'meas.' = against the noisy record (the paper's "
+             "definition), 'truth' = against the noise-free tank.", "",
+             "| regressor | settings | vectors u/v/r | 20/20 MSE meas. | 20/20 MSE truth | -35 turn MSE meas. "
+             "| -35 turn MSE truth | prediction s | fit s | 1st overshoot (tank) | advance L (tank) | tactical D L (tank) |",
+             "|" + "---|" * 12]
+    for res in rows:
+        lines.append(
+            f"| {res['method']} | {res['label']} | {fmt(res['vectors'], '{:d}')} | {fmt(res['zigzag_mse_measured'])} | "
+            f"{fmt(res['zigzag_mse_truth'])} | {fmt(res['turn_mse_measured'])} | {fmt(res['turn_mse_truth'])} | "
+            f"{res['time_s']:.3f} | {res['fit_s']:.2f} | "
+            f"{num(res['overshoot'])} ({res['overshoot_tank']:.2f}) | "
+            f"{num(res['advance_L'], '{:.3f}')} ({res['advance_tank_L']:.3f}, {pct(res['advance_L'], res['advance_tank_L'])}) | "
+            f"{num(res['tactical_L'], '{:.3f}')} ({res['tactical_tank_L']:.3f}, {pct(res['tactical_L'], res['tactical_tank_L'])}) |")
+    for method, p in PAPER.items():
+        lines.append(f"| {method} | paper Tables 8-10 | {fmt(p['vectors'], '{:d}')} | {fmt(p['zigzag'])} | - | "
+                     f"{fmt(p['turn'])} | - | {p['time']:.3f} | - | "
+                     f"{num(p['overshoot'])} (13.56, measured) | - | - |")
+    lines += ["", "Settings:", ""]
+    lines += [f"- {r['method']} {r['label']}: `{json.dumps(r['settings'])}`" for r in rows]
+    lines += ["", "Extrapolation: the -35 turn leaves the training envelope (rudder 35 deg vs 20 deg, "
+              "u down to 0.97 m/s vs 1.46 m/s): every model extrapolates there.", ""]
+    figures = plot(rows, tests, truth, out)
+    lines += [f"![{f.stem}]({f.name})" for f in figures]
+    (out / "kcs_rvm_paper.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
+    summary = [{k: v for k, v in r.items() if k != "preds"} for r in rows]
+    (out / "kcs_rvm_paper.json").write_text(json.dumps(summary, indent=1, default=float), encoding="utf-8")
+    print("\n".join(lines))
+    return 0
+
+
+def plot(rows, tests, truth, out: Path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    files = []
+    for name in ("zigzag", "turn"):
+        fig, axes = plt.subplots(2, 2, figsize=(11, 7))
+        rec, tr = tests[name], truth[name]
+        for ax, (c, label, f) in zip(axes.flat, [("u", "u [m/s]", 1), ("v", "v [m/s]", 1),
+                                                  ("r", "r [deg/s]", DEG), ("psi", "psi [deg]", DEG)]):
+            ax.plot(rec.t, getattr(rec, c) * f, color="0.6", lw=0.8, label="measured (noisy)")
+            ax.plot(tr.t, getattr(tr, c) * f, "k-", lw=1.0, label="tank (noise-free)")
+            for k, res in enumerate(rows):
+                pred = res["preds"].get(name)
+                if pred is not None and res["label"] in ("paper", "tuned"):
+                    ax.plot(pred.t, getattr(pred, c) * f, f"C{k}", ls="--" if res["label"] == "paper" else "-",
+                            lw=1.0, label=f"{res['method']} {res['label']}")
+            ax.set_xlabel("t [s]")
+            ax.set_ylabel(label)
+            ax.grid(alpha=0.3)
+            if name == "turn":
+                ax.set_ylim(*np.percentile(getattr(tr, c) * f, [0, 100]) + np.array([-1, 1]) * np.ptp(getattr(tr, c) * f) * 0.5)
+        axes.flat[0].legend(fontsize=7)
+        fig.suptitle(f"KCS virtual tank: {tests[name].meta.maneuver}")
+        fig.tight_layout()
+        path = out / f"kcs_{name}.png"
+        fig.savefig(path, dpi=100)
+        plt.close(fig)
+        files.append(path)
+    return files
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
