@@ -5,8 +5,10 @@ Per step ``[t, t + dt]`` the program orders a rudder from the state at ``t`` (an
 is followed without a step of lag), the steering gear
 (:class:`~shipid.programs.RudderActuator`) moves the rudder toward it at its rate limit, and the
 rudder is taken linear in time over the step (its value at ``t``, the mid-point and ``t + dt``
-enter the RK4 stages). The propeller turns at a constant ``n``, by default the self-propulsion
-point at the initial speed (the root of ``X_H + X_P = 0`` in straight running).
+enter the RK4 stages). The step is :func:`shipid.tank.vessel.rk4_step`, shared with the
+steppable :class:`~shipid.tank.vessel.Vessel`. The propeller turns at a constant ``n``, by
+default the self-propulsion point at the initial speed (the root of ``X_H + X_P = 0`` in straight
+running).
 """
 from __future__ import annotations
 
@@ -20,6 +22,7 @@ from shipid.records import Record, RecordMeta
 from shipid.tank.mmg import forces, make_derivative
 from shipid.tank.noise import SensorNoise, add_noise
 from shipid.tank.ships import KCS, KVLCC2L7, MMGParameters
+from shipid.tank.vessel import rk4_step
 
 SOURCE = "virtual tank (MMG)"
 
@@ -155,8 +158,6 @@ def simulate(ship, program, duration_s: float, dt: float = 0.01, output_dt: floa
     u, v, r, psi, x, y = state0
     delta = float(delta0)
     h = dt
-    h2 = 0.5 * dt
-    h6 = dt / 6.0
     j = 0
     for k in range(n_out * every - every + 1):
         if k % every == 0:
@@ -166,17 +167,7 @@ def simulate(ship, program, duration_s: float, dt: float = 0.01, output_dt: floa
                 break
         t = k * h
         d1 = step(delta, command(t + h if ahead else t, (u, v, r, psi, x, y)), h)
-        dm = 0.5 * (delta + d1)
-        a1, b1, c1, e1, f1, g1 = f(u, v, r, psi, delta)
-        a2, b2, c2, e2, f2, g2 = f(u + h2 * a1, v + h2 * b1, r + h2 * c1, psi + h2 * e1, dm)
-        a3, b3, c3, e3, f3, g3 = f(u + h2 * a2, v + h2 * b2, r + h2 * c2, psi + h2 * e2, dm)
-        a4, b4, c4, e4, f4, g4 = f(u + h * a3, v + h * b3, r + h * c3, psi + h * e3, d1)
-        u += h6 * (a1 + 2.0 * (a2 + a3) + a4)
-        v += h6 * (b1 + 2.0 * (b2 + b3) + b4)
-        r += h6 * (c1 + 2.0 * (c2 + c3) + c4)
-        psi += h6 * (e1 + 2.0 * (e2 + e3) + e4)
-        x += h6 * (f1 + 2.0 * (f2 + f3) + f4)
-        y += h6 * (g1 + 2.0 * (g2 + g3) + g4)
+        u, v, r, psi, x, y = rk4_step(f, u, v, r, psi, x, y, delta, d1, h)
         delta = d1
         if not (abs(u) < 1e6 and abs(r) < 1e3):
             raise FloatingPointError(f"{p.name}: the simulation diverged at t = {t:g} s (u = {u!r}, r = {r!r})")
