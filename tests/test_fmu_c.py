@@ -377,3 +377,42 @@ def test_write_rudder_csv_round_trip(tmp_path):
     assert np.array_equal(back["time"], t) and np.array_equal(back["delta"], delta)  # exact
     with pytest.raises(ValueError, match="expected strictly increasing"):
         write_rudder_csv(tmp_path / "x.csv", t[::-1], delta)
+
+
+# ---------------------------------------------------------------------- closed loop through the FMU
+@pytest.mark.parametrize("version", [2, 3])
+@pytest.mark.parametrize("maneuver", ["zigzag 20 20", "turning -35"])
+def test_fmu_maneuver_equals_python_closed_loop(built, version, maneuver):
+    """``shipid fmu-maneuver``: the same program, gear and hold as ShipModel.simulate."""
+    from shipid.cli.fmu_maneuver import fmu_maneuver
+    from shipid.metrics import maneuver_metrics
+
+    model_json, fmu, _ = built["rvr", version]
+    model = ShipModel.load(model_json)
+    rate = math.radians(5.0)
+    got = fmu_maneuver(fmu, maneuver, 60.0, rudder_rate=rate)
+    ref = model.simulate(maneuver, 60.0, rudder_rate=rate, warn=False)
+    np.testing.assert_array_equal(got.t, ref.t)
+    np.testing.assert_array_equal(got.delta, ref.delta)  # the same rudder orders, switch for switch
+    assert relative_error(got.state(), ref.state()) < RTOL
+    m_got, m_ref = maneuver_metrics(got), maneuver_metrics(ref)
+    if maneuver.startswith("zigzag"):
+        assert len(m_ref["overshoots_deg"]) >= 1
+        # overshoots from states equal to 1e-9: the same numbers to 1e-6 deg
+        np.testing.assert_allclose(m_got["overshoots_deg"], m_ref["overshoots_deg"], rtol=0, atol=1e-6)
+    else:
+        assert got.psi[-1] > math.radians(90)  # SIMMAN -35: a turn to starboard (psi grows)
+
+
+def test_fmu_maneuver_command_line(built, tmp_path):
+    from shipid.cli import main
+    from shipid.records import Record
+
+    fmu = built["rvr", 2][1]
+    out = tmp_path / "zz.csv"
+    assert main(["fmu-maneuver", str(fmu), "--zigzag", "20", "20", "--duration", "40",
+                 "--rudder-rate", "5", "-o", str(out)]) == 0
+    rec = Record.from_csv(out)
+    ref = ShipModel.load(built["rvr", 2][0]).simulate("zigzag 20 20", 40.0, rudder_rate=math.radians(5.0),
+                                                      warn=False)
+    assert relative_error(rec.state(), ref.state()) < RTOL
