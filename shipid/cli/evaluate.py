@@ -28,7 +28,7 @@ def run(args) -> int:
     from shipid.model import ShipModel
 
     model = ShipModel.load(args.model)
-    records = [read_record(path, format=args.format) for path in args.records]
+    records = [read_record(path, format=args.format).with_channels(name=str(path)) for path in args.records]
     options = {"uncertainty": False} if args.no_band else {}
     results = evaluate(model, records, plot_dir=args.plots, **options)
     for res, path in zip(results, args.records):

@@ -49,7 +49,7 @@ def run(args) -> int:
     out = Path(args.output)
     out.parent.mkdir(parents=True, exist_ok=True)
     figures = out.parent / (out.stem + "_figures")
-    records = [read_record(path, format=args.format) for path in args.records]
+    records = [read_record(path, format=args.format).with_channels(name=str(path)) for path in args.records]
     results = evaluate(model, records, plot_dir=figures)
     lines = [f"# shipid report: {Path(args.model).name}", ""] + model_section(model)
     lines += ["", "## Free-running predictions against the records", "",
