@@ -408,7 +408,10 @@ class ShipModelSlave(Fmi2Slave):
         for i, var in enumerate(root.find("ModelVariables")):
             index[var.get("name")] = str(i + 1)
             if var.get("name") in REAL_VARIABLES:
-                var.find("Real").set("unit", REAL_VARIABLES[var.get("name")][0])
+                real = var.find("Real")
+                real.set("unit", REAL_VARIABLES[var.get("name")][0])
+                if real.get("start") is not None:  # PythonFMU writes 16 digits: not always exact
+                    real.set("start", repr(float(self.vars[int(var.get("valueReference"))].getter())))
             elif var.get("name") == "integrator":
                 var.find("Integer").set("min", "0")
                 var.find("Integer").set("max", str(len(INTEGRATORS) - 1))

@@ -7,7 +7,8 @@
 (b) FMU Manipulation Toolbox's ``-check`` (its XSD and semantic checkers, through its Python API);
 (c) a value-reference round trip through the binary: every parameter and input is set to a
     distinct value, read back, and every variable of the model description is read once; the
-    outputs ``u ... y`` must then equal the initial state just set through ``u0 ... y0``;
+    outputs ``u ... y`` must then equal the initial state just set through ``u0 ... y0``; and a
+    fresh instance must start from the start values that the model description declares;
 (d) the outputs over a short zigzag-like rudder series against the Python model
     (``shipid.model.ShipModel.simulate_rudder``, the oracle every FMU answers to), with the model
     JSON taken from ``resources/model.json`` inside the FMU unless one is given.
@@ -288,6 +289,7 @@ class _Worker:
         self.problems: list[list[str]] = []
         self.log: list[str] = []
         self.variables = [v for v in self.md.modelVariables if v.causality != "independent"]
+        self.bad: set[str] = set()
 
     # ------------------------------------------------------------------ instance handling
     def instance(self, name: str):
@@ -424,71 +426,109 @@ class _Worker:
         return f"probe{i}"
 
     def roundtrip(self):
-        settable = [v for v in self.variables
-                    if v.causality in ("parameter", "input") and v.variability != "constant"]
+        """(c), restarted on a fresh instance whenever a call fails.
+
+        A careful FMU enters its error state after a refused call, so a failing value reference is
+        reported once, left out, and the round trip starts over without it.
+        """
+        self.bad = set()
+        for _ in range(len(self.variables) + 1):
+            failure, mismatches = self._roundtrip_once()
+            if failure is None:
+                for where, message in mismatches:
+                    self.fail(where, message)
+                return
+            var, where, message = failure
+            self.fail(where, message)
+            if var is None:
+                return  # instantiation or a mode change failed: nothing to leave out
+            self.bad.add(var.name)
+
+    def _roundtrip_once(self):
+        """One pass; returns ``(failure, mismatches)``, failure = ``(var, where, message)`` or None."""
+        settable = [v for v in self.variables if v.name not in self.bad
+                    and v.causality in ("parameter", "input") and v.variability != "constant"]
+        mismatches = []
         try:
             fmu = self.instance("roundtrip")
         except Exception as err:  # fmpy raises a bare Exception when instantiation fails
-            self.fail("instantiate", f"fmpy could not instantiate the FMU ({err})")
-            return
+            return (None, "instantiate", f"fmpy could not instantiate the FMU ({err})"), mismatches
         sent = {}
         for i, var in enumerate(settable):
             value = self.probe_value(i, var)
             try:
                 self.set(fmu, var, value)
-                sent[var.name] = (var, value)
             except Exception as err:
-                self.fail(self.where(var), f"setting {var.causality} {var.name} = {value!r} failed ({err})")
+                return (var, self.where(var), f"setting {var.causality} {var.name} = {value!r} failed ({err})"), []
+            sent[var.name] = (var, value)
         try:
             self.enter_init(fmu)
         except Exception as err:
-            self.fail("initialization", f"enterInitializationMode with the probe values set failed ({err})")
-            return
+            return (None, "initialization", f"enterInitializationMode with the probe values set failed ({err})"), []
         for name, (var, value) in sent.items():
             try:
                 got = self.get(fmu, var)
             except Exception as err:
-                self.fail(self.where(var), f"reading back {var.causality} {var.name} failed ({err})")
-                continue
+                return (var, self.where(var), f"reading back {var.causality} {var.name} failed ({err})"), []
             if got != value:
-                self.fail(self.where(var), f"set {value!r}, read back {got!r} (expected the same value)")
+                mismatches.append((self.where(var), f"set {value!r}, read back {got!r} (expected the same value)"))
         try:
             fmu.exitInitializationMode()
         except Exception as err:
-            self.fail("initialization", f"exitInitializationMode with the probe values set failed ({err})")
-            return
+            return (None, "initialization", f"exitInitializationMode with the probe values set failed ({err})"), []
         got_all = {}
         for var in self.variables:
+            if var.name in self.bad:
+                continue
             try:
                 got_all[var.name] = self.get(fmu, var)
             except Exception as err:
-                self.fail(self.where(var), f"reading {var.causality} {var.name} failed ({err})")
+                return (var, self.where(var), f"reading {var.causality} {var.name} failed ({err})"), []
         for name in STATE_OUTPUTS:
             if name in got_all and name + "0" in sent:
                 expected = sent[name + "0"][1]
                 if got_all[name] != expected:
                     var = next(v for v in self.variables if v.name == name)
-                    self.fail(self.where(var), f"after initialization with {name}0 = {expected!r} the output "
-                                               f"{name} is {got_all[name]!r} (expected {expected!r})")
+                    mismatches.append((self.where(var), f"after initialization with {name}0 = {expected!r} the "
+                                                        f"output {name} is {got_all[name]!r} (expected {expected!r})"))
         try:
             fmu.terminate()
             fmu.freeInstance()
         except Exception as err:
-            self.fail("terminate", f"terminate or freeInstance failed ({err})")
+            return (None, "terminate", f"terminate or freeInstance failed ({err})"), []
+        return None, mismatches
 
     # ------------------------------------------------------------------ (d)
+    def check_starts(self, fmu):
+        """The start values of the model description are the binary's values, exactly."""
+        for var in self.variables:
+            if var.causality not in ("parameter", "input") or var.start is None or var.name in self.bad:
+                continue
+            kind = self._kind(var)
+            expected = {"real": float, "int": int, "bool": lambda s: s in ("true", "1"),
+                        "string": str}[kind](var.start)
+            try:
+                got = self.get(fmu, var)
+            except Exception as err:
+                self.fail(self.where(var), f"reading the start value failed ({err})")
+                continue
+            if got != expected:
+                self.fail(self.where(var), f"start={var.start!r} in the model description, but the binary "
+                                           f"starts from {got!r}")
+
     def series(self):
         t, delta = self.spec["t"], self.spec["delta"]
         by_name = {v.name: v for v in self.variables}
         if "delta" not in by_name or by_name["delta"].causality != "input":
             self.fail("variables", "no input named 'delta'; expected the rudder angle input (rad)")
             return None
-        outputs = [v for v in self.variables if v.causality == "output"]
+        outputs = [v for v in self.variables if v.causality == "output" and v.name not in self.bad]
         names = [v.name for v in outputs]
         try:
             fmu = self.instance("series")
-            self.set(fmu, by_name["delta"], float(delta[0]))
             self.enter_init(fmu)
+            self.check_starts(fmu)
+            self.set(fmu, by_name["delta"], float(delta[0]))
             fmu.exitInitializationMode()
             rows = [[float(self.get(fmu, v)) for v in outputs]]
             for k in range(len(t) - 1):

@@ -1,0 +1,202 @@
+"""fmu_builder.validate: clean for both backends, and a problem where each deliberate fault is.
+
+Every broken FMU is a copy of a good one with one thing changed (an entry of the model
+description, the packed model JSON, the binary); the test asserts that validate() names the
+right place (``Problem.where``) and finds nothing else wrong.
+"""
+from __future__ import annotations
+
+import json
+import shutil
+import sys
+import zipfile
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("fmpy")
+pytest.importorskip("fmu_manipulation_toolbox")
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from fmu_models import rvr_like_model, svr_model  # noqa: E402
+
+from fmu_builder import build  # noqa: E402
+from fmu_builder.validate import Problem, default_rudder_series, validate  # noqa: E402
+
+needs_cc = pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler (cc)")
+
+
+@pytest.fixture(scope="module")
+def fmus(tmp_path_factory):
+    """The RVR-like model as C FMUs (FMI 2 and 3) and as a pythonfmu FMU; the SVR model as C FMI 2."""
+    tmp = tmp_path_factory.mktemp("validate")
+    rvr = rvr_like_model(tmp / "rvr.json")
+    svr = svr_model(tmp / "svr.json")
+    out = {"rvr_json": rvr, "svr_json": svr, "tmp": tmp,
+           "py2": build(rvr, tmp / "PY2.fmu", backend="pythonfmu")}
+    if shutil.which("cc") is not None:
+        out["c2"] = build(rvr, tmp / "C2.fmu", backend="c", fmi_version=2)
+        out["c3"] = build(rvr, tmp / "C3.fmu", backend="c", fmi_version=3)
+        out["svr_c2"] = build(svr, tmp / "SVRC2.fmu", backend="c", fmi_version=2)
+    return out
+
+
+def rewrite(src: Path, dst: Path, member: str, change) -> Path:
+    """Copy an FMU, passing one member's bytes through ``change`` (None removes the member)."""
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w", zipfile.ZIP_DEFLATED) as zout:
+        for item in zin.infolist():
+            data = zin.read(item.filename)
+            if item.filename == member or (member.endswith("/") and item.filename.startswith(member)):
+                data = change(data)
+                if data is None:
+                    continue
+            zout.writestr(item, data)
+    return dst
+
+
+def edit_description(src: Path, dst: Path, edit) -> Path:
+    """Copy an FMU with ``edit(root)`` applied to its parsed modelDescription.xml."""
+    def change(data):
+        root = ET.fromstring(data)
+        edit(root)
+        return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+    return rewrite(src, dst, "modelDescription.xml", change)
+
+
+def variable(root, name):
+    return next(v for v in root.find("ModelVariables") if v.get("name") == name)
+
+
+def type_element(var):
+    """The FMI 2 type child (Real, Integer...), or the FMI 3 variable element itself."""
+    return var[0] if len(var) and var[0].tag in ("Real", "Integer", "Boolean", "String", "Enumeration") else var
+
+
+def wheres(problems):
+    return sorted({p.where for p in problems})
+
+
+# ---------------------------------------------------------------------- clean
+@pytest.mark.parametrize("key", ["py2", pytest.param("c2", marks=needs_cc), pytest.param("c3", marks=needs_cc),
+                                 pytest.param("svr_c2", marks=needs_cc)])
+def test_both_backends_validate_clean(fmus, key):
+    assert validate(fmus[key]) == []
+
+
+@needs_cc
+def test_clean_over_a_given_series_and_model(fmus):
+    # a turn with variable communication steps (0.3 s then 0.7 s), against the JSON file given
+    t = np.concatenate([np.arange(0, 6, 0.3), 6 + np.arange(1, 10) * 0.7])
+    delta = np.where(t > 1.0, -0.6, 0.0)
+    assert validate(fmus["c2"], model_json=fmus["rvr_json"], t=t, delta=delta) == []
+
+
+def test_default_series_exercises_substeps_and_both_rudder_signs():
+    t, delta = default_rudder_series(0.1)
+    assert np.allclose(np.diff(t), 0.25)  # 2.5 dt: n = 3 sub-steps of dt/1.2
+    assert delta.max() == pytest.approx(np.radians(20)) and delta.min() == pytest.approx(-np.radians(20))
+
+
+def test_problem_names_where_and_what():
+    p = Problem("units: dt", "unit 'm', expected 's'")
+    assert str(p) == "units: dt: unit 'm', expected 's'"
+
+
+# ---------------------------------------------------------------------- broken on purpose
+@needs_cc
+def test_model_json_that_differs_from_the_binary(fmus, tmp_path):
+    def change(data):
+        model = json.loads(data)
+        model["outputs"]["r"]["weights"][0] *= 1.001  # 0.1 % on one weight of the yaw expansion
+        return json.dumps(model).encode()
+    broken = rewrite(fmus["c2"], tmp_path / "B.fmu", "resources/model.json", change)
+    problems = validate(broken)
+    assert problems and all(p.where.startswith("outputs: ") for p in problems), problems
+    assert any(p.where.startswith("outputs: r at") for p in problems)
+
+
+def test_pythonfmu_against_another_model(fmus):
+    # the pythonfmu FMU runs its packed JSON; compared with the SVR model everything differs
+    problems = validate(fmus["py2"], model_json=fmus["svr_json"])
+    assert {"u", "v", "r", "psi"} <= {p.where.split()[1] for p in problems if p.where.startswith("outputs:")}
+
+
+@pytest.mark.parametrize("key", ["py2", pytest.param("c2", marks=needs_cc), pytest.param("c3", marks=needs_cc)])
+def test_wrong_but_defined_unit(fmus, tmp_path, key):
+    broken = edit_description(fmus[key], tmp_path / "B.fmu",
+                              lambda root: type_element(variable(root, "dt")).set("unit", "m"))
+    assert validate(broken) == [Problem("units: dt", "unit 'm', expected 's'")]
+
+
+@needs_cc
+def test_undefined_unit(fmus, tmp_path):
+    broken = edit_description(fmus["c2"], tmp_path / "B.fmu",
+                              lambda root: type_element(variable(root, "r")).set("unit", "deg/s"))
+    assert wheres(validate(broken)) == ["fmpy", "units: r"]
+
+
+@pytest.mark.parametrize("key", ["py2", pytest.param("c2", marks=needs_cc), pytest.param("c3", marks=needs_cc)])
+def test_extra_value_reference(fmus, tmp_path, key):
+    def edit(root):
+        copy = ET.fromstring(ET.tostring(variable(root, "dt")))
+        copy.set("name", "extra")
+        copy.set("valueReference", "99")
+        root.find("ModelVariables").append(copy)  # last: the FMI 2 ModelStructure indices stay valid
+    broken = edit_description(fmus[key], tmp_path / "B.fmu", edit)
+    problems = validate(broken)
+    assert wheres(problems) == ["value reference 99 (extra)"], problems
+
+
+@pytest.mark.parametrize("key", ["py2", pytest.param("c2", marks=needs_cc), pytest.param("c3", marks=needs_cc)])
+def test_swapped_value_references(fmus, tmp_path, key):
+    def edit(root):
+        a, b = variable(root, "u0"), variable(root, "v0")
+        va, vb = a.get("valueReference"), b.get("valueReference")
+        a.set("valueReference", vb)
+        b.set("valueReference", va)
+    problems = validate(edit_description(fmus[key], tmp_path / "B.fmu", edit))
+    # u0 now reaches the binary's v0 and back, so set/get alone round-trips; the initial outputs
+    # (u = u0 just set) and the start values (u0 = 1.5 declared, 0 held) tell
+    ends = {p.where.rsplit(" ", 1)[-1] for p in problems}
+    assert ends == {"(u)", "(v)", "(u0)", "(v0)"}, problems
+
+
+@pytest.mark.parametrize("key", ["py2", pytest.param("c2", marks=needs_cc)])
+def test_start_value_that_the_binary_does_not_hold(fmus, tmp_path, key):
+    broken = edit_description(fmus[key], tmp_path / "B.fmu",
+                              lambda root: type_element(variable(root, "u0")).set("start", "1.25"))
+    problems = validate(broken)
+    # the binary starts from u0 = 1.5: the start check names u0, and the trajectories from
+    # the description's initial state no longer match what the binary computes
+    assert any(p.where.endswith("(u0)") and "1.25" in p.message for p in problems), problems
+
+
+@needs_cc
+def test_output_missing_from_model_structure(fmus, tmp_path):
+    def edit(root):
+        outputs = root.find("ModelStructure").find("Outputs")
+        outputs.remove(outputs[0])
+    assert wheres(validate(edit_description(fmus["c2"], tmp_path / "B.fmu", edit))) == ["fmpy", "fmutool"]
+
+
+@needs_cc
+def test_wrong_guid_fails_to_instantiate_without_crashing(fmus, tmp_path):
+    broken = edit_description(fmus["c2"], tmp_path / "B.fmu",
+                              lambda root: root.set("guid", "{00000000-0000-0000-0000-000000000000}"))
+    problems = validate(broken)
+    assert "instantiate" in wheres(problems) and "simulation" in wheres(problems), problems
+
+
+@needs_cc
+def test_missing_binary_is_reported_not_fatal(fmus, tmp_path):
+    broken = rewrite(fmus["c2"], tmp_path / "B.fmu", "binaries/", lambda data: None)
+    problems = validate(broken)
+    assert problems and {"instantiate", "simulation"} <= set(wheres(problems)), problems
+
+
+def test_not_an_fmu(tmp_path):
+    (tmp_path / "x.fmu").write_text("not a zip")
+    assert wheres(validate(tmp_path / "x.fmu")) == [str(tmp_path / "x.fmu")]
+    assert wheres(validate(tmp_path / "missing.fmu")) == [str(tmp_path / "missing.fmu")]
