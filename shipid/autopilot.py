@@ -78,7 +78,7 @@ def fit_nomoto(record: Record, *, skip_s: float = 0.0) -> Nomoto:
             f"{record.label}: fitted r[k+1] = {a:.4g} r[k] + {b:.3g} delta[k] has no positive time "
             "constant; expected a maneuver with yaw dynamics (e.g. a zigzag)"
         )
-    return Nomoto(K=b / (1.0 - a), T=-dt / math.log(a))
+    return Nomoto(K=float(b / (1.0 - a)), T=float(-dt / math.log(a)))
 
 
 @dataclass(frozen=True)

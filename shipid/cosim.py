@@ -1,0 +1,382 @@
+"""Co-simulation master: a ship under the heading autopilot, exchanging at a fixed step ``H``.
+
+The master (:func:`run_closed_loop`) and the ships it steers share one interface, so the same
+loop runs the identified model as an FMU, the virtual tank's MMG ship and the Python model:
+
+- ``reset(state0) -> state``: start again from ``state0 = (u, v, r, psi, x, y)``;
+- ``step(t, delta, H) -> state``: hold the rudder ``delta`` (rad, MMG sign) over ``[t, t + H]``
+  and return the state at ``t + H``.
+
+Adapters: :class:`FMUShip` (an FMI 2 or 3 co-simulation FMU through fmpy's ``FMU2Slave`` /
+``FMU3Slave``, instantiated once and reset between runs), :class:`TankShip` (the tank's MMG ship,
+:class:`shipid.tank.vessel.Vessel`) and :class:`ModelShip` (:meth:`shipid.model.ShipModel.advance`).
+
+One communication step of the master, at ``t_k = k H``:
+
+1. the measurements ``psi_m, r_m`` are the ship's heading and yaw rate at ``t_k`` plus the
+   sensor noise (if any);
+2. the reference ``psi_ref(t_k, state)`` (a constant course, a course change or a guidance law);
+3. the autopilot's order ``delta_k = pilot.update(psi_ref, psi_m, r_m)`` (``delay=0``), or the
+   order computed from the measurements at ``t_{k-1}`` (``delay=1``: what a Jacobi master such
+   as libcosim or ecos does with a controller FMU, whose output only changes in its ``doStep``);
+4. the plant input ``delta_k + d(t_k)``: the disturbance ``d`` is an equivalent rudder offset,
+   so any ship with only a ``delta`` input takes it (see :mod:`shipid.scenarios`);
+5. ``state_{k+1} = ship.step(t_k, delta_k + d(t_k), H)``.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from shipid.autopilot import HeadingAutopilot
+
+STATES = ("u", "v", "r", "psi", "x", "y")
+
+
+def _state6(state0, where: str) -> np.ndarray:
+    s = np.asarray(state0, dtype=float).reshape(-1)
+    if s.shape != (6,) or not np.all(np.isfinite(s)):
+        raise ValueError(f"{where}: wrong state {state0!r}; expected 6 finite numbers {STATES}")
+    return s
+
+
+# ------------------------------------------------------------------------------ ship adapters
+class ModelShip:
+    """The Python identified model (:meth:`ShipModel.advance`) as a co-simulated ship.
+
+    Parameters
+    ----------
+    model : ShipModel
+    """
+
+    def __init__(self, model):
+        self.model = model
+        self.label = f"{model.ship} model (Python)"
+        self.state = model.state_vector()
+
+    def default_state(self) -> np.ndarray:
+        """The model's initial state (straight running at its ``u0``)."""
+        return self.model.state_vector()
+
+    def reset(self, state0=None) -> np.ndarray:
+        self.state = self.default_state() if state0 is None else _state6(state0, "state0")
+        return self.state.copy()
+
+    def step(self, t: float, delta: float, H: float) -> np.ndarray:
+        self.state = self.model.advance(self.state, delta, H)
+        return self.state.copy()
+
+
+class TankShip:
+    """The virtual tank's MMG ship (:class:`shipid.tank.vessel.Vessel`) as a co-simulated ship.
+
+    Parameters
+    ----------
+    ship : str, ship dataclass or MMGParameters
+        ``"kcs"`` or ``"kvlcc2"`` (see :data:`shipid.tank.SHIPS`).
+    rudder : {"hold", "gear"}
+        ``"hold"`` (default): the rudder is held over each interval, the FMU's contract, so both
+        ships see the same input signal; ``"gear"``: the tank's steering gear moves the rudder
+        toward the order at its rate limit inside the interval.
+    dt : float
+        Internal RK4 step, s.
+    n : float, optional
+        Propeller revolutions, 1/s (default self-propulsion at ``u0``).
+    """
+
+    def __init__(self, ship="kcs", *, rudder: str = "hold", dt: float = 0.01, n: float | None = None):
+        from shipid.tank.vessel import RUDDER_MODES, Vessel
+
+        if rudder not in RUDDER_MODES:
+            raise ValueError(f"rudder {rudder!r}; expected one of {RUDDER_MODES}")
+        self.vessel = Vessel(ship, n=n, dt=dt)
+        self.rudder = rudder
+        self.label = f"{self.vessel.ship.name} virtual tank (MMG)"
+        self.state = self.vessel.initial_state()
+        self._delta = 0.0
+
+    def default_state(self) -> np.ndarray:
+        return self.vessel.initial_state()
+
+    def reset(self, state0=None) -> np.ndarray:
+        self.state = self.default_state() if state0 is None else _state6(state0, "state0")
+        self._delta = 0.0
+        return self.state.copy()
+
+    def step(self, t: float, delta: float, H: float) -> np.ndarray:
+        self.state = self.vessel.advance(self.state, delta, H, rudder=self.rudder, delta_now=self._delta)
+        self._delta = self.vessel.last_delta
+        return self.state.copy()
+
+
+class FMUShip:
+    """A ship FMU (FMI 2 or 3 co-simulation, input ``delta``, outputs ``u v r psi x y``) via fmpy.
+
+    The FMU is extracted and instantiated once; :meth:`reset` resets the instance (``fmi2Reset``
+    / ``fmi3Reset``) and initialises it again with the start state as parameters ``u0 ... y0``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.fmu`` file.
+    parameters : dict, optional
+        Other parameters set before each initialisation (e.g. ``{"dt": 0.05}``); ``integrator``
+        is an integer parameter, the others real.
+    instance_name : str
+
+    Attributes
+    ----------
+    version : int
+        2 or 3.
+    log : list of (status, category, message)
+        Messages from the FMU's logger.
+    """
+
+    def __init__(self, path, *, parameters: dict | None = None, instance_name: str = "ship"):
+        import fmpy
+
+        self.path = Path(path)
+        if not self.path.is_file():
+            raise FileNotFoundError(f"no FMU at {self.path}")
+        self.md = fmpy.read_model_description(str(self.path))
+        self.version = 3 if self.md.fmiVersion.startswith("3") else 2
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        missing = [n for n in ("delta",) + STATES if n not in self.vr]
+        if missing:
+            raise ValueError(f"{self.path.name}: variables {missing} missing; expected input delta "
+                             f"and outputs {STATES}")
+        self.parameters = dict(parameters or {})
+        self.label = f"{self.md.modelName} FMU (FMI {self.version})"
+        self.log = []
+        self._unzip = fmpy.extract(str(self.path))
+        ident = self.md.coSimulation.modelIdentifier
+        if self.version == 2:
+            from fmpy import calloc, free
+            from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                                   fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+
+            cb = fmi2CallbackFunctions()
+            cb.logger = fmi2CallbackLoggerTYPE(
+                lambda env, inst, status, cat, msg: self.log.append((status, cat.decode(), msg.decode())))
+            cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+            cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+            self._callbacks = cb
+            self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self._unzip, instanceName=instance_name,
+                                 modelIdentifier=ident)
+            self.fmu.instantiate(callbacks=cb)
+            self._set, self._get = self.fmu.setReal, self.fmu.getReal
+            self._set_int = self.fmu.setInteger
+        else:
+            from fmpy.fmi3 import FMU3Slave
+
+            self.fmu = FMU3Slave(guid=self.md.guid, unzipDirectory=self._unzip, instanceName=instance_name,
+                                 modelIdentifier=ident)
+            self.fmu.instantiate(logMessage=lambda env, status, cat, msg: self.log.append(
+                (status, cat.decode(), msg.decode())))
+            self._set, self._get = self.fmu.setFloat64, self.fmu.getFloat64
+            self._set_int = self.fmu.setInt32
+        self._initialised = False
+        self._delta_ref = [self.vr["delta"]]
+        self._out_refs = [self.vr[n] for n in STATES]
+        self.state = None
+
+    def default_state(self) -> np.ndarray:
+        """The FMU's start values of ``u0 ... y0``."""
+        start = {v.name: v.start for v in self.md.modelVariables}
+        return np.array([float(start[n + "0"]) for n in STATES])
+
+    def reset(self, state0=None) -> np.ndarray:
+        if self._initialised:
+            self.fmu.terminate()
+            self.fmu.reset()
+        s0 = self.default_state() if state0 is None else _state6(state0, "state0")
+        if self.version == 2:
+            self.fmu.setupExperiment(startTime=0.0)
+        self._set([self.vr[n + "0"] for n in STATES], [float(x) for x in s0])
+        for name, value in self.parameters.items():
+            if name == "integrator":
+                self._set_int([self.vr[name]], [int(value)])
+            else:
+                self._set([self.vr[name]], [float(value)])
+        if self.version == 2:
+            self.fmu.enterInitializationMode()
+        else:
+            self.fmu.enterInitializationMode(startTime=0.0)
+        self.fmu.exitInitializationMode()
+        self._initialised = True
+        self.state = np.array(self._get(self._out_refs))
+        return self.state.copy()
+
+    def step(self, t: float, delta: float, H: float) -> np.ndarray:
+        if not self._initialised:
+            raise RuntimeError(f"{self.label}: step before reset; call reset(state0) first")
+        self._set(self._delta_ref, [float(delta)])
+        self.fmu.doStep(t, H)  # fmpy raises FMICallException on an error status
+        self.state = np.array(self._get(self._out_refs))
+        return self.state.copy()
+
+    def close(self) -> None:
+        """Terminate and free the instance (the adapter is unusable afterwards)."""
+        if self.fmu is None:
+            return
+        if self._initialised:
+            self.fmu.terminate()
+        self.fmu.freeInstance()
+        self.fmu = None
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:  # noqa: BLE001 - interpreter shutdown: nothing left to report to
+            pass
+
+
+# ------------------------------------------------------------------------------ master loop
+@dataclass
+class CosimResult:
+    """The record of one closed-loop run.
+
+    Attributes
+    ----------
+    t : ndarray (n + 1,)
+        Communication points ``k H``, s.
+    state : ndarray (n + 1, 6)
+        ``u, v, r, psi, x, y`` at ``t``.
+    delta : ndarray (n + 1,)
+        Autopilot rudder order held over ``[t_k, t_k+1]``, rad (the last one repeats).
+    delta_plant : ndarray (n + 1,)
+        Plant input: the order plus the equivalent-rudder disturbance, rad.
+    psi_ref : ndarray (n + 1,)
+        Heading reference at ``t``, rad.
+    psi_measured : ndarray (n + 1,)
+        Heading the autopilot saw (with sensor noise), rad.
+    step : float
+        Communication step ``H``, s.
+    ship : str
+        Label of the ship adapter.
+    extra : dict
+        What the reference law adds (e.g. the cross-track error of a guidance law).
+    """
+
+    t: np.ndarray
+    state: np.ndarray
+    delta: np.ndarray
+    delta_plant: np.ndarray
+    psi_ref: np.ndarray
+    psi_measured: np.ndarray
+    step: float
+    ship: str
+    extra: dict = field(default_factory=dict)
+
+    def __getattr__(self, name):
+        if name in STATES:
+            return self.state[:, STATES.index(name)]
+        raise AttributeError(name)
+
+    def heading_error(self) -> np.ndarray:
+        """``psi - psi_ref`` wrapped to (-pi, pi], rad."""
+        return np.remainder(self.state[:, 3] - self.psi_ref + np.pi, 2 * np.pi) - np.pi
+
+
+def _as_function(value, name: str):
+    if value is None:
+        return None
+    if callable(value):
+        return value
+    v = float(value)
+    if not math.isfinite(v):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return lambda *args: v
+
+
+def run_closed_loop(ship, pilot: HeadingAutopilot, reference, duration: float, step: float, *,
+                    state0=None, disturbance=None, noise=None, seed=None, delay: int = 0) -> CosimResult:
+    """Steer a ship with the autopilot for ``duration`` seconds at the communication step ``step``.
+
+    Parameters
+    ----------
+    ship : ship adapter
+        An object with ``reset(state0) -> state`` and ``step(t, delta, H) -> state``
+        (:class:`FMUShip`, :class:`TankShip`, :class:`ModelShip`).
+    pilot : HeadingAutopilot
+        Reset to a zero integral and midships rudder first; its design step must equal ``step``.
+    reference : float or callable
+        Heading reference, rad: a constant, or ``reference(t, state) -> psi_ref`` (a course
+        change, a guidance law; an object with a ``reset()`` method is reset first, and its
+        ``extra()`` dict, if any, is stored in the result).
+    duration : float
+        Simulated time, s; ``round(duration / step)`` steps.
+    step : float
+        Communication step ``H`` of the master, s.
+    state0 : sequence of 6 floats, optional
+        Start state; default the ship's own (straight running at its ``u0``).
+    disturbance : float or callable, optional
+        Equivalent rudder offset ``d(t)`` (rad) added to the order at the plant input.
+    noise : (float, float), optional
+        Standard deviations of white Gaussian sensor noise on heading (rad) and yaw rate (rad/s),
+        drawn once per step.
+    seed : int, optional
+        Seed of the noise.
+    delay : {0, 1}
+        Communication steps between the measurement and the rudder order it produces (see the
+        module docstring).
+
+    Returns
+    -------
+    CosimResult
+    """
+    if not (step > 0 and math.isfinite(step)):
+        raise ValueError(f"step must be a positive time in s, got {step!r}")
+    if not (duration > 0 and math.isfinite(duration)):
+        raise ValueError(f"duration must be a positive time in s, got {duration!r}")
+    if abs(pilot.design.dt - step) > 1e-12 * step:
+        raise ValueError(f"the autopilot was designed for dt = {pilot.design.dt!r} s but the master "
+                         f"step is {step!r} s; expected the same (design_pid(..., dt=step))")
+    if delay not in (0, 1):
+        raise ValueError(f"delay {delay!r}; expected 0 or 1")
+    ref = _as_function(reference, "reference")
+    dist = _as_function(disturbance, "disturbance")
+    if noise is not None:
+        std_psi, std_r = (float(x) for x in noise)
+        if not (std_psi >= 0 and std_r >= 0):
+            raise ValueError(f"noise standard deviations must be >= 0, got {noise!r}")
+        rng = np.random.default_rng(seed)
+    if hasattr(reference, "reset"):
+        reference.reset()
+    n = int(round(duration / step))
+    if n < 1:
+        raise ValueError(f"duration {duration!r} s is shorter than one step of {step!r} s")
+    pilot.reset()
+    s = np.asarray(ship.reset(state0), dtype=float)
+    out = np.empty((n + 1, 6))
+    delta = np.empty(n + 1)
+    plant = np.empty(n + 1)
+    psi_ref = np.empty(n + 1)
+    psi_m = np.empty(n + 1)
+    pending = pilot.delta
+    for k in range(n + 1):
+        t = k * step
+        out[k] = s
+        psi_ref[k] = ref(t, s)
+        mp, mr = s[3], s[2]
+        if noise is not None:
+            e = rng.standard_normal(2)
+            mp, mr = mp + std_psi * e[0], mr + std_r * e[1]
+        psi_m[k] = mp
+        order = pilot.update(psi_ref[k], mp, mr)
+        if delay:
+            order, pending = pending, order
+        delta[k] = order
+        plant[k] = order + (dist(t) if dist is not None else 0.0)
+        if k < n:
+            s = np.asarray(ship.step(t, plant[k], step), dtype=float)
+    extra = reference.extra() if hasattr(reference, "extra") else {}
+    return CosimResult(t=np.arange(n + 1) * step, state=out, delta=delta, delta_plant=plant,
+                       psi_ref=psi_ref, psi_measured=psi_m, step=float(step),
+                       ship=getattr(ship, "label", type(ship).__name__), extra=extra)
+
+
+__all__ = ["CosimResult", "FMUShip", "ModelShip", "STATES", "TankShip", "run_closed_loop"]
