@@ -110,6 +110,20 @@ def test_archive_layout(built, version):
     assert "std_du" in doc and "m/s2" in doc
 
 
+@pytest.mark.parametrize("version", [2, 3])
+def test_only_fmi_symbols_are_exported(built, version):
+    if shutil.which("nm") is None:
+        pytest.skip("nm (binutils) not available")
+    _, _, unzip = built["rvr", version]
+    so = next((unzip / "binaries").rglob("*.so"))
+    out = subprocess.run(["nm", "-D", "--defined-only", str(so)], capture_output=True, text=True).stdout
+    names = {line.split()[-1] for line in out.splitlines() if line.strip()}
+    prefix = f"fmi{version}"
+    assert names and all(n.startswith(prefix) for n in names), sorted(names)
+    # every function of the FMI header is there (FMI 2 co-simulation: 34; FMI 3: all 75)
+    assert len(names) == (34 if version == 2 else 75)
+
+
 def test_model_data_holds_the_numbers_exactly(built):
     model_json = built["rvr", 2][0]
     text = render_model_data(load_model(model_json))

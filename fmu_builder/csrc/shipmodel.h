@@ -20,6 +20,12 @@
 
 #include <stddef.h>
 
+/* Nothing of the engine is exported from the shared library, whatever the build flags: two
+ * different models loaded into one process never see each other's sm_model_data. */
+#if defined(__GNUC__) && !defined(_WIN32)
+#pragma GCC visibility push(hidden)
+#endif
+
 #define SM_N_INPUTS 4
 #define SM_N_STATES 6
 
@@ -162,5 +168,9 @@ int sm_serialize(sm_instance *inst, const sm_state *st, unsigned char *buf, size
                  const char *fname);
 int sm_deserialize(sm_instance *inst, const unsigned char *buf, size_t size, sm_state *st,
                    const char *fname);
+
+#if defined(__GNUC__) && !defined(_WIN32)
+#pragma GCC visibility pop
+#endif
 
 #endif /* SHIPMODEL_H */
