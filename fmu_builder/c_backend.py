@@ -249,13 +249,27 @@ def render_model_description(model: ModelData, fmi_version: int, model_identifie
     """The ``modelDescription.xml`` text for FMI ``fmi_version`` (2 or 3)."""
     vars_ = variables(model, fmi_version)
     outputs = [v for v in vars_ if v.causality == "output"]
+    # Direct feedthrough: the state outputs u ... y depend on no input within a step (they are
+    # states); the predictive std and the envelope flag are functions of the current delta.
     if fmi_version == 2:
         index = {v.vr: i + 1 for i, v in enumerate(vars_)}  # 1-based positions
-        out_xml = "\n".join(f'      <Unknown index="{index[v.vr]}"/>' for v in outputs)
-        init_xml = out_xml
+        delta = index[0]
+
+        def deps(v):
+            if v.name in STATE_UNITS:
+                return ' dependencies=""'
+            return f' dependencies="{delta}" dependenciesKind="dependent"'
+
+        out_xml = "\n".join(f'      <Unknown index="{index[v.vr]}"{deps(v)}/>' for v in outputs)
+        init_xml = "\n".join(f'      <Unknown index="{index[v.vr]}"/>' for v in outputs)
         files = "\n".join(f'      <File name="{f}"/>' for f in source_files)
     else:
-        out_xml = "\n".join(f'    <Output valueReference="{v.vr}"/>' for v in outputs)
+        def deps(v):
+            if v.name in STATE_UNITS:
+                return ' dependencies=""'
+            return ' dependencies="0" dependenciesKind="dependent"'
+
+        out_xml = "\n".join(f'    <Output valueReference="{v.vr}"{deps(v)}/>' for v in outputs)
         init_xml = "\n".join(f'    <InitialUnknown valueReference="{v.vr}"/>' for v in outputs)
         files = ""
     description = (f"3-DOF maneuvering model of {model.ship} (Lpp {model.lpp:g} m, scale "

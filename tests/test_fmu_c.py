@@ -83,8 +83,19 @@ def test_fmpy_validates_and_describes(built, version):
         var = variables[name]
         assert (var.valueReference, var.causality, var.unit) == (vr, causality, unit), name
     assert float(variables["u0"].start) == 1.5  # the model JSON's initial surge speed
-    names = {o.variable.name for o in md.outputs}
-    assert names == {"u", "v", "r", "psi", "x", "y", "std_du", "std_dv", "std_dr", "out_of_envelope"}
+    deps = {o.variable.name: [d.name for d in (o.dependencies or [])] for o in md.outputs}
+    # states have no direct feedthrough (an autopilot loop closed on psi is no algebraic loop);
+    # the std outputs and the envelope flag are functions of the current rudder
+    assert deps == {**{n: [] for n in STATES},
+                    **{n: ["delta"] for n in ("std_du", "std_dv", "std_dr", "out_of_envelope")}}
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_fmu_builder_validate_finds_no_problem(built, version):
+    """The project's validator (fmpy, fmutool, value-reference round trip, outputs vs Python)."""
+    validate = pytest.importorskip("fmu_builder.validate").validate
+    model_json, fmu, _ = built["rvr", version]
+    assert validate(fmu, model_json=model_json) == []
 
 
 @pytest.mark.parametrize("version", [2, 3])
