@@ -42,11 +42,11 @@ _LPP_RTOL = 0.01
 
 #: Default hyperparameters per method (inputs and targets are standardised to unit variance).
 DEFAULTS = {
-    "rvm": {"gamma": 0.1},
+    "rvm": {"gamma": 0.1, "noise_variance": None},
     "eps-svr": {"gamma": 0.1, "C": 5.0, "epsilon": 0.01},
     "nu-svr": {"gamma": 0.1, "C": 5.0, "nu": 0.5},
 }
-_ALLOWED = {"rvm": ("gamma",), "eps-svr": ("gamma", "C", "epsilon"), "nu-svr": ("gamma", "C", "nu")}
+_ALLOWED = {"rvm": ("gamma", "noise_variance"), "eps-svr": ("gamma", "C", "epsilon"), "nu-svr": ("gamma", "C", "nu")}
 
 
 # ---------------------------------------------------------------------------- training sets
@@ -163,7 +163,7 @@ def _per_record(spec, n_records: int, what: str) -> list:
     return spec
 
 
-def prepare_record(record: Record, *, smoothing=None, resample_dt=None):
+def prepare_record(record: Record, *, smoothing=None, resample_dt=None, cutoff_period=None):
     """Smooth (and optionally resample) a record and differentiate its speeds.
 
     Returns ``(record, accelerations)`` where ``record`` has the smoothed speeds on the new time
@@ -171,11 +171,12 @@ def prepare_record(record: Record, *, smoothing=None, resample_dt=None):
     """
     from shipid import preprocess
 
-    return preprocess.prepare(record, smoothing=smoothing, resample_dt=resample_dt)
+    return preprocess.prepare(record, smoothing=smoothing, resample_dt=resample_dt,
+                              cutoff_period=cutoff_period)
 
 
 def training_set(records, *, window=None, every=1, pairing="same", smoothing=None,
-                 resample_dt=None) -> TrainingSet:
+                 resample_dt=None, cutoff_period=None) -> TrainingSet:
     """Inputs and targets from records (SPEC.md section 1).
 
     Parameters
@@ -194,6 +195,9 @@ def training_set(records, *, window=None, every=1, pairing="same", smoothing=Non
         Smoothing of the cubic spline (passed to :func:`shipid.preprocess.prepare`).
     resample_dt : float, optional
         Resample every record to this step (s) before selecting, as the nu-SVR paper does.
+    cutoff_period : float, optional
+        Cutoff period of the smoothing spline, s at the first record's scale (default
+        :data:`shipid.preprocess.DEFAULT_CUTOFF_LU` L/U).
 
     Returns
     -------
@@ -207,7 +211,8 @@ def training_set(records, *, window=None, every=1, pairing="same", smoothing=Non
     steps = _per_record(every, len(records), "every")
     X, Y, sources, dts = [], [], [], []
     for k, rec in enumerate(records):
-        prepared, acc = prepare_record(rec, smoothing=smoothing, resample_dt=resample_dt)
+        prepared, acc = prepare_record(rec, smoothing=smoothing, resample_dt=resample_dt,
+                                       cutoff_period=cutoff_period)
         t = prepared.t
         inputs = np.column_stack([prepared.u, prepared.v, prepared.r, prepared.delta])
         if pairing == "next":
@@ -281,6 +286,7 @@ def per_output(value, name: str) -> dict:
 
 
 def hyperparameters(method: str, **given) -> dict:
+    # noise_variance (RVR only): None estimates it; a float fixes it, in standardised target units.
     """The per-output settings ``{"u": {...}, "v": {...}, "r": {...}}`` of a method.
 
     Unset values take :data:`DEFAULTS`; a setting the method does not use raises.
@@ -304,7 +310,10 @@ def make_estimator(method: str, params: dict, *, rvr_options=None):
     if method == "rvm":
         from shipid.rvr import RVR
 
-        return RVR(kernel="rbf", gamma=float(params["gamma"]), **(rvr_options or {}))
+        options = dict(rvr_options or {})
+        if params.get("noise_variance") is not None:
+            options["noise_variance"] = float(params["noise_variance"])
+        return RVR(kernel="rbf", gamma=float(params["gamma"]), **options)
     from sklearn.svm import SVR, NuSVR
 
     if method == "eps-svr":
@@ -338,7 +347,7 @@ def fit_expansion(ts: TrainingSet, output: str, method: str, params: dict, *,
         output_mean=float(y_mean[0]), output_scale=float(y_scale[0]),
     )
     hyper = dict(expansion.hyperparameters)
-    hyper.update({k: float(v) for k, v in params.items()})
+    hyper.update({k: float(v) for k, v in params.items() if v is not None})
     hyper["method"] = method
     return KernelExpansion(**{**_fields(expansion), "hyperparameters": hyper})
 
@@ -381,8 +390,9 @@ def model_from_training_set(ts: TrainingSet, method: str = "rvm", *, settings=No
 
 
 def identify(records, method: str = "rvm", *, gamma=None, C=None, epsilon=None, nu=None,
+             noise_variance=None,
              window=None, every=1, pairing="same", smoothing=None, resample_dt=None,
-             integrator: str = "euler", dt: float | None = None, rvr_options=None,
+             cutoff_period=None, integrator: str = "euler", dt: float | None = None, rvr_options=None,
              provenance=None) -> ShipModel:
     """Identify a ship model from maneuver records.
 
@@ -395,7 +405,10 @@ def identify(records, method: str = "rvm", *, gamma=None, C=None, epsilon=None, 
     gamma, C, epsilon, nu : float, sequence of 3, ``"a,b,c"`` or dict, optional
         RBF width and SVR settings, one for all outputs or one per output (u, v, r), in the
         standardised space (inputs and targets of unit variance). Unset: :data:`DEFAULTS`.
-    window, every, pairing, smoothing, resample_dt
+    noise_variance : float, sequence of 3 or dict, optional
+        RVR only: fixed noise variance in standardised target units (a fraction of the target
+        variance); None estimates it (Tipping & Faul).
+    window, every, pairing, smoothing, resample_dt, cutoff_period
         Selection and pre-processing, see :func:`training_set`.
     integrator : {"euler", "rk4"}
         Integrator stored in the model (the papers use Euler).
@@ -412,11 +425,12 @@ def identify(records, method: str = "rvm", *, gamma=None, C=None, epsilon=None, 
         With provenance: the records used and their selections, the settings, the number of
         vectors per output and the fit time.
     """
-    settings = hyperparameters(method, gamma=gamma, C=C, epsilon=epsilon, nu=nu)
+    settings = hyperparameters(method, gamma=gamma, C=C, epsilon=epsilon, nu=nu,
+                               noise_variance=noise_variance)
     ts = training_set(records, window=window, every=every, pairing=pairing,
-                      smoothing=smoothing, resample_dt=resample_dt)
+                      smoothing=smoothing, resample_dt=resample_dt, cutoff_period=cutoff_period)
     extra = {"selection": {"window": window, "every": every, "smoothing": smoothing,
-                           "resample_dt": resample_dt}}
+                           "resample_dt": resample_dt, "cutoff_period_s": cutoff_period}}
     extra.update(provenance or {})
     return model_from_training_set(ts, method, settings=settings, integrator=integrator, dt=dt,
                                    rvr_options=rvr_options, provenance=extra)

@@ -121,7 +121,7 @@ def holdout_score(model, holdout: Record, *, k: int = 5, horizon_s: float | None
 
 
 def _score_candidate(ts, holdout, method, settings, k, horizon_s, integrator, dt, rvr_options,
-                     cache=None):
+                     max_vectors=None):
     """Fit one candidate and score it on the hold-out record (a joblib job)."""
     import warnings
 
@@ -131,6 +131,8 @@ def _score_candidate(ts, holdout, method, settings, k, horizon_s, integrator, dt
             warnings.simplefilter("ignore")
             model = model_from_training_set(ts, method, settings=settings, integrator=integrator,
                                             dt=dt, rvr_options=rvr_options)
+            if max_vectors is not None and max(e.n_vectors for e in model.expansions.values()) > max_vectors:
+                return math.inf, time.perf_counter() - start
             score = holdout_score(model, holdout, k=k, horizon_s=horizon_s)
     except (ValueError, np.linalg.LinAlgError, FloatingPointError):
         score = math.inf
@@ -228,7 +230,10 @@ def _as_training_set(train, options) -> TrainingSet:
     return training_set(train, **options)
 
 
-def _grid(method, C_grid, gamma_grid):
+def _grid(method, C_grid, gamma_grid, grid=None):
+    if grid is not None:
+        names = list(grid)
+        return [dict(zip(names, map(float, values))) for values in itertools.product(*grid.values())]
     gammas = tuple(DEFAULT_GAMMA_GRID if gamma_grid is None else gamma_grid)
     if method == "rvm":
         return [{"gamma": float(g)} for g in gammas]
@@ -241,7 +246,8 @@ def dynamic_simulation_search(train, holdout: Record, method: str = "nu-svr", *,
                               horizon_s: float | None = None, integrator: str = "euler",
                               dt: float | None = None, n_jobs: int = 1, scheduler=None,
                               progress: bool = False, rvr_options=None,
-                              training_options=None) -> SearchResult:
+                              training_options=None, grid=None,
+                              max_vectors: int | None = None) -> SearchResult:
     """The nu-SVR paper's dynamic-simulation hold-out search.
 
     Parameters
@@ -257,6 +263,11 @@ def dynamic_simulation_search(train, holdout: Record, method: str = "nu-svr", *,
         :data:`DEFAULT_GAMMA_GRID`. ``C_grid`` is ignored for the RVR.
     fixed : dict, optional
         Settings held fixed for every candidate (default ``nu=0.5`` / ``epsilon=0.01``).
+    grid : dict, optional
+        Full grid ``{name: values}`` (e.g. ``{"gamma": [...], "noise_variance": [...]}``),
+        overriding ``C_grid`` and ``gamma_grid``.
+    max_vectors : int, optional
+        Candidates with more relevance/support vectors in any output score ``inf``.
     mode : {"shared", "coordinate"}
         One setting for all outputs, or that followed by a per-output refinement.
     k : int
@@ -283,15 +294,16 @@ def dynamic_simulation_search(train, holdout: Record, method: str = "nu-svr", *,
     options = dict(training_options or {})
     ts = _as_training_set(train, options)
     prepared, _ = prepare_record(holdout, smoothing=options.get("smoothing"),
-                                 resample_dt=options.get("resample_dt"))
+                                 resample_dt=options.get("resample_dt"),
+                                 cutoff_period=options.get("cutoff_period"))
     base = hyperparameters(method, **(fixed or {}))
-    grid = _grid(method, C_grid, gamma_grid)
+    grid = _grid(method, C_grid, gamma_grid, grid)
 
     def settings_of(candidate, outputs=OUTPUTS, current=None):
         current = current or base
         return {o: {**current[o], **(candidate if o in outputs else {})} for o in OUTPUTS}
 
-    common = (k, horizon_s, integrator, dt, rvr_options)
+    common = (k, horizon_s, integrator, dt, rvr_options, max_vectors)
     candidates = [settings_of(c) for c in grid]
     scores = run_jobs(_score_candidate, [(ts, prepared, method, s) + common for s in candidates],
                       n_jobs=n_jobs, scheduler=scheduler, progress=progress, label="shared grid")
@@ -318,7 +330,7 @@ def dynamic_simulation_search(train, holdout: Record, method: str = "nu-svr", *,
 def cross_validation_search(train, method: str = "nu-svr", *, C_grid=None, gamma_grid=None,
                             fixed=None, cv: int = 10, n_jobs: int = 1, scheduler=None,
                             progress: bool = False, rvr_options=None,
-                            training_options=None) -> SearchResult:
+                            training_options=None, grid=None) -> SearchResult:
     """Grid search per output on the one-step error with ``cv`` contiguous folds.
 
     Same grid and arguments as :func:`dynamic_simulation_search`; ``best_score`` is the
@@ -327,7 +339,7 @@ def cross_validation_search(train, method: str = "nu-svr", *, C_grid=None, gamma
     start = time.perf_counter()
     ts = _as_training_set(train, dict(training_options or {}))
     base = hyperparameters(method, **(fixed or {}))
-    grid = _grid(method, C_grid, gamma_grid)
+    grid = _grid(method, C_grid, gamma_grid, grid)
     jobs = [(ts, o, method, {**base[o], **c}, cv, rvr_options) for o in OUTPUTS for c in grid]
     scores = run_jobs(_cv_candidate, jobs, n_jobs=n_jobs, scheduler=scheduler, progress=progress,
                       label=f"{cv}-fold CV")

@@ -96,7 +96,7 @@ def test_per_output_hyperparameters():
         per_output([1, 2], "gamma")
     h = hyperparameters("nu-svr", C="5,5,4.5", gamma=(0.176, 0.0312, 0.0442), nu=0.5)
     assert h["r"] == {"gamma": 0.0442, "C": 4.5, "nu": 0.5}
-    with pytest.raises(ValueError, match=r"rvm takes \('gamma',\), not 'C'"):
+    with pytest.raises(ValueError, match=r"rvm takes \('gamma', 'noise_variance'\), not 'C'"):
         hyperparameters("rvm", C=1.0)
     with pytest.raises(ValueError, match="method 'svm'"):
         hyperparameters("svm")
