@@ -4,6 +4,7 @@
 
     fmu-builder build model.json -o KCS.fmu [--backend c|pythonfmu] [--fmi-version 2|3]
     fmu-builder validate KCS.fmu [--model model.json]
+    fmu-builder rudder-csv --turn -35 --duration 60 --step 0.5 -o turn35.csv
 """
 from __future__ import annotations
 
@@ -36,6 +37,16 @@ def _validate(args) -> int:
     return 0
 
 
+def _rudder_csv(args) -> int:
+    from fmu_builder.inputs import turn_rudder, write_rudder_csv
+
+    t, delta = turn_rudder(args.turn, args.duration, args.step, start=args.start, rate_deg_s=args.rate)
+    path = write_rudder_csv(args.output, t, delta)
+    print(f"wrote {path}: {len(t)} samples every {args.step:g} s; simulate with "
+          f"fmpy simulate X.fmu --input-file {path} --stop-time {t[-1]:g} --output-interval {args.step:g}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The parser of ``fmu-builder`` with its subcommands."""
     parser = argparse.ArgumentParser(
@@ -55,6 +66,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--model", default=None,
                    help="model JSON to compare the outputs against (default: the FMU's resources/model.json)")
     p.set_defaults(func=_validate)
+    p = sub.add_parser("rudder-csv", help="write a turning-circle rudder input file for fmpy simulate")
+    p.add_argument("--turn", type=float, required=True, metavar="DELTA",
+                   help="rudder angle, deg, SIMMAN sign (-35: to starboard)")
+    p.add_argument("--duration", type=float, default=100.0, help="length of the series, s")
+    p.add_argument("--step", type=float, default=0.1, help="sample step = fmpy output interval, s")
+    p.add_argument("--start", type=float, default=0.0, help="time of the execute, s")
+    p.add_argument("--rate", type=float, default=None, help="rudder rate, deg/s (default: a step)")
+    p.add_argument("-o", "--output", required=True, help="CSV to write, e.g. turn35.csv")
+    p.set_defaults(func=_rudder_csv)
     return parser
 
 

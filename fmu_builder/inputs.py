@@ -8,6 +8,7 @@ sample step, starting at the first sample.
 """
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -44,3 +45,40 @@ def write_rudder_csv(path, t, delta) -> Path:
     lines = ["time,delta"] + [f"{a!r},{b!r}" for a, b in zip(t.tolist(), delta.tolist())]
     path.write_text("\n".join(lines) + "\n", encoding="ascii")
     return path
+
+
+def turn_rudder(angle_deg: float, duration: float, step: float, start: float = 0.0,
+                rate_deg_s: float | None = None):
+    """An open-loop turning-circle rudder series on a regular grid.
+
+    Parameters
+    ----------
+    angle_deg : float
+        Rudder angle in the SIMMAN sign, deg: ``-35`` is a turn to starboard (MMG ``+35``).
+    duration, step : float
+        Length and sample step of the series, s.
+    start : float
+        Time of the execute, s (rudder 0 before it).
+    rate_deg_s : float, optional
+        Rudder rate, deg/s, from 0 to the angle; default: the whole angle in one sample.
+
+    Returns
+    -------
+    t, delta : ndarray
+        Times (s) and rudder angles (rad, MMG sign).
+    """
+    if not (duration > 0 and step > 0 and math.isfinite(duration) and math.isfinite(step)):
+        raise ValueError(f"duration and step: expected positive times in s, got {duration!r}, {step!r}")
+    if not (math.isfinite(angle_deg) and abs(angle_deg) <= 90):
+        raise ValueError(f"angle_deg: expected a rudder angle in [-90, 90] deg, got {angle_deg!r}")
+    if rate_deg_s is not None and not rate_deg_s > 0:
+        raise ValueError(f"rate_deg_s: expected a positive rudder rate in deg/s, got {rate_deg_s!r}")
+    n = max(1, int(round(duration / step)))
+    t = step * np.arange(n + 1)
+    target = math.radians(-angle_deg)
+    if rate_deg_s is None:
+        delta = np.where(t >= start - 1e-12, target, 0.0)
+    else:
+        ramp = np.clip((t - start) * math.radians(rate_deg_s), 0.0, abs(target))
+        delta = math.copysign(1.0, target) * ramp
+    return t, delta

@@ -501,3 +501,17 @@ def test_c_host_steps_rvr_rk4_model_under_2_microseconds(built, tmp_path):
         times.append(float(out[0]))
     # CPU time of the host process (not wall time: the cores are shared), best of three
     assert min(times) < 2.0, times
+
+
+def test_rudder_csv_command_writes_the_simman_turn(tmp_path):
+    from fmu_builder.cli import main
+
+    out = tmp_path / "turn35.csv"
+    assert main(["rudder-csv", "--turn", "-35", "--duration", "20", "--step", "0.5", "--start", "2",
+                 "--rate", "5", "-o", str(out)]) == 0
+    data = np.genfromtxt(out, delimiter=",", names=True)
+    np.testing.assert_array_equal(data["time"], 0.5 * np.arange(41))
+    # SIMMAN -35 = MMG +35 deg (starboard), reached at 5 deg/s after the execute at t = 2 s
+    assert data["delta"][data["time"] <= 2.0].tolist() == [0.0] * 5
+    np.testing.assert_allclose(data["delta"][data["time"] == 4.0], math.radians(10.0), rtol=1e-15)
+    assert data["delta"][-1] == math.radians(35.0) and data["delta"].max() == math.radians(35.0)
