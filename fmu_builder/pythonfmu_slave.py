@@ -3,7 +3,7 @@
 This file is packed, unchanged, into the FMU by ``fmu_builder.pythonfmu_backend``; the model's
 numbers travel next to it as ``resources/model.json`` (the shipid model JSON). It needs numpy and
 PythonFMU only (no shipid), so a user can read it, change it and rebuild the FMU with
-``pythonfmu build -f pythonfmu_slave.py model.json``.
+``pythonfmu build -f pythonfmu_slave.py model.json --handle-state --serialize-state``.
 
 The model: three kernel expansions give the accelerations from ``(u, v, r, delta)``
 
@@ -48,6 +48,8 @@ MODEL_FORMAT = "shipid-model"
 INTEGRATORS = ("euler", "rk4")
 STATE = ("u", "v", "r", "psi", "x", "y")
 INITIAL = ("u0", "v0", "r0", "psi0", "x0", "y0")
+#: Most internal steps one doStep may take (a guard against a step of hours at dt = 1 ms).
+MAX_SUBSTEPS = 1e6
 
 #: FMI 2 unit definitions: name -> exponents of the SI base units (kg, m, s, A, K, mol, cd, rad).
 UNITS = {
@@ -362,6 +364,14 @@ class ShipModelSlave(Fmi2Slave):
             return False
         if not self._initialized:
             self.log("doStep: expected a call after exitInitializationMode", Fmi2Status.error)
+            return False
+        if not (math.isfinite(current_time) and abs(current_time - self._time) <= 1e-9 * (1.0 + abs(self._time))):
+            self.log(f"doStep: currentCommunicationPoint = {current_time!r}; expected the instance's time "
+                     f"{self._time!r}", Fmi2Status.error)
+            return False
+        if step_size / self.dt > MAX_SUBSTEPS:
+            self.log(f"doStep: communicationStepSize = {step_size:g} s would take {step_size / self.dt:g} internal "
+                     f"steps of dt = {self.dt:g} s; expected at most {MAX_SUBSTEPS:g}", Fmi2Status.error)
             return False
         if self._outside() and not self._warned:
             self._warned = True

@@ -224,11 +224,13 @@ def test_bad_calls_are_logged_refused_and_survived(built, unzipped):
             assert inst.log and inst.log[0][0] == 3 and text in inst.log[0][2], what
             with pytest.raises(FMICallException, match="status 2"):
                 inst.fmu.doStep(0.0, 0.5)
-        for step in (0.0, -1.0, float("nan")):
+        for time, step, text in ((0.0, 0.0, "communicationStepSize"), (0.0, -1.0, "communicationStepSize"),
+                                 (0.0, float("nan"), "communicationStepSize"), (0.0, 1e6, "at most 1e+06"),
+                                 (3.0, 0.5, "expected the instance's time 0.0")):
             inst.log.clear()
             with pytest.raises(FMICallException, match="status 2"):
-                inst.fmu.doStep(0.0, step)
-            assert inst.log[0][0] == 3 and "communicationStepSize" in inst.log[0][2]
+                inst.fmu.doStep(time, step)
+            assert inst.log[0][0] == 3 and text in inst.log[0][2], (time, step)
         inst.log.clear()
         assert math.isnan(inst.fmu.getReal([999])[0])  # a getter cannot fail in PythonFMU: NaN + error
         assert inst.log[0][0] == 3 and "unknown value reference 999" in inst.log[0][2]
