@@ -129,7 +129,6 @@ class Slave:
 
     def __init__(self, fmu_path, unzipdir, name: str = "ship", guid: str | None = None):
         import fmpy
-        from ctypes import byref
 
         self.md = fmpy.read_model_description(str(fmu_path))
         self.version = 3 if self.md.fmiVersion.startswith("3") else 2
