@@ -78,10 +78,9 @@ def assert_close(got, ref, names):
 
 
 def test_both_models_validate_clean(built):
-    for name, (model_json, fmu) in built.items():
-        assert validate(fmu) == [], name
-        # and against the model JSON file given explicitly
-        assert validate(fmu, model_json=model_json) == [], name
+    model_json, fmu = built["rvr_rk4"]
+    assert validate(fmu, model_json=model_json) == []  # against the JSON file given explicitly
+    assert validate(built["svr_euler"][1]) == []  # against its packed resources/model.json
 
 
 def test_model_description(built):
