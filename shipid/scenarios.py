@@ -39,6 +39,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from pathlib import Path
+
 import numpy as np
 
 from shipid.autopilot import HeadingAutopilot
@@ -301,5 +303,211 @@ def heading_metrics(result: CosimResult, scenario=None) -> dict:
     return out
 
 
-__all__ = ["LineOfSight", "SCENARIOS", "SETTLING_BAND", "Scenario", "get_scenario",
-           "heading_metrics", "run_scenario", "settling_band_deg"]
+# ------------------------------------------------------------------------------ design and comparison
+#: Default rudder limit of the autopilot, deg: inside the 20/20 zigzags the models are trained on.
+RUDDER_LIMIT_DEG = 20.0
+
+
+def zigzag_record(ship, *, step: float, delta_deg: float = 20.0, duration: float, state0,
+                  rudder_rate: float, label: str = "zigzag"):
+    """An open-loop ``delta/delta`` zigzag (starboard first) of any ship adapter, as a Record.
+
+    The rudder program (:class:`shipid.programs.Zigzag`) and steering gear
+    (:class:`~shipid.programs.RudderActuator`) run at the master step ``step``, the rudder held over
+    each interval: the input :func:`shipid.autopilot.fit_nomoto` needs. The adapters do not report
+    the propeller, so channel ``n`` is 0 (not recorded).
+    """
+    from shipid.programs import RudderActuator, Zigzag
+    from shipid.records import Record, RecordMeta
+
+    program = Zigzag(math.radians(delta_deg), math.radians(delta_deg), starboard_first=True)
+    gear = RudderActuator(rudder_rate, math.radians(35.0))
+    s = np.asarray(ship.reset(state0), dtype=float)
+    program.reset(0.0, s)
+    n = int(round(duration / step))
+    rows, delta = [], 0.0
+    for k in range(n + 1):
+        t = k * step
+        rows.append((*s, delta))
+        if k == n:
+            break
+        nxt = gear.step(delta, program.command(t, s), step)
+        s = np.asarray(ship.step(t, delta, step), dtype=float)
+        delta = nxt
+    a = np.array(rows)
+    meta = RecordMeta(ship=getattr(ship, "label", "ship"), lpp=1.0, source="shipid.cosim",
+                      maneuver=program.maneuver.name, rudder_convention="mmg")
+    return Record(t=np.arange(n + 1) * step, u=a[:, 0], v=a[:, 1], r=a[:, 2], psi=a[:, 3],
+                  x=a[:, 4], y=a[:, 5], delta=a[:, 6], n=np.zeros(n + 1), meta=meta, name=label)
+
+
+def design_from_ship(ship, *, step: float, lpp: float, u0: float, rudder_rate: float,
+                     rudder_limit_deg: float = RUDDER_LIMIT_DEG, zigzag_deg: float = 20.0, **design):
+    """The autopilot for a ship: Nomoto fit of its 20/20 zigzag, then :func:`design_pid`.
+
+    The zigzag runs 40 L/U0 through the adapter itself (for the identified FMU: the design needs
+    nothing but the model under test). Extra keywords go to :func:`shipid.autopilot.design_pid`.
+
+    Returns
+    -------
+    (AutopilotDesign, Record)
+        The design and the zigzag it was fitted on.
+    """
+    from shipid.autopilot import design_pid, fit_nomoto
+
+    record = zigzag_record(ship, step=step, delta_deg=zigzag_deg, duration=40.0 * lpp / u0,
+                           state0=(u0, 0.0, 0.0, 0.0, 0.0, 0.0), rudder_rate=rudder_rate)
+    nomoto = fit_nomoto(record)
+    return design_pid(nomoto, dt=step, rudder_limit=math.radians(rudder_limit_deg),
+                      rudder_rate=rudder_rate, **design), record
+
+
+def compare_ships(ships: dict, design, scenarios, *, lpp: float, u0: float, delay: int = 0) -> dict:
+    """Run the same scenarios under the same autopilot design on several ships.
+
+    Parameters
+    ----------
+    ships : dict
+        ``{"fmu": adapter, "tank": adapter, ...}``.
+    design : AutopilotDesign
+    scenarios : sequence of Scenario or str
+    lpp, u0 : float
+        The units of the scenarios (m, m/s).
+
+    Returns
+    -------
+    dict
+        ``{"metrics": {ship: {scenario: metrics}}, "runs": {ship: {scenario: CosimResult}}}``.
+    """
+    metrics = {key: {} for key in ships}
+    runs = {key: {} for key in ships}
+    for name in scenarios:
+        sc = get_scenario(name)
+        for key, ship in ships.items():
+            runs[key][sc.name], metrics[key][sc.name] = run_scenario(ship, design, sc, lpp=lpp, u0=u0,
+                                                                     delay=delay)
+    return {"metrics": metrics, "runs": runs}
+
+
+def plot_runs(runs: dict, path, title: str = "") -> Path:
+    """Heading, rudder and (for the waypoints) track of each ship's run, one scenario, to a PNG.
+
+    Parameters
+    ----------
+    runs : dict
+        ``{label: CosimResult}``.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    track = any("cross_track_m" in r.extra for r in runs.values())
+    fig, axes = plt.subplots(3 if track else 2, 1, figsize=(7, 8 if track else 6))
+    for label, r in runs.items():
+        axes[0].plot(r.t, np.degrees(r.psi), label=label)
+        axes[1].plot(r.t, np.degrees(r.delta), label=label)
+        if track:
+            axes[2].plot(r.y, r.x, label=label)
+    first = next(iter(runs.values()))
+    axes[0].plot(first.t, np.degrees(first.psi_ref), "k--", lw=0.8, label="reference")
+    axes[0].set_ylabel("heading psi (deg)")
+    axes[1].set_ylabel("rudder order (deg)")
+    axes[1].set_xlabel("t (s)")
+    if track:
+        axes[2].set_xlabel("y east (m)")
+        axes[2].set_ylabel("x north (m)")
+        axes[2].set_aspect("equal", adjustable="datalim")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _tank_units(tank: str):
+    from shipid.tank import get_ship
+
+    p = get_ship(tank)
+    return p, p.lpp, p.u0
+
+
+def run_comparison(fmu_path, tank: str = "kcs", scenarios=("course-change-20",), *, step: float = 0.1,
+                   rudder_limit_deg: float = RUDDER_LIMIT_DEG, out_dir=None, delay: int = 0) -> dict:
+    """The identified FMU and the tank ship under one autopilot, over a list of scenarios.
+
+    The autopilot is designed once, from a Nomoto fit of a 20/20 zigzag of the **identified
+    FMU** (:func:`design_from_ship`), with the tank ship's rudder rate and a rudder limit of
+    ``rudder_limit_deg``; both ships start in straight running at the tank ship's ``u0``.
+
+    Parameters
+    ----------
+    fmu_path : str or Path
+        The ship FMU (``delta`` in; ``u v r psi x y`` out).
+    tank : str
+        The virtual tank's ship of the same hull (``"kcs"``, ``"kvlcc2"``).
+    scenarios : sequence of str or Scenario
+    step : float
+        Communication step of the master, s.
+    rudder_limit_deg : float
+    out_dir : str or Path, optional
+        Where to write one figure per scenario (``autopilot_<scenario>.png``).
+    delay : {0, 1}
+        See :func:`shipid.cosim.run_closed_loop`.
+
+    Returns
+    -------
+    dict
+        ``{"fmu": {scenario: metrics}, "tank": {scenario: metrics}, "gains": {...},
+        "margins": {...}, "step_s": float, "design_source": str, "figures": [paths]}`` (numbers in
+        SI units and degrees).
+    """
+    from shipid.cosim import FMUShip, TankShip
+
+    p, lpp, u0 = _tank_units(tank)
+    fmu = FMUShip(fmu_path)
+    try:
+        tank_ship = TankShip(tank)
+        design, _ = design_from_ship(fmu, step=step, lpp=lpp, u0=u0, rudder_rate=p.rudder_rate,
+                                     rudder_limit_deg=rudder_limit_deg)
+        out = compare_ships({"fmu": fmu, "tank": tank_ship}, design, scenarios, lpp=lpp, u0=u0,
+                            delay=delay)
+    finally:
+        fmu.close()
+    figures = []
+    if out_dir is not None:
+        for name in out["runs"]["fmu"]:
+            runs = {f"identified FMU ({Path(fmu_path).name})": out["runs"]["fmu"][name],
+                    f"tank ship ({p.name} MMG)": out["runs"]["tank"][name]}
+            figures.append(str(plot_runs(runs, Path(out_dir) / f"autopilot_{name}.png",
+                                         f"{p.name}: {name}, H = {step:g} s")))
+    return {"fmu": out["metrics"]["fmu"], "tank": out["metrics"]["tank"], "gains": design.gains(),
+            "margins": design.margins(), "step_s": float(step),
+            "design_source": "Nomoto fit of a 20/20 zigzag of the identified FMU",
+            "figures": figures, "runs": out["runs"]}
+
+
+def run_course_change_comparison(fmu_path, tank: str = "kcs", course_change_deg: float = 20.0,
+                                 step: float = 0.1, out_dir=None) -> dict:
+    """The course change of ``course_change_deg`` by the identified FMU and the tank ship.
+
+    :func:`run_comparison` for one scenario, with its metrics unnested:
+    ``{"fmu": {metrics}, "tank": {metrics}, "gains": {...}, "margins": {...}, "figure": path or
+    None, ...}``.
+    """
+    name = f"course-change-{course_change_deg:g}"
+    out = run_comparison(fmu_path, tank, [name], step=step, out_dir=out_dir)
+    out["fmu"], out["tank"] = out["fmu"][name], out["tank"][name]
+    out["figure"] = out["figures"][0] if out["figures"] else None
+    out["runs"] = {k: v[name] for k, v in out["runs"].items()}
+    return out
+
+
+__all__ = ["LineOfSight", "RUDDER_LIMIT_DEG", "SCENARIOS", "SETTLING_BAND", "Scenario", "compare_ships",
+           "design_from_ship", "get_scenario", "heading_metrics", "plot_runs", "run_comparison",
+           "run_course_change_comparison", "run_scenario", "settling_band_deg", "zigzag_record"]
