@@ -80,11 +80,7 @@ def fmpy_run(fmu, t, delta, tmp_path, name="ship"):
     try:
         return slave.run(t, delta)
     finally:
-        if "PY" in Path(fmu).stem:
-            slave.fmu.terminate()  # keep PythonFMU's binary loaded: see test_fmu_pythonfmu.Instance
-            slave.fmu.fmi2FreeInstance(slave.fmu.component)
-        else:
-            slave.close()
+        slave.close()
 
 
 def cosim_run(fmu, runs):
