@@ -191,6 +191,10 @@ def render_model_data(model: ModelData) -> str:
         dt=_c_double(model.dt),
         initial_state=", ".join(_c_double(model.initial_state[k]) for k in INITIAL_STATE),
         max_vectors=model.max_vectors,
+        shared_standardisation=int(all(
+            model.expansions[k].input_mean == model.expansions["u"].input_mean
+            and model.expansions[k].input_scale == model.expansions["u"].input_scale
+            for k in OUTPUTS)),
     )
 
 

@@ -99,6 +99,16 @@ void sm_accelerations(const sm_model *m, double u, double v, double r, double de
     double x[SM_N_INPUTS];
     int k;
     x[0] = u; x[1] = v; x[2] = r; x[3] = delta;
+    if (m->shared_standardisation) {
+        /* the same z for all three (bit for bit what each would compute on its own) */
+        double z[SM_N_INPUTS];
+        standardise(&m->expansion[0], x, z);
+        for (k = 0; k < 3; k++) {
+            const sm_expansion *e = &m->expansion[k];
+            acc[k] = e->output_mean + e->output_scale * (e->bias + kernel_sum(e, z, NULL));
+        }
+        return;
+    }
     for (k = 0; k < 3; k++) acc[k] = sm_expansion_predict(&m->expansion[k], x);
 }
 

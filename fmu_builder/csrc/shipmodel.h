@@ -84,6 +84,7 @@ typedef struct {
     double dt;
     double initial_state[SM_N_STATES];
     int max_vectors;
+    int shared_standardisation; /* 1: the three expansions have identical input scalers */
 } sm_model;
 
 /* Defined once per model by the generated model_data.c. */
