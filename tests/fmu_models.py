@@ -75,14 +75,21 @@ def svr_model(path, method: str = "euler", dt: float = 0.1, estimator: str = "SV
 
 
 def rvr_like_model(path, method: str = "rk4", dt: float = 0.1, n_vectors: int = 10,
-                   gamma: float = 0.3, seed: int = 1, ship: str = "SYNTH-RVR") -> Path:
-    """Model JSON with RVR-shaped expansions (``n_vectors`` each, ``sigma``, ``noise_variance``)."""
+                   gamma: float = 0.3, seed: int = 1, ship: str = "SYNTH-RVR",
+                   own_scalers: bool = False) -> Path:
+    """Model JSON with RVR-shaped expansions (``n_vectors`` each, ``sigma``, ``noise_variance``).
+
+    With ``own_scalers`` each output standardises its inputs differently (the C engine's
+    general path; by default the three share one standardisation, the usual case).
+    """
     X, Y = training_set(200, seed=seed)
     rng = np.random.default_rng(seed)
-    mean, scale = X.mean(axis=0), X.std(axis=0)
-    Z = (X - mean) / scale
     expansions = {}
     for k, name in enumerate("uvr"):
+        mean, scale = X.mean(axis=0), X.std(axis=0)
+        if own_scalers:
+            mean, scale = mean + 0.01 * k, scale * (1.0 + 0.1 * k)
+        Z = (X - mean) / scale
         om, os_ = Y[:, k].mean(), Y[:, k].std()
         target = (Y[:, k] - om) / os_
         centres = Z[rng.choice(len(Z), n_vectors, replace=False)]

@@ -51,6 +51,11 @@ def built(tmp_path_factory):
             with zipfile.ZipFile(fmu) as zf:
                 zf.extractall(unzip)
             out[name, version] = (model_json, fmu, unzip)
+    model_json = rvr_like_model(tmp / "own.json", own_scalers=True)
+    fmu = build(model_json, tmp / "OWN2.fmu")
+    with zipfile.ZipFile(fmu) as zf:
+        zf.extractall(tmp / "own2")
+    out["own", 2] = (model_json, fmu, tmp / "own2")
     return out
 
 
@@ -161,6 +166,21 @@ def test_outputs_equal_python_model(built, version, name, series):
     assert relative_error(got, ref) < RTOL
     # and the maneuver really happened: the turn reaches a yaw rate of several deg/s
     assert np.abs(ref[:, 2]).max() > math.radians(5.0)
+
+
+def test_expansions_with_their_own_scalers(built):
+    """The engine's general path: each output standardises the inputs its own way."""
+    model_json, fmu, _ = built["own", 2]
+    model = ShipModel.load(model_json)
+    assert not np.array_equal(model.expansions["u"].input_scale, model.expansions["r"].input_scale)
+    assert "1 /* 1: identical input scalers" not in zipfile.ZipFile(fmu).read("sources/model_data.c").decode()
+    t, delta = zigzag_series()
+    s = slave(built, "own", 2).start()
+    try:
+        got = s.run(t, delta)
+    finally:
+        s.close()
+    assert relative_error(got, model.simulate_rudder(t, delta)) < RTOL
 
 
 @pytest.mark.parametrize("version", [2, 3])
