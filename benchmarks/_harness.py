@@ -312,6 +312,8 @@ class Context:
         Per-run ``RLIMIT_AS``, bytes.
     repeat_budget_s : float
         A job is not repeated once its runs took this many seconds (wall time) in all.
+    on_run : callable or None
+        Called after every job (run_all.py samples the load average there).
     log : callable
         ``log(text)`` writes progress to stderr.
     """
@@ -322,6 +324,7 @@ class Context:
     timeout: float = TIMEOUT_S
     memory_cap: int = MEMORY_CAP_BYTES
     repeat_budget_s: float = 120.0
+    on_run: Callable[[], None] | None = None
     log: Callable[[str], None] = lambda text: print(text, file=sys.stderr, flush=True)
 
     def run(self, target: str, kwargs: dict | None = None, repeats: int = 1,
@@ -331,8 +334,11 @@ class Context:
             return RunResult(NOT_RUN, message=f"peers' environment unavailable: "
                                               f"{self.peers_problem}")
         python = self.peers_python if peer else None
-        return repeat_job(target, kwargs, repeats=repeats, budget_s=self.repeat_budget_s,
-                          python=python, timeout=self.timeout, memory_cap=self.memory_cap)
+        result = repeat_job(target, kwargs, repeats=repeats, budget_s=self.repeat_budget_s,
+                            python=python, timeout=self.timeout, memory_cap=self.memory_cap)
+        if self.on_run is not None:
+            self.on_run()
+        return result
 
 
 @dataclasses.dataclass
@@ -492,8 +498,14 @@ def _blas_text(blas: Any) -> str:
 
 
 def environment_section(peers_python: Path | None, peer_packages: Sequence[str],
-                        started: datetime.datetime, command: str) -> Section:
-    """The "Machine and software" section of BENCHMARKS.md."""
+                        started: datetime.datetime, command: str,
+                        loads: Sequence[float] = (), timeout: float = TIMEOUT_S,
+                        memory_cap: int = MEMORY_CAP_BYTES,
+                        repeat_budget_s: float | None = None) -> Section:
+    """The "Machine and software" section of BENCHMARKS.md.
+
+    ``loads`` are 1-minute load averages sampled during the run (``os.getloadavg``).
+    """
     main = package_versions(["numpy", "scipy", "scikit-learn", "threadpoolctl", "shipid"])
     rows = [
         ["date (UTC)", started.strftime("%Y-%m-%d %H:%M")],
@@ -504,9 +516,13 @@ def environment_section(peers_python: Path | None, peer_packages: Sequence[str],
         ["Python", main.get("python", platform.python_version())],
         ["numpy / scipy / scikit-learn",
          f"{main.get('numpy')} / {main.get('scipy')} / {main.get('scikit-learn')}"],
-        ["shipid", str(main.get("shipid"))],
+        ["shipid", f"{main.get('shipid')}, commit {git_commit()}"],
         ["BLAS (threadpoolctl)", _blas_text(main.get("blas"))],
     ]
+    if loads:
+        rows.append(["load average (1 min) during the run",
+                     f"median {median(loads):.1f}, max {max(loads):.1f} over {len(loads)} samples "
+                     f"({os.cpu_count()} cores)"])
     if peers_python is not None:
         peers = package_versions(list(peer_packages) + ["numpy", "scipy", "scikit-learn"],
                                  peers_python)
@@ -518,15 +534,30 @@ def environment_section(peers_python: Path | None, peer_packages: Sequence[str],
     else:
         rows.append(["peers", "not available in this run"])
     text = (f"Every fit runs in its own child process on one thread ({', '.join(THREAD_VARIABLES)}"
-            f" = 1 and `threadpoolctl.threadpool_limits(1)`), with a {TIMEOUT_S / 60:.0f}-minute "
-            f"timeout and a {MEMORY_CAP_BYTES / 2**30:.0f} GiB address-space cap "
+            f" = 1 and `threadpoolctl.threadpool_limits(1)`), with a {timeout / 60:.0f}-minute "
+            f"timeout and a {memory_cap / 2**30:.0f} GiB address-space cap "
             "(`RLIMIT_AS`). Times are medians over the repeat count given per row "
+            + (f"(3 unless a job's runs took over {repeat_budget_s:.0f} s in all) "
+               if repeat_budget_s else "") +
             "(`time.perf_counter` around `fit` and around `predict`). Peak memory is the child "
             "process's `ru_maxrss` from `os.wait4`: the peak resident set of the whole process "
             "(interpreter, imports, data, fit and predict); the baseline of a child before its "
-            "fit is given separately. The machine was shared with other work, so times carry a "
-            "few tens of percent of noise.")
+            "fit is given separately.")
+    if loads and median(loads) > (os.cpu_count() or 1):
+        text += (f" **The machine was shared with other work** (median load {median(loads):.1f} on "
+                 f"{os.cpu_count()} cores): every time here is slower than on an idle machine, "
+                 "and the ratios between estimators carry that noise too.")
     return Section("Machine and software", text=text, headers=["", ""], rows=rows)
+
+
+def git_commit() -> str:
+    """``git describe --always --dirty`` of the work tree ("unknown" outside git)."""
+    try:
+        done = subprocess.run(["git", "describe", "--always", "--dirty"], cwd=str(ROOT),
+                              capture_output=True, text=True, timeout=30)
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return done.stdout.strip() or "unknown"
 
 
 def _relative(path: Path) -> str:

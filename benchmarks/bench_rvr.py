@@ -220,7 +220,7 @@ def run(ctx) -> list[Section]:
                 ctx.log(f"      fit {fmt_seconds(result.get('fit_s'))}, predict "
                         f"{fmt_seconds(result.get('predict_s'))}, peak "
                         f"{fmt_bytes(result.peak_rss)}, MSE {fmt_float(result.get('mse'))}, "
-                        f"{result.get('n_vectors')} vectors "
+                        f"{_int(result.get('n_vectors'))} vectors "
                         f"({time.perf_counter() - started:.0f} s in all)")
             else:
                 ctx.log(f"      {result.describe()}: {result.message}")
@@ -280,6 +280,15 @@ def _check(passed: bool | None) -> str:
     return "met" if passed else "**missed**"
 
 
+def _versus(rvr: RunResult, peer: RunResult, peer_name: str) -> str:
+    """``"RVR 1.2 s vs fastrvm 4.7 s: 3.9x"``, naming whichever did not finish."""
+    def one(name, r):
+        return f"{name} {fmt_seconds(r.get('fit_s'))}" if r.ok else f"{name} {r.describe()}"
+    q = ratio(peer.get("fit_s"), rvr.get("fit_s"))
+    text = f"{one('RVR', rvr)} vs {one(peer_name, peer)}"
+    return text + (f": {fmt_ratio(q)}" if q is not None else "")
+
+
 def targets_section(done: dict, sizes) -> Section:
     rows = []
 
@@ -290,12 +299,12 @@ def targets_section(done: dict, sizes) -> Section:
     fit = lambda r: r.get("fit_s")  # noqa: E731
     q = ratio(fit(f2k), fit(r2k))
     rows.append(["N = 2,000: RVR fit no slower than fastrvm", "fastrvm fit / RVR fit >= 1",
-                 f"{fmt_seconds(fit(r2k))} vs {fmt_seconds(fit(f2k))}: {fmt_ratio(q)}",
+                 _versus(r2k, f2k, "fastrvm"),
                  _check(None if q is None else q >= 1.0)])
     q = ratio(fit(s2k), fit(r2k))
     rows.append(["N = 2,000: RVR fit at least 20x faster than sklearn-rvm",
                  "sklearn-rvm fit / RVR fit >= 20",
-                 f"{fmt_seconds(fit(r2k))} vs {fmt_seconds(fit(s2k))}: {fmt_ratio(q)}",
+                 _versus(r2k, s2k, "sklearn-rvm"),
                  _check(None if q is None else q >= 20.0)])
     for n, limit_s, limit_b in ((20000, 30.0, 1e9), (100000, 600.0, 4e9)):
         full = res("rvr", n)
