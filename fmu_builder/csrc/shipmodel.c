@@ -529,6 +529,13 @@ int sm_deserialize(sm_instance *inst, const unsigned char *buf, size_t size, sm_
                 fname, snap.s.mode);
         return sm_fail(inst, SM_ERROR);
     }
+    if ((snap.s.integrator != SM_EULER && snap.s.integrator != SM_RK4) || !(snap.s.dt > 0.0) ||
+        !isfinite(snap.s.dt) || !isfinite(snap.s.time) || !isfinite(snap.s.delta)) {
+        sm_logf(inst, SM_ERROR, "logStatusError",
+                "%s: the serialized state holds integrator %d, dt %g, time %g, delta %g; expected 0 or 1 and finite values with dt > 0",
+                fname, snap.s.integrator, snap.s.dt, snap.s.time, snap.s.delta);
+        return sm_fail(inst, SM_ERROR);
+    }
     *st = snap.s;
     return SM_OK;
 }
