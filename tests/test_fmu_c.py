@@ -8,6 +8,7 @@ magnitude (the brief's figure) leaves about six orders of magnitude above that r
 """
 from __future__ import annotations
 
+import importlib.util
 import json
 import math
 import shutil
@@ -362,6 +363,12 @@ def test_fmu_builder_cli_build(built, tmp_path):
     md = fmpy.read_model_description(str(tmp_path / "CLI.fmu"))
     assert md.fmiVersion == "3.0" and md.coSimulation.modelIdentifier == "CLI"
     assert main(["build", str(tmp_path / "missing.json"), "-o", str(tmp_path / "X.fmu")]) == 2
+    if importlib.util.find_spec("fmu_builder.pythonfmu_backend") is not None:
+        # --backend pythonfmu dispatches to the other backend (a Python slave inside the FMU)
+        assert main(["build", str(model_json), "-o", str(tmp_path / "PY.fmu"), "--backend", "pythonfmu"]) == 0
+        with zipfile.ZipFile(tmp_path / "PY.fmu") as zf:
+            assert not any(n.endswith("model_data.c") for n in zf.namelist())
+        assert fmpy.read_model_description(str(tmp_path / "PY.fmu")).fmiVersion == "2.0"
 
 
 def test_fmpy_compile_rebuilds_from_sources(built, tmp_path):
