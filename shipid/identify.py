@@ -41,12 +41,16 @@ MIN_SAMPLES = 20
 _LPP_RTOL = 0.01
 
 #: Default hyperparameters per method (inputs and targets are standardised to unit variance).
+#: ``u_scale`` multiplies the standardisation scale of the input u (a length scale of the kernel
+#: along u relative to the other inputs: > 1 makes the model vary slowly with u, which
+#: extrapolates better to the speed losses of turns than zigzag training data spans).
 DEFAULTS = {
-    "rvm": {"gamma": 0.1, "noise_variance": None},
-    "eps-svr": {"gamma": 0.1, "C": 5.0, "epsilon": 0.01},
-    "nu-svr": {"gamma": 0.1, "C": 5.0, "nu": 0.5},
+    "rvm": {"gamma": 0.1, "noise_variance": None, "u_scale": 1.0},
+    "eps-svr": {"gamma": 0.1, "C": 5.0, "epsilon": 0.01, "u_scale": 1.0},
+    "nu-svr": {"gamma": 0.1, "C": 5.0, "nu": 0.5, "u_scale": 1.0},
 }
-_ALLOWED = {"rvm": ("gamma", "noise_variance"), "eps-svr": ("gamma", "C", "epsilon"), "nu-svr": ("gamma", "C", "nu")}
+_ALLOWED = {"rvm": ("gamma", "noise_variance", "u_scale"), "eps-svr": ("gamma", "C", "epsilon", "u_scale"),
+            "nu-svr": ("gamma", "C", "nu", "u_scale")}
 
 
 # ---------------------------------------------------------------------------- training sets
@@ -336,11 +340,16 @@ def fit_expansion(ts: TrainingSet, output: str, method: str, params: dict, *,
     """Fit the regressor of one acceleration and reduce it to a kernel expansion."""
     j = OUTPUTS.index(output)
     x_mean, x_scale = _standardisation(ts.X)
+    u_scale = float(params.get("u_scale", 1.0) or 1.0)
+    if not u_scale > 0:
+        raise ValueError(f"u_scale must be positive, got {u_scale!r}")
+    x_scale = x_scale * np.array([u_scale, 1.0, 1.0, 1.0])
     y = ts.Y[:, j]
     y_mean, y_scale = _standardisation(y[:, None])
     Z = (ts.X - x_mean) / x_scale
     target = (y - y_mean[0]) / y_scale[0]
-    estimator = make_estimator(method, params, rvr_options=rvr_options)
+    estimator = make_estimator(method, {k: v for k, v in params.items() if k != "u_scale"},
+                               rvr_options=rvr_options)
     estimator.fit(Z, target)
     expansion = KernelExpansion.from_estimator(
         estimator, input_mean=x_mean, input_scale=x_scale,
@@ -390,7 +399,7 @@ def model_from_training_set(ts: TrainingSet, method: str = "rvm", *, settings=No
 
 
 def identify(records, method: str = "rvm", *, gamma=None, C=None, epsilon=None, nu=None,
-             noise_variance=None,
+             noise_variance=None, u_scale=None,
              window=None, every=1, pairing="same", smoothing=None, resample_dt=None,
              cutoff_period=None, integrator: str = "euler", dt: float | None = None, rvr_options=None,
              provenance=None) -> ShipModel:
@@ -408,6 +417,8 @@ def identify(records, method: str = "rvm", *, gamma=None, C=None, epsilon=None, 
     noise_variance : float, sequence of 3 or dict, optional
         RVR only: fixed noise variance in standardised target units (a fraction of the target
         variance); None estimates it (Tipping & Faul).
+    u_scale : float, sequence of 3 or dict, optional
+        Multiplier of the standardisation scale of the input u (see :data:`DEFAULTS`).
     window, every, pairing, smoothing, resample_dt, cutoff_period
         Selection and pre-processing, see :func:`training_set`.
     integrator : {"euler", "rk4"}
@@ -426,7 +437,7 @@ def identify(records, method: str = "rvm", *, gamma=None, C=None, epsilon=None, 
         vectors per output and the fit time.
     """
     settings = hyperparameters(method, gamma=gamma, C=C, epsilon=epsilon, nu=nu,
-                               noise_variance=noise_variance)
+                               noise_variance=noise_variance, u_scale=u_scale)
     ts = training_set(records, window=window, every=every, pairing=pairing,
                       smoothing=smoothing, resample_dt=resample_dt, cutoff_period=cutoff_period)
     extra = {"selection": {"window": window, "every": every, "smoothing": smoothing,

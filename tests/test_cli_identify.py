@@ -27,7 +27,7 @@ def test_identify_per_output_hyperparameters(files, capsys):
                  "0.176,0.0312,0.0442", "--C", "5,5,4.5", "--nu", "0.5", "--every", "4", "-o", out, "--json"])
     assert code == 0
     summary = json.loads(capsys.readouterr().out)
-    assert summary["hyperparameters"]["r"] == {"gamma": 0.0442, "C": 4.5, "nu": 0.5}
+    assert summary["hyperparameters"]["r"] == {"gamma": 0.0442, "C": 4.5, "nu": 0.5, "u_scale": 1.0}
     model = ShipModel.load(out)
     assert model.expansions["v"].gamma == pytest.approx(0.0312)
     assert model.expansions["u"].hyperparameters["C"] == 5.0

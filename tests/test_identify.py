@@ -95,8 +95,8 @@ def test_per_output_hyperparameters():
     with pytest.raises(ValueError, match="gamma: 2 values, expected 1 or 3"):
         per_output([1, 2], "gamma")
     h = hyperparameters("nu-svr", C="5,5,4.5", gamma=(0.176, 0.0312, 0.0442), nu=0.5)
-    assert h["r"] == {"gamma": 0.0442, "C": 4.5, "nu": 0.5}
-    with pytest.raises(ValueError, match=r"rvm takes \('gamma', 'noise_variance'\), not 'C'"):
+    assert h["r"] == {"gamma": 0.0442, "C": 4.5, "nu": 0.5, "u_scale": 1.0}
+    with pytest.raises(ValueError, match=r"rvm takes \('gamma', 'noise_variance', 'u_scale'\), not 'C'"):
         hyperparameters("rvm", C=1.0)
     with pytest.raises(ValueError, match="method 'svm'"):
         hyperparameters("svm")
@@ -119,9 +119,62 @@ def test_svr_model_equals_a_direct_fit(kcs_noisy):
     assert prov["n_vectors"]["r"] == ref.support_vectors_.shape[0]
     assert prov["samples"] == len(ts)
     assert prov["records"][0]["maneuver"] == "zigzag -10 -10"
-    assert prov["hyperparameters"]["r"] == {"gamma": 0.2, "C": 2.0, "epsilon": 0.05}
+    assert prov["hyperparameters"]["r"] == {"gamma": 0.2, "C": 2.0, "epsilon": 0.05, "u_scale": 1.0}
     assert model.scale == 37.89 and model.ship == "KCS" and model.method == "euler"
     # Envelope = training range; rudder rate of the records (tank: 14.28 deg/s model scale,
     # the 99.5th percentile of the noisy differences lands within 15%).
     assert model.envelope_high[3] == pytest.approx(ts.X[:, 3].max())
     assert math.degrees(prov["rudder"]["rate_rad_s"]) == pytest.approx(14.28, rel=0.15)
+
+
+# ---------------------------------------------------------------------------- KCS paper protocol
+def _kcs_example():
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "examples" / "kcs_rvm_paper.py"
+    spec = importlib.util.spec_from_file_location("kcs_rvm_paper", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="module")
+def kcs_rvr_paper():
+    ex = _kcs_example()
+    train, _, tests, truth = ex.make_data(0)
+    cutoff = 0.7 * train[0].meta.lpp / float(np.median(train[0].u[:10]))
+    ts = training_set(train, window=ex.WINDOWS, every=ex.EVERY, pairing="next", cutoff_period=cutoff)
+    from shipid.identify import model_from_training_set
+
+    model = model_from_training_set(ts, "rvm", settings=hyperparameters("rvm", **ex.PAPER_SETTINGS["rvm"]),
+                                    integrator="rk4", dt=0.05)
+    return ts, model, ex.score_model(model, tests, truth), ex.PAPER["rvm"]
+
+
+@pytest.mark.slow
+def test_kcs_protocol_as_measured(kcs_rvr_paper):
+    """The RVM paper's KCS protocol with the paper's RVR settings: the numbers this project reaches."""
+    ts, model, res, paper = kcs_rvr_paper
+    assert len(ts) == 465 and [s["samples"] for s in ts.sources] == [183, 282]
+    u, v, r = res["zigzag_mse_measured"]
+    # Measured here (noise seed 0): u 1.0e-4, v 2.2e-4, r 0.12; 30% margin for BLAS/round-off
+    # differences in the RVR's sequential choices.
+    assert u < 1.3e-4 and v < 2.9e-4 and r < 0.16
+    # Overshoot of the 20/20 zigzag within 3 deg of the tank's (measured: 2.6 deg low).
+    assert abs(res["overshoot"] - res["overshoot_tank"]) < 3.0
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="issue 4 must-show not reached: the -35 turn leaves the "
+                   "training envelope (rudder 35 vs 20 deg, u 0.97 vs 1.46 m/s) and the RVR "
+                   "extrapolates badly; zigzag u MSE is limited by the tank's sensor noise")
+def test_kcs_must_show(kcs_rvr_paper):
+    _, model, res, paper = kcs_rvr_paper
+    assert max(res["vectors"]) <= 10
+    for name in ("zigzag", "turn"):
+        got = res[f"{name}_mse_measured"]
+        assert got is not None and all(g <= p for g, p in zip(got, paper[name]))
+    assert abs(res["overshoot"] - res["overshoot_tank"]) <= 1.0
+    assert abs(res["advance_L"] / res["advance_tank_L"] - 1) <= 0.05
+    assert abs(res["tactical_L"] / res["tactical_tank_L"] - 1) <= 0.05
