@@ -116,3 +116,29 @@ def test_nomoto_fit_recovers_known_plant():
     # The zero-order-hold fit is exact for this data: round-off only.
     assert fit.K == pytest.approx(PLANT.K, rel=1e-9)
     assert fit.T == pytest.approx(PLANT.T, rel=1e-9)
+
+
+# ------------------------------------------------------------------------------ with the ship
+def test_limits_and_anti_windup_with_the_tank_ship():
+    """The KCS of the virtual tank (MMG, rudder held over each 0.1 s interval) under the autopilot:
+    a 60 deg course change with a 10 deg rudder limit saturates for tens of seconds."""
+    from shipid.cosim import TankShip, run_closed_loop
+    from shipid.tank import SHIPS
+
+    kcs = SHIPS["kcs"]
+    # Nomoto fit of the tank's own 20/20 zigzag (K 0.325 1/s, T 4.15 s at 2.006 m/s).
+    d = design_pid(Nomoto(0.325, 4.15), dt=0.1, rudder_limit=math.radians(10), rudder_rate=kcs.rudder_rate)
+    ref = math.radians(60)
+    ship = TankShip("kcs")
+    with_aw = run_closed_loop(ship, HeadingAutopilot(d), ref, 150.0, 0.1)
+    free = run_closed_loop(ship, FreeIntegral(d), ref, 150.0, 0.1)
+    assert np.max(np.abs(with_aw.delta)) <= math.radians(10) + 1e-15
+    assert np.max(np.abs(np.diff(with_aw.delta))) <= kcs.rudder_rate * 0.1 * (1 + 1e-12)
+    assert np.sum(np.abs(with_aw.delta) == math.radians(10)) > 100  # saturated > 10 s
+    over_aw = math.degrees(with_aw.psi.max() - ref)
+    over_free = math.degrees(free.psi.max() - ref)
+    # Measured: conditional integration 5.0 deg (8 % of the change; the unsaturated loop gives 24 %
+    # on a 20 deg step through the PID zero), the free integral 15.2 deg.
+    assert over_aw < 6.0
+    assert over_free > 2.5 * over_aw
+    assert abs(math.degrees(with_aw.psi[-1] - ref)) < 0.5  # back on the new course
