@@ -176,3 +176,15 @@ def test_bad_arguments_say_what_was_expected(design):
         TankShip("kcs").reset((1.0, 0.0))
     with pytest.raises(FileNotFoundError, match="no FMU at"):
         FMUShip("/nonexistent/KCS.fmu")
+
+
+@needs_cc
+def test_fmi3_fmu_steers_like_the_fmi2_fmu(kcs_model, kcs_fmu, design, tmp_path):
+    import fmu_builder
+
+    fmu3 = fmu_builder.build(kcs_model.save(tmp_path / "kcs.json"), tmp_path / "KCS3.fmu", fmi_version=3)
+    ship3 = FMUShip(fmu3)
+    assert ship3.version == 3
+    a = run_closed_loop(ship3, HeadingAutopilot(design), math.radians(20.0), 30.0, H)
+    b = run_closed_loop(FMUShip(kcs_fmu), HeadingAutopilot(design), math.radians(20.0), 30.0, H)
+    assert np.array_equal(a.state, b.state)  # the same engine behind both FMI versions
