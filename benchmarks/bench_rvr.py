@@ -168,8 +168,13 @@ def repeats_for(name: str, n: int, quick: bool) -> int:
     return 1 if quick else 3
 
 
-def skip_reason(name: str, n: int, done: dict) -> str:
-    """Why ``name`` is not run at ``n`` (empty when it is run), from its largest measured run."""
+def skip_reason(name: str, n: int, done: dict, timeout: float = 600.0) -> str:
+    """Why ``name`` is not run at ``n`` (empty when it is run), from its largest measured run.
+
+    Beyond its largest size, a memory-bound peer is never run (the reason extrapolates its peak
+    as O(N^2)); a time-bound one is run unless its measured fit-time scaling predicts more than
+    ``timeout`` seconds.
+    """
     _, _, largest, kind = ESTIMATORS[name]
     if largest is None or n <= largest:
         return ""
@@ -191,21 +196,47 @@ def skip_reason(name: str, n: int, done: dict) -> str:
         if t_small and t_big and t_big > t_small:
             exponent = math.log(t_big / t_small) / math.log(m_big / m_small)
     expected_s = r_big.get("fit_s") * (n / m_big) ** exponent
+    if expected_s < timeout:
+        return ""
     return (f"not run: expected about {fmt_seconds(expected_s)} from its measured fit-time "
-            f"scaling N^{exponent:.2f} ({fmt_seconds(r_big.get('fit_s'))} at N = {m_big:,})")
+            f"scaling N^{exponent:.2f} ({fmt_seconds(r_big.get('fit_s'))} at N = {m_big:,}), over "
+            f"the {timeout:.0f} s timeout")
 
 
 # ----------------------------------------------------------------------------- run
 
+RVR_SOURCES = ("shipid/rvr.py", "shipid/_rvr_solver.py", "shipid/_rvr_kernel.py")
+
+
+def rvr_sources_note() -> str:
+    """Which version of the RVR sources the run measured (last commit, uncommitted changes)."""
+    import subprocess
+
+    from _harness import ROOT
+    try:
+        last = subprocess.run(["git", "log", "-1", "--format=%h %cI", "--", *RVR_SOURCES],
+                              cwd=ROOT, capture_output=True, text=True, timeout=30).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--", *RVR_SOURCES], cwd=ROOT,
+                               capture_output=True, text=True, timeout=30).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return "shipid.RVR sources: version unknown (no git)"
+    state = ("with uncommitted changes in " + ", ".join(line.split()[-1] for line in
+                                                      dirty.splitlines())) if dirty else \
+        "no uncommitted changes"
+    return f"shipid.RVR sources ({', '.join(RVR_SOURCES)}): last commit {last or 'none'}, {state}."
+
+
 def run(ctx) -> list[Section]:
     """Run every estimator at every size and return the BENCHMARKS.md sections."""
     sizes = QUICK_SIZES if ctx.quick else SIZES
+    sources = rvr_sources_note()
+    ctx.log("  " + sources)
     done: dict[tuple[str, int], RunResult] = {}
     for n in sizes:
         for name, (label, peer, _, _) in ESTIMATORS.items():
             if n < SMALLEST.get(name, 0):
                 continue
-            reason = skip_reason(name, n, done)
+            reason = skip_reason(name, n, done, ctx.timeout)
             if reason:
                 done[(name, n)] = RunResult(NOT_RUN, message=reason)
                 ctx.log(f"  {label:22s} N={n:>6}: {reason}")
@@ -224,7 +255,9 @@ def run(ctx) -> list[Section]:
                         f"({time.perf_counter() - started:.0f} s in all)")
             else:
                 ctx.log(f"      {result.describe()}: {result.message}")
-    return [results_section(done, sizes, ctx), targets_section(done, sizes),
+    results = results_section(done, sizes, ctx)
+    results.notes.insert(0, sources)
+    return [results, targets_section(done, sizes),
             prediction_section(done, sizes)]
 
 
