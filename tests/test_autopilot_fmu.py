@@ -153,3 +153,20 @@ def test_autopilot_fmu_refuses_bad_calls_without_crashing(fmus):
     # still alive and stepping
     delta, _ = pilot.step(0.0, 0.1, 0.0, 0.0)
     assert delta > 0
+
+
+def test_pythonfmu_ship_in_both_systems(fmus, design):
+    """The ship as a pythonfmu FMU: it runs inside libcosim and Ecos here because the host is a
+    Python process (its libpython is loaded); the C autopilot FMU needs no Python at all."""
+    pytest.importorskip("pythonfmu")
+    pytest.importorskip("libcosimpy")
+    pytest.importorskip("ecospy")
+    tmp = fmus["tmp"]
+    ship = build(tmp / "ship.json", tmp / "ShipPy.fmu", backend="pythonfmu")
+    n = 80
+    ref = run_closed_loop(FMUShip(ship), HeadingAutopilot(design), PSI_REF, n * H, H, state0=STATE0, delay=1)
+    scale = np.max(np.abs(ref.state), axis=0)
+    cosim = run_libcosim(write_osp(tmp / "osp_py", ship, fmus["autopilot"], H, psi_ref=PSI_REF, state0=STATE0), n)
+    ecos = run_ecos(write_ssp(tmp / "py.ssp", ship, fmus["autopilot"], psi_ref=PSI_REF, state0=STATE0), H, n)
+    assert np.max(np.abs(cosim["state"] - ref.state[1:]) / scale) <= 1e-9
+    assert np.max(np.abs(ecos["state"] - ref.state) / scale) <= 1e-9
