@@ -60,6 +60,7 @@ def test_dynamic_simulation_search_joblib_and_dask_agree(data):
     assert on_dask.best == serial.best
 
 
+@pytest.mark.slow
 def test_cross_validation_picks_by_one_step_error(data):
     ts, _ = data
     result = cross_validation_search(ts, "rvm", gamma_grid=(0.01, 0.1, 1.0), cv=10)
