@@ -471,42 +471,8 @@ def test_fmu_maneuver_command_line(built, tmp_path):
 
 
 # ---------------------------------------------------------------------- speed from a C host
-C_HOST = r"""
-#include <dlfcn.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <time.h>
-#include "fmi2Functions.h"
-static void logger(fmi2ComponentEnvironment e, fmi2String n, fmi2Status s, fmi2String c,
-                   fmi2String m, ...) { (void)e; (void)n; (void)s; (void)c; (void)m; }
-int main(int argc, char **argv) {
-    void *h = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
-    long n = atol(argv[3]), k;
-    fmi2InstantiateTYPE *inst = (fmi2InstantiateTYPE *)dlsym(h, "fmi2Instantiate");
-    fmi2EnterInitializationModeTYPE *enter = (fmi2EnterInitializationModeTYPE *)dlsym(h, "fmi2EnterInitializationMode");
-    fmi2ExitInitializationModeTYPE *leave = (fmi2ExitInitializationModeTYPE *)dlsym(h, "fmi2ExitInitializationMode");
-    fmi2SetRealTYPE *setr = (fmi2SetRealTYPE *)dlsym(h, "fmi2SetReal");
-    fmi2GetRealTYPE *getr = (fmi2GetRealTYPE *)dlsym(h, "fmi2GetReal");
-    fmi2DoStepTYPE *step = (fmi2DoStepTYPE *)dlsym(h, "fmi2DoStep");
-    fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
-    fmi2Component c = inst("bench", fmi2CoSimulation, argv[2], "", &cb, 0, 0);
-    fmi2ValueReference in = 0, out[6] = {1, 2, 3, 4, 5, 6};
-    double y[6], t = 0.0, d, H = 0.1;
-    struct timespec a, b;
-    if (c == NULL || enter(c) != fmi2OK || leave(c) != fmi2OK) return 2;
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &a);
-    for (k = 0; k < n; k++) {
-        d = ((k / 200) % 2) ? 0.3 : -0.3;
-        setr(c, &in, 1, &d);
-        if (step(c, t, H, fmi2True) != fmi2OK) return 3;
-        t += H;
-        getr(c, out, 6, y);
-    }
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &b);
-    printf("%.6f %.17g\n", ((b.tv_sec - a.tv_sec) * 1e9 + (b.tv_nsec - a.tv_nsec)) / 1e3 / n, y[3]);
-    return 0;
-}
-"""
+#: The benchmark's minimal FMI 2 host (benchmarks/bench_fmu.py times the KCS model with it).
+C_HOST = Path(__file__).resolve().parents[1] / "benchmarks" / "c_host" / "fmu_step_host.c"
 
 
 def test_c_host_steps_rvr_rk4_model_under_2_microseconds(built, tmp_path):
@@ -514,18 +480,16 @@ def test_c_host_steps_rvr_rk4_model_under_2_microseconds(built, tmp_path):
     model_json, fmu, unzip = built["rvr", 2]
     model = ShipModel.load(model_json)
     assert [model.expansions[k].n_vectors for k in "uvr"] == [10, 10, 10] and model.method == "rk4"
-    src = tmp_path / "host.c"
-    src.write_text(C_HOST)
     exe = tmp_path / "host"
-    subprocess.run(["cc", "-O2", f"-I{unzip / 'sources'}", str(src), "-o", str(exe), "-ldl"],
-                   check=True, capture_output=True)
+    subprocess.run(["cc", "-std=c99", "-O2", f"-I{unzip / 'sources'}", str(C_HOST), "-o", str(exe),
+                    "-ldl", "-lm"], check=True, capture_output=True)
     so = unzip / "binaries" / "linux64" / "RVR2.so"
     guid = fmpy.read_model_description(str(fmu)).guid
-    times = []
-    for _ in range(3):
-        out = subprocess.run([str(exe), str(so), guid, "200000"], capture_output=True, text=True,
-                             timeout=60, check=True).stdout.split()
-        times.append(float(out[0]))
+    # 3 runs of 200,000 steps of H = dt, each from a fresh instance; rudder: +-0.3 rad zigzag
+    out = subprocess.run([str(exe), str(so), guid, "--steps", "200000", "--step", repr(model.dt),
+                          "--repeats", "3", "--rudder", "0.3", "--check", "0.3"],
+                         capture_output=True, text=True, timeout=60, check=True).stdout
+    times = json.loads(out)["cpu_us_per_step_runs"]
     # CPU time of the host process (not wall time: the cores are shared), best of three
     assert min(times) < 2.0, times
 
