@@ -147,8 +147,9 @@ def run_libcosim(osp_file, n_steps: int) -> dict:
     Returns
     -------
     dict
-        ``"state"``: the ship's ``u v r psi x y`` at the ``n_steps + 1`` communication points,
-        ``"delta"``: the autopilot's output there, ``"t"``: the times (s).
+        ``"state"``: the ship's ``u v r psi x y`` after each step (``t_1 ... t_n``, libcosim's
+        observer reads after the step), ``"delta"``: the autopilot's output there, ``"t"``: the
+        times (s).
     """
     from libcosimpy import CosimLogging
     from libcosimpy.CosimExecution import CosimExecution
@@ -168,8 +169,6 @@ def run_libcosim(osp_file, n_steps: int) -> dict:
     for k in range(n_steps):
         if not execution.step():
             raise RuntimeError(f"libcosim step {k} failed: {execution.status()}")
-        if k == 0:
-            pass
         states.append(observer.last_real_values(ship, refs))
         deltas.append(observer.last_real_values(pilot, [pilot_refs["delta"]])[0])
         times.append(execution.status().current_time * 1e-9)

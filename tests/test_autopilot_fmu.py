@@ -10,7 +10,6 @@ time arithmetic, while a step late or a step of the wrong length gives differenc
 import math
 import shutil
 import sys
-import warnings
 from pathlib import Path
 
 import numpy as np
