@@ -1,0 +1,438 @@
+"""The nu-SVR paper's protocol on the real SIMMAN 2008 KVLCC2 records (HSVA and MARIN).
+
+Wang, Xu, Xia, Zou & Guedes Soares (Ocean Eng. 2020), SPEC.md section 1b, repeated on the HSVA
+free-running model tests (1:45.714) and checked against the MARIN full-scale runs:
+
+1. Pre-processing (:mod:`shipid.preprocess`): cubic smoothing spline of u, v, r, linear
+   interpolation to 0.15 s, accelerations from the spline derivatives; every input and output
+   standardised (stored in the model).
+2. Training set: the HSVA 10/5 and 30/5 zigzags (whole records); hold-out: the HSVA 20/5.
+3. Tuning, for each regressor (nu-SVR with nu = 0.5, eps-SVR with eps = 0.01, RVR):
+   dynamic simulation (:func:`shipid.tuning.dynamic_simulation_search`: grid over C in
+   (0, max|mean(y) +- 5 std(y)|] = (0, 5] of the standardised targets and gamma in (0, 1], k
+   starting points in the hold-out, mean RMSE of the displacements x, y) against 10-fold
+   cross-validation of the one-step error (:func:`shipid.tuning.cross_validation_search`). Both
+   selections are then scored on the same hold-out displacement RMSE. The paper's published
+   settings (C 5.0/5.0/4.5, gamma 0.176/0.0312/0.0442, nu 0.5) are another row.
+4. Validation: free-running simulation with the measured rudder (replay) from the measured
+   initial state on every maneuver at hand: HSVA 10/5, 10/10 S, 15/5, 20/5, 20/10 S, 30/5 and
+   MARIN 20/20, 10/10 and the 35 deg turn (full scale: converted by Froude similarity to the
+   model's scale and the prediction converted back). RMSE of u, v (m/s) and r (deg/s) **at full
+   scale** (every model-scale record and prediction converted by Froude similarity, as SPEC.md
+   says the project compares) beside the paper's Table 2; the MARIN 20/20 overshoots and times to
+   check yaw, and the 35 deg turn metrics, at full scale beside the paper's Tables 4 and 5 and the
+   measured values.
+
+Writes to ``--out`` (default ``reports/kvlcc2``): ``README.md`` (the tables), ``results.json``
+(every number), PNG figures (measured vs predicted with the RVR 95 % uncertainty band, at full
+scale); and the models with their provenance to ``models/kvlcc2_*.json`` (with ``--quick``, to
+``<out>/models/`` instead, so that a quick run never replaces the full run's models).
+
+Run::
+
+    .venv/bin/python examples/kvlcc2_nusvr_paper.py            # full grids, ~30 min on 2 cores
+    .venv/bin/python examples/kvlcc2_nusvr_paper.py --quick    # small grids, a few minutes
+
+Data: ``../shared/data/simman2008_kvlcc2`` (SIMMAN 2008; see its DATA.md), or ``--data DIR``.
+"""
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import json
+import math
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from shipid.errors import ExtrapolationWarning, ModelError, RecordError
+from shipid.identify import OUTPUTS, hyperparameters, model_from_training_set, prepare_record, training_set
+from shipid.io import read_record
+from shipid.metrics import channel_errors, turning_metrics, zigzag_metrics
+from shipid.model import ShipModel
+from shipid.preprocess import PAPER_STEP_S
+from shipid.tuning import cross_validation_search, dynamic_simulation_search, holdout_score
+
+ROOT = Path(__file__).resolve().parents[1]
+DEFAULT_DATA = ROOT.parent / "shared" / "data" / "simman2008_kvlcc2"
+
+#: Records of the protocol: key -> (folder, file).
+RECORDS = {
+    "HSVA 10/5": ("hsva", "HSVA_CPMC_KVLCC2_Z_10_05.dat"),
+    "HSVA 10/10 S": ("hsva", "HSVA_CPMC_KVLCC2_Z_10_10_S.dat"),
+    "HSVA 15/5": ("hsva", "HSVA_CPMC_KVLCC2_Z_15_05.dat"),
+    "HSVA 20/5": ("hsva", "HSVA_CPMC_KVLCC2_Z_20_05.dat"),
+    "HSVA 20/10 S": ("hsva", "HSVA_CPMC_KVLCC2_Z_20_10_S.dat"),
+    "HSVA 30/5": ("hsva", "HSVA_CPMC_KVLCC2_Z_30_05.dat"),
+    "MARIN 20/20": ("marin", "MARIN_FREE_KVLCC2_zz_-20_m.dat"),
+    "MARIN 10/10": ("marin", "MARIN_FREE_KVLCC2_zz_-10_m.dat"),
+    "MARIN 35 turn": ("marin", "MARIN_FREE_KVLCC2_tc_-35_m.dat"),
+}
+TRAIN = ("HSVA 10/5", "HSVA 30/5")
+HOLDOUT = "HSVA 20/5"
+
+#: The paper's identified settings (surge, sway, yaw), SPEC.md section 1b.
+PAPER_SETTINGS = {"gamma": (0.176, 0.0312, 0.0442), "C": (5.0, 5.0, 4.5), "nu": 0.5}
+#: The paper's Table 2: RMSE of the predicted speeds (u, v in m/s, r in deg/s; read as full scale).
+PAPER_TABLE2 = {
+    "HSVA 10/5": (0.0157, 0.0366, 0.00996),
+    "HSVA 10/10 S": (0.0107, 0.00758, 0.00258),
+    "HSVA 15/5": (0.0115, 0.0376, 0.0119),
+    "HSVA 20/5": (0.0141, 0.0515, 0.0178),
+    "HSVA 20/10 S": (0.0132, 0.0398, 0.0133),
+    "HSVA 30/5": (0.0264, 0.0897, 0.0342),
+}
+#: The paper's Table 4 (20/20 zigzag, full scale): its nu-SVR and its MARIN free-sailing values.
+PAPER_TABLE4 = {"overshoots_deg": (15.0, 11.0, 12.2), "time_to_check_yaw_s": (67.0, 55.0, 63.0)}
+PAPER_TABLE4_MARIN = {"overshoots_deg": (14.7, 12.9, 13.5), "time_to_check_yaw_s": (62.8, 64.0, 58.0)}
+#: The paper's Table 5 (35 deg turn, full scale): its nu-SVR and its MARIN values.
+PAPER_TABLE5 = {"T90_s": 165.7, "T180_s": 325.1, "T360_s": 666.4, "steady_diameter_L": 2.72,
+                "advance_L": 3.10, "tactical_diameter_L": 3.48}
+PAPER_TABLE5_MARIN = {"T90_s": 165.0, "T180_s": 345.0, "T360_s": 758.0, "steady_diameter_L": 2.46,
+                      "advance_L": 2.98, "tactical_diameter_L": 3.09}
+
+#: Full grids (standardised space: the targets have unit variance, so the paper's C bound
+#: max|mean(y) +- 5 std(y)| is 5 for every output; gamma in (0, 1]).
+FULL_C = (0.5, 1.0, 2.0, 3.0, 4.0, 5.0)
+FULL_GAMMA = (0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0)
+QUICK_C = (1.0, 2.0, 5.0)
+QUICK_GAMMA = (0.02, 0.05, 0.2, 1.0)
+#: Starting points in the hold-out record (each segment: the record's duration / K).
+K_STARTS = 5
+#: Fixed settings of the searches: nu fixed at 0.5 as in the paper; epsilon of eps-SVR.
+FIXED = {"nu-svr": {"nu": 0.5}, "eps-svr": {"epsilon": 0.01}, "rvm": {}}
+METHOD_NAMES = {"nu-svr": "nu-SVR", "eps-svr": "eps-SVR", "rvm": "RVR"}
+FILE_STEMS = {"nu-svr": "nusvr", "eps-svr": "epssvr", "rvm": "rvr"}
+
+
+# ---------------------------------------------------------------------------- data
+def load_records(data_dir: Path) -> dict:
+    """Every record of the protocol, read with :func:`shipid.io.read_record`."""
+    out = {}
+    for key, (folder, name) in RECORDS.items():
+        path = Path(data_dir) / folder / name
+        if not path.exists():
+            raise FileNotFoundError(f"{path}: missing; expected the SIMMAN 2008 KVLCC2 files (see DATA.md)")
+        out[key] = read_record(path)
+    return out
+
+
+def c_upper_bound(ts) -> float:
+    """The paper's C bound max|mean(y) +- 5 std(y)| of the standardised targets (= 5)."""
+    Y = (ts.Y - ts.Y.mean(axis=0)) / ts.Y.std(axis=0)
+    return float(np.max(np.abs(np.concatenate([Y.mean(axis=0) + 5 * Y.std(axis=0),
+                                                Y.mean(axis=0) - 5 * Y.std(axis=0)]))))
+
+
+# ---------------------------------------------------------------------------- evaluation
+def simulate_quiet(model: ShipModel, record, **options):
+    """``model.simulate(record)`` with the extrapolation warning caught and returned as text."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", ExtrapolationWarning)
+        out = model.simulate(record, **options)
+    note = next((str(w.message) for w in caught if issubclass(w.category, ExtrapolationWarning)), None)
+    return out, note
+
+
+def full_scale_rmse(measured, predicted) -> dict:
+    """RMSE of u, v (m/s), r (deg/s) and psi (deg) with both records at full scale."""
+    e = channel_errors(measured.froude_scaled(1.0), predicted.froude_scaled(1.0))["rmse"]
+    return {"u": e["u"], "v": e["v"], "r": math.degrees(e["r"]), "psi": math.degrees(e["psi"])}
+
+
+def record_metrics(record) -> dict:
+    """Zigzag or turning metrics of a record at full scale (None entries where not reached)."""
+    full = record.froude_scaled(1.0)
+    try:
+        if full.maneuver.kind == "zigzag":
+            zz = zigzag_metrics(full)
+            return {"overshoots_deg": list(zz.overshoots_deg),
+                    "time_to_check_yaw_s": list(zz.time_to_check_yaw_s)}
+        tm = turning_metrics(full)
+        return {k: getattr(tm, k) for k in ("advance_L", "transfer_L", "tactical_diameter_L",
+                                            "steady_diameter_L", "T90_s", "T180_s", "T360_s")}
+    except (RecordError, ValueError, IndexError) as err:
+        return {"error": str(err)}
+
+
+def validate(model: ShipModel, records: dict, *, band: bool = False, figure_dir: Path | None = None,
+             label: str = "") -> dict:
+    """Replay every record's rudder from its first state; RMSE and metrics at full scale."""
+    out = {}
+    for key, rec in records.items():
+        start = time.perf_counter()
+        try:
+            result, note = simulate_quiet(model, rec, uncertainty=band)
+        except ModelError as err:
+            out[key] = {"diverged": str(err)}
+            continue
+        pred, unc = result if band else (result, None)
+        entry = {"rmse_full_scale": full_scale_rmse(rec, pred), "metrics": record_metrics(pred),
+                 "extrapolation": note, "simulate_s": time.perf_counter() - start}
+        if unc is not None:
+            entry["band_coverage"] = {c: float(np.mean(unc.covers(c, rec.t, getattr(rec, c))))
+                                      for c in ("u", "v", "r", "psi")}
+        if figure_dir is not None:
+            entry["figure"] = plot_record(rec, pred, unc, figure_dir, key, label)
+        out[key] = entry
+    return out
+
+
+def plot_record(measured, predicted, band, figure_dir: Path, key: str, label: str) -> str:
+    """Measured vs predicted at full scale (with the band if given), one PNG; returns its name."""
+    from shipid.evaluate import plot_comparison
+
+    full_m = measured.froude_scaled(1.0)
+    full_p = predicted.froude_scaled(1.0)
+    full_b = None if band is None else band.froude_scaled(predicted.meta.scale, 1.0)
+    name = f"{FILE_STEMS.get(label, label)}_{key.replace(' ', '_').replace('/', '-')}.png"
+    plot_comparison(full_m, full_p, full_b, path=Path(figure_dir) / name,
+                    title=f"KVLCC2 {key}, full scale: measured vs {METHOD_NAMES.get(label, label)}")
+    return name
+
+
+# ---------------------------------------------------------------------------- tuning
+def tune(ts, holdout_prepared, holdout_raw, method: str, *, C_grid, gamma_grid, mode, n_jobs,
+         progress) -> dict:
+    """Dynamic-simulation and 10-fold CV selections of one method, both scored on the hold-out."""
+    common = dict(C_grid=C_grid, gamma_grid=gamma_grid, fixed=FIXED[method], n_jobs=n_jobs,
+                  progress=progress)
+    ds = dynamic_simulation_search(ts, holdout_raw, method, mode=mode, k=K_STARTS,
+                                   training_options={"resample_dt": PAPER_STEP_S}, **common)
+    cv = cross_validation_search(ts, method, cv=10, **common)
+    out = {}
+    for kind, result in (("dynamic simulation", ds), ("10-fold CV", cv)):
+        model = fit(ts, method, result.best, {"tuning": result.to_dict()})
+        out[kind] = {"search": result, "model": model,
+                     "holdout_m": score_holdout(model, holdout_prepared)}
+    return out
+
+
+def fit(ts, method: str, settings: dict, provenance: dict) -> ShipModel:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return model_from_training_set(ts, method, settings=settings, integrator="euler",
+                                       provenance=provenance)
+
+
+def score_holdout(model: ShipModel, holdout_prepared) -> float:
+    """Mean displacement RMSE (m, model scale) over the K_STARTS hold-out segments."""
+    return holdout_score(model, holdout_prepared, k=K_STARTS)
+
+
+# ---------------------------------------------------------------------------- tables
+def _f(value, fmt="{:.4g}"):
+    return "-" if value is None or (isinstance(value, float) and not math.isfinite(value)) else fmt.format(value)
+
+
+def table_tuning(rows) -> str:
+    lines = ["| regressor | tuning | gamma (u/v/r) | C (u/v/r) | vectors (u/v/r) | hold-out 20/5 displacement RMSE [m, model scale] |",
+             "|---|---|---|---|---|---|"]
+    for r in rows:
+        s = r["settings"]
+        lines.append(f"| {r['method']} | {r['tuning']} | {'/'.join(_f(s[o]['gamma'], '{:.3g}') for o in OUTPUTS)} | "
+                     f"{'/'.join(_f(s[o].get('C'), '{:.3g}') for o in OUTPUTS)} | "
+                     f"{'/'.join(str(r['n_vectors'][o]) for o in OUTPUTS)} | {_f(r['holdout_m'], '{:.4f}')} |")
+    return "\n".join(lines)
+
+
+def table_rmse(rows, records) -> str:
+    lines = ["| maneuver | model | RMSE u [m/s] | RMSE v [m/s] | RMSE r [deg/s] | paper Table 2 u / v / r | at or below paper |",
+             "|---|---|---|---|---|---|---|"]
+    for key in records:
+        paper = PAPER_TABLE2.get(key)
+        for r in rows:
+            v = r["validation"].get(key, {})
+            if "diverged" in v:
+                lines.append(f"| {key} | {r['name']} | diverged | | | | |")
+                continue
+            e = v["rmse_full_scale"]
+            ok = "-" if paper is None else ("yes" if all(e[c] <= p for c, p in zip(("u", "v", "r"), paper)) else
+                                            "no (" + ", ".join(c for c, p in zip(("u", "v", "r"), paper) if e[c] > p) + ")")
+            lines.append(f"| {key} | {r['name']} | {e['u']:.4g} | {e['v']:.4g} | {e['r']:.4g} | "
+                         f"{'-' if paper is None else ' / '.join(f'{p:.3g}' for p in paper)} | {ok} |")
+    return "\n".join(lines)
+
+
+def table_zigzag(rows, measured) -> str:
+    lines = ["| source | overshoots 1/2/3 [deg] | time to check yaw 1/2/3 [s] |", "|---|---|---|"]
+
+    def row(name, m):
+        if m is None or "error" in m:
+            return f"| {name} | {m.get('error', '-') if m else '-'} | |"
+        return (f"| {name} | {'/'.join(f'{a:.1f}' for a in m['overshoots_deg'][:3])} | "
+                f"{'/'.join(f'{a:.1f}' for a in m['time_to_check_yaw_s'][:3])} |")
+
+    lines.append(row("MARIN measured (this file)", measured))
+    lines.append(row("paper Table 4: MARIN", PAPER_TABLE4_MARIN))
+    lines.append(row("paper Table 4: nu-SVR", PAPER_TABLE4))
+    for r in rows:
+        v = r["validation"].get("MARIN 20/20", {})
+        lines.append(row(r["name"], None if "diverged" in v else v.get("metrics")) if "diverged" not in v
+                     else f"| {r['name']} | diverged | |")
+    return "\n".join(lines)
+
+
+def table_turn(rows, measured) -> str:
+    keys = ("T90_s", "T180_s", "T360_s", "steady_diameter_L", "advance_L", "tactical_diameter_L")
+    lines = ["| source | T90 [s] | T180 [s] | T360 [s] | steady D [L] | advance [L] | tactical D [L] |",
+             "|---|---|---|---|---|---|---|"]
+
+    def row(name, m):
+        if m is None:
+            return f"| {name} | diverged |" + " |" * 5
+        if "error" in m:
+            return f"| {name} | {m['error'][:60]} |" + " |" * 5
+        return f"| {name} | " + " | ".join(_f(m.get(k), "{:.1f}" if k.startswith("T") else "{:.2f}") for k in keys) + " |"
+
+    lines.append(row("MARIN measured (this file)", measured))
+    lines.append(row("paper Table 5: MARIN", PAPER_TABLE5_MARIN))
+    lines.append(row("paper Table 5: nu-SVR", PAPER_TABLE5))
+    for r in rows:
+        v = r["validation"].get("MARIN 35 turn", {})
+        lines.append(row(r["name"], None if "diverged" in v else v.get("metrics")))
+    return "\n".join(lines)
+
+
+def _jsonable(value):
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, (np.floating, float)):
+        return float(value) if math.isfinite(value) else None
+    if isinstance(value, np.integer):
+        return int(value)
+    return value
+
+
+# ---------------------------------------------------------------------------- main
+def run(out: Path, *, quick: bool = False, data_dir: Path = DEFAULT_DATA, n_jobs: int = 2,
+        methods=("nu-svr", "eps-svr", "rvm"), progress: bool = True) -> dict:
+    """The whole experiment; returns the results dictionary written to ``results.json``."""
+    started = time.perf_counter()
+    out = Path(out)
+    figures = out
+    out.mkdir(parents=True, exist_ok=True)
+    model_dir = (out / "models") if quick else (ROOT / "models")
+    model_dir.mkdir(parents=True, exist_ok=True)
+    records = load_records(data_dir)
+    ts = training_set([records[k] for k in TRAIN], resample_dt=PAPER_STEP_S)
+    holdout_prepared, _ = prepare_record(records[HOLDOUT], resample_dt=PAPER_STEP_S)
+    C_grid, gamma_grid = (QUICK_C, QUICK_GAMMA) if quick else (FULL_C, FULL_GAMMA)
+    mode = "shared" if quick else "coordinate"
+    base_prov = {
+        "experiment": "examples/kvlcc2_nusvr_paper.py" + (" --quick" if quick else ""),
+        "protocol": "Wang et al. 2020 (nu-SVR paper): train HSVA 10/5 + 30/5, hold out HSVA 20/5, "
+                    f"step {PAPER_STEP_S} s, Euler",
+        "data": "SIMMAN 2008 KVLCC2 free-running tests (HSVA 2006, MARIN 2007)",
+        "holdout": RECORDS[HOLDOUT][1],
+    }
+    rows = []
+    # The paper's published settings.
+    paper_settings = hyperparameters("nu-svr", **PAPER_SETTINGS)
+    paper_model = fit(ts, "nu-svr", paper_settings, {**base_prov, "tuning": {"kind": "published (Wang et al. 2020)"}})
+    rows.append({"name": "nu-SVR, published settings", "method": "nu-SVR", "tuning": "published",
+                 "stem": "nusvr_paper", "model": paper_model, "settings": paper_settings,
+                 "holdout_m": score_holdout(paper_model, holdout_prepared)})
+    for method in methods:
+        tuned = tune(ts, holdout_prepared, records[HOLDOUT], method, C_grid=C_grid,
+                     gamma_grid=gamma_grid, mode=mode, n_jobs=n_jobs, progress=progress)
+        for kind, res in tuned.items():
+            res["model"].provenance.update(base_prov)
+            rows.append({"name": f"{METHOD_NAMES[method]}, {kind}", "method": METHOD_NAMES[method],
+                         "tuning": kind, "stem": f"{FILE_STEMS[method]}_{'ds' if kind.startswith('dyn') else 'cv'}",
+                         "model": res["model"], "settings": res["search"].best,
+                         "holdout_m": res["holdout_m"], "search": res["search"].to_dict()})
+    measured = {key: record_metrics(rec) for key, rec in records.items()}
+    for r in rows:
+        band = r["method"] == "RVR"
+        label = r["stem"]
+        r["n_vectors"] = {o: r["model"].expansions[o].n_vectors for o in OUTPUTS}
+        do_figures = r["tuning"] in ("dynamic simulation", "published") and (band or r["method"] == "nu-SVR")
+        r["validation"] = validate(r["model"], records, band=band,
+                                   figure_dir=figures if do_figures else None, label=label)
+        r["model"].provenance.update({
+            "holdout_displacement_rmse_m": r["holdout_m"],
+            "validation_rmse_full_scale": {k: v.get("rmse_full_scale", "diverged")
+                                           for k, v in r["validation"].items()},
+        })
+        r["model_file"] = str(r["model"].save(model_dir / f"kvlcc2_{r['stem']}.json"))
+    results = {
+        "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "quick": quick, "grids": {"C": list(C_grid), "gamma": list(gamma_grid), "mode": mode,
+                                  "C_upper_bound": c_upper_bound(ts), "k": K_STARTS},
+        "training_samples": len(ts),
+        "measured": measured,
+        "rows": [{k: v for k, v in r.items() if k != "model"} for r in rows],
+        "elapsed_s": time.perf_counter() - started,
+    }
+    (out / "results.json").write_text(json.dumps(_jsonable(results), indent=1), encoding="utf-8")
+    (out / "README.md").write_text(report(results, rows, records), encoding="utf-8")
+    return results
+
+
+def report(results, rows, records) -> str:
+    g = results["grids"]
+    parts = [
+        "# KVLCC2: the nu-SVR paper's protocol on the SIMMAN 2008 records",
+        "",
+        f"Generated by `examples/kvlcc2_nusvr_paper.py{' --quick' if results['quick'] else ''}` on "
+        f"{results['created']} ({results['elapsed_s']:.0f} s). Training: HSVA 10/5 + 30/5 "
+        f"({results['training_samples']} samples at {PAPER_STEP_S} s, model scale 1:45.714); hold-out: "
+        f"HSVA 20/5 with k = {g['k']} starting points. Grid: C in {g['C']} (bound "
+        f"max|mean(y) +- 5 std(y)| = {g['C_upper_bound']:.3g} of the standardised targets), gamma in "
+        f"{g['gamma']}, mode {g['mode']!r}; nu fixed at 0.5 (eps-SVR: epsilon 0.01).",
+        "",
+        "## Tuning: dynamic simulation vs 10-fold cross-validation",
+        "",
+        table_tuning(rows),
+        "",
+        "## Free-running prediction (replay of the measured rudder), RMSE at full scale",
+        "",
+        "Every model-scale record and prediction is converted to full scale by Froude similarity "
+        "(u, v x sqrt(45.714), r / sqrt(45.714)); the MARIN records are full scale and are converted "
+        "to model scale for the simulation. The paper's Table 2 does not state its units; SPEC.md reads "
+        "them as full scale with r in deg/s, the scale used here. RMSE is against the raw measured "
+        "signals over the whole record.",
+        "",
+        table_rmse(rows, records),
+        "",
+        "## MARIN 20/20 zigzag (full scale)",
+        "",
+        table_zigzag(rows, results["measured"]["MARIN 20/20"]),
+        "",
+        "## MARIN 35 deg turning circle (full scale)",
+        "",
+        table_turn(rows, results["measured"]["MARIN 35 turn"]),
+        "",
+        "## Figures",
+        "",
+    ]
+    for r in rows:
+        for key, v in r["validation"].items():
+            if v.get("figure"):
+                parts.append(f"![{r['name']} {key}]({v['figure']})")
+    parts.append("")
+    return "\n".join(parts)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", default=str(ROOT / "reports" / "kvlcc2"), help="output folder")
+    parser.add_argument("--quick", action="store_true", help="small grids, shared settings only")
+    parser.add_argument("--data", default=str(DEFAULT_DATA), help="SIMMAN 2008 KVLCC2 folder")
+    parser.add_argument("--n-jobs", type=int, default=2, help="joblib workers of the searches")
+    parser.add_argument("--methods", default="nu-svr,eps-svr,rvm", help="comma-separated regressors")
+    args = parser.parse_args(argv)
+    results = run(Path(args.out), quick=args.quick, data_dir=Path(args.data), n_jobs=args.n_jobs,
+                  methods=tuple(m for m in args.methods.split(",") if m))
+    sys.stdout.write((Path(args.out) / "README.md").read_text(encoding="utf-8"))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
