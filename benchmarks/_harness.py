@@ -27,6 +27,7 @@ import json
 import math
 import os
 import platform
+import re
 import resource
 import signal
 import subprocess
@@ -508,8 +509,8 @@ def environment_section(peers_python: Path | None, peer_packages: Sequence[str],
     """
     main = package_versions(["numpy", "scipy", "scikit-learn", "threadpoolctl", "shipid"])
     rows = [
-        ["date (UTC)", started.strftime("%Y-%m-%d %H:%M")],
-        ["command", f"`{command}`"],
+        ["last run started (UTC)", started.strftime("%Y-%m-%d %H:%M")],
+        ["last run command", f"`{command}`"],
         ["CPU", f"{cpu_model()}, {os.cpu_count()} logical cores"],
         ["memory", fmt_bytes(memory_total_bytes())],
         ["OS", platform.platform()],
@@ -568,6 +569,20 @@ def _relative(path: Path) -> str:
 
 
 # ----------------------------------------------------------------------------- peers' venv
+
+def peer_requirement_names(path: Path = PEERS_REQUIREMENTS) -> list:
+    """Distribution names in the peers' requirements file, minus numpy, scipy, scikit-learn and
+    threadpoolctl (listed separately)."""
+    common = {"numpy", "scipy", "scikit-learn", "threadpoolctl"}
+    names = []
+    for line in path.read_text().splitlines():
+        line = line.split("#", 1)[0].strip()
+        if line:
+            name = re.split(r"[<>=!~;\[ ]", line, maxsplit=1)[0]
+            if name.lower() not in common:
+                names.append(name)
+    return names
+
 
 def _requirements_hash() -> str:
     return hashlib.sha256(PEERS_REQUIREMENTS.read_bytes()).hexdigest()

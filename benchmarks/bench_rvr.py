@@ -278,10 +278,12 @@ def results_section(done: dict, sizes, ctx) -> Section:
             result = done[(name, n)]
             ref = REFERENCE.get((name, n), "")
             if not result.ok:
-                text = result.describe() if result.status != NOT_RUN else "not run"
+                text = result.describe() + (" (see below)" if result.message else "")
                 rows.append([f"{n:,}", label, "", text, "", "", "", "", "", "", "", ref])
-                if result.message:
-                    notes.append(f"{label} at N = {n:,}: {result.describe()} - {result.message}")
+                if result.status == NOT_RUN:
+                    notes.append(f"{label} at N = {n:,}: {result.message}")
+                elif result.message:
+                    notes.append(f"{label} at N = {n:,}: {result.describe()}, {result.message}")
                 continue
             fit_ratio = ratio(result.get("fit_s"), rvr.get("fit_s")) if name != "rvr" else None
             mem_ratio = ratio(result.get("peak_rss"), rvr.get("peak_rss")) if name != "rvr" \

@@ -93,3 +93,12 @@ def test_repeat_budget_stops_repeating(tmp_path):
     assert one.ok and one.repeats == 1
     three = h.repeat_job(f"{job}:nap", {"s": 0.0}, repeats=3, budget_s=None)
     assert three.repeats == 3
+
+
+def test_blocks_of_an_existing_benchmarks_file(tmp_path):
+    run_all = _load("run_all")
+    path = tmp_path / "B.md"
+    path.write_text("# B\n<!-- bench:rvr begin -->\n## RVR\nx\n<!-- bench:rvr end -->\n"
+                    "<!-- bench:fmu begin -->\n## FMU\n<!-- bench:fmu end -->\n")
+    assert run_all.read_blocks(path) == {"rvr": "## RVR\nx\n", "fmu": "## FMU\n"}
+    assert run_all.read_blocks(tmp_path / "absent.md") == {}
