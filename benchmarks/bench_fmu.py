@@ -345,6 +345,21 @@ def _main_section(title, model_json, used_json, data, dt, vectors, rate, steps, 
             "(and, for the C host, fresh FMU instances inside it after an untimed warm-up).")
     notes = [f"Target (issue 5): the C FMU from C under {TARGET_US:g} us per step. " + v
              for v in verdicts]
+    for step in sorted({dt, 0.1}):
+        c_host, c_fmpy, py_fmu = (results[p, step] for p in ("c-host", "fmpy-c", "fmpy-pythonfmu"))
+        if c_host.ok and c_fmpy.ok:
+            notes.append(f"H = {step:g} s: fmpy's ctypes calls (three per step) add "
+                         f"{c_fmpy.get('cpu_us_per_step') - c_host.get('cpu_us_per_step'):.3g} us "
+                         "CPU per step to the C FMU's own cost (C host).")
+        if py_fmu.ok and results["python", step].ok:
+            same = _max_relative(py_fmu.get("state_at_record"),
+                                 results["python", step].get("state_at_record")) == 0.0
+            notes.append(f"H = {step:g} s: the pythonfmu FMU evaluates numpy expressions like the "
+                         "Python model's"
+                         + (f" (its state after {RECORD_AT} steps is bit-identical)" if same else "")
+                         + ", plus the crossings fmpy -> C++ -> Python: "
+                         f"{py_fmu.get('cpu_us_per_step') - results['python', step].get('cpu_us_per_step'):.3g}"
+                         " us CPU more per step.")
     host = results.get(("c-host", dt))
     if host is not None and host.ok and host.get("warnings"):
         notes.append("The FMU logged an envelope warning during the C host's run: the zigzag "

@@ -104,6 +104,14 @@ static void *load(void *handle, const char *name, int required)
     return f;
 }
 
+/* POSIX guarantees that a data pointer from dlsym converts to a function pointer; copying the
+ * bytes keeps ISO C (-Wpedantic) quiet about the conversion. */
+#define LOAD(field, name, required)                                                         \
+    do {                                                                                    \
+        void *symbol_ = load(handle, name, required);                                       \
+        memcpy(&f.field, &symbol_, sizeof symbol_);                                         \
+    } while (0)
+
 static double seconds(clockid_t clock)
 {
     struct timespec ts;
@@ -317,16 +325,16 @@ int main(int argc, char **argv)
         fprintf(stderr, "fmu_step_host: cannot load %s: %s\n", o.binary, dlerror());
         return 2;
     }
-    f.instantiate = (fmi2InstantiateTYPE *)load(handle, "fmi2Instantiate", 1);
-    f.free_instance = (fmi2FreeInstanceTYPE *)load(handle, "fmi2FreeInstance", 1);
-    f.setup_experiment = (fmi2SetupExperimentTYPE *)load(handle, "fmi2SetupExperiment", 0);
-    f.enter_init = (fmi2EnterInitializationModeTYPE *)load(handle, "fmi2EnterInitializationMode", 1);
-    f.exit_init = (fmi2ExitInitializationModeTYPE *)load(handle, "fmi2ExitInitializationMode", 1);
-    f.terminate = (fmi2TerminateTYPE *)load(handle, "fmi2Terminate", 0);
-    f.set_real = (fmi2SetRealTYPE *)load(handle, "fmi2SetReal", 1);
-    f.get_real = (fmi2GetRealTYPE *)load(handle, "fmi2GetReal", 1);
-    f.do_step = (fmi2DoStepTYPE *)load(handle, "fmi2DoStep", 1);
-    f.get_version = (fmi2GetVersionTYPE *)load(handle, "fmi2GetVersion", 0);
+    LOAD(instantiate, "fmi2Instantiate", 1);
+    LOAD(free_instance, "fmi2FreeInstance", 1);
+    LOAD(setup_experiment, "fmi2SetupExperiment", 0);
+    LOAD(enter_init, "fmi2EnterInitializationMode", 1);
+    LOAD(exit_init, "fmi2ExitInitializationMode", 1);
+    LOAD(terminate, "fmi2Terminate", 0);
+    LOAD(set_real, "fmi2SetReal", 1);
+    LOAD(get_real, "fmi2GetReal", 1);
+    LOAD(do_step, "fmi2DoStep", 1);
+    LOAD(get_version, "fmi2GetVersion", 0);
 
     runs = (run_result *)calloc((size_t)o.repeats, sizeof *runs);
     cpu = (double *)calloc((size_t)o.repeats, sizeof *cpu);
