@@ -109,7 +109,7 @@ def run(ctx) -> list[Section]:
         sims = [results[method, w] for w in ("turn700", "turn700s", "sklearn")]
         rows.append([
             method,
-            str(ident.get("n_vectors")) if ident.ok else ident.describe(),
+            str(int(ident.get("n_vectors"))) if ident.ok else ident.describe(),
             fmt_seconds(ident.get("fit_s")),
             *[fmt_seconds(r.get("simulate_s")) if r.ok else r.describe() for r in sims],
         ])
