@@ -158,11 +158,13 @@ def test_kcs_protocol_as_measured(kcs_rvr_paper):
     ts, model, res, paper = kcs_rvr_paper
     assert len(ts) == 465 and [s["samples"] for s in ts.sources] == [183, 282]
     u, v, r = res["zigzag_mse_measured"]
-    # Measured here (noise seed 0): u 1.0e-4, v 2.2e-4, r 0.12; 30% margin for BLAS/round-off
-    # differences in the RVR's sequential choices.
-    assert u < 1.3e-4 and v < 2.9e-4 and r < 0.16
-    # Overshoot of the 20/20 zigzag within 3 deg of the tank's (measured: 2.6 deg low).
-    assert abs(res["overshoot"] - res["overshoot_tank"]) < 3.0
+    # Measured here (noise seed 0): u 7.5e-5, v 6.9e-5, r 0.096 ((m/s)^2, (deg/s)^2); 30% margin
+    # for BLAS/round-off differences in the RVR's sequential choices.
+    assert u < 1.0e-4 and v < 9.0e-5 and r < 0.125
+    # The paper's RVM row for v is beaten (1.78e-4), u and r are not (3.27e-6, 0.0709).
+    assert v < paper["zigzag"][1]
+    # Overshoot of the 20/20 zigzag within 2 deg of the tank's (measured: 1.25 deg low).
+    assert abs(res["overshoot"] - res["overshoot_tank"]) < 2.0
 
 
 @pytest.mark.slow
