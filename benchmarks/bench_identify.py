@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 import time
 
-from _harness import Section, fmt_ratio, fmt_seconds, median, ratio
+from _harness import Section, fmt_ratio, fmt_seconds, ratio
 
 TITLE = "Identification and simulation: KCS model, RVR vs SVR/NuSVR"
 METHODS = ("rvm", "eps-svr", "nu-svr")

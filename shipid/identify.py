@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from shipid.errors import ModelError, RecordError
+from shipid.errors import RecordError
 from shipid.expansion import KernelExpansion
 from shipid.model import INPUTS, OUTPUTS, ShipModel
 from shipid.records import Record
@@ -448,9 +448,9 @@ def identify(records, method: str = "rvm", *, gamma=None, C=None, epsilon=None, 
 
 
 def _version() -> str:
-    try:
-        from importlib.metadata import version
+    from importlib.metadata import PackageNotFoundError, version
 
+    try:
         return version("shipid")
-    except Exception:  # noqa: BLE001 - an uninstalled checkout has no version
+    except PackageNotFoundError:  # an uninstalled checkout
         return "unknown"

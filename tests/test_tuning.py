@@ -1,8 +1,7 @@
 """Tuning: dynamic-simulation hold-out score, grid searches with joblib and on a Dask cluster."""
 import io
-import math
+import re
 
-import numpy as np
 import pytest
 
 from shipid.identify import identify, training_set
@@ -26,8 +25,9 @@ def test_segment_starts_and_progress():
     bar = Progress(4, "grid", stream=out, width=4)
     for _ in range(4):
         bar.update()
-    assert out.getvalue().endswith("grid [####] 4/4 " + out.getvalue().split("4/4 ")[-1])
-    assert "\r" in out.getvalue() and out.getvalue().endswith("s\n")
+    frames = out.getvalue().split("\r")[1:]
+    assert [f.split(" ")[1] for f in frames] == ["[#...]", "[##..]", "[###.]", "[####]"]
+    assert re.fullmatch(r"grid \[####\] 4/4 \d+\.\d s\n", frames[-1])
 
 
 def test_holdout_score_is_zero_for_the_truth_and_positive_otherwise(data):
