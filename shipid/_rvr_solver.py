@@ -20,12 +20,15 @@ raises ``L``, so the log marginal likelihood never decreases.
 """
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 from scipy import linalg
+from scipy.linalg import blas
+from threadpoolctl import threadpool_info, threadpool_limits
 
 logger = logging.getLogger("shipid.rvr")
 
@@ -114,7 +117,7 @@ class FastSBL:
     """
 
     def __init__(self, kernel, X, centres, t, beta, fix_beta, tol, max_iter, update_beta_every,
-                 working_set_size, block_size, init=None):
+                 working_set_size, block_size, init=None, rng=None, explore=0.5):
         self.kernel = kernel
         self.X = X
         self.centres = centres
@@ -129,10 +132,12 @@ class FastSBL:
         self.L = max(1, int(working_set_size))
         self.block = max(1, int(block_size))
         self.init = init
+        self.rng = np.random.default_rng(0) if rng is None else rng
+        self.explore = explore
         self.tt = float(t @ t)
         self.n_sweeps = 0
+        self.counts = {}
         self._cand_diag = None      # phi_p^T phi_p of every candidate (sweep cache)
-        self._cand_proj = None      # phi_p^T t
 
     # ------------------------------------------------------------------ basis columns
     def columns(self, ids: np.ndarray, rows=slice(None)) -> np.ndarray:
@@ -154,11 +159,14 @@ class FastSBL:
         """``Phi_W^T Phi_W`` and ``Phi_W^T t`` of the working set, rows computed in blocks."""
         G = np.zeros((len(ids), len(ids)))
         b = np.zeros(len(ids))
-        for rows in self._row_chunks(len(ids)):
-            Kr = self.columns(ids, rows)
-            G += Kr.T @ Kr
-            b += Kr.T @ self.t[rows]
-        return 0.5 * (G + G.T), b
+        with self._wide():
+            for rows in self._row_chunks(len(ids)):
+                Kr = self.columns(ids, rows)
+                # G += Kr^T Kr (upper triangle only, half the flops of a product)
+                G = blas.dsyrk(1.0, Kr, beta=1.0, c=G, trans=1, lower=0, overwrite_c=1)
+                b += Kr.T @ self.t[rows]
+        G = np.triu(G) + np.triu(G, 1).T
+        return G, b
 
     # ------------------------------------------------------------------ working set
     def set_working_set(self, ids: np.ndarray):
@@ -176,24 +184,32 @@ class FastSBL:
             alpha[self.act] = alpha_act
             self.alpha = alpha
         self.pos = pos
+        if old is not None:
+            self._build_GA()
 
     @property
     def alpha_act(self) -> np.ndarray:
         return self.alpha[self.act]
+
+    def _build_GA(self):
+        """Rows ``G[act, :]`` (= ``(Phi_W^T Phi_A)^T``), kept contiguous for the updates."""
+        M = len(self.act)
+        self.GA = np.empty((max(16, 2 * M), len(self.W)))
+        self.GA[:M] = self.G[self.act]
 
     # ------------------------------------------------------------------ full (re)computation
     def recompute(self):
         """Sigma, mu, S, Q and the log evidence from scratch for the current active set and beta."""
         a = self.act
         beta = self.beta
-        Gaa = self.G[np.ix_(a, a)]
-        H = beta * Gaa + np.diag(self.alpha[a])
+        GA = self.GA[: len(a)]
+        H = beta * GA[:, a] + np.diag(self.alpha[a])
         self.Sigma, self.logdetH = inverse_spd(H)
         self.mu = beta * (self.Sigma @ self.b[a])
-        GWA = self.G[:, a]
-        Z = GWA @ self.Sigma
-        self.S = beta * self.diagG - beta**2 * np.einsum("ij,ij->i", Z, GWA)
-        self.Q = beta * self.b - beta * (GWA @ self.mu)
+        Z = self.Sigma @ GA
+        Z *= GA
+        self.S = beta * self.diagG - beta**2 * Z.sum(axis=0)
+        self.Q = beta * self.b - beta * (self.mu @ GA)
         self.logml = self.closed_form()
 
     def residual_sq(self) -> float:
@@ -245,7 +261,8 @@ class FastSBL:
         """Apply the action at working-set position ``i`` (rank-one updates)."""
         beta = self.beta
         a = self.act
-        GWA = self.G[:, a]
+        M = len(a)
+        GA = self.GA[:M]
         if active and inv_new > 0.0:                       # re-estimate
             j = int(np.flatnonzero(a == i)[0])
             a_old = self.alpha[i]
@@ -255,7 +272,7 @@ class FastSBL:
             mu_j = self.mu[j]
             self.Sigma -= kappa * np.outer(Sj, Sj)
             self.mu -= kappa * mu_j * Sj
-            v = beta * (GWA @ Sj)
+            v = beta * (Sj @ GA)
             self.S += kappa * v * v
             self.Q += kappa * mu_j * v
             self.alpha[i] = a_new
@@ -265,7 +282,7 @@ class FastSBL:
             Sj = self.Sigma[:, j].copy()
             sjj = Sj[j]
             mu_j = self.mu[j]
-            v = beta * (GWA @ Sj)
+            v = beta * (Sj @ GA)
             self.S += v * v / sjj
             self.Q += (mu_j / sjj) * v
             self.Sigma -= np.outer(Sj, Sj) / sjj
@@ -275,17 +292,16 @@ class FastSBL:
             self.Sigma = self.Sigma[np.ix_(keep, keep)]
             self.mu = self.mu[keep]
             self.act = a[keep]
-            M = len(a)
             self.PhiA[:, j: M - 1] = self.PhiA[:, j + 1: M]
+            self.GA[j: M - 1] = self.GA[j + 1: M]
             self.alpha[i] = np.inf
             return "delete"
         # add
         alpha_i = 1.0 / inv_new
         sii = 1.0 / (alpha_i + self.S[i])
         mu_i = sii * self.Q[i]
-        u = beta * (self.Sigma @ self.G[a, i])
-        w = beta * (self.G[:, i] - GWA @ u)
-        M = len(a)
+        u = beta * (self.Sigma @ GA[:, i])
+        w = beta * (self.G[i] - u @ GA)
         Sig = np.empty((M + 1, M + 1))
         Sig[:M, :M] = self.Sigma + sii * np.outer(u, u)
         Sig[:M, M] = -sii * u
@@ -298,6 +314,11 @@ class FastSBL:
         self.act = np.append(a, i)
         self.alpha[i] = alpha_i
         self._append_column(self.W[i])
+        if M + 1 > self.GA.shape[0]:
+            grown = np.empty((2 * (M + 1), len(self.W)))
+            grown[:M] = self.GA[:M]
+            self.GA = grown
+        self.GA[M] = self.G[i]
         return "add"
 
     def _append_column(self, cand: int):
@@ -339,24 +360,14 @@ class FastSBL:
         first = self._cand_diag is None
         if first:
             self._cand_diag = np.empty(self.P)
-            self._cand_proj = np.empty(self.P)
         todo = np.ones(self.P, dtype=bool)
         todo[exclude[exclude >= 0]] = False
         idx = np.flatnonzero(todo) if not first else np.arange(self.P)
         gain = np.zeros(self.P)
         S_all = np.zeros(self.P)
         Q_all = np.zeros(self.P)
-        for start in range(0, len(idx), self.block):
-            blk = idx[start: start + self.block]
-            Kb = self.kernel(self.X, self.centres[blk])
-            if first:
-                self._cand_diag[blk] = np.einsum("ij,ij->j", Kb, Kb)
-                self._cand_proj[blk] = Kb.T @ self.t
-            Gab = PhiA.T @ Kb
-            S = beta * self._cand_diag[blk] - beta**2 * np.einsum("ij,ij->j", self.Sigma @ Gab, Gab)
-            Q = beta * self._cand_proj[blk] - beta * (Gab.T @ self.mu)
-            S_all[blk] = S
-            Q_all[blk] = Q
+        with self._wide():
+            self._sweep_blocks(idx, first, PhiA, beta, S_all, Q_all)
         with np.errstate(divide="ignore", invalid="ignore"):
             x = Q_all**2 / np.maximum(S_all, 1e-300)
             g = np.where(x > 1.0, 0.5 * (x - 1.0 - np.log(np.maximum(x, 1e-300))), 0.0)
@@ -366,8 +377,30 @@ class FastSBL:
         self.n_sweeps += 1
         return gain, ratio
 
-    def refill(self, gain_out, ratio_out):
-        """New working set: bias, the active set, then the best of the rest (by gain, then x)."""
+    def _sweep_blocks(self, idx, first, PhiA, beta, S_all, Q_all):
+        # single precision: a sweep only nominates candidates for the working set, where their
+        # gains are recomputed exactly in double precision
+        if getattr(self, "_X32", None) is None:
+            self._X32 = self.X.astype(np.float32)
+            self._C32 = self.centres.astype(np.float32)
+        PhiA32 = PhiA.astype(np.float32)
+        r32 = (self.t - PhiA @ self.mu).astype(np.float32)
+        for start in range(0, len(idx), self.block):
+            blk = idx[start: start + self.block]
+            if self.kernel.name == "callable":
+                Kb = self.kernel(self.X, self.centres[blk]).astype(np.float32)
+            else:
+                Kb = self.kernel(self._X32, self._C32[blk])
+            if first:
+                self._cand_diag[blk] = np.einsum("ij,ij->j", Kb, Kb)
+            Gab = (PhiA32.T @ Kb).astype(np.float64)
+            S = beta * self._cand_diag[blk] - beta**2 * np.einsum("ij,ij->j", self.Sigma @ Gab, Gab)
+            S_all[blk] = S
+            Q_all[blk] = beta * (r32 @ Kb)
+
+    def refill(self, gain_out, ratio_out, explore=0.0):
+        """New working set: bias, the active set, then the best of the rest (by gain, then by
+        ``x = Q^2 / S``), a fraction ``explore`` of the free places going to random candidates."""
         inv_new, gain_in, active = self.gains()
         score = np.array(ratio_out)  # over candidates; working-set members get their own
         g = np.array(gain_out)
@@ -379,15 +412,38 @@ class FastSBL:
         act_c = self.W[self.act[1:]]
         g[act_c] = -np.inf
         score[act_c] = -np.inf
-        room = self.L - len(self.act) + 1
+        # at least as many free places as relevance vectors, however small working_set_size is
+        room = max(self.L - len(self.act), len(self.act) + 16)
+        n_best = room - int(explore * room)
         order = np.lexsort((-score, -g))
-        chosen = [c for c in order[: max(room, 0)] if np.isfinite(score[c]) or g[c] > 0]
+        chosen = [c for c in order[:n_best] if np.isfinite(score[c]) or g[c] > 0]
+        if room > len(chosen):
+            free = np.ones(self.P, dtype=bool)
+            free[act_c] = False
+            free[chosen] = False
+            pool = np.flatnonzero(free)
+            extra = self.rng.choice(pool, size=min(room - len(chosen), len(pool)), replace=False)
+            chosen = np.sort(np.concatenate([np.asarray(chosen, dtype=np.intp), extra]))
         ids = np.concatenate([[BIAS], act_c, np.asarray(chosen, dtype=np.intp)]).astype(np.intp)
         self.set_working_set(ids)
         self.recompute()
 
     # ------------------------------------------------------------------ main loop
     def run(self) -> SolverResult:
+        """Fit; the many small sequential updates run with one BLAS thread (faster than
+        several on small matrices), the blocked kernel passes with the caller's setting."""
+        blas = [lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"]
+        self._blas_threads = max(blas, default=1)
+        with threadpool_limits(limits=1, user_api="blas"):
+            return self._run()
+
+    def _wide(self):
+        """Context restoring the caller's BLAS threads for a large blocked pass."""
+        if getattr(self, "_blas_threads", 1) <= 1:
+            return contextlib.nullcontext()
+        return threadpool_limits(limits=self._blas_threads, user_api="blas")
+
+    def _run(self) -> SolverResult:
         P, L = self.P, self.L
         full = P + 1 <= L
         init_basis, init_alpha = (np.zeros(0, dtype=np.intp), None) if self.init is None else self.init
@@ -411,14 +467,17 @@ class FastSBL:
         ids = self.W[self.act]
         self.PhiA = np.empty((self.N, max(16, 2 * len(ids))))
         for start in range(0, len(ids), self.block):
-            self.PhiA[:, start: start + self.block] = self.columns(ids[start: start + self.block])
+            stop = min(start + self.block, len(ids))
+            self.PhiA[:, start:stop] = self.columns(ids[start:stop])
+        self._build_GA()
         self.recompute()
         if not full:
             gain, ratio = self.sweep(self.W)
-            self.refill(gain, ratio)
+            self.refill(gain, ratio, explore=self.explore)
         scores = [self.logml]
         converged = False
         n_iter = 0
+        refilled_at = -1
         since_recompute = 0
         while n_iter < self.max_iter:
             inv_new, gain, active = self.gains()
@@ -429,16 +488,19 @@ class FastSBL:
                     n_iter += 1
                     scores.append(self.logml)
                     continue
-                if not full and len(self.W) - 1 < P:
+                # a sweep, unless nothing has changed since the last one nominated candidates
+                if not full and refilled_at != n_iter:
                     g_out, ratio = self.sweep(self.W)
                     if g_out.max() > self.tol:
                         logger.debug("sweep %d: %d candidates outside the working set gain > tol",
                                      self.n_sweeps, int(np.sum(g_out > self.tol)))
                         self.refill(g_out, ratio)
+                        refilled_at = n_iter
                         continue
                 converged = True
                 break
             what = self.apply(i, float(inv_new[i]), bool(active[i]))
+            self.counts[what] = self.counts.get(what, 0) + 1
             self.logml += float(gain[i])
             n_iter += 1
             since_recompute += 1

@@ -66,10 +66,12 @@ class RVR(RegressorMixin, BaseEstimator):
         Candidate centres of the basis functions. None: every training sample. An int: a pool of
         that many training samples, chosen by ``candidate_method``; this bounds the cost of the
         sweeps (O(N * candidates) kernel evaluations each) for very large N.
-    candidate_method : {"random", "kmeans"}, default="random"
-        How a candidate pool is chosen: a random subsample, or the training samples nearest to
-        k-means centres of the inputs (spread over the input space).
-    working_set_size : int, default=1000
+    candidate_method : {"kmeans", "random"}, default="kmeans"
+        How a candidate pool is chosen: the training samples nearest to k-means centres of the
+        inputs (spread over the input space), or a random subsample. On the 4-input benchmark
+        function (600 samples, noise variance 0.01) a pool of 150 raised the noise-free test MSE
+        by 23 % (k-means) and 70 % (random) over all candidates, a pool of 300 by 4 % and 29 %.
+    working_set_size : int, default=2048
         Number of candidates whose Gram matrix is held for the sequential updates (memory
         ``8 * working_set_size**2`` bytes). Candidates outside it are scanned in blocked sweeps.
     block_size : int, default=256
@@ -173,8 +175,8 @@ class RVR(RegressorMixin, BaseEstimator):
         max_iter=5000,
         update_noise_every=5,
         candidates=None,
-        candidate_method="random",
-        working_set_size=1000,
+        candidate_method="kmeans",
+        working_set_size=2048,
         block_size=256,
         warm_start=False,
         random_state=None,
@@ -299,7 +301,7 @@ class RVR(RegressorMixin, BaseEstimator):
         solver = FastSBL(kernel, X, X[pool], t, beta=beta0, fix_beta=fix_beta, tol=self.tol,
                          max_iter=self.max_iter, update_beta_every=self.update_noise_every,
                          working_set_size=self.working_set_size, block_size=self.block_size,
-                         init=init)
+                         init=init, rng=rng)
         res = solver.run()
         if not res.converged:
             warnings.warn(

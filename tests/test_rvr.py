@@ -1,0 +1,290 @@
+"""RVR: known answers (Sinc experiment of SPEC 1a, closed-form evidence, direct evidence
+maximisation), monotone evidence, robustness, scikit-learn conformance, warm start, multi-output."""
+import warnings
+
+import numpy as np
+import pytest
+from scipy import optimize
+from sklearn.base import clone
+from sklearn.exceptions import ConvergenceWarning
+from sklearn.utils.estimator_checks import parametrize_with_checks
+
+from shipid import RVR
+from shipid._rvr_kernel import rbf
+from shipid.errors import ModelError
+
+
+# ---------------------------------------------------------------- helpers
+def sinc_data(seed):
+    """SPEC 1a protocol: x in [-20, 20] step 0.2 (201 points), noise variance 0.02, odd-numbered
+    samples (1st, 3rd, ...) train, even-numbered test."""
+    x = np.linspace(-20.0, 20.0, 201)
+    truth = np.sinc(x / np.pi)
+    y = truth + np.random.default_rng(seed).normal(0.0, np.sqrt(0.02), x.size)
+    return x[0::2, None], y[0::2], x[1::2, None], y[1::2], truth[1::2]
+
+
+def smooth4(n, seed=0, noise=0.1):
+    """The benchmark function y = sin x1 cos x2 + 0.1 x3 x4 + noise, x in [-2, 2]^4."""
+    rng = np.random.default_rng(seed)
+    X = rng.uniform(-2.0, 2.0, (n, 4))
+    f = np.sin(X[:, 0]) * np.cos(X[:, 1]) + 0.1 * X[:, 2] * X[:, 3]
+    return X, f + rng.normal(0.0, noise, n), f
+
+
+def design(model, X):
+    """[1, k(X, relevance vectors)] for an RBF or linear RVR."""
+    if model.kernel == "linear":
+        K = X @ model.relevance_vectors_.T
+    else:
+        K = rbf(X, model.relevance_vectors_, model._gamma)
+    return np.hstack([np.ones((len(X), 1)), K])
+
+
+def log_evidence(Phi, y, alpha, noise_variance):
+    """Closed form log N(y | 0, noise I + Phi A^-1 Phi^T), with dense N x N algebra."""
+    C = noise_variance * np.eye(len(y)) + (Phi / alpha) @ Phi.T
+    _, logdet = np.linalg.slogdet(C)
+    return -0.5 * (len(y) * np.log(2 * np.pi) + logdet + y @ np.linalg.solve(C, y))
+
+
+def gains_all_candidates(model, X, y, centres):
+    """Exact gain of the best action (add / re-estimate / delete) for every candidate basis
+    function, from the dense covariance C (Tipping & Faul 2003, eqs. 19-27)."""
+    Phi_all = np.hstack([np.ones((len(X), 1)), rbf(X, centres, model._gamma)])
+    Phi = design(model, X)
+    C = model.noise_variance_ * np.eye(len(y)) + (Phi / model.alpha_) @ Phi.T
+    Ci_phi = np.linalg.solve(C, Phi_all)
+    S = np.einsum("ij,ij->j", Phi_all, Ci_phi)
+    Q = Ci_phi.T @ y
+    alpha = np.full(Phi_all.shape[1], np.inf)
+    alpha[0] = model.alpha_[0]
+    alpha[1 + model.relevance_] = model.alpha_[1:]
+    active = np.isfinite(alpha)
+    s, q = S.copy(), Q.copy()
+    s[active] = alpha[active] * S[active] / (alpha[active] - S[active])
+    q[active] = alpha[active] * Q[active] / (alpha[active] - S[active])
+    theta = q**2 - s
+    inv_new = np.where(theta > 0, theta / s**2, 0.0)
+    inv_old = np.where(active, 1.0 / alpha, 0.0)
+    d = inv_new - inv_old
+    if theta[0] <= 0:
+        d[0] = 0.0      # the bias is never deleted (it sits at the alpha cap instead)
+    return 0.5 * (Q**2 * d / (1 + S * d) - np.log1p(S * d))
+
+
+# ---------------------------------------------------------------- Sinc (SPEC 1a)
+def test_sinc_experiment_20_seeds():
+    n_rv, mse_clean, inside = [], [], []
+    for seed in range(20):
+        Xtr, ytr, Xte, yte, fte = sinc_data(seed)
+        model = RVR(gamma=0.5).fit(Xtr, ytr)
+        mean, std = model.predict(Xte, return_std=True)
+        n_rv.append(len(model.relevance_))
+        mse_clean.append(np.mean((mean - fte) ** 2))
+        inside.append(np.abs(yte - mean) <= 1.959964 * std)
+    # issue 3 targets; the paper reports 12 relevance vectors at gamma 0.5 and public RVMs 13
+    assert np.median(n_rv) <= 15
+    # noise-free test MSE: public RVMs reach about 0.004 on this protocol (SPEC 1a)
+    assert np.median(mse_clean) < 0.006
+    # 95 % predictive interval over all 2,000 noisy test targets: 88-98 % (issue 3)
+    coverage = np.mean(np.concatenate(inside))
+    assert 0.88 <= coverage <= 0.98
+
+
+# ---------------------------------------------------------------- evidence, known answers
+def test_log_marginal_likelihood_is_closed_form_and_posterior_exact():
+    Xtr, ytr, *_ = sinc_data(3)
+    model = RVR(gamma=0.5).fit(Xtr, ytr)
+    Phi = design(model, Xtr)
+    # closed form at the fitted alphas and noise; 1e-10 relative is round-off of N x N algebra
+    expected = log_evidence(Phi, ytr, model.alpha_, model.noise_variance_)
+    assert model.log_marginal_likelihood_ == pytest.approx(expected, rel=1e-10)
+    H = Phi.T @ Phi / model.noise_variance_ + np.diag(model.alpha_)
+    Sigma = np.linalg.inv(H)
+    mu = Sigma @ Phi.T @ ytr / model.noise_variance_
+    np.testing.assert_allclose(model.sigma_, Sigma, rtol=1e-8, atol=1e-12 * np.abs(Sigma).max())
+    np.testing.assert_allclose(np.r_[model.intercept_, model.coef_], mu, rtol=1e-8, atol=1e-10)
+    # predictive std = sqrt(1/beta + phi^T Sigma phi)
+    Xq = np.array([[-3.1], [0.0], [7.7]])
+    Pq = design(model, Xq)
+    _, std = model.predict(Xq, return_std=True)
+    np.testing.assert_allclose(std, np.sqrt(model.noise_variance_ + np.einsum(
+        "ij,jk,ik->i", Pq, Sigma, Pq)), rtol=1e-10)
+    assert model.beta_ == pytest.approx(1.0 / model.noise_variance_, rel=1e-14)
+
+
+def test_linear_kernel_matches_direct_evidence_maximisation():
+    rng = np.random.default_rng(7)
+    X = rng.normal(size=(12, 2))
+    y = 0.5 + 1.5 * X[:, 0] - 0.7 * X[:, 1] + rng.normal(0, 0.3, 12)
+    model = RVR(kernel="linear", tol=1e-10).fit(X, y)
+    Phi = np.hstack([np.ones((12, 1)), X @ X.T])
+
+    def neg(theta):
+        return -log_evidence(Phi, y, np.exp(theta[:-1]), np.exp(theta[-1]))
+
+    best = None
+    for start in (np.zeros(14), np.full(14, 3.0), np.r_[np.full(13, -1.0), np.log(0.1)]):
+        res = optimize.minimize(neg, start, method="L-BFGS-B", bounds=[(-15, 30)] * 14)
+        best = res if best is None or res.fun < best.fun else best
+    # the sequential algorithm reaches the maximum that L-BFGS finds over all 13 log alphas and
+    # log beta (pruned alphas sit at the e^30 bound there); 1e-4 nats is the optimiser's tolerance
+    assert model.log_marginal_likelihood_ >= -best.fun - 1e-4
+    assert model.log_marginal_likelihood_ == pytest.approx(-best.fun, abs=1e-3)
+    # and the same predictive mean (it depends on the alphas only through the prior covariance)
+    alpha = np.exp(best.x[:-1])
+    Sigma = np.linalg.inv(Phi.T @ Phi / np.exp(best.x[-1]) + np.diag(alpha))
+    w = Sigma @ Phi.T @ y / np.exp(best.x[-1])
+    Xq = rng.normal(size=(5, 2))
+    direct = np.hstack([np.ones((5, 1)), Xq @ X.T]) @ w
+    np.testing.assert_allclose(model.predict(Xq), direct, rtol=1e-3, atol=1e-3)
+
+
+@pytest.mark.parametrize("working_set_size", [2048, 60])
+def test_scores_never_decrease_and_fit_is_a_fixed_point(working_set_size):
+    X, y, _ = smooth4(400, seed=1)
+    model = RVR(gamma=0.5, working_set_size=working_set_size, random_state=0).fit(X, y)
+    # every action has a positive exact gain; 1e-9 relative allows the round-off of the
+    # periodic closed-form recomputations
+    steps = np.diff(model.scores_)
+    assert steps.min() >= -1e-9 * abs(model.log_marginal_likelihood_)
+    # the last score is a running sum of exact gains since the last closed-form recomputation
+    # (at most 50 iterations back); the rank-one updates of Sigma lose digits with the condition
+    # of beta Phi^T Phi + A (measured drift up to 3e-8 relative): 1e-7
+    assert model.scores_[-1] == pytest.approx(model.log_marginal_likelihood_, rel=1e-7)
+    if working_set_size < 400:
+        assert model.n_sweeps_ >= 2     # the working set was refilled from sweeps
+    # converged: no candidate (of all 400) has an action gaining more than tol (plus the
+    # round-off of the dense check)
+    g = gains_all_candidates(model, X, y, X)
+    assert g.max() <= 1e-3 + 1e-6
+
+
+def test_working_set_reaches_the_evidence_of_the_full_set():
+    X, y, f = smooth4(400, seed=2)
+    full = RVR(gamma=0.5).fit(X, y)
+    small = RVR(gamma=0.5, working_set_size=150, random_state=0).fit(X, y)
+    # different sequences reach different local maxima; measured here within 1 % of |L|
+    assert small.log_marginal_likelihood_ == pytest.approx(full.log_marginal_likelihood_, rel=0.01)
+    mse_full = np.mean((full.predict(X) - f) ** 2)
+    mse_small = np.mean((small.predict(X) - f) ** 2)
+    assert mse_small < 1.3 * mse_full  # same accuracy within 30 % (noise variance 0.01)
+
+
+def test_candidate_pool():
+    X, y, f = smooth4(600, seed=3)
+    Xt, _, ft = smooth4(500, seed=4)
+    full = RVR(gamma=0.5).fit(X, y)
+    mse_full = np.mean((full.predict(Xt) - ft) ** 2)       # 7.3e-3 here
+    # measured here: k-means pool of 150 -> 8.9e-3 (+23 %), random pool of 300 -> 9.4e-3 (+29 %);
+    # the bounds leave 20 % room for other BLAS round-off paths
+    for method, size, bound in (("kmeans", 150, 1.45), ("random", 300, 1.5)):
+        pool = RVR(gamma=0.5, candidates=size, candidate_method=method, random_state=0).fit(X, y)
+        assert len(pool.relevance_) <= size
+        np.testing.assert_array_equal(pool.relevance_vectors_, X[pool.relevance_])
+        assert np.mean((pool.predict(Xt) - ft) ** 2) < bound * mse_full
+
+
+# ---------------------------------------------------------------- robustness
+def test_target_scale_invariance():
+    Xtr, ytr, Xte, *_ = sinc_data(5)
+    base = RVR(gamma=0.5).fit(Xtr, ytr)
+    for scale in (1e-8, 1e8):
+        model = RVR(gamma=0.5).fit(Xtr, scale * ytr)
+        np.testing.assert_array_equal(model.relevance_, base.relevance_)
+        mean, std = model.predict(Xte, return_std=True)
+        m0, s0 = base.predict(Xte, return_std=True)
+        # targets are standardised internally: identical up to round-off
+        np.testing.assert_allclose(mean / scale, m0, rtol=1e-7, atol=1e-9)
+        np.testing.assert_allclose(std / scale, s0, rtol=1e-7)
+        assert model.log_marginal_likelihood_ == pytest.approx(
+            base.log_marginal_likelihood_ - len(ytr) * np.log(scale), rel=1e-9)
+
+
+def test_constant_targets_duplicates_and_single_sample():
+    X = np.linspace(0, 1, 20)[:, None]
+    model = RVR(gamma=1.0).fit(X, np.full(20, 5.0))
+    mean, std = model.predict(X, return_std=True)
+    np.testing.assert_allclose(mean, 5.0, rtol=1e-6)   # a constant is fitted by the bias
+    assert np.all(np.isfinite(std)) and np.all(std < 1e-3)
+    # duplicated samples: the same fit as one copy up to the noise estimate's N
+    Xtr, ytr, Xte, _, fte = sinc_data(1)
+    dup = RVR(gamma=0.5).fit(np.vstack([Xtr] * 3), np.tile(ytr, 3))
+    m, s = dup.predict(Xte, return_std=True)
+    assert np.all(np.isfinite(m)) and np.all(np.isfinite(s))
+    assert np.mean((m - fte) ** 2) < 0.01   # three copies of the noise: still the sinc
+    # collinear inputs with the linear kernel
+    Z = np.column_stack([Xtr[:, 0], 2 * Xtr[:, 0], -Xtr[:, 0]])
+    lin = RVR(kernel="linear").fit(Z, 0.3 * Xtr[:, 0] + 1)
+    np.testing.assert_allclose(lin.predict(Z), 0.3 * Xtr[:, 0] + 1, atol=1e-3)
+    # a single sample
+    one = RVR().fit([[1.0, 2.0]], [3.0])
+    mean, std = one.predict([[1.0, 2.0], [5.0, -1.0]], return_std=True)
+    assert np.all(np.isfinite(mean)) and np.all(np.isfinite(std))
+    assert mean[0] == pytest.approx(3.0, rel=1e-3)
+
+
+def test_convergence_warning_and_fixed_noise():
+    Xtr, ytr, *_ = sinc_data(0)
+    with pytest.warns(ConvergenceWarning, match="max_iter=3"):
+        RVR(gamma=0.5, max_iter=3).fit(Xtr, ytr)
+    fixed = RVR(gamma=0.5, noise_variance=0.02).fit(Xtr, ytr)
+    assert fixed.noise_variance_ == 0.02                # fixed, in target units squared
+    assert fixed.get_params()["noise_variance"] == 0.02
+
+
+def test_fit_does_not_change_parameters_and_callable_kernel():
+    Xtr, ytr, Xte, *_ = sinc_data(0)
+    model = RVR(gamma=0.5, tol=1e-4)
+    before = model.get_params()
+    model.fit(Xtr, ytr)
+    assert model.get_params() == before
+    call = RVR(kernel=lambda A, B: rbf(A, B, 0.5)).fit(Xtr, ytr)
+    # a callable computing the same RBF gives the same model (same arithmetic: bit-identical)
+    np.testing.assert_array_equal(call.predict(Xte), RVR(gamma=0.5).fit(Xtr, ytr).predict(Xte))
+    with pytest.raises(ModelError, match="callable kernel is not portable"):
+        call.to_expansion()
+
+
+# ---------------------------------------------------------------- warm start, multi-output
+def test_warm_start_same_or_better_evidence_fewer_iterations():
+    X, y, _ = smooth4(500, seed=5)
+    cold = RVR(gamma=0.5).fit(X[:400], y[:400])
+    warm = clone(cold).set_params(warm_start=True)
+    warm.fit(X[:400], y[:400])
+    warm.fit(X[:400], y[:400])                      # refit on the same data from its own optimum
+    assert warm.n_iter_ <= 5
+    assert warm.log_marginal_likelihood_ >= cold.log_marginal_likelihood_ - 1e-3
+    # a new maneuver arrives: 100 more samples
+    cold_all = RVR(gamma=0.5).fit(X, y)
+    warm.fit(X, y)
+    assert warm.n_iter_ < cold_all.n_iter_ / 2           # 374 against 809 here
+    # another start reaches another local maximum: measured 1.0 %, 0.2 % and 0.5 % below the
+    # cold fit's evidence on three data seeds; 2 % bound
+    assert warm.log_marginal_likelihood_ == pytest.approx(cold_all.log_marginal_likelihood_,
+                                                          rel=2e-2)
+
+
+def test_multi_output_equals_separate_fits():
+    X, y, _ = smooth4(200, seed=6)
+    Y = np.column_stack([y, np.cos(X[:, 2]), -2 * y])
+    multi = RVR(gamma=0.5).fit(X, Y)
+    mean, std = multi.predict(X[:7], return_std=True)
+    assert mean.shape == (7, 3) and std.shape == (7, 3)
+    for j in range(3):
+        single = RVR(gamma=0.5).fit(X, Y[:, j])
+        m, s = single.predict(X[:7], return_std=True)
+        np.testing.assert_array_equal(mean[:, j], m)     # independent and deterministic
+        np.testing.assert_array_equal(std[:, j], s)
+        np.testing.assert_array_equal(multi.estimators_[j].relevance_, single.relevance_)
+    with pytest.raises(ModelError, match="fits 3 outputs"):
+        multi.to_expansion()
+
+
+# ---------------------------------------------------------------- scikit-learn conformance
+@parametrize_with_checks([RVR(), RVR(kernel="linear")])
+def test_sklearn_conformance(estimator, check):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        check(estimator)
