@@ -1,0 +1,100 @@
+"""Kernel expansions: RVR, SVR and NuSVR reduce exactly; the JSON format round-trips exactly and
+refuses what it does not describe."""
+import json
+
+import numpy as np
+import pytest
+from sklearn.svm import SVR, NuSVR
+
+from shipid import RVR
+from shipid.errors import ModelError
+from shipid.expansion import FORMAT, SCHEMA_VERSION, KernelExpansion
+
+
+def data():
+    """Raw inputs of mixed scales and a raw target with an offset, and their standardisation."""
+    rng = np.random.default_rng(11)
+    X = rng.uniform(-1, 1, (150, 3)) * np.array([2.0, 0.01, 30.0]) + np.array([1.5, 0.0, -4.0])
+    y = 3.0 + 0.7 * np.sin(X[:, 0]) * np.cos(50 * X[:, 1]) + 0.01 * X[:, 2] + rng.normal(0, 0.05, 150)
+    mean, scale = X.mean(axis=0), X.std(axis=0)
+    return X, y, mean, scale, float(y.mean()), float(y.std())
+
+
+def close(a, b):
+    """Equality to 1e-12 relative to the size of the values (issue 3: exact predict)."""
+    np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12 * np.max(np.abs(b)))
+
+
+@pytest.mark.parametrize("make", [
+    lambda: RVR(gamma=0.3),
+    lambda: RVR(kernel="linear"),
+    lambda: SVR(C=10.0, gamma=0.3, epsilon=0.05),
+    lambda: NuSVR(C=10.0, gamma=0.3, nu=0.4),
+    lambda: SVR(kernel="linear", C=1.0, epsilon=0.05),
+])
+def test_expansion_predicts_exactly_like_the_estimator(make):
+    X, y, xm, xs, ym, ys = data()
+    Z, t = (X - xm) / xs, (y - ym) / ys
+    est = make().fit(Z, t)
+    exp = KernelExpansion.from_estimator(est, input_mean=xm, input_scale=xs, output_mean=ym,
+                                         output_scale=ys)
+    Xq = X[:40] + 0.01
+    Zq = (Xq - xm) / xs
+    close(exp.predict(Xq), ym + ys * est.predict(Zq))
+    if isinstance(est, RVR):
+        mean, std = est.predict(Zq, return_std=True)
+        emean, estd = exp.predict(Xq, return_std=True)
+        close(emean, ym + ys * mean)
+        close(estd, ys * std)
+        assert exp.n_vectors == len(est.relevance_)
+        assert exp.estimator == "RVR" and exp.has_variance
+    else:
+        assert exp.n_vectors == len(est.support_)
+        with pytest.raises(ModelError, match="carries no predictive variance"):
+            exp.predict(Xq, return_std=True)
+
+
+def test_json_round_trip_is_exact(tmp_path):
+    X, y, xm, xs, ym, ys = data()
+    est = RVR(gamma=0.3).fit((X - xm) / xs, (y - ym) / ys)
+    exp = est.to_expansion(xm, xs, ym, ys)
+    path = exp.save(tmp_path / "u.json")
+    back = KernelExpansion.load(path)
+    # JSON floats are written with repr: every number comes back bit for bit
+    for name in ("centres", "weights", "input_mean", "input_scale", "sigma"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(exp, name))
+    assert (back.bias, back.noise_variance, back.gamma, back.output_mean, back.output_scale) == (
+        exp.bias, exp.noise_variance, exp.gamma, exp.output_mean, exp.output_scale)
+    np.testing.assert_array_equal(back.predict(X), exp.predict(X))
+    assert back.to_dict() == exp.to_dict()
+    assert back.hyperparameters["gamma"] == 0.3
+
+
+def test_loading_refuses_wrong_version_format_and_shapes(tmp_path):
+    X, y, xm, xs, ym, ys = data()
+    good = RVR(gamma=0.3).fit((X - xm) / xs, (y - ym) / ys).to_expansion(xm, xs, ym, ys).to_dict()
+    M = len(good["weights"])
+
+    def refused(change, match):
+        bad = json.loads(json.dumps(good))
+        change(bad)
+        with pytest.raises(ModelError, match=match):
+            KernelExpansion.from_dict(bad, where="u.json")
+
+    refused(lambda d: d.update(schema_version=SCHEMA_VERSION + 1),
+            rf"u.json: schema_version {SCHEMA_VERSION + 1}, this shipid reads {SCHEMA_VERSION}")
+    refused(lambda d: d.update(format="shipid-model"), f"format 'shipid-model', expected '{FORMAT}'")
+    refused(lambda d: d.pop("gamma"), r"missing keys \['gamma'\]")
+    refused(lambda d: d.update(weights=d["weights"][:-1]), f"weights: {M - 1} values, expected {M}")
+    refused(lambda d: d.update(input_mean=[0.0, 0.0]), "input_mean: 2 values, expected 3")
+    refused(lambda d: d.update(sigma=[row[:-1] for row in d["sigma"]]),
+            rf"sigma: shape \({M + 1}, {M}\), expected \({M + 1}, {M + 1}\)")
+    refused(lambda d: d.update(kernel="poly"), "kernel 'poly' is not portable")
+    refused(lambda d: d.update(input_scale=[1.0, -1.0, 1.0]), "input_scale: every value must be positive")
+    with pytest.raises(ModelError, match="not JSON"):
+        path = tmp_path / "broken.json"
+        path.write_text("{", encoding="utf-8")
+        KernelExpansion.load(path)
+    exp = KernelExpansion.from_dict(good)
+    with pytest.raises(ModelError, match=r"X: wrong shape \(4, 2\), expected \(n_samples, 3\)"):
+        exp.predict(np.zeros((4, 2)))
