@@ -99,8 +99,8 @@ class FastSBL:
     kernel : callable
         ``kernel(A, B) -> (len(A), len(B))``.
     X : ndarray (N, d)
-    centres : ndarray (P, d)
-        Candidate centres (rows of X, or a pool of them).
+    pool : ndarray (P,) of int
+        Rows of X that are candidate centres.
     t : ndarray (N,)
         Standardised targets.
     beta : float
@@ -116,14 +116,16 @@ class FastSBL:
     init : (basis positions, alphas with bias first) or None
     """
 
-    def __init__(self, kernel, X, centres, t, beta, fix_beta, tol, max_iter, update_beta_every,
-                 working_set_size, block_size, init=None, rng=None, explore=0.5):
+    def __init__(self, kernel, X, pool, t, beta, fix_beta, tol, max_iter, update_beta_every,
+                 working_set_size, block_size, init=None, rng=None, explore=0.5,
+                 subsample_init=True):
         self.kernel = kernel
         self.X = X
-        self.centres = centres
+        self.pool = np.asarray(pool, dtype=np.intp)
+        self.centres = X[self.pool]
         self.t = t
         self.N = len(t)
-        self.P = len(centres)
+        self.P = len(self.pool)
         self.beta = float(beta)
         self.fix_beta = fix_beta
         self.tol = tol
@@ -134,6 +136,7 @@ class FastSBL:
         self.init = init
         self.rng = np.random.default_rng(0) if rng is None else rng
         self.explore = explore
+        self.subsample_init = subsample_init
         self.tt = float(t @ t)
         self.n_sweeps = 0
         self.counts = {}
@@ -213,8 +216,13 @@ class FastSBL:
         self.logml = self.closed_form()
 
     def residual_sq(self) -> float:
-        """``||t - Phi mu||^2`` computed from the stored active columns."""
-        e = self.t - self.PhiA[:, : len(self.act)] @ self.mu
+        """``||t - Phi mu||^2``: from the Gram matrix (O(M^2)) unless that cancels badly, then
+        from the stored active columns (O(N M))."""
+        a = self.act
+        ee = self.tt - 2.0 * float(self.mu @ self.b[a]) + float(self.mu @ (self.GA[: len(a)][:, a] @ self.mu))
+        if ee > 1e-6 * self.tt:
+            return ee
+        e = self.t - self.PhiA[:, : len(a)] @ self.mu
         return float(e @ e)
 
     def closed_form(self, ee=None) -> float:
@@ -428,6 +436,23 @@ class FastSBL:
         self.set_working_set(ids)
         self.recompute()
 
+    def _initial_from_subsample(self):
+        """Relevance vectors, alphas and beta of a fit on a random subsample of the candidates
+        (all of them in its working set): a start close to the full solution, so that the full
+        problem needs few working-set refills."""
+        n = min(self.P, self.L - 1)
+        rows = np.sort(self.rng.choice(self.P, size=n, replace=False))
+        sub = FastSBL(self.kernel, self.X[self.pool[rows]], np.arange(n), self.t[self.pool[rows]],
+                      beta=self.beta, fix_beta=self.fix_beta, tol=self.tol, max_iter=self.max_iter,
+                      update_beta_every=self.update_beta_every, working_set_size=self.L,
+                      block_size=self.block, rng=self.rng, explore=self.explore,
+                      subsample_init=False)
+        res = sub._run()
+        self.beta = res.beta
+        logger.debug("subsample start: %d of %d candidates, %d relevance vectors", n, self.P,
+                     len(res.basis))
+        return rows[res.basis], res.alpha
+
     # ------------------------------------------------------------------ main loop
     def run(self) -> SolverResult:
         """Fit; the many small sequential updates run with one BLAS thread (faster than
@@ -446,6 +471,8 @@ class FastSBL:
     def _run(self) -> SolverResult:
         P, L = self.P, self.L
         full = P + 1 <= L
+        if self.init is None and not full and self.subsample_init:
+            self.init = self._initial_from_subsample()
         init_basis, init_alpha = (np.zeros(0, dtype=np.intp), None) if self.init is None else self.init
         init_basis = np.asarray(init_basis, dtype=np.intp)
         # the first working set: everything, or the initial active set (filled by a sweep)
@@ -478,15 +505,18 @@ class FastSBL:
         converged = False
         n_iter = 0
         refilled_at = -1
+        since_beta = 0
+        beta_every = self.update_beta_every
         since_recompute = 0
         while n_iter < self.max_iter:
             inv_new, gain, active = self.gains()
             i = int(np.argmax(gain))
             if gain[i] <= self.tol:
                 g_beta = self.update_beta()
-                if g_beta > self.tol:
+                if g_beta > 0.0:                  # kept: it is an iteration of its own
                     n_iter += 1
                     scores.append(self.logml)
+                if g_beta > self.tol:
                     continue
                 # a sweep, unless nothing has changed since the last one nominated candidates
                 if not full and refilled_at != n_iter:
@@ -504,8 +534,13 @@ class FastSBL:
             self.logml += float(gain[i])
             n_iter += 1
             since_recompute += 1
-            if not self.fix_beta and n_iter % self.update_beta_every == 0:
-                self.update_beta()
+            since_beta += 1
+            if not self.fix_beta and since_beta >= beta_every:
+                # the interval doubles (up to 16 times) while noise updates gain little
+                g_beta = self.update_beta()
+                beta_every = (self.update_beta_every if g_beta > self.tol
+                              else min(2 * beta_every, 16 * self.update_beta_every))
+                since_beta = 0
                 since_recompute = 0
             elif since_recompute >= 50:
                 self.recompute()

@@ -298,7 +298,7 @@ class RVR(RegressorMixin, BaseEstimator):
             beta0 = 1.0 / max(0.01 * var, 1e-6)
         beta0 = float(np.clip(beta0, BETA_MIN, BETA_MAX)) if not fix_beta else float(beta0)
 
-        solver = FastSBL(kernel, X, X[pool], t, beta=beta0, fix_beta=fix_beta, tol=self.tol,
+        solver = FastSBL(kernel, X, pool, t, beta=beta0, fix_beta=fix_beta, tol=self.tol,
                          max_iter=self.max_iter, update_beta_every=self.update_noise_every,
                          working_set_size=self.working_set_size, block_size=self.block_size,
                          init=init, rng=rng)

@@ -165,8 +165,10 @@ def test_working_set_reaches_the_evidence_of_the_full_set():
     X, y, f = smooth4(400, seed=2)
     full = RVR(gamma=0.5).fit(X, y)
     small = RVR(gamma=0.5, working_set_size=150, random_state=0).fit(X, y)
-    # different sequences reach different local maxima; measured here within 1 % of |L|
-    assert small.log_marginal_likelihood_ == pytest.approx(full.log_marginal_likelihood_, rel=0.01)
+    # different sequences reach different local maxima (here the working set ends 1.4 % higher);
+    # it must not end more than 1 % lower
+    assert small.log_marginal_likelihood_ >= full.log_marginal_likelihood_ - 0.01 * abs(
+        full.log_marginal_likelihood_)
     mse_full = np.mean((full.predict(X) - f) ** 2)
     mse_small = np.mean((small.predict(X) - f) ** 2)
     assert mse_small < 1.3 * mse_full  # same accuracy within 30 % (noise variance 0.01)
