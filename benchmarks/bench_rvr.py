@@ -91,6 +91,21 @@ def _rvr_class():
     return getattr(module, name)
 
 
+def _sources_digest(cls) -> str:
+    """Where ``cls`` was imported from and a short sha256 of the RVR source files there."""
+    import hashlib
+    import inspect
+    from pathlib import Path
+
+    folder = Path(inspect.getfile(cls)).parent
+    digest = hashlib.sha256()
+    for name in ("rvr.py", "_rvr_solver.py", "_rvr_kernel.py"):
+        path = folder / name
+        if path.exists():
+            digest.update(path.read_bytes())
+    return f"{folder} sha256:{digest.hexdigest()[:12]}"
+
+
 def make_estimator(name: str, params: dict | None = None):
     """The estimator ``name`` (a key of ``ESTIMATORS``) with the benchmark's settings."""
     params = dict(params or {})
@@ -153,6 +168,7 @@ def job(estimator: str, n: int, seed: int = 0, params: dict | None = None) -> di
     }
     if estimator in ("rvr", "rvr-pool"):
         metrics["class"] = f"{type(model).__module__}.{type(model).__qualname__}"
+        metrics["sources"] = _sources_digest(type(model))
         for attr in ("n_iter_",):
             value = getattr(model, attr, None)
             if value is not None:
@@ -213,6 +229,10 @@ def rvr_sources_note() -> str:
     import subprocess
 
     from _harness import ROOT
+    rev = os.environ.get("SHIPID_BENCH_REV")
+    if rev:
+        return (f"shipid.RVR as committed at {rev} (`--shipid-rev`, a `git archive` of shipid/ "
+                "first on the children's PYTHONPATH), not the work tree.")
     try:
         last = subprocess.run(["git", "log", "-1", "--format=%h %cI", "--", *RVR_SOURCES],
                               cwd=ROOT, capture_output=True, text=True, timeout=30).stdout.strip()
@@ -304,6 +324,13 @@ def results_section(done: dict, sizes, ctx) -> Section:
             + ("**Quick mode** (`--quick`): N up to 2,000, 1 run each. " if ctx.quick else ""))
     classes = sorted({done[("rvr", n)].get("class") for n in sizes
                       if done[("rvr", n)].ok and done[("rvr", n)].get("class")})
+    sources = sorted({r.get("sources") for (name, _), r in done.items()
+                      if name in ("rvr", "rvr-pool") and r.ok and r.get("sources")})
+    if len(sources) == 1:
+        notes.insert(0, f"Every RVR run imported its sources from {sources[0]}.")
+    elif sources:
+        notes.insert(0, "**The RVR sources changed during the run**; the runs imported: "
+                     + "; ".join(sources) + ".")
     if classes and classes != ["shipid.rvr.RVR"]:
         notes.insert(0, f"The RVR rows measured {', '.join(classes)} (SHIPID_BENCH_RVR).")
     return Section(TITLE, text=text, headers=headers, rows=rows, notes=notes)

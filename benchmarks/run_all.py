@@ -14,10 +14,14 @@ from __future__ import annotations
 import argparse
 import datetime
 import importlib.util
+import io
 import os
 import re
 import shlex
+import subprocess
 import sys
+import tarfile
+import tempfile
 import time
 from pathlib import Path
 
@@ -42,6 +46,22 @@ def load(path: Path):
         raise TypeError(f"{path.name}: expected a function run(ctx) -> list of Section, "
                         "found none")
     return module
+
+
+def export_shipid(rev: str, dest: Path) -> str:
+    """``git archive REV shipid`` into ``dest``; returns the commit's short hash."""
+    sha = subprocess.run(["git", "rev-parse", "--short", f"{rev}^{{commit}}"], cwd=_harness.ROOT,
+                         capture_output=True, text=True)
+    if sha.returncode:
+        sys.exit(f"run_all.py: --shipid-rev {rev!r} is not a commit: {sha.stderr.strip()}")
+    archive = subprocess.run(["git", "archive", "--format=tar", rev, "shipid"],
+                             cwd=_harness.ROOT, capture_output=True, check=True)
+    with tarfile.open(fileobj=io.BytesIO(archive.stdout)) as tar:
+        try:
+            tar.extractall(dest, filter="data")
+        except TypeError:  # Python without extraction filters (< 3.11.4): git's own archive
+            tar.extractall(dest)
+    return sha.stdout.strip()
 
 
 BEGIN = "<!-- bench:{} begin -->"
@@ -96,6 +116,10 @@ def parse_args(argv=None) -> argparse.Namespace:
                         help="smoke run: small sizes, one repeat")
     parser.add_argument("--no-peers", action="store_true",
                         help="do not create or use the peers' venv; peers are reported as not run")
+    parser.add_argument("--shipid-rev", metavar="REV",
+                        help="measure shipid as committed at REV (git archive into a temporary "
+                             "directory put first on the children's PYTHONPATH) instead of the "
+                             "work tree")
     parser.add_argument("--timeout", type=float, default=_harness.TIMEOUT_S,
                         help="per-run timeout in seconds (default: %(default)s)")
     parser.add_argument("--memory-cap-gb", type=float, default=_harness.MEMORY_CAP_BYTES / 2**30,
@@ -112,6 +136,15 @@ def main(argv=None) -> int:
     names = args.only or list(found)
     modules = {name: load(found[name]) for name in names}
     started = datetime.datetime.now(datetime.timezone.utc)
+    snapshot = None
+    if args.shipid_rev:
+        snapshot = tempfile.TemporaryDirectory(prefix="shipid-rev-")
+        sha = export_shipid(args.shipid_rev, Path(snapshot.name))
+        os.environ["PYTHONPATH"] = os.pathsep.join(
+            [snapshot.name] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p])
+        os.environ["SHIPID_BENCH_REV"] = sha
+        print(f"measuring shipid at {args.shipid_rev} ({sha}) from {snapshot.name}",
+              file=sys.stderr, flush=True)
     ctx = _harness.Context(quick=args.quick, timeout=args.timeout,
                            memory_cap=int(args.memory_cap_gb * 2**30))
     peer_packages = [p for m in modules.values() for p in getattr(m, "PEER_PACKAGES", ())]
@@ -142,8 +175,11 @@ def main(argv=None) -> int:
         minutes = (time.perf_counter() - t0) / 60
         ctx.log(f"bench_{name}: done in {minutes:.1f} min")
         own = loads[first_load - 1:]
-        provenance = (f"_Measured {begin:%Y-%m-%d %H:%M} UTC in {minutes:.0f} min by `{command}` "
-                      f"at commit {_harness.git_commit()}; "
+        where = (f"shipid at commit {os.environ['SHIPID_BENCH_REV']} (--shipid-rev), benchmarks "
+                 f"at {_harness.git_commit()}" if snapshot else
+                 f"work tree at {_harness.git_commit()}")
+        provenance = (f"_Measured {begin:%Y-%m-%d %H:%M} UTC in {minutes:.0f} min by `{command}`, "
+                      f"{where}; "
                       f"load average median {_harness.median(own):.1f}, max {max(own):.1f} on "
                       f"{os.cpu_count()} cores._")
         blocks[name] = "\n".join([s.markdown() for s in sections] + [provenance, ""])
