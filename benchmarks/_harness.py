@@ -613,8 +613,9 @@ def ensure_peers_venv(venv: Path = PEERS_VENV, log: Callable[[str], None] | None
         if done.returncode:
             raise RuntimeError(f"python -m venv {venv} failed: {done.stderr.strip()[-2000:]}")
     log(f"installing {PEERS_REQUIREMENTS.relative_to(ROOT)} into {venv}")
-    done = subprocess.run([str(python), "-m", "pip", "install", "--quiet", "--disable-pip-version-check",
-                           "-r", str(PEERS_REQUIREMENTS)], capture_output=True, text=True)
+    done = subprocess.run([str(python), "-m", "pip", "install", "--quiet",
+                           "--disable-pip-version-check", "-r", str(PEERS_REQUIREMENTS)],
+                          capture_output=True, text=True)
     if done.returncode:
         raise RuntimeError("pip install -r benchmarks/peers/requirements.txt failed: "
                            + (done.stderr or done.stdout).strip()[-2000:])
