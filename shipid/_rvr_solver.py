@@ -38,6 +38,8 @@ ALPHA_MAX = 1e12
 #: Bounds on beta (standardised targets of unit RMS): noise std between 1e-6 and 1e3.
 BETA_MIN, BETA_MAX = 1e-6, 1e12
 LOG_2PI = math.log(2.0 * math.pi)
+#: Nomination sweeps over a quarter of the samples (at least this many) once N exceeds twice it.
+SUBSAMPLE_ROWS_MIN = 4096
 
 
 @dataclass
@@ -140,7 +142,6 @@ class FastSBL:
         self.tt = float(t @ t)
         self.n_sweeps = 0
         self.counts = {}
-        self._cand_diag = None      # phi_p^T phi_p of every candidate (sweep cache)
 
     # ------------------------------------------------------------------ basis columns
     def columns(self, ids: np.ndarray, rows=slice(None)) -> np.ndarray:
@@ -360,51 +361,54 @@ class FastSBL:
         return 0.0
 
     # ------------------------------------------------------------------ sweeps
-    def sweep(self, exclude: np.ndarray):
-        """Exact add-gains of every candidate not in ``exclude`` (one blocked kernel pass)."""
+    def sweep(self, exclude: np.ndarray, approximate: bool = False):
+        """Add-gains of every candidate not in ``exclude`` (one blocked kernel pass).
+
+        In single precision over all samples, or (``approximate``) over a fixed random subset of
+        the samples with the sums scaled up: a cheaper nomination whose candidates are then
+        evaluated exactly in the working set. The fit only ends after a full sweep.
+        """
         M = len(self.act)
-        PhiA = self.PhiA[:, :M]
         beta = self.beta
-        first = self._cand_diag is None
+        if getattr(self, "_X32", None) is None:
+            self._X32 = self.X.astype(np.float32)
+            self._C32 = self.centres.astype(np.float32)
+            self._diag = {}
+        rows = self.sub_rows if approximate else slice(None)
+        first = approximate not in self._diag
         if first:
-            self._cand_diag = np.empty(self.P)
+            self._diag[approximate] = np.empty(self.P)
         todo = np.ones(self.P, dtype=bool)
         todo[exclude[exclude >= 0]] = False
         idx = np.flatnonzero(todo) if not first else np.arange(self.P)
-        gain = np.zeros(self.P)
         S_all = np.zeros(self.P)
         Q_all = np.zeros(self.P)
+        PhiA = self.PhiA[:, :M]
+        r32 = (self.t - PhiA @ self.mu).astype(np.float32)[rows]
+        PhiA32 = PhiA[rows].astype(np.float32)
+        X32 = self._X32[rows]
+        scale = self.N / X32.shape[0]
+        diag = self._diag[approximate]
         with self._wide():
-            self._sweep_blocks(idx, first, PhiA, beta, S_all, Q_all)
+            for start in range(0, len(idx), self.block):
+                blk = idx[start: start + self.block]
+                if self.kernel.name == "callable":
+                    Kb = self.kernel(self.X[rows], self.centres[blk]).astype(np.float32)
+                else:
+                    Kb = self.kernel(X32, self._C32[blk])
+                if first:
+                    diag[blk] = scale * np.einsum("ij,ij->j", Kb, Kb)
+                Gab = scale * (PhiA32.T @ Kb).astype(np.float64)
+                S_all[blk] = beta * diag[blk] - beta**2 * np.einsum("ij,ij->j", self.Sigma @ Gab, Gab)
+                Q_all[blk] = beta * scale * (r32 @ Kb)
         with np.errstate(divide="ignore", invalid="ignore"):
             x = Q_all**2 / np.maximum(S_all, 1e-300)
             g = np.where(x > 1.0, 0.5 * (x - 1.0 - np.log(np.maximum(x, 1e-300))), 0.0)
-        gain[todo] = g[todo]
+        gain = np.where(todo, g, 0.0)
         ratio = np.where(todo, x, -np.inf)
         ratio[~np.isfinite(ratio)] = -np.inf
         self.n_sweeps += 1
         return gain, ratio
-
-    def _sweep_blocks(self, idx, first, PhiA, beta, S_all, Q_all):
-        # single precision: a sweep only nominates candidates for the working set, where their
-        # gains are recomputed exactly in double precision
-        if getattr(self, "_X32", None) is None:
-            self._X32 = self.X.astype(np.float32)
-            self._C32 = self.centres.astype(np.float32)
-        PhiA32 = PhiA.astype(np.float32)
-        r32 = (self.t - PhiA @ self.mu).astype(np.float32)
-        for start in range(0, len(idx), self.block):
-            blk = idx[start: start + self.block]
-            if self.kernel.name == "callable":
-                Kb = self.kernel(self.X, self.centres[blk]).astype(np.float32)
-            else:
-                Kb = self.kernel(self._X32, self._C32[blk])
-            if first:
-                self._cand_diag[blk] = np.einsum("ij,ij->j", Kb, Kb)
-            Gab = (PhiA32.T @ Kb).astype(np.float64)
-            S = beta * self._cand_diag[blk] - beta**2 * np.einsum("ij,ij->j", self.Sigma @ Gab, Gab)
-            S_all[blk] = S
-            Q_all[blk] = beta * (r32 @ Kb)
 
     def refill(self, gain_out, ratio_out, explore=0.0):
         """New working set: bias, the active set, then the best of the rest (by gain, then by
@@ -498,13 +502,18 @@ class FastSBL:
             self.PhiA[:, start:stop] = self.columns(ids[start:stop])
         self._build_GA()
         self.recompute()
+        n_sub = max(SUBSAMPLE_ROWS_MIN, self.N // 4)
+        self.sub_rows = (np.sort(self.rng.choice(self.N, size=n_sub, replace=False))
+                         if not full and self.N > 2 * n_sub else None)
         if not full:
-            gain, ratio = self.sweep(self.W)
+            gain, ratio = self.sweep(self.W, approximate=self.sub_rows is not None)
             self.refill(gain, ratio, explore=self.explore)
         scores = [self.logml]
         converged = False
         n_iter = 0
         refilled_at = -1
+        changes = 0          # actions and significant noise updates (sweeps restart on change)
+        last_exact = False
         since_beta = 0
         beta_every = self.update_beta_every
         since_recompute = 0
@@ -517,15 +526,24 @@ class FastSBL:
                     n_iter += 1
                     scores.append(self.logml)
                 if g_beta > self.tol:
+                    changes += 1
                     continue
-                # a sweep, unless nothing has changed since the last one nominated candidates
-                if not full and refilled_at != n_iter:
-                    g_out, ratio = self.sweep(self.W)
-                    if g_out.max() > self.tol:
-                        logger.debug("sweep %d: %d candidates outside the working set gain > tol",
-                                     self.n_sweeps, int(np.sum(g_out > self.tol)))
-                        self.refill(g_out, ratio)
-                        refilled_at = n_iter
+                # sweeps: a cheap subsampled one first (if N is large), a full one to finish;
+                # none if nothing has changed since a full sweep nominated candidates
+                if not full and not (refilled_at == changes and last_exact):
+                    kinds = [False]
+                    if self.sub_rows is not None and refilled_at != changes:
+                        kinds = [True, False]
+                    refilled = False
+                    for approximate in kinds:
+                        g_out, ratio = self.sweep(self.W, approximate)
+                        if g_out.max() > self.tol:
+                            logger.debug("sweep %d: %d candidates gain > tol", self.n_sweeps,
+                                         int(np.sum(g_out > self.tol)))
+                            self.refill(g_out, ratio)
+                            refilled_at, last_exact, refilled = changes, not approximate, True
+                            break
+                    if refilled:
                         continue
                 converged = True
                 break
@@ -533,6 +551,7 @@ class FastSBL:
             self.counts[what] = self.counts.get(what, 0) + 1
             self.logml += float(gain[i])
             n_iter += 1
+            changes += 1
             since_recompute += 1
             since_beta += 1
             if not self.fix_beta and since_beta >= beta_every:

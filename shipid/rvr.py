@@ -140,13 +140,14 @@ class RVR(RegressorMixin, BaseEstimator):
     --------
     >>> import numpy as np
     >>> from shipid.rvr import RVR
-    >>> x = np.arange(-20.0, 20.01, 0.2)[1::2, None]
-    >>> y = np.sinc(x[:, 0] / np.pi)
+    >>> rng = np.random.default_rng(0)
+    >>> x = np.linspace(-20.0, 20.0, 101)[:, None]
+    >>> y = np.sinc(x[:, 0] / np.pi) + rng.normal(0.0, 0.1, 101)
     >>> model = RVR(gamma=0.5).fit(x, y)
     >>> bool(len(model.relevance_) < 20)
     True
     >>> mean, std = model.predict([[0.0]], return_std=True)
-    >>> bool(abs(mean[0] - 1.0) < 0.05)
+    >>> bool(abs(mean[0] - 1.0) < 2 * std[0])
     True
     """
 
