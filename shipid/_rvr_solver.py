@@ -38,8 +38,6 @@ ALPHA_MAX = 1e12
 #: Bounds on beta (standardised targets of unit RMS): noise std between 1e-6 and 1e3.
 BETA_MIN, BETA_MAX = 1e-6, 1e12
 LOG_2PI = math.log(2.0 * math.pi)
-#: Nomination sweeps over a quarter of the samples (at least this many) once N exceeds twice it.
-SUBSAMPLE_ROWS_MIN = 4096
 
 
 @dataclass
@@ -361,46 +359,45 @@ class FastSBL:
         return 0.0
 
     # ------------------------------------------------------------------ sweeps
-    def sweep(self, exclude: np.ndarray, approximate: bool = False):
+    def sweep(self, exclude: np.ndarray):
         """Add-gains of every candidate not in ``exclude`` (one blocked kernel pass).
 
-        In single precision over all samples, or (``approximate``) over a fixed random subset of
-        the samples with the sums scaled up: a cheaper nomination whose candidates are then
-        evaluated exactly in the working set. The fit only ends after a full sweep.
+        In single precision: a sweep only nominates candidates for the working set, where their
+        gains are recomputed exactly. (Summing the products with the active columns over a
+        random quarter of the samples was tried and dropped: near the relevance vectors ``S``
+        is a small difference of large sums, and the nominations it missed cost more refills
+        than the sweeps it saved.)
         """
         M = len(self.act)
         beta = self.beta
         if getattr(self, "_X32", None) is None:
             self._X32 = self.X.astype(np.float32)
             self._C32 = self.centres.astype(np.float32)
-            self._diag = {}
-        rows = self.sub_rows if approximate else slice(None)
-        first = approximate not in self._diag
+            self._diag = None
+        first = self._diag is None
         if first:
-            self._diag[approximate] = np.empty(self.P)
+            self._diag = np.empty(self.P)
         todo = np.ones(self.P, dtype=bool)
         todo[exclude[exclude >= 0]] = False
         idx = np.flatnonzero(todo) if not first else np.arange(self.P)
         S_all = np.zeros(self.P)
         Q_all = np.zeros(self.P)
         PhiA = self.PhiA[:, :M]
-        r32 = (self.t - PhiA @ self.mu).astype(np.float32)[rows]
-        PhiA32 = PhiA[rows].astype(np.float32)
-        X32 = self._X32[rows]
-        scale = self.N / X32.shape[0]
-        diag = self._diag[approximate]
+        r32 = (self.t - PhiA @ self.mu).astype(np.float32)
+        PhiA32 = PhiA.astype(np.float32)
         with self._wide():
             for start in range(0, len(idx), self.block):
                 blk = idx[start: start + self.block]
                 if self.kernel.name == "callable":
-                    Kb = self.kernel(self.X[rows], self.centres[blk]).astype(np.float32)
+                    Kb = self.kernel(self.X, self.centres[blk]).astype(np.float32)
                 else:
-                    Kb = self.kernel(X32, self._C32[blk])
+                    Kb = self.kernel(self._X32, self._C32[blk])
                 if first:
-                    diag[blk] = scale * np.einsum("ij,ij->j", Kb, Kb)
-                Gab = scale * (PhiA32.T @ Kb).astype(np.float64)
-                S_all[blk] = beta * diag[blk] - beta**2 * np.einsum("ij,ij->j", self.Sigma @ Gab, Gab)
-                Q_all[blk] = beta * scale * (r32 @ Kb)
+                    self._diag[blk] = np.einsum("ij,ij->j", Kb, Kb)
+                Gab = (PhiA32.T @ Kb).astype(np.float64)
+                S_all[blk] = (beta * self._diag[blk]
+                              - beta**2 * np.einsum("ij,ij->j", self.Sigma @ Gab, Gab))
+                Q_all[blk] = beta * (r32 @ Kb)
         with np.errstate(divide="ignore", invalid="ignore"):
             x = Q_all**2 / np.maximum(S_all, 1e-300)
             g = np.where(x > 1.0, 0.5 * (x - 1.0 - np.log(np.maximum(x, 1e-300))), 0.0)
@@ -502,18 +499,14 @@ class FastSBL:
             self.PhiA[:, start:stop] = self.columns(ids[start:stop])
         self._build_GA()
         self.recompute()
-        n_sub = max(SUBSAMPLE_ROWS_MIN, self.N // 4)
-        self.sub_rows = (np.sort(self.rng.choice(self.N, size=n_sub, replace=False))
-                         if not full and self.N > 2 * n_sub else None)
         if not full:
-            gain, ratio = self.sweep(self.W, approximate=self.sub_rows is not None)
+            gain, ratio = self.sweep(self.W)
             self.refill(gain, ratio, explore=self.explore)
         scores = [self.logml]
         converged = False
         n_iter = 0
         refilled_at = -1
         changes = 0          # actions and significant noise updates (sweeps restart on change)
-        last_exact = False
         since_beta = 0
         beta_every = self.update_beta_every
         since_recompute = 0
@@ -528,22 +521,14 @@ class FastSBL:
                 if g_beta > self.tol:
                     changes += 1
                     continue
-                # sweeps: a cheap subsampled one first (if N is large), a full one to finish;
-                # none if nothing has changed since a full sweep nominated candidates
-                if not full and not (refilled_at == changes and last_exact):
-                    kinds = [False]
-                    if self.sub_rows is not None and refilled_at != changes:
-                        kinds = [True, False]
-                    refilled = False
-                    for approximate in kinds:
-                        g_out, ratio = self.sweep(self.W, approximate)
-                        if g_out.max() > self.tol:
-                            logger.debug("sweep %d: %d candidates gain > tol", self.n_sweeps,
-                                         int(np.sum(g_out > self.tol)))
-                            self.refill(g_out, ratio)
-                            refilled_at, last_exact, refilled = changes, not approximate, True
-                            break
-                    if refilled:
+                # a sweep, unless nothing has changed since the last one nominated candidates
+                if not full and refilled_at != changes:
+                    g_out, ratio = self.sweep(self.W)
+                    if g_out.max() > self.tol:
+                        logger.debug("sweep %d: %d candidates gain > tol", self.n_sweeps,
+                                     int(np.sum(g_out > self.tol)))
+                        self.refill(g_out, ratio)
+                        refilled_at = changes
                         continue
                 converged = True
                 break

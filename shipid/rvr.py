@@ -59,9 +59,9 @@ class RVR(RegressorMixin, BaseEstimator):
         Cap on the number of iterations (actions); a :class:`~sklearn.exceptions.ConvergenceWarning`
         is issued when it is hit.
     update_noise_every : int, default=5
-        Re-estimate the noise variance every this many iterations (and once more at the end);
-        unused when ``noise_variance`` is given. A noise update is kept only if it raises the
-        evidence.
+        Re-estimate the noise variance every this many iterations (and again before stopping);
+        the interval doubles, up to 16 times, while the updates gain less than ``tol``. Unused
+        when ``noise_variance`` is given. A noise update is kept only if it raises the evidence.
     candidates : int or None, default=None
         Candidate centres of the basis functions. None: every training sample. An int: a pool of
         that many training samples, chosen by ``candidate_method``; this bounds the cost of the
@@ -106,7 +106,10 @@ class RVR(RegressorMixin, BaseEstimator):
     scores_ : ndarray of shape (n_iter_ + 1,)
         Log marginal likelihood at the start and after every iteration (never decreasing).
     n_iter_ : int
-        Number of iterations run.
+        Number of iterations run (actions and kept noise updates).
+    n_sweeps_ : int
+        Number of blocked passes over the candidates outside the working set (0 when they all
+        fit in it).
     n_features_in_ : int
         Number of features seen during ``fit``.
     estimators_ : list of RVR
@@ -123,9 +126,13 @@ class RVR(RegressorMixin, BaseEstimator):
     with mean ``phi(x)^T mu`` and variance ``1/beta + phi(x)^T Sigma phi(x)``, where
     ``phi(x) = [1, k(x, x_1), ..., k(x, x_M)]``.
 
-    Every action's gain is exact for all candidates; for large N the sequential updates run on a
-    working set of ``working_set_size`` candidates and the others are visited by sweeps, and the
-    fit stops only when a sweep finds none of them worth adding.
+    Every action's gain is exact. When there are more candidates than ``working_set_size``, the
+    sequential updates run on a working set of candidates, started from a fit on a random subset
+    of them; the others are visited by blocked sweeps in single precision that nominate
+    candidates for the working set, where their gains are recomputed exactly. The fit stops only when a sweep over all samples
+    nominates nothing, so the result is a fixed point of the algorithm over all candidates (up
+    to single-precision rounding of the sweep). Memory: ``8 * N * (M + block_size)`` bytes for
+    kernel columns plus ``8 * working_set_size**2`` for the working-set Gram matrix.
 
     References
     ----------

@@ -161,19 +161,6 @@ def test_scores_never_decrease_and_fit_is_a_fixed_point(working_set_size):
     assert g.max() <= 1e-3 + 1e-6
 
 
-def test_subsampled_nomination_sweeps_end_at_a_fixed_point(monkeypatch):
-    import shipid._rvr_solver as solver
-
-    # large-N path (nomination sweeps over a quarter of the rows) made to run at N = 900
-    monkeypatch.setattr(solver, "SUBSAMPLE_ROWS_MIN", 200)
-    X, y, _ = smooth4(900, seed=8)
-    model = RVR(gamma=0.5, working_set_size=300, random_state=0).fit(X, y)
-    assert model.n_sweeps_ >= 2
-    assert np.diff(model.scores_).min() >= -1e-9 * abs(model.log_marginal_likelihood_)
-    # the final full sweep certifies convergence over all 900 candidates (dense check)
-    assert gains_all_candidates(model, X, y, X).max() <= 1e-3 + 1e-6
-
-
 def test_working_set_reaches_the_evidence_of_the_full_set():
     X, y, f = smooth4(400, seed=2)
     full = RVR(gamma=0.5).fit(X, y)
