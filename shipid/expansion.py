@@ -3,13 +3,17 @@
 A :class:`KernelExpansion` predicts, for a raw input vector ``x`` of ``d`` features,
 
     z      = (x - input_mean) / input_scale
-    phi(z) = [1, k(c_1, z), ..., k(c_M, z)]
-    f(z)   = bias + sum_i weights[i] * k(c_i, z)
+    m_p(z) = prod_j z_j ** monomials[p][j]                       (p = 1..P, optional)
+    phi(z) = [1, m_1(z), ..., m_P(z), k(c_1, z), ..., k(c_M, z)]
+    f(z)   = bias + sum_p monomial_weights[p] m_p(z) + sum_i weights[i] k(c_i, z)
     y      = output_mean + output_scale * f(z)
 
-with ``k(a, b) = exp(-gamma ||a - b||^2)`` (``"rbf"``) or ``a . b`` (``"linear"``). For an RVR it
-also carries the posterior covariance ``sigma`` of ``[bias, weights]`` and the noise variance, so
-that the predictive variance is
+with ``k(a, b) = exp(-gamma ||a - b||^2)`` (``"rbf"``) or ``a . b`` (``"linear"``). The monomials
+are an optional polynomial (Abkowitz-like) part of the basis: each is a row of non-negative
+integer exponents over the standardised inputs, of total degree at least 1 (the bias is the
+constant term). For an RVR the expansion also carries the posterior covariance ``sigma`` of
+``[bias, monomial_weights, weights]`` (that order) and the noise variance, so that the
+predictive variance is
 
     var(y) = output_scale^2 * (noise_variance + phi(z)^T sigma phi(z)).
 
@@ -20,7 +24,8 @@ JSON format (``to_dict``/``from_dict``; ``SCHEMA`` is its JSON Schema)::
      "kernel": "rbf" | "linear", "gamma": float,
      "centres": [[d floats] x M], "weights": [M floats], "bias": float,
      "input_mean": [d], "input_scale": [d], "output_mean": float, "output_scale": float,
-     "noise_variance": float | null, "sigma": [[M+1 floats] x (M+1)] | null,
+     "noise_variance": float | null, "sigma": [[1+P+M floats] x (1+P+M)] | null,
+     "monomials": [[d ints] x P], "monomial_weights": [P floats],    (optional, default P = 0)
      "hyperparameters": {...}}
 """
 from __future__ import annotations
@@ -66,6 +71,8 @@ SCHEMA = {
         "output_scale": _NUMBER,
         "noise_variance": {"type": ["number", "null"]},
         "sigma": {"type": ["array", "null"], "items": _VECTOR},
+        "monomials": {"type": "array", "items": {"type": "array", "items": {"type": "integer", "minimum": 0}}},
+        "monomial_weights": _VECTOR,
         "hyperparameters": {"type": "object"},
     },
 }
@@ -93,10 +100,14 @@ class KernelExpansion:
     estimator : {"RVR", "SVR", "NuSVR"}
     noise_variance : float or None
         RVR noise variance 1/beta in standardised output units; None for SVRs.
-    sigma : ndarray of shape (M + 1, M + 1) or None
-        RVR posterior covariance of ``[bias, weights]``; None for SVRs.
+    sigma : ndarray of shape (1 + P + M, 1 + P + M) or None
+        RVR posterior covariance of ``[bias, monomial_weights, weights]``; None for SVRs.
     hyperparameters : dict
         The settings the regressor was fitted with (gamma, C, epsilon, nu, ...).
+    monomials : ndarray of int, shape (P, d), optional
+        Exponents of the polynomial basis functions over the standardised inputs.
+    monomial_weights : ndarray of shape (P,), optional
+        Their weights, in standardised output units.
     """
 
     centres: np.ndarray
@@ -112,6 +123,8 @@ class KernelExpansion:
     noise_variance: float | None = None
     sigma: np.ndarray | None = None
     hyperparameters: dict = field(default_factory=dict)
+    monomials: np.ndarray | None = None
+    monomial_weights: np.ndarray | None = None
 
     def __post_init__(self):
         centres = np.atleast_2d(np.asarray(self.centres, dtype=float))
@@ -134,16 +147,31 @@ class KernelExpansion:
             raise ModelError(f"estimator {self.estimator!r}; expected one of {ESTIMATORS}")
         if not self.output_scale > 0:
             raise ModelError(f"output_scale must be positive, got {self.output_scale!r}")
+        monomials = np.zeros((0, d), dtype=np.int64) if self.monomials is None or len(self.monomials) == 0 \
+            else np.asarray(self.monomials)
+        if monomials.ndim != 2 or monomials.shape[1] != d:
+            raise ModelError(f"monomials: shape {monomials.shape}, expected (P, {d})")
+        if monomials.size and (np.any(monomials != np.round(monomials)) or np.any(monomials < 0)
+                               or np.any(monomials.sum(axis=1) < 1)):
+            raise ModelError("monomials: expected non-negative integer exponents of total degree >= 1")
+        monomials = monomials.astype(np.int64)
+        p = monomials.shape[0]
+        poly = np.zeros(0) if self.monomial_weights is None else np.asarray(self.monomial_weights, float).reshape(-1)
+        if poly.size != p:
+            raise ModelError(f"monomial_weights: {poly.size} values, expected {p} (one per monomial)")
         sigma = self.sigma
         if sigma is not None:
             sigma = np.asarray(sigma, dtype=float)
-            if sigma.shape != (m + 1, m + 1):
-                raise ModelError(f"sigma: shape {sigma.shape}, expected {(m + 1, m + 1)} ([bias, weights])")
-        values = [centres, weights, mean, scale] + ([sigma] if sigma is not None else [])
+            size = 1 + p + m
+            if sigma.shape != (size, size):
+                raise ModelError(
+                    f"sigma: shape {sigma.shape}, expected {(size, size)} ([bias, monomial_weights, weights])")
+        values = [centres, weights, mean, scale, poly] + ([sigma] if sigma is not None else [])
         if not all(np.all(np.isfinite(v)) for v in values) or not math.isfinite(self.bias):
             raise ModelError("a kernel expansion must hold finite numbers only")
         for name, value in (("centres", centres), ("weights", weights), ("input_mean", mean),
-                            ("input_scale", scale), ("sigma", sigma)):
+                            ("input_scale", scale), ("sigma", sigma), ("monomials", monomials),
+                            ("monomial_weights", poly)):
             object.__setattr__(self, name, value)
         object.__setattr__(self, "bias", float(self.bias))
 
@@ -159,6 +187,16 @@ class KernelExpansion:
         return self.centres.shape[0]
 
     @property
+    def n_monomials(self) -> int:
+        """Number of polynomial basis functions P."""
+        return self.monomials.shape[0]
+
+    @property
+    def n_basis(self) -> int:
+        """Number of basis functions with a weight: 1 (bias) + P + M."""
+        return 1 + self.n_monomials + self.n_vectors
+
+    @property
     def has_variance(self) -> bool:
         """True when the expansion can give a predictive variance (an RVR)."""
         return self.sigma is not None and self.noise_variance is not None
@@ -172,8 +210,9 @@ class KernelExpansion:
         return (X - self.input_mean) / self.input_scale
 
     def design(self, X) -> np.ndarray:
-        """The basis matrix ``(n, M + 1)``: a column of ones, then the kernel columns."""
+        """The basis matrix ``(n, 1 + P + M)``: ones, the monomials, then the kernel columns."""
         Z = self.standardise(X)
+        mono = np.prod(Z[:, None, :] ** self.monomials[None, :, :], axis=2)
         if self.kernel == "linear":
             K = Z @ self.centres.T
         else:
@@ -183,7 +222,7 @@ class KernelExpansion:
                 - 2.0 * Z @ self.centres.T
             )
             K = np.exp(-self.gamma * np.maximum(sq, 0.0))
-        return np.hstack([np.ones((Z.shape[0], 1)), K])
+        return np.hstack([np.ones((Z.shape[0], 1)), mono, K])
 
     def predict(self, X, return_std: bool = False):
         """Predict raw outputs for raw inputs ``X`` of shape ``(n, d)``.
@@ -191,7 +230,7 @@ class KernelExpansion:
         With ``return_std=True`` also returns the predictive standard deviation (RVR only).
         """
         Phi = self.design(X)
-        f = Phi @ np.concatenate([[self.bias], self.weights])
+        f = Phi @ np.concatenate([[self.bias], self.monomial_weights, self.weights])
         y = self.output_mean + self.output_scale * f
         if not return_std:
             return y
@@ -218,6 +257,8 @@ class KernelExpansion:
             "output_scale": float(self.output_scale),
             "noise_variance": None if self.noise_variance is None else float(self.noise_variance),
             "sigma": None if self.sigma is None else self.sigma.tolist(),
+            "monomials": self.monomials.tolist(),
+            "monomial_weights": self.monomial_weights.tolist(),
             "hyperparameters": dict(self.hyperparameters),
         }
 
@@ -251,6 +292,8 @@ class KernelExpansion:
                 noise_variance=data.get("noise_variance"),
                 sigma=data.get("sigma"),
                 hyperparameters=data.get("hyperparameters", {}),
+                monomials=data.get("monomials") or None,
+                monomial_weights=data.get("monomial_weights") or None,
             )
         except ModelError as err:
             raise ModelError(f"{where}: {err}") from None

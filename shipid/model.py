@@ -129,21 +129,26 @@ class ShipModel:
         for name in OUTPUTS:
             e = self.expansions[name]
             self._packed.append((e.input_mean, e.input_scale, e.centres, e.weights, e.bias,
-                                 e.kernel, e.gamma, e.output_mean, e.output_scale))
+                                 e.kernel, e.gamma, e.output_mean, e.output_scale,
+                                 e.monomials if e.n_monomials else None, e.monomial_weights))
 
     # ------------------------------------------------------------------ dynamics
     def accelerations(self, u: float, v: float, r: float, delta: float) -> np.ndarray:
         """(du/dt, dv/dt, dr/dt) at one point, SI units."""
         x = np.array([u, v, r, delta])
         out = np.empty(3)
-        for k, (mean, scale, centres, weights, bias, kernel, gamma, omean, oscale) in enumerate(self._packed):
+        for k, (mean, scale, centres, weights, bias, kernel, gamma, omean, oscale,
+                monomials, mweights) in enumerate(self._packed):
             z = (x - mean) / scale
             if kernel == "rbf":
                 diff = centres - z
                 kvec = np.exp(-gamma * np.einsum("ij,ij->i", diff, diff))
             else:
                 kvec = centres @ z
-            out[k] = omean + oscale * (bias + kvec @ weights)
+            f = bias + kvec @ weights
+            if monomials is not None:
+                f += np.prod(z ** monomials, axis=1) @ mweights
+            out[k] = omean + oscale * f
         return out
 
     def derivatives(self, state, delta: float) -> np.ndarray:
@@ -414,7 +419,8 @@ class ShipModel:
 
     # ------------------------------------------------------------------ uncertainty band
     def posterior_samples(self, n_samples: int, seed=None) -> dict:
-        """``{"u": (S, M+1), ...}``: samples of ``[bias, weights]`` from each RVR posterior."""
+        """``{"u": (S, 1+P+M), ...}``: samples of ``[bias, monomial_weights, weights]`` from each
+        RVR posterior."""
         rng = np.random.default_rng(seed)
         out = {}
         for name in OUTPUTS:
@@ -422,7 +428,7 @@ class ShipModel:
             if not e.has_variance:
                 raise ModelError(f"output {name!r} is a {e.estimator} expansion without a posterior; "
                                  "an uncertainty band needs an RVR model")
-            mean = np.concatenate([[e.bias], e.weights])
+            mean = np.concatenate([[e.bias], e.monomial_weights, e.weights])
             cov = 0.5 * (e.sigma + e.sigma.T)
             vals, vecs = np.linalg.eigh(cov)
             root = vecs * np.sqrt(np.maximum(vals, 0.0))
@@ -442,6 +448,8 @@ class ShipModel:
             else:
                 K = Z @ e.centres.T
             w = W[name]
+            if e.n_monomials:
+                K = np.hstack([np.prod(Z[:, None, :] ** e.monomials[None, :, :], axis=2), K])
             out[:, k] = e.output_mean + e.output_scale * (w[:, 0] + np.einsum("ni,ni->n", K, w[:, 1:]))
         if offset is not None:
             out += offset
