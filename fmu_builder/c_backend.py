@@ -138,6 +138,14 @@ def _c_array(name: str, values: list) -> str:
     return f"static const double {name}[{len(values)}] = {{\n    {body}\n}};\n"
 
 
+def _c_int_array(name: str, values: list) -> str:
+    if not values:
+        values = [0]  # C has no empty arrays; n_monomials = 0 keeps it unread
+    body = ",\n    ".join(", ".join(str(int(v)) for v in values[i:i + 4])
+                          for i in range(0, len(values), 4))
+    return f"static const int {name}[{len(values)}] = {{\n    {body}\n}};\n"
+
+
 def _c_string(text: str) -> str:
     out = []
     for byte in text.encode("utf-8"):
@@ -162,22 +170,29 @@ def render_model_data(model: ModelData) -> str:
         e = model.expansions[name]
         centres = [c for row in e.centres for c in row]
         arrays.append(f"/* d{name}/dt: {e.estimator or 'kernel'} expansion, {e.n_vectors} vectors, "
-                      f"{e.kernel} kernel */\n")
+                      f"{e.kernel} kernel, {e.n_monomials} monomials */\n")
         arrays.append(_c_array(f"{name}_centres", centres))
         arrays.append(_c_array(f"{name}_weights", e.weights))
         arrays.append(_c_array(f"{name}_input_mean", e.input_mean))
         arrays.append(_c_array(f"{name}_input_scale", e.input_scale))
         if e.has_variance:
             arrays.append(_c_array(f"{name}_sigma", [s for row in e.sigma for s in row]))
+        if e.n_monomials:
+            arrays.append(_c_int_array(f"{name}_monomials", [x for row in e.monomials for x in row]))
+            arrays.append(_c_array(f"{name}_monomial_weights", e.monomial_weights))
         arrays.append("\n")
         inits.append(
             "        {{ {m}, {kernel}, {gamma}, {n}_centres, {n}_weights, {bias}, {n}_input_mean, "
-            "{n}_input_scale, {om}, {os}, {hv}, {nv}, {sig} }}".format(
+            "{n}_input_scale, {om}, {os}, {hv}, {nv}, {sig},\n"
+            "          {p}, {pe}, {mono}, {mw} }}".format(
                 m=e.n_vectors, kernel=0 if e.kernel == "rbf" else 1, gamma=_c_double(e.gamma),
                 n=name, bias=_c_double(e.bias), om=_c_double(e.output_mean),
                 os=_c_double(e.output_scale), hv=1 if e.has_variance else 0,
                 nv=_c_double(e.noise_variance if e.has_variance else 0.0),
-                sig=f"{name}_sigma" if e.has_variance else "NULL"))
+                sig=f"{name}_sigma" if e.has_variance else "NULL",
+                p=e.n_monomials, pe=e.max_exponent,
+                mono=f"{name}_monomials" if e.n_monomials else "NULL",
+                mw=f"{name}_monomial_weights" if e.n_monomials else "NULL"))
     return _template("model_data.c.in").substitute(
         model_name=model.ship.replace("*/", "* /"),
         model_name_c=_c_string(model.ship),
@@ -190,7 +205,8 @@ def render_model_data(model: ModelData) -> str:
         integrator=0 if model.method == "euler" else 1,
         dt=_c_double(model.dt),
         initial_state=", ".join(_c_double(model.initial_state[k]) for k in INITIAL_STATE),
-        max_vectors=model.max_vectors,
+        max_vectors=model.max_basis - 1,
+        max_exponent=max(e.max_exponent for e in model.expansions.values()),
         shared_standardisation=int(all(
             model.expansions[k].input_mean == model.expansions["u"].input_mean
             and model.expansions[k].input_scale == model.expansions["u"].input_scale
@@ -276,9 +292,11 @@ def render_model_description(model: ModelData, fmi_version: int, model_identifie
         out_xml = "\n".join(f'    <Output valueReference="{v.vr}"{deps(v)}/>' for v in outputs)
         init_xml = "\n".join(f'    <InitialUnknown valueReference="{v.vr}"/>' for v in outputs)
         files = ""
+    poly = (" with polynomial terms" if any(model.expansions[k].n_monomials for k in OUTPUTS)
+            else "")
     description = (f"3-DOF maneuvering model of {model.ship} (Lpp {model.lpp:g} m, scale "
                    f"1:{model.scale:g}) identified by shipid: kernel expansions of the "
-                   f"accelerations, {model.method} integration")
+                   f"accelerations{poly}, {model.method} integration")
     text = _template(f"modelDescription{fmi_version}.xml.in").substitute(
         model_name=html.escape(model.ship, quote=True),
         token=model.token,
@@ -317,7 +335,9 @@ def render_documentation(model: ModelData, fmi_version: int) -> str:
         variable_rows=rows,
         lpp=_xml_number(model.lpp),
         scale=f"{model.scale:g}",
-        vectors=", ".join(str(e[k].n_vectors) for k in OUTPUTS),
+        vectors=", ".join(str(e[k].n_vectors) for k in OUTPUTS) + (
+            "; monomials " + ", ".join(str(e[k].n_monomials) for k in OUTPUTS)
+            if any(e[k].n_monomials for k in OUTPUTS) else ""),
         estimators=html.escape(", ".join(e[k].estimator or "?" for k in OUTPUTS)),
         envelope=html.escape(f"low {model.envelope_low}, high {model.envelope_high}"),
         method=model.method,

@@ -44,7 +44,13 @@ class Expansion:
     estimator : str
     noise_variance : float or None
     sigma : list of list of float or None
-        ``(M + 1) x (M + 1)`` posterior covariance of ``[bias, weights]``.
+        ``(1 + P + M) x (1 + P + M)`` posterior covariance of
+        ``[bias, monomial_weights, weights]``.
+    monomials : list of list of int
+        ``P`` rows of 4 non-negative integer exponents over the standardised inputs, each of
+        total degree >= 1 (the polynomial part of the basis; empty when the model has none).
+    monomial_weights : list of float
+        ``P`` weights of the monomials.
     """
 
     centres: list
@@ -59,11 +65,28 @@ class Expansion:
     estimator: str
     noise_variance: float | None
     sigma: list | None
+    monomials: list = field(default_factory=list)
+    monomial_weights: list = field(default_factory=list)
 
     @property
     def n_vectors(self) -> int:
         """Number of relevance or support vectors M."""
         return len(self.centres)
+
+    @property
+    def n_monomials(self) -> int:
+        """Number of polynomial basis functions P."""
+        return len(self.monomials)
+
+    @property
+    def n_basis(self) -> int:
+        """Number of weighted basis functions 1 + P + M (the size of ``sigma``)."""
+        return 1 + self.n_monomials + self.n_vectors
+
+    @property
+    def max_exponent(self) -> int:
+        """Largest single exponent of the monomials (0 without a polynomial part)."""
+        return max((e for row in self.monomials for e in row), default=0)
 
     @property
     def has_variance(self) -> bool:
@@ -122,6 +145,11 @@ class ModelData:
         """Largest number of vectors of the three expansions."""
         return max(e.n_vectors for e in self.expansions.values())
 
+    @property
+    def max_basis(self) -> int:
+        """Largest number of weighted basis functions ``1 + P + M`` of the three expansions."""
+        return max(e.n_basis for e in self.expansions.values())
+
 
 def _number(value, where: str, finite: bool = True) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -145,6 +173,31 @@ def _matrix(value, rows: int, cols: int, where: str) -> list:
         got = len(value) if isinstance(value, list) else type(value).__name__
         raise ModelJSONError(f"{where}: {got} rows, expected {rows}")
     return [_vector(row, cols, f"{where}[{i}]") for i, row in enumerate(value)]
+
+
+def _exponents(value, where: str) -> list:
+    if not isinstance(value, list) or len(value) != len(INPUTS):
+        got = f"{len(value)} values" if isinstance(value, list) else type(value).__name__
+        raise ModelJSONError(f"{where}: {got}, expected {len(INPUTS)} exponents (u, v, r, delta)")
+    row = []
+    for i, e in enumerate(value):
+        if isinstance(e, float) and e.is_integer():
+            e = int(e)
+        if isinstance(e, bool) or not isinstance(e, int) or e < 0:
+            raise ModelJSONError(f"{where}[{i}]: {e!r}, expected a non-negative integer exponent")
+        row.append(e)
+    if sum(row) < 1:
+        raise ModelJSONError(f"{where}: {row}, expected a total degree >= 1 (the bias is the constant term)")
+    return row
+
+
+def _monomials(data, where: str) -> tuple[list, list]:
+    monomials = data.get("monomials") or []
+    weights = data.get("monomial_weights") or []
+    if not isinstance(monomials, list):
+        raise ModelJSONError(f"{where}.monomials: expected a list of exponent rows, got {type(monomials).__name__}")
+    rows = [_exponents(row, f"{where}.monomials[{p}]") for p, row in enumerate(monomials)]
+    return rows, _vector(weights, len(rows), f"{where}.monomial_weights")
 
 
 def _expansion(data, where: str) -> Expansion:
@@ -172,10 +225,12 @@ def _expansion(data, where: str) -> Expansion:
     output_scale = _number(data["output_scale"], f"{where}.output_scale")
     if output_scale <= 0:
         raise ModelJSONError(f"{where}.output_scale: {output_scale!r}, expected a positive number")
+    monomials, monomial_weights = _monomials(data, where)
+    n_basis = 1 + len(monomials) + m
     sigma = data.get("sigma")
     noise = data.get("noise_variance")
     if sigma is not None:
-        sigma = _matrix(sigma, m + 1, m + 1, f"{where}.sigma")
+        sigma = _matrix(sigma, n_basis, n_basis, f"{where}.sigma")
     if noise is not None:
         noise = _number(noise, f"{where}.noise_variance")
         if noise < 0:
@@ -187,7 +242,7 @@ def _expansion(data, where: str) -> Expansion:
         input_scale=input_scale,
         output_mean=_number(data["output_mean"], f"{where}.output_mean"),
         output_scale=output_scale, estimator=str(data.get("estimator", "")),
-        noise_variance=noise, sigma=sigma,
+        noise_variance=noise, sigma=sigma, monomials=monomials, monomial_weights=monomial_weights,
     )
 
 

@@ -113,11 +113,15 @@ def _documentation(data: dict) -> str:
         for name, kind, unit, text in _VARIABLE_TABLE
     )
     provenance = html.escape(json.dumps(data.get("provenance", {}), indent=1))
+    outputs = data.get("outputs") or {}
+    counts = [len((outputs.get(k) or {}).get("monomials") or []) for k in ("u", "v", "r")]
+    poly = (f" with polynomial terms ({', '.join(map(str, counts))} monomials in du, dv, dr)"
+            if any(counts) else "")
     return (
         "<!DOCTYPE html><html><head><meta charset='utf-8'>"
         f"<title>{ship} maneuvering model (PythonFMU)</title></head><body>"
         f"<h1>{ship} 3-DOF maneuvering model</h1>"
-        "<p>Kernel-expansion model identified by shipid, exported with PythonFMU (FMI 2.0 "
+        f"<p>Kernel-expansion model{poly} identified by shipid, exported with PythonFMU (FMI 2.0 "
         "co-simulation). The slave script is <code>resources/pythonfmu_slave.py</code>; the model's "
         "numbers are in <code>resources/model.json</code>. Over a communication step the rudder is "
         "held and the state advances by n = ceil(H / dt - 1e-9) equal sub-steps with the "

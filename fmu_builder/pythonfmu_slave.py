@@ -8,9 +8,12 @@ PythonFMU only (no shipid), so a user can read it, change it and rebuild the FMU
 The model: three kernel expansions give the accelerations from ``(u, v, r, delta)``
 
     z = (x - input_mean) / input_scale
-    f = output_mean + output_scale * (bias + sum_i weights[i] * k(centres[i], z))
+    m_p = prod_j z_j ** monomials[p][j]                        (optional polynomial part)
+    f = output_mean + output_scale * (bias + sum_i weights[i] * k(centres[i], z)
+                                      + sum_p monomial_weights[p] * m_p)
 
-with ``k(a, b) = exp(-gamma ||a - b||^2)`` (rbf) or ``a . b`` (linear); the kinematics are
+with ``k(a, b) = exp(-gamma ||a - b||^2)`` (rbf) or ``a . b`` (linear); the RVR predictive
+variance uses ``phi = [1, m_1..m_P, k_1..k_M]`` and ``sigma`` in that order. The kinematics are
 ``psi' = r``, ``x' = u cos psi - v sin psi``, ``y' = u sin psi + v cos psi``.
 
 Time stepping (the same contract as ``shipid.model.ShipModel.advance``): over a communication
@@ -118,24 +121,41 @@ class _Expansion:
         self.gamma = float(data["gamma"])
         self.output_mean = float(data["output_mean"])
         self.output_scale = float(data["output_scale"])
+        monomials = data.get("monomials") or []
+        self.monomials = np.asarray(monomials, dtype=np.int64).reshape(-1, 4) if monomials else None
+        self.monomial_weights = np.asarray(data.get("monomial_weights") or [], dtype=float).reshape(-1)
+        n_monomials = 0 if self.monomials is None else self.monomials.shape[0]
+        if self.monomial_weights.size != n_monomials:
+            raise ValueError(f"outputs.{name}: {self.monomial_weights.size} monomial_weights, "
+                             f"expected {n_monomials} (one per monomial)")
         sigma, noise = data.get("sigma"), data.get("noise_variance")
         self.sigma = None if sigma is None or noise is None else np.asarray(sigma, dtype=float)
         self.noise = None if noise is None else float(noise)
 
-    def kernel_vector(self, x: np.ndarray) -> np.ndarray:
-        z = (x - self.mean) / self.scale
+    def kernel_vector(self, z: np.ndarray) -> np.ndarray:
         if self.kernel == "rbf":
             diff = self.centres - z
             return np.exp(-self.gamma * np.einsum("ij,ij->i", diff, diff))
         return self.centres @ z
 
+    def monomial_vector(self, z: np.ndarray) -> np.ndarray:
+        return np.prod(z ** self.monomials, axis=1)
+
     def value(self, x: np.ndarray) -> float:
-        return self.output_mean + self.output_scale * (self.bias + self.kernel_vector(x) @ self.weights)
+        z = (x - self.mean) / self.scale
+        f = self.bias + self.kernel_vector(z) @ self.weights
+        if self.monomials is not None:
+            f += self.monomial_vector(z) @ self.monomial_weights
+        return self.output_mean + self.output_scale * f
 
     def std(self, x: np.ndarray) -> float:
         if self.sigma is None:
             return 0.0
-        phi = np.concatenate([[1.0], self.kernel_vector(x)])
+        z = (x - self.mean) / self.scale
+        parts = [[1.0], self.kernel_vector(z)]
+        if self.monomials is not None:
+            parts.insert(1, self.monomial_vector(z))
+        phi = np.concatenate(parts)
         var = self.noise + phi @ self.sigma @ phi
         return self.output_scale * math.sqrt(max(var, 0.0))
 

@@ -9,7 +9,8 @@ kernel expansions so that the FMU evaluates real expansions:
 - :func:`rvr_like_model`: a Bayesian linear model on ``M`` RBF basis functions with fixed prior
   precision, so that ``sigma = (beta Phi^T Phi + alpha I)^-1`` is an honest positive definite
   posterior covariance of ``[bias, weights]`` and ``noise_variance = 1 / beta``: the shape of an
-  RVR, with ~10 vectors per output like the KCS RVR model.
+  RVR, with ~10 vectors per output like the KCS RVR model; with ``n_monomials`` it also
+  carries a polynomial (Abkowitz-like) part, ordered ``[bias, monomials, kernels]`` in ``sigma``.
 
 Each function writes the model JSON (``ShipModel.save``) and returns its path.
 """
@@ -74,16 +75,39 @@ def svr_model(path, method: str = "euler", dt: float = 0.1, estimator: str = "SV
     return _save(path, expansions, method, dt, ship)
 
 
+def monomial_exponents(n: int, max_degree: int = 3, d: int = 4) -> np.ndarray:
+    """The first ``n`` exponent rows over ``d`` inputs, by total degree 1, 2, ... then
+    lexicographically (the Abkowitz-like polynomial terms: u, v, r, delta, u^2, u v, ...)."""
+    import itertools
+
+    rows = []
+    for degree in range(1, max_degree + 1):
+        for combo in itertools.combinations_with_replacement(range(d), degree):
+            rows.append(np.bincount(np.array(combo), minlength=d))
+    if n > len(rows):
+        raise ValueError(f"n = {n} monomials, expected at most {len(rows)} of degree <= {max_degree}")
+    return np.array(rows[:n], dtype=np.int64).reshape(n, d)
+
+
 def rvr_like_model(path, method: str = "rk4", dt: float = 0.1, n_vectors: int = 10,
                    gamma: float = 0.3, seed: int = 1, ship: str = "SYNTH-RVR",
-                   own_scalers: bool = False) -> Path:
+                   own_scalers: bool = False, n_monomials: int = 0, max_degree: int = 3,
+                   monomials=None) -> Path:
     """Model JSON with RVR-shaped expansions (``n_vectors`` each, ``sigma``, ``noise_variance``).
 
     With ``own_scalers`` each output standardises its inputs differently (the C engine's
-    general path; by default the three share one standardisation, the usual case).
+    general path; by default the three share one standardisation, the usual case). With
+    ``n_monomials`` > 0 each expansion also carries that many polynomial basis functions
+    (:func:`monomial_exponents` up to ``max_degree``, or the rows of ``monomials`` when given),
+    fitted jointly with the kernels; ``sigma`` then covers ``[bias, monomial_weights, weights]``.
     """
     X, Y = training_set(200, seed=seed)
     rng = np.random.default_rng(seed)
+    if monomials is not None:
+        exps = np.asarray(monomials, dtype=np.int64).reshape(-1, 4)
+    else:
+        exps = monomial_exponents(n_monomials, max_degree) if n_monomials else np.zeros((0, 4), np.int64)
+    p = exps.shape[0]
     expansions = {}
     for k, name in enumerate("uvr"):
         mean, scale = X.mean(axis=0), X.std(axis=0)
@@ -94,18 +118,21 @@ def rvr_like_model(path, method: str = "rk4", dt: float = 0.1, n_vectors: int = 
         target = (Y[:, k] - om) / os_
         centres = Z[rng.choice(len(Z), n_vectors, replace=False)]
         K = np.exp(-gamma * ((Z[:, None, :] - centres[None, :, :]) ** 2).sum(axis=2))
-        Phi = np.hstack([np.ones((len(Z), 1)), K])
+        mono = np.prod(Z[:, None, :] ** exps[None, :, :], axis=2)
+        Phi = np.hstack([np.ones((len(Z), 1)), mono, K])
+        n_basis = 1 + p + n_vectors
         alpha = 1e-3
-        coef = np.linalg.solve(Phi.T @ Phi + alpha * np.eye(n_vectors + 1), Phi.T @ target)
+        coef = np.linalg.solve(Phi.T @ Phi + alpha * np.eye(n_basis), Phi.T @ target)
         resid = target - Phi @ coef
         beta = 1.0 / max(float(resid.var()), 1e-6)
-        sigma = np.linalg.inv(beta * Phi.T @ Phi + alpha * np.eye(n_vectors + 1))
+        sigma = np.linalg.inv(beta * Phi.T @ Phi + alpha * np.eye(n_basis))
         sigma = 0.5 * (sigma + sigma.T)
         expansions[name] = KernelExpansion(
-            centres=centres, weights=coef[1:], bias=float(coef[0]), kernel="rbf", gamma=gamma,
+            centres=centres, weights=coef[1 + p:], bias=float(coef[0]), kernel="rbf", gamma=gamma,
             input_mean=mean, input_scale=scale, output_mean=om, output_scale=os_,
             estimator="RVR", noise_variance=1.0 / beta, sigma=sigma,
-            hyperparameters={"alpha": alpha, "gamma": gamma})
+            hyperparameters={"alpha": alpha, "gamma": gamma},
+            monomials=exps if p else None, monomial_weights=coef[1:1 + p] if p else None)
     return _save(path, expansions, method, dt, ship)
 
 

@@ -5,8 +5,9 @@
  * model JSON (model_data.c); this engine evaluates them. It reproduces shipid.model.ShipModel:
  *
  *   z = (x - input_mean) / input_scale,  k_i = exp(-gamma ||c_i - z||^2)  (rbf) or c_i . z,
- *   y = output_mean + output_scale * (bias + sum_i w_i k_i),
- *   var(y) = output_scale^2 (noise_variance + phi^T sigma phi),  phi = [1, k_1..k_M],
+ *   m_p = prod_j z_j^e_pj  (optional polynomial part: integer exponents, total degree >= 1),
+ *   y = output_mean + output_scale * (bias + sum_i w_i k_i + sum_p a_p m_p),
+ *   var(y) = output_scale^2 (noise_variance + phi^T sigma phi),  phi = [1, m_1..m_P, k_1..k_M],
  *
  * and over a communication interval H the rudder is held and the state advances by
  * n = ceil(H / dt - 1e-9) equal sub-steps of H / n (explicit Euler or classical RK4).
@@ -28,6 +29,9 @@
 
 #define SM_N_INPUTS 4
 #define SM_N_STATES 6
+/* Powers z_j^0 .. z_j^(SM_POW_TABLE - 1) are tabulated once per evaluation point by repeated
+ * multiplication; an expansion with a larger exponent multiplies on in a loop (no pow()). */
+#define SM_POW_TABLE 9
 
 /* Value references (shared by the FMI 2 and FMI 3 descriptions). */
 enum {
@@ -71,7 +75,12 @@ typedef struct {
     double output_scale;
     int has_variance;
     double noise_variance;
-    const double *sigma;        /* (n_vectors + 1)^2, row-major, [bias, weights] */
+    const double *sigma;        /* (1 + n_monomials + n_vectors)^2, row-major,
+                                   [bias, monomial_weights, weights] */
+    int n_monomials;            /* P, 0 = no polynomial part */
+    int max_exponent;           /* largest single exponent of the monomials */
+    const int *monomials;       /* n_monomials x 4 exponents, row-major */
+    const double *monomial_weights; /* n_monomials */
 } sm_expansion;
 
 typedef struct {
@@ -83,8 +92,10 @@ typedef struct {
     int integrator;
     double dt;
     double initial_state[SM_N_STATES];
-    int max_vectors;
+    int max_vectors;            /* largest n_monomials + n_vectors of the three expansions: the
+                                   glue's work buffer holds max_vectors + 1 doubles (phi) */
     int shared_standardisation; /* 1: the three expansions have identical input scalers */
+    int max_exponent;           /* largest exponent of the three expansions' monomials */
 } sm_model;
 
 /* Defined once per model by the generated model_data.c. */
@@ -110,7 +121,7 @@ typedef void (*sm_log_fn)(struct sm_instance *inst, int status, const char *cate
 typedef struct sm_instance {
     const sm_model *model;
     sm_state s;
-    double *work;               /* max_vectors + 1 doubles, for the predictive variance */
+    double *work;               /* max_vectors + 1 doubles, phi of the predictive variance */
     sm_log_fn log;              /* set by the FMI glue; NULL = silent */
     void *owner;                /* the glue's instance */
     int has_time_variable;      /* FMI 3 declares the independent variable `time` */
