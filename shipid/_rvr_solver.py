@@ -1,7 +1,10 @@
 """Fast sequential sparse Bayesian learning (Tipping & Faul 2003), private engine of the RVR.
 
 Model: ``t = Phi w + e``, ``e ~ N(0, 1/beta)``, ``w_i ~ N(0, 1/alpha_i)``, with the basis a column
-of ones (the bias, never pruned) and kernel columns ``k(X, c_p)`` centred on candidate samples.
+of ones (the bias, never pruned), optional monomial columns ``prod_j X_j ** e_pj`` (an
+Abkowitz-like polynomial part) and kernel columns ``k(X, c_p)`` centred on candidate samples.
+Candidate ids: ``-1`` the bias, ``0 .. n_mono-1`` the monomials, ``n_mono + p`` the kernel centred
+on ``X[pool[p]]`` (so sorted ids give the basis order ``[bias, monomials, kernels]``).
 The log marginal likelihood ``L(alpha, beta) = -1/2 [N log 2 pi + log|C| + t^T C^-1 t]``,
 ``C = I/beta + Phi A^-1 Phi^T``, is increased one basis function at a time: for every candidate the
 sparsity and quality factors ``S_i = phi_i^T C^-1 phi_i`` and ``Q_i = phi_i^T C^-1 t`` give the
@@ -54,6 +57,27 @@ class SolverResult:
     n_iter: int = 0
     converged: bool = False
     n_sweeps: int = 0
+
+
+def monomial_columns(X: np.ndarray, exponents: np.ndarray) -> np.ndarray:
+    """``prod_j X[:, j] ** exponents[p, j]`` for every monomial ``p``, shape ``(len(X), P)``, with
+    the arithmetic of :meth:`shipid.expansion.KernelExpansion.design`."""
+    return np.prod(X[:, None, :] ** exponents[None, :, :], axis=2)
+
+
+def monomial_exponents(n_features: int, degree: int) -> np.ndarray:
+    """Exponents of every monomial of total degree 1..``degree`` in ``n_features`` variables,
+    by degree then in the order of :class:`sklearn.preprocessing.PolynomialFeatures`."""
+    from itertools import combinations_with_replacement
+
+    rows = []
+    for k in range(1, degree + 1):
+        for combo in combinations_with_replacement(range(n_features), k):
+            e = np.zeros(n_features, dtype=np.intp)
+            for j in combo:
+                e[j] += 1
+            rows.append(e)
+    return np.array(rows, dtype=np.intp).reshape(-1, n_features)
 
 
 def inverse_spd(H: np.ndarray):
@@ -114,18 +138,23 @@ class FastSBL:
     block_size : int
         Kernel columns per block in a sweep, rows per block (times 8) in Gram computations.
     init : (basis positions, alphas with bias first) or None
+    monomials : ndarray (n_mono, d) of int or None
+        Exponents of the monomial candidates (each of total degree >= 1).
     """
 
     def __init__(self, kernel, X, pool, t, beta, fix_beta, tol, max_iter, update_beta_every,
                  working_set_size, block_size, init=None, rng=None, explore=0.5,
-                 subsample_init=True):
+                 subsample_init=True, monomials=None):
         self.kernel = kernel
         self.X = X
         self.pool = np.asarray(pool, dtype=np.intp)
         self.centres = X[self.pool]
+        self.monomials = (np.zeros((0, X.shape[1]), dtype=np.intp) if monomials is None
+                          else np.asarray(monomials, dtype=np.intp).reshape(-1, X.shape[1]))
+        self.n_mono = len(self.monomials)
         self.t = t
         self.N = len(t)
-        self.P = len(self.pool)
+        self.P = self.n_mono + len(self.pool)
         self.beta = float(beta)
         self.fix_beta = fix_beta
         self.tol = tol
@@ -143,13 +172,18 @@ class FastSBL:
 
     # ------------------------------------------------------------------ basis columns
     def columns(self, ids: np.ndarray, rows=slice(None)) -> np.ndarray:
-        """Basis columns (bias = ones) for ``ids`` over the sample ``rows``."""
+        """Basis columns for candidate ``ids`` over the sample ``rows``: the bias (``-1``) a column
+        of ones, ids below ``n_mono`` monomials, the others kernel columns."""
         Xr = self.X[rows]
         out = np.empty((Xr.shape[0], len(ids)))
         bias = ids == BIAS
         out[:, bias] = 1.0
-        if not bias.all():
-            out[:, ~bias] = self.kernel(Xr, self.centres[ids[~bias]])
+        mono = (ids >= 0) & (ids < self.n_mono)
+        if mono.any():
+            out[:, mono] = monomial_columns(Xr, self.monomials[ids[mono]])
+        kern = ids >= self.n_mono
+        if kern.any():
+            out[:, kern] = self.kernel(Xr, self.centres[ids[kern] - self.n_mono])
         return out
 
     def _row_chunks(self, width: int):
@@ -374,6 +408,7 @@ class FastSBL:
             self._X32 = self.X.astype(np.float32)
             self._C32 = self.centres.astype(np.float32)
             self._diag = None
+        nm = self.n_mono
         first = self._diag is None
         if first:
             self._diag = np.empty(self.P)
@@ -386,12 +421,13 @@ class FastSBL:
         r32 = (self.t - PhiA @ self.mu).astype(np.float32)
         PhiA32 = PhiA.astype(np.float32)
         with self._wide():
-            for start in range(0, len(idx), self.block):
-                blk = idx[start: start + self.block]
-                if self.kernel.name == "callable":
-                    Kb = self.kernel(self.X, self.centres[blk]).astype(np.float32)
+            for blk in self._sweep_blocks(idx):
+                if blk[0] < nm:          # monomial candidates (idx is sorted): exact, then cast
+                    Kb = self.columns(blk).astype(np.float32)
+                elif self.kernel.name == "callable":
+                    Kb = self.kernel(self.X, self.centres[blk - nm]).astype(np.float32)
                 else:
-                    Kb = self.kernel(self._X32, self._C32[blk])
+                    Kb = self.kernel(self._X32, self._C32[blk - nm])
                 if first:
                     self._diag[blk] = np.einsum("ij,ij->j", Kb, Kb)
                 Gab = (PhiA32.T @ Kb).astype(np.float64)
@@ -406,6 +442,13 @@ class FastSBL:
         ratio[~np.isfinite(ratio)] = -np.inf
         self.n_sweeps += 1
         return gain, ratio
+
+    def _sweep_blocks(self, idx):
+        """Blocks of the sorted candidate ids ``idx``, monomials and kernels never mixed."""
+        split = int(np.searchsorted(idx, self.n_mono))
+        for part in (idx[:split], idx[split:]):
+            for start in range(0, len(part), self.block):
+                yield part[start: start + self.block]
 
     def refill(self, gain_out, ratio_out, explore=0.0):
         """New working set: bias, the active set, then the best of the rest (by gain, then by
@@ -441,18 +484,21 @@ class FastSBL:
         """Relevance vectors, alphas and beta of a fit on a random subsample of the candidates
         (all of them in its working set): a start close to the full solution, so that the full
         problem needs few working-set refills."""
-        n = min(self.P, self.L - 1)
-        rows = np.sort(self.rng.choice(self.P, size=n, replace=False))
+        nm = self.n_mono
+        pk = len(self.pool)
+        n = max(0, min(pk, self.L - 1 - nm))
+        rows = np.sort(self.rng.choice(pk, size=n, replace=False))
         sub = FastSBL(self.kernel, self.X[self.pool[rows]], np.arange(n), self.t[self.pool[rows]],
                       beta=self.beta, fix_beta=self.fix_beta, tol=self.tol, max_iter=self.max_iter,
                       update_beta_every=self.update_beta_every, working_set_size=self.L,
                       block_size=self.block, rng=self.rng, explore=self.explore,
-                      subsample_init=False)
+                      subsample_init=False, monomials=self.monomials)
         res = sub._run()
         self.beta = res.beta
-        logger.debug("subsample start: %d of %d candidates, %d relevance vectors", n, self.P,
+        logger.debug("subsample start: %d of %d candidates, %d basis functions", n, self.P,
                      len(res.basis))
-        return rows[res.basis], res.alpha
+        basis = np.where(res.basis < nm, res.basis, nm + rows[np.maximum(res.basis - nm, 0)])
+        return basis, res.alpha
 
     # ------------------------------------------------------------------ main loop
     def run(self) -> SolverResult:

@@ -44,12 +44,15 @@ _LPP_RTOL = 0.01
 #: ``u_scale`` multiplies the standardisation scale of the input u (a length scale of the kernel
 #: along u relative to the other inputs: > 1 makes the model vary slowly with u, which
 #: extrapolates better to the speed losses of turns than zigzag training data spans).
+#: ``polynomial_degree`` (RVR only) adds every monomial of the standardised inputs of total degree
+#: 1..degree to the RVR's candidate basis (an Abkowitz-like polynomial part); with it, ``gamma``
+#: 0 means no kernel columns at all (a polynomial-only dictionary).
 DEFAULTS = {
-    "rvm": {"gamma": 0.1, "noise_variance": None, "u_scale": 1.0},
+    "rvm": {"gamma": 0.1, "noise_variance": None, "u_scale": 1.0, "polynomial_degree": 0},
     "eps-svr": {"gamma": 0.1, "C": 5.0, "epsilon": 0.01, "u_scale": 1.0},
     "nu-svr": {"gamma": 0.1, "C": 5.0, "nu": 0.5, "u_scale": 1.0},
 }
-_ALLOWED = {"rvm": ("gamma", "noise_variance", "u_scale"), "eps-svr": ("gamma", "C", "epsilon", "u_scale"),
+_ALLOWED = {"rvm": ("gamma", "noise_variance", "u_scale", "polynomial_degree"), "eps-svr": ("gamma", "C", "epsilon", "u_scale"),
             "nu-svr": ("gamma", "C", "nu", "u_scale")}
 
 
@@ -317,7 +320,16 @@ def make_estimator(method: str, params: dict, *, rvr_options=None):
         options = dict(rvr_options or {})
         if params.get("noise_variance") is not None:
             options["noise_variance"] = float(params["noise_variance"])
-        return RVR(kernel="rbf", gamma=float(params["gamma"]), **options)
+        degree = params.get("polynomial_degree") or 0
+        if float(degree) != int(degree) or int(degree) < 0:
+            raise ValueError(f"polynomial_degree must be a non-negative integer, got {degree!r}")
+        degree = int(degree)
+        gamma = float(params["gamma"])
+        if gamma == 0.0 and degree == 0:
+            raise ValueError("gamma 0 (no kernel columns) needs polynomial_degree >= 1")
+        if gamma == 0.0:
+            return RVR(kernel=None, polynomial_degree=degree, **options)
+        return RVR(kernel="rbf", gamma=gamma, polynomial_degree=degree, **options)
     from sklearn.svm import SVR, NuSVR
 
     if method == "eps-svr":
@@ -364,7 +376,8 @@ def fit_expansion(ts: TrainingSet, output: str, method: str, params: dict, *,
 def _fields(expansion: KernelExpansion) -> dict:
     return {name: getattr(expansion, name) for name in (
         "centres", "weights", "bias", "kernel", "gamma", "input_mean", "input_scale",
-        "output_mean", "output_scale", "estimator", "noise_variance", "sigma", "hyperparameters")}
+        "output_mean", "output_scale", "estimator", "noise_variance", "sigma", "hyperparameters",
+        "monomials", "monomial_weights")}
 
 
 def model_from_training_set(ts: TrainingSet, method: str = "rvm", *, settings=None,
@@ -388,6 +401,7 @@ def model_from_training_set(ts: TrainingSet, method: str = "rvm", *, settings=No
         "records": ts.sources,
         "rudder": dict(ts.rudder),
         "n_vectors": {k: expansions[k].n_vectors for k in OUTPUTS},
+        "n_monomials": {k: expansions[k].n_monomials for k in OUTPUTS},
         "fit_time_s": fit_time,
     }
     prov.update(provenance or {})
@@ -399,7 +413,7 @@ def model_from_training_set(ts: TrainingSet, method: str = "rvm", *, settings=No
 
 
 def identify(records, method: str = "rvm", *, gamma=None, C=None, epsilon=None, nu=None,
-             noise_variance=None, u_scale=None,
+             noise_variance=None, u_scale=None, polynomial_degree=None,
              window=None, every=1, pairing="same", smoothing=None, resample_dt=None,
              cutoff_period=None, integrator: str = "euler", dt: float | None = None, rvr_options=None,
              provenance=None) -> ShipModel:
@@ -419,6 +433,10 @@ def identify(records, method: str = "rvm", *, gamma=None, C=None, epsilon=None, 
         variance); None estimates it (Tipping & Faul).
     u_scale : float, sequence of 3 or dict, optional
         Multiplier of the standardisation scale of the input u (see :data:`DEFAULTS`).
+    polynomial_degree : int, sequence of 3 or dict, optional
+        RVR only: also offer every monomial of the standardised inputs of total degree 1 to this
+        (an Abkowitz-like polynomial part) as candidate basis functions; 0 (default) none. With
+        ``polynomial_degree >= 1``, a ``gamma`` of 0 drops the kernel columns.
     window, every, pairing, smoothing, resample_dt, cutoff_period
         Selection and pre-processing, see :func:`training_set`.
     integrator : {"euler", "rk4"}
@@ -437,7 +455,8 @@ def identify(records, method: str = "rvm", *, gamma=None, C=None, epsilon=None, 
         vectors per output and the fit time.
     """
     settings = hyperparameters(method, gamma=gamma, C=C, epsilon=epsilon, nu=nu,
-                               noise_variance=noise_variance, u_scale=u_scale)
+                               noise_variance=noise_variance, u_scale=u_scale,
+                               polynomial_degree=polynomial_degree)
     ts = training_set(records, window=window, every=every, pairing=pairing,
                       smoothing=smoothing, resample_dt=resample_dt, cutoff_period=cutoff_period)
     extra = {"selection": {"window": window, "every": every, "smoothing": smoothing,

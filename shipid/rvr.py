@@ -20,7 +20,7 @@ from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from shipid._rvr_kernel import Kernel
-from shipid._rvr_solver import BETA_MAX, BETA_MIN, FastSBL
+from shipid._rvr_solver import BETA_MAX, BETA_MIN, FastSBL, monomial_columns, monomial_exponents
 from shipid.errors import ModelError
 
 __all__ = ["RVR"]
@@ -43,10 +43,11 @@ class RVR(RegressorMixin, BaseEstimator):
 
     Parameters
     ----------
-    kernel : {"rbf", "linear"} or callable, default="rbf"
+    kernel : {"rbf", "linear", "none"}, callable or None, default="rbf"
         ``"rbf"``: ``exp(-gamma ||x - x'||^2)``; ``"linear"``: ``x . x'``; a callable
         ``kernel(A, B)`` must return the ``(len(A), len(B))`` kernel matrix (such a model cannot be
-        exported with :meth:`to_expansion`).
+        exported with :meth:`to_expansion`); None or ``"none"``: no kernel columns (a
+        polynomial-only dictionary, with ``polynomial_degree >= 1``).
     gamma : float or "scale", default="scale"
         RBF width. ``"scale"`` uses ``1 / (n_features * X.var())`` as scikit-learn's SVR does.
     noise_variance : float or None, default=None
@@ -55,7 +56,7 @@ class RVR(RegressorMixin, BaseEstimator):
     tol : float, default=1e-3
         The fit stops when no single addition, re-estimation, deletion or noise update would raise
         the log marginal likelihood by more than ``tol`` (nats).
-    max_iter : int, default=5000
+    max_iter : int, default=20000
         Cap on the number of iterations (actions); a :class:`~sklearn.exceptions.ConvergenceWarning`
         is issued when it is hit.
     update_noise_every : int, default=5
@@ -82,6 +83,11 @@ class RVR(RegressorMixin, BaseEstimator):
         data converges in few iterations.
     random_state : int, RandomState instance or None, default=None
         Seeds the choice of a candidate pool.
+    polynomial_degree : int, default=0
+        Also offer every monomial ``prod_j x_j ** e_j`` of the inputs (as given to ``fit``: scale
+        them first) of total degree 1 to ``polynomial_degree`` as candidate basis functions (an
+        Abkowitz-like polynomial part); the algorithm adds, re-estimates and deletes them like
+        the kernel columns. 0: none (bias and kernels only).
 
     Attributes
     ----------
@@ -93,10 +99,14 @@ class RVR(RegressorMixin, BaseEstimator):
         Posterior mean weights of the kernel basis functions.
     intercept_ : float
         Posterior mean weight of the bias.
-    sigma_ : ndarray of shape (M + 1, M + 1)
-        Posterior covariance of ``[intercept_, coef_]``.
-    alpha_ : ndarray of shape (M + 1,)
-        Prior precisions of ``[intercept_, coef_]`` (bias first).
+    monomials_ : ndarray of int, shape (K, n_features)
+        Exponents of the monomials kept (K = 0 when ``polynomial_degree=0``).
+    monomial_coef_ : ndarray of shape (K,)
+        Their posterior mean weights.
+    sigma_ : ndarray of shape (1 + K + M, 1 + K + M)
+        Posterior covariance of ``[intercept_, monomial_coef_, coef_]`` (that order).
+    alpha_ : ndarray of shape (1 + K + M,)
+        Prior precisions in the same order (bias first).
     noise_variance_ : float
         Noise variance ``1/beta_`` (target units squared).
     beta_ : float
@@ -106,7 +116,8 @@ class RVR(RegressorMixin, BaseEstimator):
     scores_ : ndarray of shape (n_iter_ + 1,)
         Log marginal likelihood at the start and after every iteration (never decreasing).
     n_iter_ : int
-        Number of iterations run (actions and kept noise updates).
+        Number of iterations run (actions and kept noise updates) on the full problem; those
+        of the subsample fit that starts a large problem are not counted.
     n_sweeps_ : int
         Number of blocked passes over the candidates outside the working set (0 when they all
         fit in it).
@@ -124,7 +135,7 @@ class RVR(RegressorMixin, BaseEstimator):
     carries their mean) and every attribute is converted back to target units; the fit is
     therefore invariant to the scale of ``y``. The predictive distribution at ``x`` is Gaussian
     with mean ``phi(x)^T mu`` and variance ``1/beta + phi(x)^T Sigma phi(x)``, where
-    ``phi(x) = [1, k(x, x_1), ..., k(x, x_M)]``.
+    ``phi(x) = [1, m_1(x), ..., m_K(x), k(x, x_1), ..., k(x, x_M)]`` (``m_k`` the monomials kept).
 
     Every action's gain is exact. When there are more candidates than ``working_set_size``, the
     sequential updates run on a working set of candidates, started from a fit on a random subset
@@ -159,7 +170,7 @@ class RVR(RegressorMixin, BaseEstimator):
     """
 
     _parameter_constraints: dict = {
-        "kernel": [StrOptions({"rbf", "linear"}), callable],
+        "kernel": [StrOptions({"rbf", "linear", "none"}), callable, None],
         "gamma": [StrOptions({"scale"}), Interval(Real, 0, None, closed="neither")],
         "noise_variance": [None, Interval(Real, 0, None, closed="neither")],
         "tol": [Interval(Real, 0, None, closed="left")],
@@ -171,6 +182,7 @@ class RVR(RegressorMixin, BaseEstimator):
         "block_size": [Interval(Integral, 1, None, closed="left")],
         "warm_start": ["boolean"],
         "random_state": ["random_state"],
+        "polynomial_degree": [Interval(Integral, 0, None, closed="left")],
     }
 
     def __init__(
@@ -180,7 +192,7 @@ class RVR(RegressorMixin, BaseEstimator):
         gamma="scale",
         noise_variance=None,
         tol=1e-3,
-        max_iter=5000,
+        max_iter=20000,
         update_noise_every=5,
         candidates=None,
         candidate_method="kmeans",
@@ -188,6 +200,7 @@ class RVR(RegressorMixin, BaseEstimator):
         block_size=256,
         warm_start=False,
         random_state=None,
+        polynomial_degree=0,
     ):
         self.kernel = kernel
         self.gamma = gamma
@@ -201,6 +214,7 @@ class RVR(RegressorMixin, BaseEstimator):
         self.block_size = block_size
         self.warm_start = warm_start
         self.random_state = random_state
+        self.polynomial_degree = polynomial_degree
 
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()
@@ -247,7 +261,12 @@ class RVR(RegressorMixin, BaseEstimator):
         self.n_iter_ = np.array([est.n_iter_ for est in previous])
         return self
 
-    def _make_kernel(self, X) -> Kernel:
+    def _no_kernel(self) -> bool:
+        return self.kernel is None or (isinstance(self.kernel, str) and self.kernel == "none")
+
+    def _make_kernel(self, X) -> Kernel | None:
+        if self._no_kernel():
+            return None
         if callable(self.kernel):
             return Kernel("callable", function=self.kernel)
         if self.kernel == "linear":
@@ -280,20 +299,32 @@ class RVR(RegressorMixin, BaseEstimator):
         if not (scale > 0 and math.isfinite(scale)):
             scale = 1.0
         t = y / scale
-        pool = self._candidate_pool(X, rng)
+        pool = np.zeros(0, dtype=np.intp) if kernel is None else self._candidate_pool(X, rng)
+        exponents = monomial_exponents(X.shape[1], int(self.polynomial_degree))
+        nm = len(exponents)
 
         init = None
         beta0 = None
         if self.warm_start and hasattr(self, "relevance_vectors_") and \
                 self.relevance_vectors_.shape[1] == X.shape[1]:
-            rows = {X[i].tobytes(): i for i in range(n)}
-            found = [(rows[v.tobytes()], a) for v, a in zip(self.relevance_vectors_, self.alpha_[1:])
-                     if v.tobytes() in rows]
-            extra = np.array([i for i, _ in found], dtype=np.intp)
-            pool = np.union1d(pool, extra)
-            where = {int(p): k for k, p in enumerate(pool)}
-            basis = np.array(sorted({where[int(i)] for i, _ in found}), dtype=np.intp)
-            alpha_of = {where[int(i)]: a for i, a in found}
+            k_old = len(getattr(self, "monomials_", ()))
+            alpha_mono = self.alpha_[1:1 + k_old]
+            alpha_kern = self.alpha_[1 + k_old:]
+            alpha_of = {}
+            if kernel is not None:
+                rows = {X[i].tobytes(): i for i in range(n)}
+                found = [(rows[v.tobytes()], a) for v, a in zip(self.relevance_vectors_, alpha_kern)
+                         if v.tobytes() in rows]
+                extra = np.array([i for i, _ in found], dtype=np.intp)
+                pool = np.union1d(pool, extra)
+                where = {int(p): k for k, p in enumerate(pool)}
+                alpha_of = {nm + where[int(i)]: a for i, a in found}
+            mono_of = {e.tobytes(): k for k, e in enumerate(exponents)}
+            for e, a in zip(getattr(self, "monomials_", np.zeros((0, X.shape[1]), np.intp)), alpha_mono):
+                key = np.asarray(e, dtype=np.intp).tobytes()
+                if key in mono_of:
+                    alpha_of[mono_of[key]] = a
+            basis = np.array(sorted(alpha_of), dtype=np.intp)
             alphas = np.array([self.alpha_[0]] + [alpha_of[int(b)] for b in basis]) * scale**2
             init = (basis, alphas)
             beta0 = self.beta_ * scale**2
@@ -309,7 +340,7 @@ class RVR(RegressorMixin, BaseEstimator):
         solver = FastSBL(kernel, X, pool, t, beta=beta0, fix_beta=fix_beta, tol=self.tol,
                          max_iter=self.max_iter, update_beta_every=self.update_noise_every,
                          working_set_size=self.working_set_size, block_size=self.block_size,
-                         init=init, rng=rng)
+                         init=init, rng=rng, monomials=exponents)
         res = solver.run()
         if not res.converged:
             warnings.warn(
@@ -317,11 +348,15 @@ class RVR(RegressorMixin, BaseEstimator):
                 f"or tol", ConvergenceWarning, stacklevel=3)
 
         self._kernel = kernel
-        self._gamma = kernel.gamma if kernel.name == "rbf" else 0.0
-        self.relevance_ = pool[res.basis]
+        self._gamma = kernel.gamma if kernel is not None and kernel.name == "rbf" else 0.0
+        is_mono = res.basis < nm                 # sorted ids: monomials first, then kernels
+        k = int(np.sum(is_mono))
+        self.monomials_ = exponents[res.basis[is_mono]].copy()
+        self.relevance_ = pool[res.basis[~is_mono] - nm]
         self.relevance_vectors_ = X[self.relevance_].copy()
         self.intercept_ = float(res.mu[0] * scale)
-        self.coef_ = res.mu[1:] * scale
+        self.monomial_coef_ = res.mu[1:1 + k] * scale
+        self.coef_ = res.mu[1 + k:] * scale
         self.sigma_ = res.sigma * scale**2
         self.alpha_ = res.alpha / scale**2
         self.beta_ = float(res.beta / scale**2)
@@ -335,11 +370,12 @@ class RVR(RegressorMixin, BaseEstimator):
     # ------------------------------------------------------------------ predict
     def _design(self, X) -> np.ndarray:
         K = self._kernel(X, self.relevance_vectors_) if len(self.relevance_) else np.zeros((len(X), 0))
-        return np.hstack([np.ones((X.shape[0], 1)), K])
+        mono = monomial_columns(X, self.monomials_)
+        return np.hstack([np.ones((X.shape[0], 1)), mono, K])
 
     def _predict_single(self, X, return_std):
         Phi = self._design(X)
-        mean = Phi @ np.concatenate([[self.intercept_], self.coef_])
+        mean = Phi @ np.concatenate([[self.intercept_], self.monomial_coef_, self.coef_])
         if not return_std:
             return mean
         var = self.noise_variance_ + np.einsum("ij,jk,ik->i", Phi, self.sigma_, Phi)
@@ -408,11 +444,16 @@ class RVR(RegressorMixin, BaseEstimator):
         params = {k: v for k, v in self.get_params().items()
                   if isinstance(v, (bool, int, float, str)) or v is None}
         params["gamma_fitted"] = float(self._gamma)
+        d = self.n_features_in_
+        input_mean = np.zeros(d) if input_mean is None else input_mean
+        input_scale = np.ones(d) if input_scale is None else input_scale
         return KernelExpansion(
             centres=self.relevance_vectors_,
             weights=self.coef_,
             bias=self.intercept_,
-            kernel=self.kernel,
+            kernel="rbf" if self._no_kernel() else self.kernel,
+            monomials=self.monomials_,
+            monomial_weights=self.monomial_coef_,
             gamma=float(self._gamma),
             input_mean=input_mean,
             input_scale=input_scale,

@@ -37,6 +37,10 @@ def register(subparsers):
                    help="RVR: fixed noise variance(s) in standardised units (default: estimated)")
     p.add_argument("--u-scale", default=None,
                    help="multiplier(s) of the input u's standardisation scale (kernel length along u)")
+    p.add_argument("--polynomial-degree", default=None,
+                   help="RVR: degree(s) of the monomials of the standardised inputs offered as "
+                        "basis functions besides the kernels (default 0: none; with it, gamma 0 "
+                        "means no kernel columns)")
     p.add_argument("--window", default=None, help="part of every record used, T0:T1 in s")
     p.add_argument("--every", type=int, default=1, help="keep every k-th sample")
     p.add_argument("--pairing", choices=PAIRINGS, default="same",
@@ -67,7 +71,8 @@ def run(args) -> int:
     options = dict(window=_window(args.window), every=args.every, pairing=args.pairing,
                    smoothing=args.smoothing, resample_dt=args.resample_dt)
     hyper = dict(gamma=args.gamma, C=args.C, epsilon=args.epsilon, nu=args.nu,
-                 noise_variance=args.noise_variance, u_scale=args.u_scale)
+                 noise_variance=args.noise_variance, u_scale=args.u_scale,
+                 polynomial_degree=args.polynomial_degree)
     provenance = {"command": "shipid identify " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["identify"] else None}
     if args.tune:
         from shipid.tuning import dynamic_simulation_search
@@ -84,7 +89,8 @@ def run(args) -> int:
             n_jobs=args.n_jobs, scheduler=args.scheduler, progress=True,
             training_options=options)
         hyper = {name: {o: s.get(name) for o, s in result.best.items()}
-                 for name in ("gamma", "C", "epsilon", "nu", "noise_variance", "u_scale")}
+                 for name in ("gamma", "C", "epsilon", "nu", "noise_variance", "u_scale",
+                              "polynomial_degree")}
         hyper = {k: v for k, v in hyper.items() if any(x is not None for x in v.values())}
         provenance["tuning"] = result.to_dict()
         provenance["tuning"]["holdout"] = holdout.label
