@@ -170,8 +170,9 @@ def test_marin_2020_first_overshoot_within_2_deg(records, train):
     assert abs(got[0] - MARIN_2020_OVERSHOOTS[0]) <= OVERSHOOT_TOL_DEG
 
 
-@pytest.mark.xfail(strict=True, reason="the tuned model's second 20/20 overshoot is 12.9 deg "
-                   "(example run) against 16.0 measured; the paper's own nu-SVR gives 11.0")
+@pytest.mark.xfail(strict=True, reason="the tuned model's 20/20 overshoots are 12.7 / 11.3 deg "
+                   "(example run) against 12.6 / 16.0 measured; the paper's own nu-SVR gives "
+                   "15.0 / 11.0")
 def test_marin_2020_second_overshoot_within_2_deg(records, train):
     pred, _ = full_scale_rmse(model(train, "best ds"), records["MARIN 20/20"])
     got = zigzag_metrics(pred).overshoots_deg
