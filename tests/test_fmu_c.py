@@ -41,10 +41,13 @@ pytestmark = pytest.mark.skipif(shutil.which("cc") is None, reason="no C compile
 
 @pytest.fixture(scope="module")
 def built(tmp_path_factory):
-    """RVR-like (RK4) and SVR (Euler) models, each as FMI 2 and FMI 3 C FMUs, extracted."""
+    """RVR-like (RK4), SVR (Euler) and RVR-like with 20 polynomial terms per output (RK4)
+    models, each as FMI 2 and FMI 3 C FMUs, extracted; and two FMI 2 variants (own scalers,
+    polynomial with exponents past the engine's power table)."""
     tmp = tmp_path_factory.mktemp("fmu_c")
     out = {}
-    for name, make in (("rvr", rvr_like_model), ("svr", svr_model)):
+    for name, make in (("rvr", rvr_like_model), ("svr", svr_model),
+                       ("poly", lambda path: rvr_like_model(path, n_monomials=20, ship="SYNTH-POLY"))):
         model_json = make(tmp / f"{name}.json")
         for version in (2, 3):
             fmu = build(model_json, tmp / f"{name.upper()}{version}.fmu", fmi_version=version)
@@ -57,7 +60,18 @@ def built(tmp_path_factory):
     with zipfile.ZipFile(fmu) as zf:
         zf.extractall(tmp / "own2")
     out["own", 2] = (model_json, fmu, tmp / "own2")
+    model_json = rvr_like_model(tmp / "longpow.json", own_scalers=True, monomials=LONG_MONOMIALS,
+                                ship="SYNTH-LONGPOW")
+    fmu = build(model_json, tmp / "LONGPOW2.fmu")
+    with zipfile.ZipFile(fmu) as zf:
+        zf.extractall(tmp / "longpow2")
+    out["longpow", 2] = (model_json, fmu, tmp / "longpow2")
     return out
+
+
+#: Monomials with exponents of 9 and 11 (past the C engine's table of z^0..z^8, SM_POW_TABLE):
+#: the engine's loop of repeated multiplication.
+LONG_MONOMIALS = [[1, 0, 0, 0], [0, 2, 0, 0], [0, 0, 3, 1], [0, 0, 0, 11], [2, 1, 0, 9]]
 
 
 def slave(built, name, version, instance="ship", **kw):
@@ -149,11 +163,28 @@ def test_model_data_holds_the_numbers_exactly(built):
     # repr() of a float is its shortest exact decimal: every weight appears verbatim
     assert all(repr(float(x)) in text for x in w)
     assert text.count("static const double") == 3 * 5  # centres, weights, mean, scale, sigma
+    assert "static const int" not in text  # no polynomial part, no exponent arrays
+
+
+def test_model_data_holds_the_polynomial_terms_exactly(built):
+    model_json = built["poly", 2][0]
+    text = render_model_data(load_model(model_json))
+    model = ShipModel.load(model_json)
+    e = model.expansions["v"]
+    assert e.n_monomials == 20 and e.n_vectors == 10 and e.sigma.shape == (31, 31)
+    assert all(repr(float(x)) in text for x in e.monomial_weights)
+    # + monomial weights; the exponents are one int array per output
+    assert text.count("static const double") == 3 * 6 and text.count("static const int") == 3
+    exps = ", ".join(str(x) for x in e.monomials[:2].ravel())  # (1 0 0 0), (0 1 0 0)
+    assert f"v_monomials[80] = {{\n    {exps[:10]},\n    {exps[12:]}," in text
+    # phi = [1, 20 monomials, 10 kernels]: the glue's work buffer of max_vectors + 1 = 31
+    assert "    30, /* largest P + M" in text and "    3 /* largest exponent" in text
+    assert "    1, /* 1: identical input scalers" in text
 
 
 # ---------------------------------------------------------------------- against the Python model
 @pytest.mark.parametrize("version", [2, 3])
-@pytest.mark.parametrize("name", ["rvr", "svr"])
+@pytest.mark.parametrize("name", ["rvr", "svr", "poly"])
 @pytest.mark.parametrize("series", [zigzag_series, turn_series])
 def test_outputs_equal_python_model(built, version, name, series):
     model = ShipModel.load(built[name, version][0])
@@ -174,7 +205,7 @@ def test_expansions_with_their_own_scalers(built):
     model_json, fmu, _ = built["own", 2]
     model = ShipModel.load(model_json)
     assert not np.array_equal(model.expansions["u"].input_scale, model.expansions["r"].input_scale)
-    assert "1 /* 1: identical input scalers" not in zipfile.ZipFile(fmu).read("sources/model_data.c").decode()
+    assert "    1, /* 1: identical input scalers" not in zipfile.ZipFile(fmu).read("sources/model_data.c").decode()
     t, delta = zigzag_series()
     s = slave(built, "own", 2).start()
     try:
@@ -182,6 +213,29 @@ def test_expansions_with_their_own_scalers(built):
     finally:
         s.close()
     assert relative_error(got, model.simulate_rudder(t, delta)) < RTOL
+
+
+def test_polynomial_terms_past_the_power_table(built):
+    """Exponents 9 and 11 (repeated multiplication past z^8) and per-output scalers: outputs and
+    std equal the Python model's (numpy's pow vs the C products: a few ulp per monomial)."""
+    model_json, fmu, _ = built["longpow", 2]
+    model = ShipModel.load(model_json)
+    assert model.expansions["u"].monomials.max() == 11
+    text = zipfile.ZipFile(fmu).read("sources/model_data.c").decode()
+    assert "    11 /* largest exponent" in text and "    0, /* 1: identical input scalers" in text
+    t, delta = zigzag_series()
+    ref = model.simulate_rudder(t, delta)
+    s = slave(built, "longpow", 2).start()
+    try:
+        got = s.run(t, delta)
+        x = np.array([[got[-1, 0], got[-1, 1], got[-1, 2], delta[-1]]])
+        want = [model.expansions[n].predict(x, return_std=True)[1][0] for n in "uvr"]
+        std = s.get_real(["std_du", "std_dv", "std_dr"])
+    finally:
+        s.close()
+    assert relative_error(got, ref) < RTOL
+    # RTOL: round-off of the basis (design() expands |z - c|^2) and of the 11th powers
+    np.testing.assert_allclose(std, want, rtol=RTOL, atol=0)
 
 
 @pytest.mark.parametrize("version", [2, 3])
@@ -217,12 +271,13 @@ def test_variable_communication_step_sizes(built, version):
     assert relative_error(got, ref) < RTOL
 
 
-def test_fmi3_equals_fmi2(built):
+@pytest.mark.parametrize("name", ["rvr", "poly"])
+def test_fmi3_equals_fmi2(built, name):
     """Same engine, same numbers: the two interfaces give identical floats."""
     t, delta = zigzag_series()
     runs = []
     for version in (2, 3):
-        s = slave(built, "rvr", version).start()
+        s = slave(built, name, version).start()
         try:
             runs.append(s.run(t, delta))
         finally:
@@ -231,10 +286,12 @@ def test_fmi3_equals_fmi2(built):
 
 
 @pytest.mark.parametrize("version", [2, 3])
-def test_std_outputs_equal_rvr_predictive_std(built, version):
-    model = ShipModel.load(built["rvr", version][0])
+@pytest.mark.parametrize("name", ["rvr", "poly"])
+def test_std_outputs_equal_rvr_predictive_std(built, version, name):
+    """phi = [1, k_1..k_M] (rvr) or [1, m_1..m_20, k_1..k_10] (poly) against sigma."""
+    model = ShipModel.load(built[name, version][0])
     t, delta = turn_series(t_end=20.0)
-    s = slave(built, "rvr", version).start()
+    s = slave(built, name, version).start()
     try:
         for k in range(len(t) - 1):
             state = s.step(delta[k], t[k + 1] - t[k])
@@ -416,6 +473,39 @@ def test_model_json_errors_name_the_key(built, tmp_path):
     (tmp_path / "bad.json").write_text(json.dumps(bad))
     with pytest.raises(ModelJSONError, match=r"outputs\.r\.centres: 10 rows, expected 9"):
         build(tmp_path / "bad.json", tmp_path / "BAD.fmu")
+    # an older model file without the polynomial keys (or with empty ones) stays valid
+    old = json.loads(json.dumps(data))
+    for name in "uvr":
+        old["outputs"][name].pop("monomials", None)
+        old["outputs"][name].pop("monomial_weights", None)
+    (tmp_path / "old.json").write_text(json.dumps(old))
+    assert [e.n_monomials for e in load_model(tmp_path / "old.json").expansions.values()] == [0, 0, 0]
+
+
+def test_model_json_polynomial_errors_name_the_key(built, tmp_path):
+    data = json.loads(Path(built["poly", 2][0]).read_text())
+    cases = [
+        ("monomials", lambda e: e["monomials"][3].__setitem__(2, -1),
+         r"outputs\.u\.monomials\[3\]\[2\]: -1, expected a non-negative integer exponent"),
+        ("monomials", lambda e: e["monomials"][0].__setitem__(0, 1.5),
+         r"outputs\.u\.monomials\[0\]\[0\]: 1\.5, expected a non-negative integer"),
+        ("monomials", lambda e: e["monomials"].__setitem__(5, [0, 0, 0, 0]),
+         r"outputs\.u\.monomials\[5\]: \[0, 0, 0, 0\], expected a total degree >= 1"),
+        ("monomials", lambda e: e["monomials"].__setitem__(1, [0, 1, 0]),
+         r"outputs\.u\.monomials\[1\]: 3 values, expected 4 exponents"),
+        ("monomial_weights", lambda e: e["monomial_weights"].pop(),
+         r"outputs\.u\.monomial_weights: 19 values, expected 20"),
+        ("sigma", lambda e: e.__setitem__("sigma", [row[:11] for row in e["sigma"][:11]]),
+         r"outputs\.u\.sigma: 11 rows, expected 31"),
+    ]
+    for _, change, message in cases:
+        bad = json.loads(json.dumps(data))
+        change(bad["outputs"]["u"])
+        path = tmp_path / "bad.json"
+        path.write_text(json.dumps(bad))
+        with pytest.raises(ModelJSONError, match=message):
+            build(path, tmp_path / "BAD.fmu")
+    assert not (tmp_path / "BAD.fmu").exists()
     with pytest.raises(FMUBuildError, match="fmi_version 4"):
         build(built["rvr", 2][0], tmp_path / "BAD.fmu", fmi_version=4)
     assert not (tmp_path / "BAD.fmu").exists()
@@ -475,15 +565,18 @@ def test_fmu_maneuver_command_line(built, tmp_path):
 C_HOST = Path(__file__).resolve().parents[1] / "benchmarks" / "c_host" / "fmu_step_host.c"
 
 
-def test_c_host_steps_rvr_rk4_model_under_2_microseconds(built, tmp_path):
-    """Set delta, doStep(H = dt), get the 6 states: RVR model, 10 vectors per output, RK4."""
-    model_json, fmu, unzip = built["rvr", 2]
+@pytest.mark.parametrize("name", ["rvr", "poly"])
+def test_c_host_steps_rvr_rk4_model_under_2_microseconds(built, tmp_path, name):
+    """Set delta, doStep(H = dt), get the 6 states: RVR model, 10 vectors per output (and 20
+    monomials per output for "poly"), RK4."""
+    model_json, fmu, unzip = built[name, 2]
     model = ShipModel.load(model_json)
     assert [model.expansions[k].n_vectors for k in "uvr"] == [10, 10, 10] and model.method == "rk4"
+    assert [model.expansions[k].n_monomials for k in "uvr"] == ([20] * 3 if name == "poly" else [0] * 3)
     exe = tmp_path / "host"
     subprocess.run(["cc", "-std=c99", "-O2", f"-I{unzip / 'sources'}", str(C_HOST), "-o", str(exe),
                     "-ldl", "-lm"], check=True, capture_output=True)
-    so = unzip / "binaries" / "linux64" / "RVR2.so"
+    so = unzip / "binaries" / "linux64" / f"{name.upper()}2.so"
     guid = fmpy.read_model_description(str(fmu)).guid
     # 3 runs of 200,000 steps of H = dt, each from a fresh instance; rudder: +-0.3 rad zigzag
     out = subprocess.run([str(exe), str(so), guid, "--steps", "200000", "--step", repr(model.dt),
