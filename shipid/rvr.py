@@ -72,9 +72,11 @@ class RVR(RegressorMixin, BaseEstimator):
         inputs (spread over the input space), or a random subsample. On the 4-input benchmark
         function (600 samples, noise variance 0.01) a pool of 150 raised the noise-free test MSE
         by 23 % (k-means) and 70 % (random) over all candidates, a pool of 300 by 4 % and 29 %.
-    working_set_size : int, default=2048
+    working_set_size : int or None, default=None
         Number of candidates whose Gram matrix is held for the sequential updates (memory
-        ``8 * working_set_size**2`` bytes). Candidates outside it are scanned in blocked sweeps.
+        ``8 * working_set_size**2`` bytes); candidates outside it are scanned in blocked sweeps.
+        None: all candidates when there are at most 2,047 of them, else 1,024 (on the 4-input
+        benchmark at N = 20,000 this fitted in 31 s of one core against 44 s with 2,048).
     block_size : int, default=256
         Kernel columns computed at once in a sweep (memory ``8 * N * block_size`` bytes).
     warm_start : bool, default=False
@@ -178,7 +180,7 @@ class RVR(RegressorMixin, BaseEstimator):
         "update_noise_every": [Interval(Integral, 1, None, closed="left")],
         "candidates": [None, Interval(Integral, 1, None, closed="left")],
         "candidate_method": [StrOptions({"random", "kmeans"})],
-        "working_set_size": [Interval(Integral, 1, None, closed="left")],
+        "working_set_size": [None, Interval(Integral, 1, None, closed="left")],
         "block_size": [Interval(Integral, 1, None, closed="left")],
         "warm_start": ["boolean"],
         "random_state": ["random_state"],
@@ -196,7 +198,7 @@ class RVR(RegressorMixin, BaseEstimator):
         update_noise_every=5,
         candidates=None,
         candidate_method="kmeans",
-        working_set_size=2048,
+        working_set_size=None,
         block_size=256,
         warm_start=False,
         random_state=None,
@@ -329,6 +331,9 @@ class RVR(RegressorMixin, BaseEstimator):
             init = (basis, alphas)
             beta0 = self.beta_ * scale**2
 
+        working_set = self.working_set_size
+        if working_set is None:
+            working_set = len(pool) + 1 if len(pool) < 2048 else 1024
         fix_beta = self.noise_variance is not None
         if fix_beta:
             beta0 = scale**2 / self.noise_variance
@@ -339,7 +344,7 @@ class RVR(RegressorMixin, BaseEstimator):
 
         solver = FastSBL(kernel, X, pool, t, beta=beta0, fix_beta=fix_beta, tol=self.tol,
                          max_iter=self.max_iter, update_beta_every=self.update_noise_every,
-                         working_set_size=self.working_set_size, block_size=self.block_size,
+                         working_set_size=working_set, block_size=self.block_size,
                          init=init, rng=rng, monomials=exponents)
         res = solver.run()
         if not res.converged:

@@ -290,3 +290,69 @@ def test_sklearn_conformance(estimator, check):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)
         check(estimator)
+
+
+# ---------------------------------------------------------------- polynomial dictionary
+def sparse_cubic(n=400, seed=0, noise=0.05):
+    """y = 0.5 + 1.5 x1 - 0.8 x2 x3 + 0.3 x1^3 + noise, x in [-2, 2]^3."""
+    rng = np.random.default_rng(seed)
+    X = rng.uniform(-2.0, 2.0, (n, 3))
+    y = 0.5 + 1.5 * X[:, 0] - 0.8 * X[:, 1] * X[:, 2] + 0.3 * X[:, 0] ** 3
+    return X, y + rng.normal(0.0, noise, n)
+
+
+TRUE_TERMS = {(1, 0, 0): 1.5, (0, 1, 1): -0.8, (3, 0, 0): 0.3}
+
+
+@pytest.mark.parametrize("kernel", [None, "rbf"])
+def test_polynomial_dictionary_recovers_a_sparse_cubic(kernel):
+    X, y = sparse_cubic()
+    model = RVR(kernel=kernel, gamma=0.5, polynomial_degree=3).fit(X, y)
+    terms = {tuple(int(v) for v in e): c for e, c in zip(model.monomials_, model.monomial_coef_)}
+    for e, c in TRUE_TERMS.items():
+        # least-squares standard error of a coefficient here is ~0.003-0.005 (noise 0.05, 400
+        # samples, x in [-2, 2]); 0.02 is 4-6 of them
+        assert terms[e] == pytest.approx(c, abs=0.02)
+    # the evidence may keep terms of the noise's size (measured: at most 3e-3 in magnitude),
+    # never a term comparable to the true ones
+    spurious = [abs(c) for e, c in terms.items() if e not in TRUE_TERMS]
+    assert max(spurious, default=0.0) < 0.01
+    assert model.intercept_ == pytest.approx(0.5, abs=0.02)    # same standard error argument
+    # noise variance 0.0025 estimated from 400 samples: relative standard error ~7 %
+    assert model.noise_variance_ == pytest.approx(0.0025, rel=0.25)
+    if kernel is None:
+        assert len(model.relevance_) == 0
+    # fast sequential algorithm: each action and kept noise update raises the evidence
+    assert np.all(np.diff(model.scores_) >= -1e-9 * abs(model.scores_[-1]))
+    k = len(model.monomials_)
+    assert model.sigma_.shape == model.sigma_.T.shape == (1 + k + len(model.relevance_),) * 2
+    assert model.alpha_.shape == (1 + k + len(model.relevance_),)
+
+
+def test_polynomial_expansion_predicts_like_the_estimator():
+    X, y = sparse_cubic(300, seed=1)
+    y = y + np.sin(2.0 * X[:, 2])             # something the monomials alone do not fit
+    model = RVR(gamma=0.5, polynomial_degree=3).fit(X, y)
+    assert len(model.monomials_) > 0 and len(model.relevance_) > 0
+    expansion = model.to_expansion()
+    Xq = np.random.default_rng(2).uniform(-2.5, 2.5, (50, 3))
+    mean, std = model.predict(Xq, return_std=True)
+    emean, estd = expansion.predict(Xq, return_std=True)
+    # same basis arithmetic in both (np.prod of powers, rbf |a|^2+|b|^2-2ab): round-off only
+    assert np.max(np.abs(emean - mean) / np.maximum(np.abs(mean), 1.0)) < 1e-12
+    assert np.max(np.abs(estd - std) / std) < 1e-12
+    from shipid.expansion import KernelExpansion
+
+    again = KernelExpansion.from_estimator(model)
+    assert np.array_equal(again.monomials, expansion.monomials)
+    assert np.array_equal(again.predict(Xq), emean)
+
+
+def test_polynomial_degree_zero_is_the_kernel_rvr_and_invalid_degree_refused():
+    X, y, _ = smooth4(200, seed=3)
+    a = RVR(gamma=0.5).fit(X, y)
+    b = RVR(gamma=0.5, polynomial_degree=0).fit(X, y)
+    assert np.array_equal(a.relevance_, b.relevance_) and np.array_equal(a.coef_, b.coef_)
+    assert a.monomials_.shape == (0, 4)
+    with pytest.raises(ValueError, match="polynomial_degree"):
+        RVR(polynomial_degree=-1).fit(X, y)
