@@ -33,10 +33,12 @@ RTOL = 1e-9
 
 @pytest.fixture(scope="module")
 def built(tmp_path_factory):
-    """Two models (RVR-like with RK4, SVR with Euler) and their pythonfmu FMUs, built once."""
+    """Three models (RVR-like with RK4, SVR with Euler, RVR-like with 20 polynomial terms per
+    output and RK4) and their pythonfmu FMUs, built once."""
     tmp = tmp_path_factory.mktemp("pythonfmu")
     out = {}
-    for name, make in (("rvr_rk4", rvr_like_model), ("svr_euler", svr_model)):
+    for name, make in (("rvr_rk4", rvr_like_model), ("svr_euler", svr_model),
+                       ("poly_rk4", lambda path: rvr_like_model(path, n_monomials=20, ship="SYNTH-POLY"))):
         model_json = make(tmp / f"{name}.json")
         out[name] = (model_json, pythonfmu_backend.build(model_json, tmp / f"{name}.fmu"))
     return out
@@ -81,6 +83,7 @@ def test_both_models_validate_clean(built):
     model_json, fmu = built["rvr_rk4"]
     assert validate(fmu, model_json=model_json) == []  # against the JSON file given explicitly
     assert validate(built["svr_euler"][1]) == []  # against its packed resources/model.json
+    assert validate(built["poly_rk4"][1]) == []  # polynomial terms: outputs and std checked too
 
 
 def test_model_description(built):
@@ -122,7 +125,7 @@ def test_guid_is_derived_from_the_model(built, tmp_path):
     assert other != guid
 
 
-@pytest.mark.parametrize("name", ["rvr_rk4", "svr_euler"])
+@pytest.mark.parametrize("name", ["rvr_rk4", "svr_euler", "poly_rk4"])
 @pytest.mark.parametrize("series", [lambda: zigzag_series(step=0.5), lambda: turn_series(step=0.25, angle_deg=-35.0)],
                          ids=["zigzag20", "turn-35"])
 def test_outputs_equal_python_model(built, unzipped, name, series):
@@ -143,8 +146,11 @@ def test_outputs_equal_python_model(built, unzipped, name, series):
         expansion = model.expansions[key]
         std = expansion.predict(point, return_std=True)[1] if expansion.has_variance else np.zeros(t.size)
         assert_close(got[:, 6 + j:7 + j], std[:, None], [f"std_d{key}"])
-    if name == "rvr_rk4":
+    if name != "svr_euler":
         assert np.all(got[:, 8] > 0)  # the RVR-like r expansion carries a variance
+    if name == "poly_rk4":
+        assert [model.expansions[k].n_monomials for k in "uvr"] == [20, 20, 20]
+        assert "20, 20, 20 monomials" in zipfile.ZipFile(fmu).read("documentation/index.html").decode()
 
 
 def test_parameters_set_the_initial_state_and_integrator(built, unzipped):

@@ -30,16 +30,21 @@ needs_cc = pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler 
 
 @pytest.fixture(scope="module")
 def fmus(tmp_path_factory):
-    """The RVR-like model as C FMUs (FMI 2 and 3) and as a pythonfmu FMU; the SVR model as C FMI 2."""
+    """The RVR-like model as C FMUs (FMI 2 and 3) and as a pythonfmu FMU; the SVR model as C FMI 2;
+    the RVR-like model with 20 polynomial terms per output on both backends (C FMI 2 and 3)."""
     tmp = tmp_path_factory.mktemp("validate")
     rvr = rvr_like_model(tmp / "rvr.json")
     svr = svr_model(tmp / "svr.json")
-    out = {"rvr_json": rvr, "svr_json": svr, "tmp": tmp,
-           "py2": build(rvr, tmp / "PY2.fmu", backend="pythonfmu")}
+    poly = rvr_like_model(tmp / "poly.json", n_monomials=20, ship="SYNTH-POLY")
+    out = {"rvr_json": rvr, "svr_json": svr, "poly_json": poly, "tmp": tmp,
+           "py2": build(rvr, tmp / "PY2.fmu", backend="pythonfmu"),
+           "poly_py2": build(poly, tmp / "POLYPY2.fmu", backend="pythonfmu")}
     if shutil.which("cc") is not None:
         out["c2"] = build(rvr, tmp / "C2.fmu", backend="c", fmi_version=2)
         out["c3"] = build(rvr, tmp / "C3.fmu", backend="c", fmi_version=3)
         out["svr_c2"] = build(svr, tmp / "SVRC2.fmu", backend="c", fmi_version=2)
+        out["poly_c2"] = build(poly, tmp / "POLYC2.fmu", backend="c", fmi_version=2)
+        out["poly_c3"] = build(poly, tmp / "POLYC3.fmu", backend="c", fmi_version=3)
     return out
 
 
@@ -80,9 +85,40 @@ def wheres(problems):
 
 # ---------------------------------------------------------------------- clean
 @pytest.mark.parametrize("key", ["py2", pytest.param("c2", marks=needs_cc), pytest.param("c3", marks=needs_cc),
-                                 pytest.param("svr_c2", marks=needs_cc)])
+                                 pytest.param("svr_c2", marks=needs_cc), "poly_py2",
+                                 pytest.param("poly_c2", marks=needs_cc), pytest.param("poly_c3", marks=needs_cc)])
 def test_both_backends_validate_clean(fmus, key):
+    # includes the comparison of every output (states and std) with ShipModel.simulate_rudder to
+    # validate()'s 1e-9 relative tolerance
     assert validate(fmus[key]) == []
+
+
+@pytest.mark.parametrize("key", ["poly_py2", pytest.param("poly_c2", marks=needs_cc),
+                                 pytest.param("poly_c3", marks=needs_cc)])
+def test_polynomial_outputs_equal_python_model(fmus, key):
+    """States and std outputs of both backends against ShipModel.simulate_rudder (the oracle)."""
+    import fmpy
+    from shipid.model import ShipModel
+
+    model = ShipModel.load(fmus["poly_json"])
+    assert [model.expansions[k].n_monomials for k in "uvr"] == [20, 20, 20]
+    t, delta = default_rudder_series(model.dt)
+    names = ["u", "v", "r", "psi", "x", "y", "std_du", "std_dv", "std_dr"]
+    res = fmpy.simulate_fmu(str(fmus[key]), start_time=float(t[0]), stop_time=float(t[-1]),
+                            output_interval=float(t[1] - t[0]), output=names,
+                            input=np.array(list(zip(t, delta)), dtype=[("time", float), ("delta", float)]))
+    assert np.allclose(res["time"], t, rtol=0, atol=1e-12)
+    states = model.simulate_rudder(t, delta)
+    held = np.concatenate([delta[:1], delta[:-1]])  # outputs after a step see that step's rudder
+    point = np.column_stack([states[:, :3], held])
+    std = np.column_stack([model.expansions[k].predict(point, return_std=True)[1] for k in "uvr"])
+    ref = np.hstack([states, std])
+    got = np.column_stack([res[n] for n in names])
+    # 1e-9 of each channel's largest magnitude: the brief's tolerance, far above the round-off
+    # of exp and the dot products (~1e-15)
+    err = np.abs(got - ref).max(axis=0) / np.abs(ref).max(axis=0)
+    assert np.all(err < 1e-9), dict(zip(names, err))
+    assert np.abs(states[:, 3]).max() > 0.1  # the rudder series really turns the ship
 
 
 @needs_cc
@@ -115,6 +151,18 @@ def test_model_json_that_differs_from_the_binary(fmus, tmp_path):
     problems = validate(broken)
     assert problems and all(p.where.startswith("outputs: ") for p in problems), problems
     assert any(p.where.startswith("outputs: r at") for p in problems)
+
+
+@needs_cc
+def test_monomial_weight_that_differs_from_the_binary(fmus, tmp_path):
+    def change(data):
+        model = json.loads(data)
+        model["outputs"]["v"]["monomial_weights"][6] *= 1.001  # 0.1 % on the u r term of dv/dt
+        return json.dumps(model).encode()
+    broken = rewrite(fmus["poly_c2"], tmp_path / "B.fmu", "resources/model.json", change)
+    problems = validate(broken)
+    assert problems and all(p.where.startswith("outputs: ") for p in problems), problems
+    assert any(p.where.startswith("outputs: v at") for p in problems)
 
 
 def test_pythonfmu_against_another_model(fmus):
