@@ -17,7 +17,8 @@ The rudder follows a closed-loop zigzag from the outputs (command +RUDDER until 
 +RUDDER, then -RUDDER, ...; the rudder moves at the model's rudder rate), the same arithmetic in
 the C host and in Python, so that every path integrates the same trajectory: the table gives
 each path's state after ``RECORD_AT`` steps against the Python model's. The model is the KCS RVR
-model saved by the identification example in ``models/`` (RK4); H is the model's internal step
+model in ``models/`` (``kcs_rvr.json`` when it exists, else the one saved by the identification
+example; kernels plus any polynomial terms; RK4); H is the model's internal step
 and 0.1 s. The issue's target: the C FMU from C under 2 microseconds per step.
 """
 from __future__ import annotations
@@ -40,8 +41,9 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 MODELS = ROOT / "models"
 HOST_SOURCE = HERE / "c_host" / "fmu_step_host.c"
-#: Preferred KCS RVR model files, in order (written by examples/kcs_rvm_paper.py).
-MODEL_CHOICES = ("kcs_rvm_tuned.json", "kcs_rvm_paper.json")
+#: Preferred KCS RVR model files, in order: the project's KCS RVR model (kernels and, when it
+#: has them, polynomial terms), then the ones written by examples/kcs_rvm_paper.py.
+MODEL_CHOICES = ("kcs_rvr.json", "kcs_rvm_tuned.json", "kcs_rvm_paper.json")
 TARGET_US = 2.0
 #: Zigzag amplitude (rudder and heading check), rad: 15/15 keeps the KCS RVR model inside its
 #: training envelope (trained on the 10/10 and 20/20 zigzags; 20/20 steps slightly out of it).
@@ -247,6 +249,7 @@ def run(ctx) -> list:
         rate = float(data.get("provenance", {}).get("rudder", {}).get("rate_rad_s") or DEFAULT_RATE)
         initial = [float(data.get("initial_state", {}).get(k, 0.0)) for k in INITIAL]
         vectors = {k: len(v["weights"]) for k, v in data["outputs"].items()}
+        monomials = {k: len(v.get("monomials") or []) for k, v in data["outputs"].items()}
         ctx.log(f"bench_fmu: building the FMUs of {model_json.name}")
         fmu_c = build(used_json, tmp / "KCS.fmu")
         fmu_py = build(used_json, tmp / "KCSPY.fmu", backend="pythonfmu")
@@ -296,11 +299,13 @@ def run(ctx) -> list:
                 "steps": steps["c-host"] // 4, "rate": orate, "initial": oinit,
                 "repeats": 1 if ctx.quick else 3}, repeats=1)
             sizes.append((other.name, other_data, ostep, r, ""))
-    return [_main_section(title, model_json, used_json, data, dt, vectors, rate, steps, results),
+    return [_main_section(title, model_json, used_json, data, dt, vectors, rate, steps, results,
+                          monomials),
             _sizes_section(sizes)]
 
 
-def _main_section(title, model_json, used_json, data, dt, vectors, rate, steps, results):
+def _main_section(title, model_json, used_json, data, dt, vectors, rate, steps, results,
+                  monomials=None):
     headers = ["H", "path", "steps", "CPU per step", "wall per step", "speed-up vs Python (CPU)",
                f"state after {RECORD_AT} steps vs Python (max rel. diff)", "runs"]
     rows = []
@@ -333,7 +338,9 @@ def _main_section(title, model_json, used_json, data, dt, vectors, rate, steps, 
                 " The saved model's integrator was not RK4; the benchmark used a copy with "
                 "`method = \"rk4\"`.")
     text = (f"Model: `models/{model_json.name}` ({data.get('ship')} RVR, "
-            f"{', '.join(f'{k}: {n}' for k, n in vectors.items())} relevance vectors, "
+            f"{', '.join(f'{k}: {n}' for k, n in vectors.items())} relevance vectors"
+            + (f" and {', '.join(f'{k}: {n}' for k, n in monomials.items())} polynomial terms"
+               if monomials and any(monomials.values()) else "") + ", "
             f"{data['integrator']['method'].upper()} with dt = {dt:g} s, scale 1:{data.get('scale')})."
             f"{rk4_note} One step = set `delta`, `doStep(t, H)`, get u, v, r, psi, x, y. Rudder: "
             f"closed-loop {math.degrees(RUDDER):.0f}/{math.degrees(RUDDER):.0f} zigzag from the "
@@ -370,14 +377,17 @@ def _main_section(title, model_json, used_json, data, dt, vectors, rate, steps, 
 
 
 def _sizes_section(sizes):
-    headers = ["model", "method", "vectors (u, v, r)", "integrator", "H = dt", "CPU per step",
+    headers = ["model", "method", "vectors (+ monomials) (u, v, r)", "integrator", "H = dt", "CPU per step",
                "wall per step"]
     rows = []
     for name, data, step, r, problem in sizes:
         if data is None or r is None:
             rows.append([f"`{name}`", "-", "-", "-", "-", problem[:80], "-"])
             continue
-        vec = ", ".join(str(len(data["outputs"][k]["weights"])) for k in ("u", "v", "r"))
+        vec = ", ".join(str(len(data["outputs"][k]["weights"]))
+                        + (f" + {len(data['outputs'][k]['monomials'])}"
+                           if data["outputs"][k].get("monomials") else "")
+                        for k in ("u", "v", "r"))
         method = data.get("provenance", {}).get("method", "?")
         integ = data["integrator"]["method"]
         if not r.ok:
@@ -388,6 +398,6 @@ def _sizes_section(sizes):
     return Section("C FMU step time from the C host, every saved model", level=3,
                    text="Each model in `models/` as a C FMU stepped by `fmu_step_host` at H = "
                         "its dt (one sub-step), the same zigzag: the step cost grows with the "
-                        "vectors kept (and RK4 costs four evaluations of the expansions per "
+                        "vectors kept and the polynomial terms (and RK4 costs four evaluations of the expansions per "
                         "sub-step, Euler one).",
                    headers=headers, rows=rows)
