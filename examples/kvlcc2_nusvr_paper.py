@@ -159,7 +159,7 @@ def record_metrics(record) -> dict:
 
 
 def validate(model: ShipModel, records: dict, *, band: bool = False, figure_dir: Path | None = None,
-             label: str = "") -> dict:
+             label: str = "", title: str = "") -> dict:
     """Replay every record's rudder from its first state; RMSE and metrics at full scale."""
     out = {}
     for key, rec in records.items():
@@ -176,21 +176,22 @@ def validate(model: ShipModel, records: dict, *, band: bool = False, figure_dir:
             entry["band_coverage"] = {c: float(np.mean(unc.covers(c, rec.t, getattr(rec, c))))
                                       for c in ("u", "v", "r", "psi")}
         if figure_dir is not None:
-            entry["figure"] = plot_record(rec, pred, unc, figure_dir, key, label)
+            entry["figure"] = plot_record(rec, pred, unc, figure_dir, key, label, title or label)
         out[key] = entry
     return out
 
 
-def plot_record(measured, predicted, band, figure_dir: Path, key: str, label: str) -> str:
+def plot_record(measured, predicted, band, figure_dir: Path, key: str, label: str, title: str) -> str:
     """Measured vs predicted at full scale (with the band if given), one PNG; returns its name."""
     from shipid.evaluate import plot_comparison
 
     full_m = measured.froude_scaled(1.0)
     full_p = predicted.froude_scaled(1.0)
     full_b = None if band is None else band.froude_scaled(predicted.meta.scale, 1.0)
-    name = f"{FILE_STEMS.get(label, label)}_{key.replace(' ', '_').replace('/', '-')}.png"
+    name = f"{label}_{key.replace(' ', '_').replace('/', '-')}.png"
+    what = f"{title} (95 % band of the RVR posterior)" if band is not None else title
     plot_comparison(full_m, full_p, full_b, path=Path(figure_dir) / name,
-                    title=f"KVLCC2 {key}, full scale: measured vs {METHOD_NAMES.get(label, label)}")
+                    title=f"KVLCC2 {key}, full scale: measured vs {what}")
     return name
 
 
@@ -354,7 +355,8 @@ def run(out: Path, *, quick: bool = False, data_dir: Path = DEFAULT_DATA, n_jobs
         r["n_vectors"] = {o: r["model"].expansions[o].n_vectors for o in OUTPUTS}
         do_figures = r["tuning"] in ("dynamic simulation", "published") and (band or r["method"] == "nu-SVR")
         r["validation"] = validate(r["model"], records, band=band,
-                                   figure_dir=figures if do_figures else None, label=label)
+                                   figure_dir=figures if do_figures else None, label=label,
+                                   title=r["name"])
         r["model"].provenance.update({
             "holdout_displacement_rmse_m": r["holdout_m"],
             "validation_rmse_full_scale": {k: v.get("rmse_full_scale", "diverged")
@@ -375,6 +377,19 @@ def run(out: Path, *, quick: bool = False, data_dir: Path = DEFAULT_DATA, n_jobs
     return results
 
 
+def best_ds_note(rows) -> str:
+    """Which dynamic-simulation pick scores lowest on the hold-out (the experiment's tuned model)."""
+    ds = [r for r in rows if r["tuning"] == "dynamic simulation"]
+    if not ds:
+        return ""
+    best = min(ds, key=lambda r: r["holdout_m"])
+    wins = [f"{r['method']} {r['holdout_m']:.4f} m vs CV {c['holdout_m']:.4f} m"
+            for r in ds for c in rows if c["method"] == r["method"] and c["tuning"] == "10-fold CV"]
+    return (f"Dynamic simulation against 10-fold CV on the hold-out: {'; '.join(wins)}. The tuned model "
+            f"of this experiment is the dynamic-simulation pick with the lowest hold-out score: "
+            f"**{best['name']}** (`{best.get('model_file', 'models/kvlcc2_' + best['stem'] + '.json')}`).")
+
+
 def report(results, rows, records) -> str:
     g = results["grids"]
     parts = [
@@ -390,6 +405,8 @@ def report(results, rows, records) -> str:
         "## Tuning: dynamic simulation vs 10-fold cross-validation",
         "",
         table_tuning(rows),
+        "",
+        best_ds_note(rows),
         "",
         "## Free-running prediction (replay of the measured rudder), RMSE at full scale",
         "",
