@@ -10,7 +10,8 @@ kernel expansions so that the FMU evaluates real expansions:
   precision, so that ``sigma = (beta Phi^T Phi + alpha I)^-1`` is an honest positive definite
   posterior covariance of ``[bias, weights]`` and ``noise_variance = 1 / beta``: the shape of an
   RVR, with ~10 vectors per output like the KCS RVR model; with ``n_monomials`` it also
-  carries a polynomial (Abkowitz-like) part, ordered ``[bias, monomials, kernels]`` in ``sigma``.
+  carries a polynomial (Abkowitz-like) part, ordered ``[bias, monomials, kernels]`` in ``sigma``;
+- :func:`polynomial_model`: the polynomial part alone (no kernel, M = 0).
 
 Each function writes the model JSON (``ShipModel.save``) and returns its path.
 """
@@ -133,6 +134,32 @@ def rvr_like_model(path, method: str = "rk4", dt: float = 0.1, n_vectors: int = 
             estimator="RVR", noise_variance=1.0 / beta, sigma=sigma,
             hyperparameters={"alpha": alpha, "gamma": gamma},
             monomials=exps if p else None, monomial_weights=coef[1:1 + p] if p else None)
+    return _save(path, expansions, method, dt, ship)
+
+
+def polynomial_model(path, method: str = "rk4", dt: float = 0.1, n_monomials: int = 14,
+                     seed: int = 2, ship: str = "SYNTH-PURE-POLY") -> Path:
+    """Model JSON whose expansions hold no kernel at all (M = 0): a bias and ``n_monomials``
+    polynomial terms per output (an Abkowitz-like model), with an RVR-shaped posterior
+    ``sigma = (beta Phi^T Phi + alpha I)^-1`` over ``[bias, monomial_weights]``."""
+    X, Y = training_set(200, seed=seed)
+    exps = monomial_exponents(n_monomials)
+    mean, scale = X.mean(axis=0), X.std(axis=0)
+    Z = (X - mean) / scale
+    Phi = np.hstack([np.ones((len(Z), 1)), np.prod(Z[:, None, :] ** exps[None, :, :], axis=2)])
+    alpha = 1e-3
+    expansions = {}
+    for k, name in enumerate("uvr"):
+        om, os_ = Y[:, k].mean(), Y[:, k].std()
+        target = (Y[:, k] - om) / os_
+        coef = np.linalg.solve(Phi.T @ Phi + alpha * np.eye(1 + n_monomials), Phi.T @ target)
+        beta = 1.0 / max(float((target - Phi @ coef).var()), 1e-6)
+        sigma = np.linalg.inv(beta * Phi.T @ Phi + alpha * np.eye(1 + n_monomials))
+        expansions[name] = KernelExpansion(
+            centres=np.zeros((0, 4)), weights=[], bias=float(coef[0]), kernel="rbf", gamma=1.0,
+            input_mean=mean, input_scale=scale, output_mean=om, output_scale=os_,
+            estimator="RVR", noise_variance=1.0 / beta, sigma=0.5 * (sigma + sigma.T),
+            hyperparameters={"alpha": alpha}, monomials=exps, monomial_weights=coef[1:])
     return _save(path, expansions, method, dt, ship)
 
 

@@ -24,8 +24,8 @@ fmpy = pytest.importorskip("fmpy")
 import fmpy.validation  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from fmu_models import (STATES, Slave, relative_error, rvr_like_model, svr_model,  # noqa: E402
-                        turn_series, zigzag_series)
+from fmu_models import (STATES, Slave, polynomial_model, relative_error, rvr_like_model,  # noqa: E402
+                        svr_model, turn_series, zigzag_series)
 
 from fmu_builder import build  # noqa: E402
 from fmu_builder.c_backend import FMUBuildError, render_model_data  # noqa: E402
@@ -236,6 +236,30 @@ def test_polynomial_terms_past_the_power_table(built):
     assert relative_error(got, ref) < RTOL
     # RTOL: round-off of the basis (design() expands |z - c|^2) and of the 11th powers
     np.testing.assert_allclose(std, want, rtol=RTOL, atol=0)
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_polynomial_model_without_kernels(tmp_path, version):
+    """M = 0: bias and 14 monomials per output only (C arrays of the kernels unread)."""
+    model_json = polynomial_model(tmp_path / "pure.json")
+    model = ShipModel.load(model_json)
+    assert [(model.expansions[k].n_vectors, model.expansions[k].n_monomials) for k in "uvr"] == [(0, 14)] * 3
+    fmu = build(model_json, tmp_path / f"PURE{version}.fmu", fmi_version=version)
+    with zipfile.ZipFile(fmu) as zf:
+        zf.extractall(tmp_path / "pure")
+    t, delta = turn_series()
+    ref = model.simulate_rudder(t, delta)
+    s = Slave(fmu, tmp_path / "pure").start()
+    try:
+        got = s.run(t, delta)
+        x = np.array([[got[-1, 0], got[-1, 1], got[-1, 2], delta[-1]]])
+        want = [model.expansions[n].predict(x, return_std=True)[1][0] for n in "uvr"]
+        std = s.get_real(["std_du", "std_dv", "std_dr"])
+    finally:
+        s.close()
+    assert relative_error(got, ref) < RTOL
+    np.testing.assert_allclose(std, want, rtol=RTOL, atol=0)  # round-off of phi^T sigma phi
+    assert np.abs(ref[:, 2]).max() > math.radians(5.0)  # the polynomial ship really turns
 
 
 @pytest.mark.parametrize("version", [2, 3])
