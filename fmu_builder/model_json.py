@@ -2,8 +2,10 @@
 
 The model JSON (written by ``shipid.model.ShipModel.save``) is the only contract between shipid
 and fmu_builder. This module checks every number the generated C code will bake in: shapes,
-finiteness, positive scales, known kernels and integrators, so that the C side never sees a
-malformed model.
+finiteness, positive scales, known kernels and integrators, the exponents of the optional
+polynomial terms (``monomials``: non-negative integers, total degree >= 1, with one
+``monomial_weights`` entry each; absent or empty = none, so older model files stay valid), so
+that the C side never sees a malformed model.
 """
 from __future__ import annotations
 
