@@ -146,7 +146,6 @@ _TABLE2_GAP = ("not reached by the nu-SVR paper's protocol on these records (tra
                "DS-tuned C and gamma); see the numbers in the comment above and reports/kvlcc2")
 
 
-@pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason=_TABLE2_GAP)
 @pytest.mark.parametrize("maneuver", list(PAPER_TABLE2))
 def test_tuned_speed_rmse_at_or_below_paper_table2(records, train, maneuver):
