@@ -333,7 +333,8 @@ class RVR(RegressorMixin, BaseEstimator):
 
         working_set = self.working_set_size
         if working_set is None:
-            working_set = len(pool) + 1 if len(pool) < 2048 else 1024
+            n_cand = len(pool) + nm
+            working_set = n_cand + 1 if n_cand < 2048 else 1024
         fix_beta = self.noise_variance is not None
         if fix_beta:
             beta0 = scale**2 / self.noise_variance

@@ -96,10 +96,53 @@ def test_per_output_hyperparameters():
         per_output([1, 2], "gamma")
     h = hyperparameters("nu-svr", C="5,5,4.5", gamma=(0.176, 0.0312, 0.0442), nu=0.5)
     assert h["r"] == {"gamma": 0.0442, "C": 4.5, "nu": 0.5, "u_scale": 1.0}
-    with pytest.raises(ValueError, match=r"rvm takes \('gamma', 'noise_variance', 'u_scale'\), not 'C'"):
+    with pytest.raises(ValueError, match=r"rvm takes \('gamma', 'noise_variance', 'u_scale', 'polynomial_degree'\), not 'C'"):
         hyperparameters("rvm", C=1.0)
     with pytest.raises(ValueError, match="method 'svm'"):
         hyperparameters("svm")
+
+
+def test_polynomial_rvr_model_equals_a_direct_fit(kcs_noisy, tmp_path):
+    """polynomial_degree reaches the RVR per output (gamma 0: monomials only); the model's
+    acceleration is that RVR on the standardised data, de-standardised; CLI and provenance."""
+    from shipid.cli import main
+    from shipid.model import ShipModel
+    from shipid.rvr import RVR
+
+    from shipid.identify import _standardisation
+
+    model = identify([kcs_noisy], "rvm", gamma=(0.0, 0.1, 0.1), polynomial_degree=(3, 2, 0), every=2)
+    ts = training_set([kcs_noisy], every=2)
+    # identify's own standardisation (the sequential fit is path dependent: a last-bit change in
+    # the standardised data moves the stopping point within the tolerance of 1e-3 nats)
+    mx, sx = _standardisation(ts.X)
+    x = ts.X[::37]
+    for j, (k, ref) in enumerate(zip("uvr", (RVR(kernel=None, polynomial_degree=3),
+                                             RVR(gamma=0.1, polynomial_degree=2), RVR(gamma=0.1)))):
+        y = ts.Y[:, j]
+        ym, ys = (v[0] for v in _standardisation(y[:, None]))
+        ref.fit((ts.X - mx) / sx, (y - ym) / ys)
+        got = np.array([model.accelerations(*row)[j] for row in x])
+        want = ym + ys * ref.predict((x - mx) / sx)
+        # same numbers; the expansion standardises the inputs itself (round-off only)
+        assert np.allclose(got, want, rtol=1e-9, atol=1e-12 * np.abs(y).max())
+        assert model.expansions[k].n_monomials == len(ref.monomials_)
+        assert model.provenance["n_monomials"][k] == len(ref.monomials_)
+        assert model.provenance["hyperparameters"][k]["polynomial_degree"] == (3, 2, 0)[j]
+    assert model.expansions["u"].n_vectors == 0 and model.expansions["r"].n_monomials == 0
+    assert max(model.expansions["v"].monomials.sum(axis=1)) <= 2
+    with pytest.raises(ValueError, match="gamma 0 .* needs polynomial_degree >= 1"):
+        identify([kcs_noisy], "rvm", gamma=0.0, every=4)
+    with pytest.raises(ValueError, match="polynomial_degree must be a non-negative integer, got 1.5"):
+        identify([kcs_noisy], "rvm", polynomial_degree=1.5, every=4)
+    path = kcs_noisy.to_csv(tmp_path / "zz.csv")
+    out = tmp_path / "poly.json"
+    assert main(["identify", str(path), "--gamma", "0,0.1,0.1", "--polynomial-degree", "3,2,0",
+                 "--every", "2", "-o", str(out)]) == 0
+    loaded = ShipModel.load(out)
+    for k in "uvr":
+        assert np.array_equal(loaded.expansions[k].monomials, model.expansions[k].monomials)
+        assert np.array_equal(loaded.expansions[k].monomial_weights, model.expansions[k].monomial_weights)
 
 
 def test_svr_model_equals_a_direct_fit(kcs_noisy):
