@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 APT_STAMP := $(VENV)/.apt
 
-.PHONY: demo test bench venv clean
+.PHONY: demo test bench venv clean kcs kvlcc2 sinc tank
 
 $(VENV)/bin/python:
 	$(PYTHON) -m venv $(VENV)
@@ -35,6 +35,19 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/run_all.py --out BENCHMARKS.md
+
+# The papers' experiments (reports/ is not committed).
+kcs: $(STAMP)
+	$(PY) examples/kcs_rvm_paper.py --out reports/kcs
+
+kvlcc2: $(STAMP)
+	$(PY) examples/kvlcc2_nusvr_paper.py --out reports/kvlcc2
+
+sinc: $(STAMP)
+	$(PY) examples/sinc_benchmark.py --out reports/sinc
+
+tank: $(STAMP)
+	$(PY) examples/tank_reference.py reports/tank_reference.md
 
 clean:
 	rm -rf $(VENV) reports build *.egg-info
