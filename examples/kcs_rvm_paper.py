@@ -14,7 +14,12 @@ given too.
 Choices: the targets are differentiated from smoothing splines of cutoff period 0.7 L/U (2.1 s;
 ``--cutoff-lu``), which keeps the maneuvering band and removes more of the sensor noise than the
 library default of 0.2 L/U; the RVR is tuned over gamma and a fixed noise variance with at most 10
-relevance vectors per output. The training parts are every 4th sample of the first 72.8 s of the -10/-10 record and
+relevance vectors per output. Two more RVR rows use a dictionary that holds, besides the bias and
+the RBF columns, every monomial of the standardised inputs (u, v, r, delta) up to degree 3 (an
+Abkowitz-like polynomial part, 34 candidates; ``polynomial_degree=3``): one with the RBF columns
+(gamma tuned, 0 allowed) and one polynomial-only (gamma 0); both tuned by the same hold-out search,
+and the one with the better hold-out score is saved as ``models/kcs_rvr.json``. "vectors" counts
+relevance vectors (kernel centres) only; the monomials kept are given next to them. The training parts are every 4th sample of the first 72.8 s of the -10/-10 record and
 every 3rd of the first 84.3 s of the -20/-20 record (183 + 282 samples spread over the whole
 maneuvers rather than two short contiguous windows); inputs paired as in the paper (state n,
 rudder n+1) or at the same sample (``--pairing``); RK4 at 0.05 s (the targets are instantaneous
@@ -72,7 +77,8 @@ def make_data(seed: int = 0):
 
 def score_model(model, tests, truth) -> dict:
     """MSE (paper units), prediction time and metrics of a model on the two test maneuvers."""
-    out = {"vectors": [model.expansions[k].n_vectors for k in "uvr"]}
+    out = {"vectors": [model.expansions[k].n_vectors for k in "uvr"],
+           "monomials": [model.expansions[k].n_monomials for k in "uvr"]}
     start = time.perf_counter()
     preds = {}
     for name, rec in tests.items():
@@ -147,6 +153,7 @@ def main(argv=None) -> int:
                 "integrator": "rk4", "dt": 0.05, "noise_seed": args.seed,
                 "cutoff_period_s": cutoff}
     rows = []
+    poly_best = None
     for method in ("rvm", "eps-svr", "nu-svr"):
         variants = [("paper", hyperparameters(method, **PAPER_SETTINGS[method]), None)]
         if not args.no_tune:
@@ -163,6 +170,16 @@ def main(argv=None) -> int:
                                                n_jobs=args.n_jobs, progress=True,
                                                training_options={"cutoff_period": cutoff}, **grid)
             variants.append(("tuned", result.best, result.to_dict()))
+            if method == "rvm":
+                for label, gammas in (("poly3+rbf tuned", (0.0, 0.03, 0.1, 0.3)),
+                                      ("poly3-only tuned", (0.0,))):
+                    result = dynamic_simulation_search(
+                        ts, holdout, method, fixed={"polynomial_degree": 3}, mode="coordinate",
+                        k=4, horizon_s=12.0, integrator="rk4", dt=0.05, n_jobs=args.n_jobs,
+                        progress=True, training_options={"cutoff_period": cutoff},
+                        grid={"gamma": gammas, "noise_variance": (0.01, 0.03, 0.1),
+                              "u_scale": (1.0, 3.0)}, max_vectors=10)
+                    variants.append((label, result.best, result.to_dict()))
         if method == "rvm":
             # Found by looking at the test maneuvers (so optimistic, shown for what the model class
             # can do): a long kernel length along u for every output.
@@ -177,23 +194,32 @@ def main(argv=None) -> int:
                                             provenance=provenance)
             res = score_model(model, tests, truth)
             model.provenance["scores"] = {k: v for k, v in res.items() if k != "preds"}
-            model.save(Path(args.models) / f"kcs_{method}_{label.split()[0]}.json")
+            model.save(Path(args.models) / f"kcs_{method}_{label.split()[0].replace('+', '_')}.json")
+            if label.startswith("poly3") and (poly_best is None
+                                              or tuning["best_score"] < poly_best[0]):
+                poly_best = (tuning["best_score"], label, model)
             res.update(method=method, label=label, settings=settings,
                        fit_s=model.provenance["fit_time_s"])
             rows.append(res)
 
+    if poly_best is not None:
+        poly_best[2].provenance["selected"] = (f"{poly_best[1]}: best hold-out score among the "
+                                               f"polynomial-dictionary RVRs ({poly_best[0]:.4g} m)")
+        poly_best[2].save(Path(args.models) / "kcs_rvr.json")
     lines = ["# KCS, RVM paper protocol on the virtual tank", "",
              f"Training: {protocol['samples']} samples ({' + '.join(map(str, protocol['samples_per_record']))}) "
              f"of the noisy -10/-10 and -20/-20 zigzags; pairing {args.pairing}; RK4 0.05 s. "
              "Test: 20/20 zigzag (61.7 s) and -35 deg turn (69.9 s), free running with the measured rudder.",
              "", "MSE units: u, v (m/s)^2, r (deg/s)^2. 'meas.' = against the noisy record (the paper's "
              "definition), 'truth' = against the noise-free tank.", "",
-             "| regressor | settings | vectors u/v/r | 20/20 MSE meas. | 20/20 MSE truth | -35 turn MSE meas. "
+             "| regressor | settings | vectors u/v/r (+ monomials) | 20/20 MSE meas. | 20/20 MSE truth | -35 turn MSE meas. "
              "| -35 turn MSE truth | prediction s | fit s | 1st overshoot (tank) | advance L (tank) | tactical D L (tank) |",
              "|" + "---|" * 12]
     for res in rows:
         lines.append(
-            f"| {res['method']} | {res['label']} | {fmt(res['vectors'], '{:d}')} | {fmt(res['zigzag_mse_measured'])} | "
+            f"| {res['method']} | {res['label']} | {fmt(res['vectors'], '{:d}')}"
+            f"{' (+ ' + fmt(res['monomials'], '{:d}') + ')' if any(res['monomials']) else ''} | "
+            f"{fmt(res['zigzag_mse_measured'])} | "
             f"{fmt(res['zigzag_mse_truth'])} | {fmt(res['turn_mse_measured'])} | {fmt(res['turn_mse_truth'])} | "
             f"{res['time_s']:.3f} | {res['fit_s']:.2f} | "
             f"{num(res['overshoot'])} ({res['overshoot_tank']:.2f}) | "

@@ -210,12 +210,54 @@ def test_kcs_protocol_as_measured(kcs_rvr_paper):
     assert abs(res["overshoot"] - res["overshoot_tank"]) < 2.0
 
 
+#: The polynomial-dictionary RVR of examples/kcs_rvm_paper.py ("poly3+rbf tuned"): settings found by
+#: the example's dynamic-simulation hold-out search on the -15/-15 zigzag (not a test maneuver),
+#: copied here so that the test does not rerun the 100 s search.
+KCS_POLY_SETTINGS = {
+    "u": {"gamma": 0.03, "noise_variance": 0.1, "u_scale": 1.0, "polynomial_degree": 3},
+    "v": {"gamma": 0.0, "noise_variance": 0.03, "u_scale": 3.0, "polynomial_degree": 3},
+    "r": {"gamma": 0.1, "noise_variance": 0.01, "u_scale": 3.0, "polynomial_degree": 3},
+}
+
+
+@pytest.fixture(scope="module")
+def kcs_rvr_poly():
+    ex = _kcs_example()
+    train, _, tests, truth = ex.make_data(0)
+    cutoff = 0.7 * train[0].meta.lpp / float(np.median(train[0].u[:10]))
+    ts = training_set(train, window=ex.WINDOWS, every=ex.EVERY, pairing="next", cutoff_period=cutoff)
+    from shipid.identify import model_from_training_set
+
+    model = model_from_training_set(ts, "rvm", settings=KCS_POLY_SETTINGS, integrator="rk4", dt=0.05)
+    return model, ex.score_model(model, tests, truth), ex.PAPER["rvm"]
+
+
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="issue 4 must-show not reached: the -35 turn leaves the "
-                   "training envelope (rudder 35 vs 20 deg, u 0.97 vs 1.46 m/s) and the RVR "
-                   "extrapolates badly; zigzag u MSE is limited by the tank's sensor noise")
-def test_kcs_must_show(kcs_rvr_paper):
-    _, model, res, paper = kcs_rvr_paper
+def test_kcs_polynomial_rvr(kcs_rvr_poly):
+    """Issue 4's KCS must-show with the polynomial-dictionary RVR: the parts it reaches."""
+    model, res, paper = kcs_rvr_poly
+    # at most 10 relevance vectors (kernel centres) per output; the monomials are counted apart
+    assert max(res["vectors"]) <= 10
+    zz, turn = res["zigzag_mse_measured"], res["turn_mse_measured"]
+    # the paper's RVM row is beaten on v and r of the 20/20 zigzag and on v and r of the turn
+    assert zz[1] <= paper["zigzag"][1] and zz[2] <= paper["zigzag"][2]
+    assert turn[1] <= paper["turn"][1] and turn[2] <= paper["turn"][2]
+    # 20/20 first overshoot within 1 deg of the tank's (measured 0.11 deg low)
+    assert abs(res["overshoot"] - res["overshoot_tank"]) <= 1.0
+    # -35 turn advance within 5 % of the tank's (measured +4.8 %)
+    assert abs(res["advance_L"] / res["advance_tank_L"] - 1) <= 0.05
+    # tactical diameter: measured +5.7 % (the must-show's 5 % is missed); 8 % guards the number
+    assert abs(res["tactical_L"] / res["tactical_tank_L"] - 1) <= 0.08
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="issue 4 must-show not fully reached: with the polynomial "
+                   "dictionary the -35 turn's u MSE is 1.2e-3 (paper 6.4e-4) and its tactical "
+                   "diameter +5.7 % (5 % asked); the 20/20 u MSE 2.8e-5 against the record "
+                   "(1.8e-5 against the noise-free tank) stays above the paper's 3.27e-6, which "
+                   "is itself below the tank's sensor-noise floor of ~9e-6")
+def test_kcs_must_show(kcs_rvr_poly):
+    _, res, paper = kcs_rvr_poly
     assert max(res["vectors"]) <= 10
     for name in ("zigzag", "turn"):
         got = res[f"{name}_mse_measured"]
