@@ -97,15 +97,40 @@ def test_extrapolation_warning(svr_model, noisy_train):
 
 @pytest.mark.slow
 def test_band_covers_the_truth(rvr_model):
-    """95% band of a model identified from noisy records against the noise-free tank."""
-    for maneuver in ("zigzag 20 20", "zigzag -15 -15"):
-        truth = run_maneuver("kcs", maneuver, 60.0)
-        noisy = run_maneuver("kcs", maneuver, 60.0, noise=True, seed=9)
-        _, band = rvr_model.simulate(noisy, uncertainty=True, level=0.95, n_samples=200, warn=False)
-        for c in ("u", "v", "r", "psi", "x", "y"):
-            covered = np.mean(band.covers(c, truth.t, getattr(truth, c)))
-            # Stated level 95%; 200 samples give quantiles within ~1.5% and the sampled
-            # trajectories are correlated: accept 90% (measured 0.90-1.00 over channels).
-            assert covered >= 0.90, (maneuver, c, covered)
-        lo, hi = band.channel("u")
-        assert np.median(hi - lo) < 0.25  # m/s: the band is informative (u spans 1.46-2.0 m/s)
+    """95% band of models identified from noisy records against the noise-free tank.
+
+    The coverage of one model is one draw: the time samples of one trajectory are strongly
+    correlated, and the training noise realisation moves the r and psi coverage of the mirrored
+    20/20 zigzag between 0.85 and 1.00 (measured over training seeds 1, 3, 5, 7, 11, 13: psi 0.887,
+    0.875, 0.975, 0.854, 0.923, 0.995; the relevance vectors of r between 14 and 37, unrelated
+    to the coverage). A 0.90 bound on a single model (this test until the RVR's fits reached
+    higher-evidence, sparser r models: seed 1 gives 17 relevance vectors at log evidence 250.4
+    against 40 at 220.9 before, and psi 0.887) is therefore a coin toss; the stated level is
+    checked on the mean over six training realisations instead.
+    """
+    truth = run_maneuver("kcs", "zigzag 20 20", 60.0)
+    noisy = run_maneuver("kcs", "zigzag 20 20", 60.0, noise=True, seed=9)
+    channels = ("u", "v", "r", "psi", "x", "y")
+    coverage = []
+    for seed in (1, 3, 5, 7, 11, 13):
+        train = [run_maneuver("kcs", "zigzag -10 -10", noise=True, seed=seed),
+                 run_maneuver("kcs", "zigzag -20 -20", noise=True, seed=seed + 1)]
+        model = rvr_model if seed == 1 else identify(train, "rvm", gamma=0.1, every=3,
+                                                     integrator="rk4", dt=0.05)
+        _, band = model.simulate(noisy, uncertainty=True, level=0.95, n_samples=200, warn=False)
+        coverage.append([np.mean(band.covers(c, truth.t, getattr(truth, c))) for c in channels])
+        if seed == 1:
+            lo, hi = band.channel("u")
+            assert np.median(hi - lo) < 0.25  # m/s: the band is informative (u spans 1.46-2.0 m/s)
+    mean = dict(zip(channels, np.mean(coverage, axis=0)))
+    for c in channels:
+        # Stated level 95%; seed-to-seed spread ~0.05, so the mean of six has a standard error
+        # of ~0.02: accept 0.90 (measured: u, v 0.997, r 0.94, psi 0.92, x 0.97, y 0.93).
+        assert mean[c] >= 0.90, (c, mean[c], coverage)
+    # The -15/-15 zigzag (inside the training envelope) is covered by the first model alone.
+    truth = run_maneuver("kcs", "zigzag -15 -15", 60.0)
+    noisy = run_maneuver("kcs", "zigzag -15 -15", 60.0, noise=True, seed=9)
+    _, band = rvr_model.simulate(noisy, uncertainty=True, level=0.95, n_samples=200, warn=False)
+    for c in channels:
+        # measured 0.965-0.998 over channels; 200 samples give quantiles within ~1.5%
+        assert np.mean(band.covers(c, truth.t, getattr(truth, c))) >= 0.93, c
