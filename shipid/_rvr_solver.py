@@ -328,13 +328,15 @@ class FastSBL:
             self.Q += (mu_j / sjj) * v
             self.Sigma -= np.outer(Sj, Sj) / sjj
             self.mu -= (mu_j / sjj) * Sj
-            keep = np.ones(len(a), dtype=bool)
-            keep[j] = False
-            self.Sigma = self.Sigma[np.ix_(keep, keep)]
-            self.mu = self.mu[keep]
-            self.act = a[keep]
-            self.PhiA[:, j: M - 1] = self.PhiA[:, j + 1: M]
-            self.GA[j: M - 1] = self.GA[j + 1: M]
+            # the last basis function takes the deleted one's place: O(N) on the stored columns
+            order = np.arange(M - 1)
+            if j < M - 1:
+                order[j] = M - 1
+                self.PhiA[:, j] = self.PhiA[:, M - 1]
+                self.GA[j] = self.GA[M - 1]
+            self.Sigma = self.Sigma[np.ix_(order, order)]
+            self.mu = self.mu[order]
+            self.act = a[order]
             self.alpha[i] = np.inf
             return "delete"
         # add
