@@ -285,7 +285,8 @@ def test_multi_output_equals_separate_fits():
 
 
 # ---------------------------------------------------------------- scikit-learn conformance
-@parametrize_with_checks([RVR(), RVR(kernel="linear")])
+@parametrize_with_checks([RVR(), RVR(kernel="linear"), RVR(polynomial_degree=2),
+                          RVR(kernel=None, polynomial_degree=2)])
 def test_sklearn_conformance(estimator, check):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)
@@ -356,3 +357,17 @@ def test_polynomial_degree_zero_is_the_kernel_rvr_and_invalid_degree_refused():
     assert a.monomials_.shape == (0, 4)
     with pytest.raises(ValueError, match="polynomial_degree"):
         RVR(polynomial_degree=-1).fit(X, y)
+
+
+def test_polynomial_warm_start_keeps_the_monomials():
+    X, y = sparse_cubic(300, seed=4)
+    y = y + np.sin(2.0 * X[:, 2])
+    cold = RVR(gamma=0.5, polynomial_degree=3).fit(X, y)
+    warm = clone(cold).set_params(warm_start=True)
+    warm.fit(X, y)
+    warm.fit(X, y)                  # refit on the same data from its own optimum
+    # the previous monomials and relevance vectors are the start: (almost) nothing left to do
+    assert warm.n_iter_ <= 5
+    assert warm.log_marginal_likelihood_ >= cold.log_marginal_likelihood_ - 1e-3
+    assert np.array_equal(warm.monomials_, cold.monomials_)
+    assert {(1, 0, 0), (0, 1, 1), (3, 0, 0)} <= {tuple(int(v) for v in e) for e in warm.monomials_}
