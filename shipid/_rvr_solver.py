@@ -47,7 +47,7 @@ LOG_2PI = math.log(2.0 * math.pi)
 class SolverResult:
     """What the engine returns (standardised target units)."""
 
-    basis: np.ndarray          # candidate positions of the kernel basis, order of Sigma[1:]
+    basis: np.ndarray          # candidate ids (monomials < n_mono <= kernels), order of Sigma[1:]
     alpha: np.ndarray          # (M+1,), bias first
     mu: np.ndarray             # (M+1,)
     sigma: np.ndarray          # (M+1, M+1)

@@ -31,8 +31,9 @@ logger = logging.getLogger("shipid.rvr")
 class RVR(RegressorMixin, BaseEstimator):
     """Relevance vector regression (sparse Bayesian kernel regression).
 
-    The model is ``y = w_0 + sum_i w_i k(x, x_i) + e`` with Gaussian noise ``e`` of variance
-    ``1/beta`` and independent priors ``w_i ~ N(0, 1/alpha_i)``. The hyperparameters ``alpha``
+    The model is ``y = w_0 + sum_i w_i k(x, x_i) + e`` (plus ``sum_k c_k m_k(x)`` over monomials
+    ``m_k`` of the inputs with ``polynomial_degree >= 1``) with Gaussian noise ``e`` of variance
+    ``1/beta`` and independent priors ``w_i ~ N(0, 1/alpha_i)`` on every weight. The hyperparameters ``alpha``
     and ``beta`` maximise the log marginal likelihood (the evidence); most ``alpha_i`` go to
     infinity and the few samples left with finite ``alpha_i`` are the relevance vectors. The bias
     ``w_0`` is a basis function (a column of ones) that is never pruned.
