@@ -373,32 +373,27 @@ def test_polynomial_warm_start_keeps_the_monomials():
     assert {(1, 0, 0), (0, 1, 1), (3, 0, 0)} <= {tuple(int(v) for v in e) for e in warm.monomials_}
 
 
-@pytest.fixture(scope="module")
-def cubic_fits_full_and_small_working_set():
-    X, y = sparse_cubic(1500, seed=6)
+def test_polynomial_dictionary_through_the_working_set_and_sweeps():
+    X, y = sparse_cubic(800, seed=6)
     y = y + np.sin(2.0 * X[:, 2])
     full = RVR(gamma=0.5, polynomial_degree=3, random_state=0).fit(X, y)
     small = RVR(gamma=0.5, polynomial_degree=3, working_set_size=64, random_state=0).fit(X, y)
-    return full, small
-
-
-@pytest.mark.slow
-def test_polynomial_dictionary_through_the_working_set_and_sweeps(cubic_fits_full_and_small_working_set):
-    full, small = cubic_fits_full_and_small_working_set
     assert full.n_sweeps_ == 0 and small.n_sweeps_ > 0
     # monomial candidates are nominated by the sweeps like kernel columns; another path reaches
-    # another local maximum (measured 1.3 % below the all-candidates fit): 3 % bound
-    assert small.log_marginal_likelihood_ == pytest.approx(full.log_marginal_likelihood_, rel=3e-2)
+    # another local maximum (measured 0.3 % below the all-candidates fit): 2 % bound
+    assert small.log_marginal_likelihood_ == pytest.approx(full.log_marginal_likelihood_, rel=2e-2)
     assert {(1, 0, 0), (0, 1, 1), (3, 0, 0)} <= {tuple(int(v) for v in e) for e in small.monomials_}
-    assert np.all(np.diff(full.scores_) >= -1e-9 * abs(full.scores_[-1]))
+    for model in (full, small):
+        assert np.all(np.diff(model.scores_) >= -1e-9 * abs(model.scores_[-1]))
 
 
-@pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="known: on this ill-conditioned problem (RBF gamma 0.5, 1,500 "
                    "samples in 3-D) the rank-one updates drift between the periodic exact "
                    "recomputations when the working set (64) is much smaller than the candidates: "
                    "the recomputed evidence falls by up to 488 nats; the same happens without "
-                   "monomials (polynomial_degree=0)")
-def test_small_working_set_scores_never_decrease(cubic_fits_full_and_small_working_set):
-    _, small = cubic_fits_full_and_small_working_set
+                   "monomials (polynomial_degree=0); not at 800 samples")
+def test_small_working_set_scores_never_decrease_ill_conditioned():
+    X, y = sparse_cubic(1500, seed=6)
+    y = y + np.sin(2.0 * X[:, 2])
+    small = RVR(gamma=0.5, polynomial_degree=0, working_set_size=64, random_state=0).fit(X, y)
     assert np.all(np.diff(small.scores_) >= -1e-9 * abs(small.scores_[-1]))
