@@ -232,7 +232,12 @@ def main(argv=None) -> int:
     lines += ["", "Settings:", ""]
     lines += [f"- {r['method']} {r['label']}: `{json.dumps(r['settings'])}`" for r in rows]
     lines += ["", "Extrapolation: the -35 turn leaves the training envelope (rudder 35 deg vs 20 deg, "
-              "u down to 0.97 m/s vs 1.46 m/s): every model extrapolates there.", ""]
+              "u down to 0.97 m/s vs 1.46 m/s): every model extrapolates there. The polynomial "
+              "(Abkowitz-like) part of the RVR dictionary is what carries the turn; 'vectors' counts "
+              "relevance vectors (kernel centres), the monomials kept are in brackets.", "",
+              "Noise floor: with the tank's sensor noise (u, v std 0.003 m/s) an MSE against the "
+              "noisy record cannot fall below ~9e-6 for u and v; the paper's 20/20 u MSE of 3.27e-6 "
+              "lies below that floor.", ""]
     figures = plot(rows, tests, truth, out)
     lines += [f"![{f.stem}]({f.name})" for f in figures]
     (out / "kcs_rvm_paper.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
