@@ -517,7 +517,9 @@ def environment_section(peers_python: Path | None, peer_packages: Sequence[str],
         ["Python", main.get("python", platform.python_version())],
         ["numpy / scipy / scikit-learn",
          f"{main.get('numpy')} / {main.get('scipy')} / {main.get('scikit-learn')}"],
-        ["shipid", f"{main.get('shipid')}, commit {git_commit()}"],
+        ["shipid", f"{main.get('shipid')}, work tree at {git_commit()}"
+                   + (f"; measured as committed at {os.environ['SHIPID_BENCH_REV']} (--shipid-rev)"
+                      if os.environ.get("SHIPID_BENCH_REV") else "")],
         ["BLAS (threadpoolctl)", _blas_text(main.get("blas"))],
     ]
     if loads:
