@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 APT_STAMP := $(VENV)/.apt
 
-.PHONY: demo test bench venv clean kcs kvlcc2 sinc tank
+.PHONY: demo test bench bench-quick venv clean kcs kvlcc2 sinc tank
 
 $(VENV)/bin/python:
 	$(PYTHON) -m venv $(VENV)
@@ -34,7 +34,10 @@ test: $(STAMP)
 	$(PY) -m pytest -q -p no:cacheprovider
 
 bench: $(STAMP)
-	$(PY) benchmarks/run_all.py --out BENCHMARKS.md
+	$(PY) benchmarks/run_all.py --shipid-rev HEAD --out BENCHMARKS.md
+
+bench-quick: $(STAMP)
+	$(PY) benchmarks/run_all.py --quick --out reports/BENCHMARKS-quick.md
 
 # The papers' experiments (reports/ is not committed).
 kcs: $(STAMP)
