@@ -22,6 +22,13 @@ free-running model tests (1:45.714) and checked against the MARIN full-scale run
    says the project compares) beside the paper's Table 2; the MARIN 20/20 overshoots and times to
    check yaw, and the 35 deg turn metrics, at full scale beside the paper's Tables 4 and 5 and the
    measured values.
+5. The polynomial sparse Bayesian model (not in the paper): the RVR with a dictionary of the
+   monomials of the standardised inputs of total degree 1..p (an Abkowitz-like polynomial part,
+   ``polynomial_degree``), without RBF columns (``gamma = 0``, row "RVR poly") and with them (row
+   "RVR poly+RBF"). Tuned **only** by the dynamic-simulation hold-out on the HSVA 20/5 (grid over
+   the degree, and gamma for the RBF columns; same k, mode and scoring as above), never on the
+   validation maneuvers; no 10-fold CV row. Saved as ``models/kvlcc2_rvr_poly.json`` and
+   ``models/kvlcc2_rvr_poly_rbf.json``.
 
 Writes to ``--out`` (default ``reports/kvlcc2``): ``README.md`` (the tables), ``results.json``
 (every number), PNG figures (measured vs predicted with the RVR 95 % uncertainty band, at full
@@ -32,6 +39,8 @@ Run::
 
     .venv/bin/python examples/kvlcc2_nusvr_paper.py            # full grids, ~30 min on 2 cores
     .venv/bin/python examples/kvlcc2_nusvr_paper.py --quick    # small grids, a few minutes
+    # only the polynomial RVR rows, keeping the other rows of an earlier run in reports/kvlcc2:
+    .venv/bin/python examples/kvlcc2_nusvr_paper.py --methods rvm-poly,rvm-poly-rbf --keep-rows
 
 Data: ``../shared/data/simman2008_kvlcc2`` (SIMMAN 2008; see its DATA.md), or ``--data DIR``.
 """
@@ -104,8 +113,21 @@ QUICK_GAMMA = (0.02, 0.05, 0.2, 1.0)
 K_STARTS = 5
 #: Fixed settings of the searches: nu fixed at 0.5 as in the paper; epsilon of eps-SVR.
 FIXED = {"nu-svr": {"nu": 0.5}, "eps-svr": {"epsilon": 0.01}, "rvm": {}}
-METHOD_NAMES = {"nu-svr": "nu-SVR", "eps-svr": "eps-SVR", "rvm": "RVR"}
-FILE_STEMS = {"nu-svr": "nusvr", "eps-svr": "epssvr", "rvm": "rvr"}
+METHOD_NAMES = {"nu-svr": "nu-SVR", "eps-svr": "eps-SVR", "rvm": "RVR",
+                "rvm-poly": "RVR poly", "rvm-poly-rbf": "RVR poly+RBF"}
+FILE_STEMS = {"nu-svr": "nusvr", "eps-svr": "epssvr", "rvm": "rvr",
+              "rvm-poly": "rvr_poly", "rvm-poly-rbf": "rvr_poly_rbf"}
+#: Polynomial RVR rows (tuned by the dynamic-simulation hold-out only): the grid of each,
+#: ``{name: values}`` for :func:`shipid.tuning.dynamic_simulation_search`. Degree 1..5 monomials
+#: of the 4 standardised inputs (4, 14, 34, 69, 125 candidates); gamma 0 = no RBF columns.
+POLY_GRIDS = {
+    "rvm-poly": {"polynomial_degree": (1, 2, 3, 4, 5), "gamma": (0.0,)},
+    "rvm-poly-rbf": {"polynomial_degree": (2, 3, 4), "gamma": FULL_GAMMA},
+}
+QUICK_POLY_GRIDS = {
+    "rvm-poly": {"polynomial_degree": (2, 3), "gamma": (0.0,)},
+    "rvm-poly-rbf": {"polynomial_degree": (3,), "gamma": (0.05, 0.2)},
+}
 
 
 # ---------------------------------------------------------------------------- data
@@ -212,11 +234,41 @@ def tune(ts, holdout_prepared, holdout_raw, method: str, *, C_grid, gamma_grid, 
     return out
 
 
-def fit(ts, method: str, settings: dict, provenance: dict) -> ShipModel:
+def tune_polynomial(ts, holdout_prepared, holdout_raw, method: str, *, grid, mode, n_jobs,
+                    progress) -> dict:
+    """Dynamic-simulation hold-out selection of a polynomial RVR row (no CV: the brief's rule).
+
+    The RVR runs on the full working set (:func:`poly_rvr_options`), so that every fit is
+    deterministic and the selection can be refitted exactly.
+    """
+    options = poly_rvr_options(ts)
+    ds = dynamic_simulation_search(ts, holdout_raw, "rvm", mode=mode, k=K_STARTS, grid=grid,
+                                   training_options={"resample_dt": PAPER_STEP_S}, n_jobs=n_jobs,
+                                   progress=progress, rvr_options=options)
+    best = {o: {**p, "polynomial_degree": int(p["polynomial_degree"])} for o, p in ds.best.items()}
+    model = fit(ts, "rvm", best, {"tuning": ds.to_dict(), "rvr_options": options},
+                rvr_options=options)
+    return {"dynamic simulation": {"search": ds, "settings": best, "model": model,
+                                   "holdout_m": score_holdout(model, holdout_prepared)}}
+
+
+def poly_rvr_options(ts) -> dict:
+    """RVR options of the polynomial rows: a working set holding every candidate.
+
+    With more than 2,047 candidates the RVR's default working set (1,024) starts from a random
+    subset, and on these records the RBF + polynomial fits (2,501 kernel columns) then differ
+    from run to run by hold-out scores of 0.11-0.20 m for the same settings; the full working set
+    (2,501 + up to 125 monomials + bias; 8 n^2 bytes, about 55 MB) is deterministic and, here,
+    faster (about 4 s against 13 s per model).
+    """
+    return {"working_set_size": len(ts) + 1 + 125}
+
+
+def fit(ts, method: str, settings: dict, provenance: dict, rvr_options=None) -> ShipModel:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         return model_from_training_set(ts, method, settings=settings, integrator="euler",
-                                       provenance=provenance)
+                                       provenance=provenance, rvr_options=rvr_options)
 
 
 def score_holdout(model: ShipModel, holdout_prepared) -> float:
@@ -230,13 +282,17 @@ def _f(value, fmt="{:.4g}"):
 
 
 def table_tuning(rows) -> str:
-    lines = ["| regressor | tuning | gamma (u/v/r) | C (u/v/r) | vectors (u/v/r) | hold-out 20/5 displacement RMSE [m, model scale] |",
-             "|---|---|---|---|---|---|"]
+    lines = ["| regressor | tuning | gamma (u/v/r) | C (u/v/r) | polynomial degree (u/v/r) | vectors (u/v/r) | "
+             "monomials kept (u/v/r) | hold-out 20/5 displacement RMSE [m, model scale] |",
+             "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         s = r["settings"]
+        mono = r.get("n_monomials") or {o: 0 for o in OUTPUTS}
         lines.append(f"| {r['method']} | {r['tuning']} | {'/'.join(_f(s[o]['gamma'], '{:.3g}') for o in OUTPUTS)} | "
                      f"{'/'.join(_f(s[o].get('C'), '{:.3g}') for o in OUTPUTS)} | "
-                     f"{'/'.join(str(r['n_vectors'][o]) for o in OUTPUTS)} | {_f(r['holdout_m'], '{:.4f}')} |")
+                     f"{'/'.join(str(int(s[o].get('polynomial_degree') or 0)) for o in OUTPUTS)} | "
+                     f"{'/'.join(str(r['n_vectors'][o]) for o in OUTPUTS)} | "
+                     f"{'/'.join(str(mono[o]) for o in OUTPUTS)} | {_f(r['holdout_m'], '{:.4f}')} |")
     return "\n".join(lines)
 
 
@@ -312,8 +368,14 @@ def _jsonable(value):
 
 # ---------------------------------------------------------------------------- main
 def run(out: Path, *, quick: bool = False, data_dir: Path = DEFAULT_DATA, n_jobs: int = 2,
-        methods=("nu-svr", "eps-svr", "rvm"), progress: bool = True) -> dict:
-    """The whole experiment; returns the results dictionary written to ``results.json``."""
+        methods=("nu-svr", "eps-svr", "rvm", "rvm-poly", "rvm-poly-rbf"), progress: bool = True,
+        keep_rows: bool = False) -> dict:
+    """The whole experiment; returns the results dictionary written to ``results.json``.
+
+    With ``keep_rows``, the rows of an earlier ``results.json`` in ``out`` (same ``quick``) whose
+    models are not refitted by this run are kept in the tables (their numbers as that run wrote
+    them; each row says when it was created).
+    """
     started = time.perf_counter()
     out = Path(out)
     figures = out
@@ -339,7 +401,19 @@ def run(out: Path, *, quick: bool = False, data_dir: Path = DEFAULT_DATA, n_jobs
     rows.append({"name": "nu-SVR, published settings", "method": "nu-SVR", "tuning": "published",
                  "stem": "nusvr_paper", "model": paper_model, "settings": paper_settings,
                  "holdout_m": score_holdout(paper_model, holdout_prepared)})
+    poly_grids = QUICK_POLY_GRIDS if quick else POLY_GRIDS
     for method in methods:
+        if method in POLY_GRIDS:
+            res = tune_polynomial(ts, holdout_prepared, records[HOLDOUT], method,
+                                  grid=poly_grids[method], mode=mode, n_jobs=n_jobs,
+                                  progress=progress)["dynamic simulation"]
+            res["model"].provenance.update(base_prov)
+            rows.append({"name": f"{METHOD_NAMES[method]}, dynamic simulation",
+                         "method": METHOD_NAMES[method], "tuning": "dynamic simulation",
+                         "stem": FILE_STEMS[method], "model": res["model"],
+                         "settings": res["settings"], "holdout_m": res["holdout_m"],
+                         "search": res["search"].to_dict()})
+            continue
         tuned = tune(ts, holdout_prepared, records[HOLDOUT], method, C_grid=C_grid,
                      gamma_grid=gamma_grid, mode=mode, n_jobs=n_jobs, progress=progress)
         for kind, res in tuned.items():
@@ -349,10 +423,15 @@ def run(out: Path, *, quick: bool = False, data_dir: Path = DEFAULT_DATA, n_jobs
                          "model": res["model"], "settings": res["search"].best,
                          "holdout_m": res["holdout_m"], "search": res["search"].to_dict()})
     measured = {key: record_metrics(rec) for key, rec in records.items()}
+    created = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
     for r in rows:
-        band = r["method"] == "RVR"
+        band = r["method"].startswith("RVR")
         label = r["stem"]
+        r["created"] = created
         r["n_vectors"] = {o: r["model"].expansions[o].n_vectors for o in OUTPUTS}
+        r["n_monomials"] = {o: len(r["model"].expansions[o].monomial_weights)
+                            if r["model"].expansions[o].monomial_weights is not None else 0
+                            for o in OUTPUTS}
         do_figures = r["tuning"] in ("dynamic simulation", "published") and (band or r["method"] == "nu-SVR")
         r["validation"] = validate(r["model"], records, band=band,
                                    figure_dir=figures if do_figures else None, label=label,
@@ -363,13 +442,24 @@ def run(out: Path, *, quick: bool = False, data_dir: Path = DEFAULT_DATA, n_jobs
                                            for k, v in r["validation"].items()},
         })
         r["model_file"] = str(r["model"].save(model_dir / f"kvlcc2_{r['stem']}.json"))
+    if keep_rows and (out / "results.json").exists():
+        earlier = json.loads((out / "results.json").read_text(encoding="utf-8"))
+        if bool(earlier.get("quick")) == quick:
+            refitted = {r["stem"] for r in rows}
+            kept = [r for r in earlier["rows"] if r["stem"] not in refitted]
+            for r in kept:
+                r.setdefault("created", earlier.get("created"))
+            order = [r["stem"] for r in earlier["rows"]]
+            rows = sorted(kept + rows, key=lambda r: order.index(r["stem"]) if r["stem"] in order
+                          else len(order))
     results = {
-        "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "created": created,
         "quick": quick, "grids": {"C": list(C_grid), "gamma": list(gamma_grid), "mode": mode,
                                   "C_upper_bound": c_upper_bound(ts), "k": K_STARTS},
         "training_samples": len(ts),
         "measured": measured,
         "rows": [{k: v for k, v in r.items() if k != "model"} for r in rows],
+        "rows_kept_from_earlier_run": keep_rows and any("model" not in r for r in rows),
         "elapsed_s": time.perf_counter() - started,
     }
     (out / "results.json").write_text(json.dumps(_jsonable(results), indent=1), encoding="utf-8")
@@ -443,10 +533,19 @@ def main(argv=None) -> int:
     parser.add_argument("--quick", action="store_true", help="small grids, shared settings only")
     parser.add_argument("--data", default=str(DEFAULT_DATA), help="SIMMAN 2008 KVLCC2 folder")
     parser.add_argument("--n-jobs", type=int, default=2, help="joblib workers of the searches")
-    parser.add_argument("--methods", default="nu-svr,eps-svr,rvm", help="comma-separated regressors")
+    parser.add_argument("--methods", default="nu-svr,eps-svr,rvm,rvm-poly,rvm-poly-rbf",
+                        help="comma-separated regressors (rvm-poly: polynomial RVR without RBF "
+                             "columns, rvm-poly-rbf: with them)")
+    parser.add_argument("--keep-rows", action="store_true",
+                        help="keep the rows of an earlier results.json in --out that this run "
+                             "does not refit")
     args = parser.parse_args(argv)
-    results = run(Path(args.out), quick=args.quick, data_dir=Path(args.data), n_jobs=args.n_jobs,
-                  methods=tuple(m for m in args.methods.split(",") if m))
+    methods = tuple(m for m in args.methods.split(",") if m)
+    unknown = [m for m in methods if m not in METHOD_NAMES]
+    if unknown:
+        parser.error(f"--methods: unknown {unknown}; expected some of {list(METHOD_NAMES)}")
+    run(Path(args.out), quick=args.quick, data_dir=Path(args.data), n_jobs=args.n_jobs,
+        methods=methods, keep_rows=args.keep_rows)
     sys.stdout.write((Path(args.out) / "README.md").read_text(encoding="utf-8"))
     return 0
 
