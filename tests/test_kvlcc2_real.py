@@ -10,6 +10,11 @@ found by ``examples/kvlcc2_nusvr_paper.py`` (full grids; run of 2026-12-14, writ
 ``reports/kvlcc2/results.json`` and ``models/kvlcc2_*_ds.json`` / ``models/kvlcc2_*_cv.json``),
 and the test refits them and checks the claims.
 
+The polynomial sparse Bayesian models (RVR with the monomials of the standardised inputs as
+candidate basis functions, without and with RBF columns) are rows of the same example, tuned
+only by the dynamic-simulation hold-out on the 20/5 over the degree (and gamma); their settings
+are refitted here the same way.
+
 Targets that the protocol does not reach on these records are kept exactly as stated and marked
 ``xfail(strict=True)`` with the measured numbers in the reason, so the gap stays visible and a
 fix that closes it makes the suite say so.
@@ -54,13 +59,25 @@ OVERSHOOT_TOL_DEG = 2.0
 #: "coordinate" for dynamic simulation; per-output 10-fold CV on the same grid); the same values
 #: are in models/kvlcc2_nusvr_ds.json and models/kvlcc2_nusvr_cv.json. Of the three regressors
 #: tuned by dynamic simulation, nu-SVR has the lowest hold-out score (nu-SVR 0.0734 m, eps-SVR
-#: 0.0787 m, RVR 0.0821 m), so it is "the tuned model" ("best ds").
+#: 0.0787 m, RVR 0.0821 m; the polynomial RVR rows below: 0.1126 m without and 0.1131 m with
+#: RBF columns), so it is "the tuned model" ("best ds").
 TUNED = {
     "nu-svr ds": ("nu-svr", {"u": {"gamma": 0.01, "C": 5.0}, "v": {"gamma": 0.2, "C": 1.0},
                              "r": {"gamma": 0.05, "C": 2.0}}),
     "nu-svr cv": ("nu-svr", {"u": {"gamma": 0.1, "C": 5.0}, "v": {"gamma": 0.05, "C": 5.0},
                              "r": {"gamma": 0.05, "C": 5.0}}),
 }
+#: Polynomial RVR rows of examples/kvlcc2_nusvr_paper.py, run of 2026-12-14 06:30 UTC
+#: (``--methods rvm-poly,rvm-poly-rbf --keep-rows``; reports/kvlcc2/results.json,
+#: models/kvlcc2_rvr_poly.json and models/kvlcc2_rvr_poly_rbf.json): dynamic simulation on the
+#: 20/5 only, mode "coordinate", grid degree in {1, 2, 3, 4, 5} with gamma 0 (no RBF columns)
+#: and degree in {2, 3, 4} x gamma in {0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1} (with them).
+TUNED["rvr poly"] = ("rvm", {"u": {"gamma": 0.0, "polynomial_degree": 3},
+                             "v": {"gamma": 0.0, "polynomial_degree": 3},
+                             "r": {"gamma": 0.0, "polynomial_degree": 2}})
+TUNED["rvr poly+rbf"] = ("rvm", {"u": {"gamma": 0.2, "polynomial_degree": 3},
+                                 "v": {"gamma": 1.0, "polynomial_degree": 2},
+                                 "r": {"gamma": 0.01, "polynomial_degree": 3}})
 TUNED["best ds"] = TUNED["nu-svr ds"]
 #: What the example measured with those settings (hold-out m at model scale; RMSE full scale).
 RESULTS = {
@@ -69,15 +86,28 @@ RESULTS = {
     "best ds": {"rmse": {"HSVA 10/10 S": (0.030552, 0.015979, 0.009425),
                          "HSVA 15/5": (0.019467, 0.020388, 0.008227),
                          "HSVA 20/10 S": (0.033505, 0.054125, 0.014868)}},
+    "rvr poly": {"holdout_m": 0.11258789083526992,
+                 "rmse": {"HSVA 10/10 S": (0.036849, 0.033137, 0.012788),
+                          "HSVA 15/5": (0.028284, 0.024145, 0.012234),
+                          "HSVA 20/10 S": (0.077179, 0.092996, 0.033136)},
+                 "overshoots_deg": (15.167, 16.334)},
+    "rvr poly+rbf": {"holdout_m": 0.11311852367443935,
+                     "rmse": {"HSVA 10/10 S": (0.041319, 0.048324, 0.016591),
+                              "HSVA 15/5": (0.027145, 0.029059, 0.009755),
+                              "HSVA 20/10 S": (0.069956, 0.078621, 0.021023)},
+                     "overshoots_deg": (11.449, 16.288)},
 }
+POLY = ("rvr poly", "rvr poly+rbf")
 
 
 def _settings(method, table):
     from shipid.identify import hyperparameters
 
     fixed = {"nu-svr": {"nu": 0.5}, "eps-svr": {"epsilon": 0.01}, "rvm": {}}[method]
+    per_output = ("polynomial_degree",) if method == "rvm" else ("C",)
     return hyperparameters(method, gamma={o: table[o]["gamma"] for o in table},
-                           C={o: table[o].get("C") for o in table}, **fixed)
+                           **{name: {o: table[o].get(name) for o in table} for name in per_output},
+                           **fixed)
 
 
 @pytest.fixture(scope="module")
@@ -104,7 +134,11 @@ def model(train, name):
         method, table = TUNED[name]
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
-            _MODELS[name] = model_from_training_set(train, method, settings=_settings(method, table))
+            # The example's polynomial rows fit the RVR on the full working set (every
+            # candidate; deterministic), examples/kvlcc2_nusvr_paper.py poly_rvr_options.
+            options = {"working_set_size": len(train) + 1 + 125} if method == "rvm" else None
+            _MODELS[name] = model_from_training_set(train, method, settings=_settings(method, table),
+                                                    rvr_options=options)
     return _MODELS[name]
 
 
@@ -155,24 +189,78 @@ def test_tuned_speed_rmse_at_or_below_paper_table2(records, train, maneuver):
     assert all(g <= p for g, p in zip(got, paper)), f"{maneuver}: u, v, r {got} vs paper {paper}"
 
 
+# ---------------------------------------------------------------------------- polynomial RVR
+@pytest.mark.parametrize("name", POLY)
+def test_polynomial_rvr_reproduces_example(records, train, holdout, name):
+    """The refitted polynomial RVR rows give the example's hold-out score and full-scale RMSE."""
+    m = model(train, name)
+    # The dictionary the example kept: kernel columns only where gamma > 0.
+    assert all((m.expansions[o].n_vectors == 0) == (TUNED[name][1][o]["gamma"] == 0.0) for o in "uvr")
+    # 1 %: platform rounding of the smoothing spline (banded LAPACK) and the RVR's convergence
+    # tolerance; the full working set makes the fit itself deterministic.
+    assert holdout_score(m, holdout, k=K) == pytest.approx(RESULTS[name]["holdout_m"], rel=0.01)
+    for maneuver, expected in RESULTS[name]["rmse"].items():
+        _, got = full_scale_rmse(m, records[maneuver])
+        assert got == pytest.approx(expected, rel=0.01), maneuver
+
+
+#: Table 2 gap of the polynomial rows (example run, full scale; every one of these maneuvers has
+#: at least one component above the paper): RVR poly 10/10 S 0.0368/0.0331/0.0128, 15/5
+#: 0.0283/0.0241/0.0122, 20/10 S 0.0772/0.0930/0.0331; RVR poly+RBF 10/10 S
+#: 0.0413/0.0483/0.0166, 15/5 0.0271/0.0291/0.00976, 20/10 S 0.0700/0.0786/0.0210 (u, v m/s;
+#: r deg/s) against the paper's 0.0107/0.00758/0.00258, 0.0115/0.0376/0.0119,
+#: 0.0132/0.0398/0.0133.
+_POLY_TABLE2_GAP = ("the DS-tuned polynomial RVR rows do not reach Table 2 on these records "
+                    "(u above the paper on all three maneuvers; numbers in the comment above)")
+
+
+@pytest.mark.xfail(strict=True, reason=_POLY_TABLE2_GAP)
+@pytest.mark.parametrize("maneuver", list(PAPER_TABLE2))
+@pytest.mark.parametrize("name", POLY)
+def test_polynomial_rvr_speed_rmse_at_or_below_paper_table2(records, train, name, maneuver):
+    _, got = full_scale_rmse(model(train, name), records[maneuver])
+    paper = PAPER_TABLE2[maneuver]
+    assert all(g <= p for g, p in zip(got, paper)), f"{name} {maneuver}: u, v, r {got} vs paper {paper}"
+
+
 # ---------------------------------------------------------------------------- MARIN 20/20
-def test_marin_2020_first_overshoot_within_2_deg(records, train):
-    """The model-scale model replays the full-scale MARIN 20/20 (Froude): first overshoot."""
-    pred, _ = full_scale_rmse(model(train, "best ds"), records["MARIN 20/20"])
+def _marin_2020_overshoots(records, train, name):
+    pred, _ = full_scale_rmse(model(train, name), records["MARIN 20/20"])
     assert pred.meta.scale == 1.0  # returned at the record's (full) scale
-    got = zigzag_metrics(pred).overshoots_deg
+    return zigzag_metrics(pred).overshoots_deg
+
+
+def test_marin_2020_measured_overshoots(records):
+    """The measured MARIN 20/20 overshoots the must-show compares with."""
     measured = zigzag_metrics(records["MARIN 20/20"]).overshoots_deg
     # DATA.md's measured values to its 0.1 deg rounding (0.06: the rounding plus the metric's
     # local-fit interpolation).
     assert measured[:2] == pytest.approx(MARIN_2020_OVERSHOOTS, abs=0.06)
+
+
+_NUSVR_SECOND = ("the DS nu-SVR's 20/20 overshoots are 12.7 / 11.3 deg (example run) against "
+                 "12.6 / 16.0 measured; the paper's own nu-SVR gives 15.0 / 11.0")
+_POLY_FIRST = ("the DS-tuned polynomial RVR without RBF columns (degrees 3/3/2) gives 20/20 "
+               "overshoots 15.2 / 16.3 deg (example run): the first is 2.6 deg above 12.6")
+
+
+@pytest.mark.parametrize("name, which", [
+    ("best ds", 0),
+    pytest.param("best ds", 1, marks=pytest.mark.xfail(strict=True, reason=_NUSVR_SECOND)),
+    pytest.param("rvr poly", 0, marks=pytest.mark.xfail(strict=True, reason=_POLY_FIRST)),
+    ("rvr poly", 1),
+    ("rvr poly+rbf", 0),
+    ("rvr poly+rbf", 1),
+])
+def test_marin_2020_overshoot_within_2_deg(records, train, name, which):
+    """Must-show: the model-scale model replays the full-scale MARIN 20/20 (Froude); first and
+    second overshoots within 2 deg of the measured ones. Met by the polynomial RVR with RBF
+    columns (11.4 / 16.3 deg); the nu-SVR meets only the first, the polynomial-only RVR only the
+    second."""
+    got = _marin_2020_overshoots(records, train, name)
+    if name in RESULTS and "overshoots_deg" in RESULTS[name]:
+        # Regression guard on the example's value (0.2 deg: the RMSE guard's 1 % scaled to a
+        # 16 deg overshoot, plus the metric's local-fit interpolation).
+        assert got[which] == pytest.approx(RESULTS[name]["overshoots_deg"][which], abs=0.2)
     # The must-show's tolerance.
-    assert abs(got[0] - MARIN_2020_OVERSHOOTS[0]) <= OVERSHOOT_TOL_DEG
-
-
-@pytest.mark.xfail(strict=True, reason="the tuned model's 20/20 overshoots are 12.7 / 11.3 deg "
-                   "(example run) against 12.6 / 16.0 measured; the paper's own nu-SVR gives "
-                   "15.0 / 11.0")
-def test_marin_2020_second_overshoot_within_2_deg(records, train):
-    pred, _ = full_scale_rmse(model(train, "best ds"), records["MARIN 20/20"])
-    got = zigzag_metrics(pred).overshoots_deg
-    assert abs(got[1] - MARIN_2020_OVERSHOOTS[1]) <= OVERSHOOT_TOL_DEG, got
+    assert abs(got[which] - MARIN_2020_OVERSHOOTS[which]) <= OVERSHOOT_TOL_DEG, got
