@@ -480,6 +480,15 @@ def best_ds_note(rows) -> str:
             f"**{best['name']}** (`{best.get('model_file', 'models/kvlcc2_' + best['stem'] + '.json')}`).")
 
 
+def kept_rows_note(rows, results) -> str:
+    """Which rows come from an earlier run (``--keep-rows``), with that run's time."""
+    kept = [r for r in rows if r.get("created") and r.get("created") != results["created"]]
+    if not kept:
+        return ""
+    return ("Rows kept from an earlier run of this script (`--keep-rows`; the time above is this "
+            "run's): " + "; ".join(f"{r['name']} ({r['created']})" for r in kept) + ".")
+
+
 def report(results, rows, records) -> str:
     g = results["grids"]
     parts = [
@@ -491,6 +500,16 @@ def report(results, rows, records) -> str:
         f"HSVA 20/5 with k = {g['k']} starting points. Grid: C in {g['C']} (bound "
         f"max|mean(y) +- 5 std(y)| = {g['C_upper_bound']:.3g} of the standardised targets), gamma in "
         f"{g['gamma']}, mode {g['mode']!r}; nu fixed at 0.5 (eps-SVR: epsilon 0.01).",
+        "",
+        kept_rows_note(rows, results),
+        "",
+        "The polynomial RVR rows (not in the paper: monomials of the standardised inputs as "
+        "candidate basis functions, without ('RVR poly', gamma 0) and with RBF columns) are tuned "
+        "only by the dynamic-simulation hold-out on the 20/5, over the degree in "
+        f"{list(POLY_GRIDS['rvm-poly']['polynomial_degree'])} (and, with RBF columns, the degree in "
+        f"{list(POLY_GRIDS['rvm-poly-rbf']['polynomial_degree'])} x gamma in "
+        f"{list(POLY_GRIDS['rvm-poly-rbf']['gamma'])}); quick runs use "
+        f"{QUICK_POLY_GRIDS}. They have no 10-fold CV row.",
         "",
         "## Tuning: dynamic simulation vs 10-fold cross-validation",
         "",
