@@ -475,7 +475,8 @@ def best_ds_note(rows) -> str:
     best = min(ds, key=lambda r: r["holdout_m"])
     wins = [f"{r['method']} {r['holdout_m']:.4f} m vs CV {c['holdout_m']:.4f} m"
             for r in ds for c in rows if c["method"] == r["method"] and c["tuning"] == "10-fold CV"]
-    return (f"Dynamic simulation against 10-fold CV on the hold-out: {'; '.join(wins)}. The tuned model "
+    versus = f"Dynamic simulation against 10-fold CV on the hold-out: {'; '.join(wins)}. " if wins else ""
+    return (f"{versus}The tuned model "
             f"of this experiment is the dynamic-simulation pick with the lowest hold-out score: "
             f"**{best['name']}** (`{best.get('model_file', 'models/kvlcc2_' + best['stem'] + '.json')}`).")
 
