@@ -188,7 +188,9 @@ def validate(model: ShipModel, records: dict, *, band: bool = False, figure_dir:
         start = time.perf_counter()
         try:
             result, note = simulate_quiet(model, rec, uncertainty=band)
-        except ModelError as err:
+        except (ModelError, RecordError) as err:
+            # RecordError: a state so wild (e.g. r of several rad/s) that the predicted record
+            # is refused before the divergence check; both count as diverged.
             out[key] = {"diverged": str(err)}
             continue
         pred, unc = result if band else (result, None)
@@ -221,14 +223,17 @@ def plot_record(measured, predicted, band, figure_dir: Path, key: str, label: st
 def tune(ts, holdout_prepared, holdout_raw, method: str, *, C_grid, gamma_grid, mode, n_jobs,
          progress) -> dict:
     """Dynamic-simulation and 10-fold CV selections of one method, both scored on the hold-out."""
+    # The RVR on the full working set: deterministic fits (see poly_rvr_options).
+    options = poly_rvr_options(ts) if method == "rvm" else None
     common = dict(C_grid=C_grid, gamma_grid=gamma_grid, fixed=FIXED[method], n_jobs=n_jobs,
-                  progress=progress)
+                  progress=progress, rvr_options=options)
     ds = dynamic_simulation_search(ts, holdout_raw, method, mode=mode, k=K_STARTS,
                                    training_options={"resample_dt": PAPER_STEP_S}, **common)
     cv = cross_validation_search(ts, method, cv=10, **common)
     out = {}
     for kind, result in (("dynamic simulation", ds), ("10-fold CV", cv)):
-        model = fit(ts, method, result.best, {"tuning": result.to_dict()})
+        model = fit(ts, method, result.best, {"tuning": result.to_dict(), "rvr_options": options},
+                    rvr_options=options)
         out[kind] = {"search": result, "model": model,
                      "holdout_m": score_holdout(model, holdout_prepared)}
     return out
@@ -253,7 +258,7 @@ def tune_polynomial(ts, holdout_prepared, holdout_raw, method: str, *, grid, mod
 
 
 def poly_rvr_options(ts) -> dict:
-    """RVR options of the polynomial rows: a working set holding every candidate.
+    """RVR options of the RVR rows (with and without monomials): a working set of every candidate.
 
     With more than 2,047 candidates the RVR's default working set (1,024) starts from a random
     subset, and on these records the RBF + polynomial fits (2,501 kernel columns) then differ
