@@ -57,10 +57,14 @@ OVERSHOOT_TOL_DEG = 2.0
 #: Settings found by examples/kvlcc2_nusvr_paper.py, full run of 2026-12-14 (grid C in
 #: {0.5, 1, 2, 3, 4, 5}, gamma in {0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1}, nu = 0.5, mode
 #: "coordinate" for dynamic simulation; per-output 10-fold CV on the same grid); the same values
-#: are in models/kvlcc2_nusvr_ds.json and models/kvlcc2_nusvr_cv.json. Of the three regressors
-#: tuned by dynamic simulation, nu-SVR has the lowest hold-out score (nu-SVR 0.0734 m, eps-SVR
-#: 0.0787 m, RVR 0.0821 m; the polynomial RVR rows below: 0.1126 m without and 0.1131 m with
-#: RBF columns), so it is "the tuned model" ("best ds").
+#: are in models/kvlcc2_nusvr_ds.json and models/kvlcc2_nusvr_cv.json. Hold-out scores of the
+#: dynamic-simulation picks: nu-SVR 0.0734 m, eps-SVR 0.0787 m, RVR 0.0727 m (RVR rows refitted
+#: on the full working set, run of 2026-12-14 06:49 UTC; the earlier 0.0821 m came from the
+#: RVR's random working set and did not reproduce), polynomial RVR 0.1126 m without and
+#: 0.1131 m with RBF columns. The nu-SVR stays "the tuned model" ("best ds") of these tests: the
+#: RVR's 1 % lower hold-out score is within the spread of k = 5 segments, and the RVR DS model
+#: is worse on every validation zigzag of Table 2 and diverges on the 35 deg turn
+#: (reports/kvlcc2); every Table 2 and second-overshoot outcome below is the same for both.
 TUNED = {
     "nu-svr ds": ("nu-svr", {"u": {"gamma": 0.01, "C": 5.0}, "v": {"gamma": 0.2, "C": 1.0},
                              "r": {"gamma": 0.05, "C": 2.0}}),
@@ -78,11 +82,15 @@ TUNED["rvr poly"] = ("rvm", {"u": {"gamma": 0.0, "polynomial_degree": 3},
 TUNED["rvr poly+rbf"] = ("rvm", {"u": {"gamma": 0.2, "polynomial_degree": 3},
                                  "v": {"gamma": 1.0, "polynomial_degree": 2},
                                  "r": {"gamma": 0.01, "polynomial_degree": 3}})
+TUNED["rvm ds"] = ("rvm", {"u": {"gamma": 0.01}, "v": {"gamma": 0.02}, "r": {"gamma": 0.05}})
+TUNED["rvm cv"] = ("rvm", {"u": {"gamma": 0.05}, "v": {"gamma": 0.1}, "r": {"gamma": 0.1}})
 TUNED["best ds"] = TUNED["nu-svr ds"]
 #: What the example measured with those settings (hold-out m at model scale; RMSE full scale).
 RESULTS = {
     "nu-svr ds": {"holdout_m": 0.07342448595101016},
     "nu-svr cv": {"holdout_m": 0.10430872170458139},
+    "rvm ds": {"holdout_m": 0.07273047016845495},
+    "rvm cv": {"holdout_m": 0.1297112675879454},
     "best ds": {"rmse": {"HSVA 10/10 S": (0.030552, 0.015979, 0.009425),
                          "HSVA 15/5": (0.019467, 0.020388, 0.008227),
                          "HSVA 20/10 S": (0.033505, 0.054125, 0.014868)}},
@@ -137,6 +145,7 @@ def model(train, name):
             # The example's polynomial rows fit the RVR on the full working set (every
             # candidate; deterministic), examples/kvlcc2_nusvr_paper.py poly_rvr_options.
             options = {"working_set_size": len(train) + 1 + 125} if method == "rvm" else None
+            # (the RVR rows of the example are fitted the same way)
             _MODELS[name] = model_from_training_set(train, method, settings=_settings(method, table),
                                                     rvr_options=options)
     return _MODELS[name]
@@ -151,7 +160,7 @@ def full_scale_rmse(model_, record):
 
 
 # ---------------------------------------------------------------------------- DS vs CV
-@pytest.mark.parametrize("method", ["nu-svr"])
+@pytest.mark.parametrize("method", ["nu-svr", "rvm"])
 def test_dynamic_simulation_tuning_beats_cv_on_holdout(train, holdout, method):
     """The dynamic-simulation pick scores a lower hold-out displacement RMSE than the CV pick."""
     ds = holdout_score(model(train, f"{method} ds"), holdout, k=K)
