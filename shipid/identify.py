@@ -317,7 +317,9 @@ def make_estimator(method: str, params: dict, *, rvr_options=None):
     if method == "rvm":
         from shipid.rvr import RVR
 
-        options = dict(rvr_options or {})
+        # A fixed seed: fits with more candidates than the working set start from a random
+        # subset, and an identified model must be reproducible from its provenance.
+        options = {"random_state": 0, **(rvr_options or {})}
         if params.get("noise_variance") is not None:
             options["noise_variance"] = float(params["noise_variance"])
         degree = params.get("polynomial_degree") or 0
