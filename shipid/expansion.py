@@ -30,13 +30,13 @@ JSON format (``to_dict``/``from_dict``; ``SCHEMA`` is its JSON Schema)::
 """
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from shipid._jsonfile import read_json, write_json
 from shipid.errors import ModelError
 
 FORMAT = "shipid-kernel-expansion"
@@ -302,19 +302,12 @@ class KernelExpansion:
 
     def save(self, path: str | Path) -> Path:
         """Write the expansion as JSON; returns the path."""
-        path = Path(path)
-        path.write_text(json.dumps(self.to_dict(), indent=1), encoding="utf-8")
-        return path
+        return write_json(path, self.to_dict())
 
     @classmethod
     def load(cls, path: str | Path) -> "KernelExpansion":
         """Read an expansion JSON file."""
-        path = Path(path)
-        try:
-            data = json.loads(path.read_text(encoding="utf-8"))
-        except json.JSONDecodeError as err:
-            raise ModelError(f"{path}: not JSON ({err})") from None
-        return cls.from_dict(data, where=str(path))
+        return cls.from_dict(read_json(path, "a kernel-expansion JSON"), where=str(path))
 
     # ------------------------------------------------------------------ from estimators
     @classmethod

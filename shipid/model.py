@@ -35,7 +35,6 @@ trained with; ``"rudder"`` holds the actuator (``rate_rad_s``, ``limit_rad``) of
 from __future__ import annotations
 
 import copy
-import json
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -43,8 +42,10 @@ from pathlib import Path
 
 import numpy as np
 
+from shipid._jsonfile import read_json, write_json
 from shipid.errors import ExtrapolationWarning, ModelError
 from shipid.expansion import KernelExpansion
+from shipid.records import MAX_YAW_RATE_RAD
 
 FORMAT = "shipid-model"
 SCHEMA_VERSION = 1
@@ -387,10 +388,11 @@ class ShipModel:
                 violations |= out
             s = self.advance(s, held, h)
             states[k + 1] = s
-        if not np.all(np.isfinite(states)):
-            bad = int(np.flatnonzero(~np.all(np.isfinite(states), axis=1))[0])
-            raise ModelError(f"the simulation diverged (non-finite state at t = {t[bad]:g} s); "
-                             "the model is far outside its training envelope")
+        wild = ~np.all(np.isfinite(states), axis=1) | (np.abs(states[:, 2]) > MAX_YAW_RATE_RAD)
+        if wild.any():
+            bad = int(np.flatnonzero(wild)[0])
+            raise ModelError(f"the simulation diverged (non-finite state or |r| > {MAX_YAW_RATE_RAD:g} rad/s "
+                             f"at t = {t[bad]:g} s); the model is far outside its training envelope")
         if warn and first is not None:
             names = [INPUTS[j] for j in np.flatnonzero(violations)]
             tk, x = first
@@ -570,19 +572,12 @@ class ShipModel:
 
     def save(self, path: str | Path) -> Path:
         """Write the model JSON; returns the path."""
-        path = Path(path)
-        path.write_text(json.dumps(self.to_dict(), indent=1), encoding="utf-8")
-        return path
+        return write_json(path, self.to_dict())
 
     @classmethod
     def load(cls, path: str | Path) -> "ShipModel":
         """Read a model JSON file."""
-        path = Path(path)
-        try:
-            data = json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, json.JSONDecodeError) as err:
-            raise ModelError(f"{path}: cannot read a model JSON ({err})") from None
-        return cls.from_dict(data, where=str(path))
+        return cls.from_dict(read_json(path, "a model JSON"), where=str(path))
 
 
 def _finite_or_none(values) -> list:

@@ -49,8 +49,9 @@ CSV_MAGIC = "# shipid-record 1"
 
 #: Rudder angles beyond this (rad) cannot be radians: 90 deg.
 _MAX_RUDDER_RAD = math.pi / 2
-#: Yaw rates beyond this (rad/s) are taken for deg/s put where rad/s was expected.
-_MAX_YAW_RATE_RAD = 2.0
+#: Yaw rates beyond this (rad/s) are taken for deg/s put where rad/s was expected (no ship
+#: or model turns at 2 rad/s; a simulation reaching it has diverged).
+MAX_YAW_RATE_RAD = 2.0
 
 
 @dataclass(frozen=True)
@@ -173,7 +174,7 @@ class Record:
                 f"{label}: channel 'delta' reaches {np.max(np.abs(self.delta)):.3g} rad; expected "
                 "radians within +-pi/2 (were degrees given?)"
             )
-        if np.max(np.abs(self.r)) > _MAX_YAW_RATE_RAD:
+        if np.max(np.abs(self.r)) > MAX_YAW_RATE_RAD:
             raise RecordError(
                 f"{label}: channel 'r' reaches {np.max(np.abs(self.r)):.3g} rad/s; expected rad/s "
                 "(were deg/s given?)"

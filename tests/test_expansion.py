@@ -91,7 +91,7 @@ def test_loading_refuses_wrong_version_format_and_shapes(tmp_path):
             rf"sigma: shape \({M + 1}, {M}\), expected \({M + 1}, {M + 1}\)")
     refused(lambda d: d.update(kernel="poly"), "kernel 'poly' is not portable")
     refused(lambda d: d.update(input_scale=[1.0, -1.0, 1.0]), "input_scale: every value must be positive")
-    with pytest.raises(ModelError, match="not JSON"):
+    with pytest.raises(ModelError, match="cannot read a kernel-expansion JSON"):
         path = tmp_path / "broken.json"
         path.write_text("{", encoding="utf-8")
         KernelExpansion.load(path)

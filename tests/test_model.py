@@ -94,3 +94,12 @@ def test_bad_rudder_series():
         model.simulate_rudder([0.0, 1.0], [0.0, math.nan])
     with pytest.raises(ModelError, match=r"wrong shape \(3,\), expected \(2,\)"):
         model.simulate_rudder([0.0, 1.0], [0.0, 0.0, 0.0])
+
+
+def test_divergence_is_a_model_error_not_a_bad_record():
+    # r' = 0.5 rad/s^2 held for 10 s gives r = 5 rad/s, past what any record may hold (2 rad/s):
+    # the simulation must say it diverged, not that the predicted record looks like deg/s.
+    model = decay_model(a=0.0, yaw=1.0)
+    t = np.arange(0.0, 10.0, 0.1)
+    with pytest.raises(ModelError, match=r"diverged .*\|r\| > 2 rad/s at t = 4.1 s"):
+        model.simulate((t, np.full_like(t, 0.5)))
