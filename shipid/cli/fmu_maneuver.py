@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import json
 import math
-import tempfile
 import zipfile
 from pathlib import Path
 
@@ -61,8 +60,8 @@ def fmu_maneuver(fmu_path, maneuver, duration: float | None = None, *, dt: float
         The maneuver in the MMG convention at the model's scale.
     """
     import numpy as np
-    from fmpy import extract, read_model_description
 
+    from shipid.cosim import FMUShip
     from shipid.errors import ModelError
     from shipid.model import _program, _rate_limit
     from shipid.records import Record, RecordMeta
@@ -70,56 +69,40 @@ def fmu_maneuver(fmu_path, maneuver, duration: float | None = None, *, dt: float
     fmu_path = Path(fmu_path)
     if not fmu_path.is_file():
         raise FileNotFoundError(f"{fmu_path}: no such FMU")
-    md = read_model_description(str(fmu_path))
-    info = _model_info(fmu_path)
-    provenance = info.get("provenance") or {}
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    missing = [n for n in ("delta",) + STATES if n not in vr]
-    if missing:
-        raise ModelError(f"{fmu_path}: variables {missing} missing; expected a shipid FMU")
-    program, name = _program(maneuver)
-    lpp = float(info.get("lpp_m", 1.0))
-    u0 = float((state0 or {}).get("u0", (info.get("initial_state") or {}).get("u0", 1.0)))
-    if duration is None:
-        duration = 25.0 * lpp / max(abs(u0), 1e-6)
-    if not duration > 0:
-        raise ModelError(f"duration: expected a positive time in s, got {duration!r}")
-    step = float(dt if dt is not None else (md.defaultExperiment.stepSize or 0.1))
-    rudder = provenance.get("rudder", {}) if isinstance(provenance, dict) else {}
-    rate = rudder_rate if rudder_rate is not None else rudder.get("rate_rad_s")
-    if rate is None or not rate > 0:
-        raise ModelError("rudder_rate: the FMU's model stores no rudder rate; pass rudder_rate in rad/s")
-    limit = rudder_limit if rudder_limit is not None else rudder.get("limit_rad", math.radians(35.0))
-    limit = max(float(limit), math.radians(35.0))
-    next_rudder = str(provenance.get("pairing", "same")) == "next"
-
-    n = max(1, int(round(duration / step)))
-    t = step * np.arange(n + 1)
-    tmp = tempfile.TemporaryDirectory(prefix="fmu_maneuver_")
-    unzip = extract(str(fmu_path), unzipdir=tmp.name)
-    version3 = md.fmiVersion.startswith("3")
-    if version3:
-        from fmpy.fmi3 import FMU3Slave as Slave
-    else:
-        from fmpy.fmi2 import FMU2Slave as Slave
-    fmu = Slave(guid=md.guid, unzipDirectory=unzip, modelIdentifier=md.coSimulation.modelIdentifier,
-                instanceName="fmu_maneuver")
-    set_real = fmu.setFloat64 if version3 else fmu.setReal
-    get_real = fmu.getFloat64 if version3 else fmu.getReal
-    out_refs = [vr[s] for s in STATES]
-    states = np.empty((t.size, 6))
-    deltas = np.empty(t.size)
     try:
-        fmu.instantiate()
-        if not version3:
-            fmu.setupExperiment(startTime=0.0)
+        ship = FMUShip(fmu_path, instance_name="fmu_maneuver")
+    except ValueError as err:
+        raise ModelError(f"{fmu_path}: {err}") from None
+    try:
+        md = ship.md
+        info = _model_info(fmu_path)
+        provenance = info.get("provenance") or {}
+        program, name = _program(maneuver)
+        lpp = float(info.get("lpp_m", 1.0))
+        s0 = ship.default_state()
+        names = [n + "0" for n in STATES]
         for key, value in (state0 or {}).items():
-            if key not in vr:
-                raise ModelError(f"state0: unknown parameter {key!r}; expected u0, v0, r0, psi0, x0, y0")
-            set_real([vr[key]], [float(value)])
-        fmu.enterInitializationMode()
-        fmu.exitInitializationMode()
-        states[0] = get_real(out_refs)
+            if key not in names:
+                raise ModelError(f"state0: unknown parameter {key!r}; expected {', '.join(names)}")
+            s0[names.index(key)] = float(value)
+        if duration is None:
+            duration = 25.0 * lpp / max(abs(s0[0]), 1e-6)
+        if not duration > 0:
+            raise ModelError(f"duration: expected a positive time in s, got {duration!r}")
+        step = float(dt if dt is not None else (md.defaultExperiment.stepSize or 0.1))
+        rudder = provenance.get("rudder", {}) if isinstance(provenance, dict) else {}
+        rate = rudder_rate if rudder_rate is not None else rudder.get("rate_rad_s")
+        if rate is None or not rate > 0:
+            raise ModelError("rudder_rate: the FMU's model stores no rudder rate; pass rudder_rate in rad/s")
+        limit = rudder_limit if rudder_limit is not None else rudder.get("limit_rad", math.radians(35.0))
+        limit = max(float(limit), math.radians(35.0))
+        next_rudder = str(provenance.get("pairing", "same")) == "next"
+
+        n = max(1, int(round(duration / step)))
+        t = step * np.arange(n + 1)
+        states = np.empty((t.size, 6))
+        deltas = np.empty(t.size)
+        states[0] = ship.reset(s0)
         deltas[0] = float(delta0)
         program.reset(0.0, states[0].copy())
         for k in range(n):
@@ -127,13 +110,9 @@ def fmu_maneuver(fmu_path, maneuver, duration: float | None = None, *, dt: float
             cmd = float(np.clip(program.command(float(t[k]), states[k].copy()), -limit, limit))
             deltas[k + 1] = _rate_limit(deltas[k], cmd, rate * h)
             held = deltas[k + 1] if next_rudder else deltas[k]
-            set_real([vr["delta"]], [held])
-            fmu.doStep(currentCommunicationPoint=t[k], communicationStepSize=h)
-            states[k + 1] = get_real(out_refs)
-        fmu.terminate()
+            states[k + 1] = ship.step(t[k], held, h)
     finally:
-        fmu.freeInstance()
-        tmp.cleanup()
+        ship.close()
     meta = RecordMeta(ship=str(info.get("ship", md.modelName)), lpp=lpp,
                       scale=float(info.get("scale", 1.0)), source=f"FMU {fmu_path.name} (fmpy)",
                       maneuver=name, rudder_convention="mmg")
