@@ -44,9 +44,10 @@ class Kernel:
         return K
 
 
-def rbf(A: np.ndarray, B: np.ndarray, gamma: float) -> np.ndarray:
-    """``exp(-gamma ||a - b||^2)`` for every row pair, shape ``(len(A), len(B))``."""
-    K = A @ B.T
+def rbf(A: np.ndarray, B: np.ndarray, gamma: float, out: np.ndarray | None = None) -> np.ndarray:
+    """``exp(-gamma ||a - b||^2)`` for every row pair, shape ``(len(A), len(B))`` (written into
+    ``out`` if given)."""
+    K = np.matmul(A, B.T, out=out)
     K *= -2.0
     # (|a|^2 + |b|^2) - 2 a.b, in the order KernelExpansion.design uses
     K += np.sum(A**2, axis=1)[:, None] + np.sum(B**2, axis=1)[None, :]
@@ -54,3 +55,38 @@ def rbf(A: np.ndarray, B: np.ndarray, gamma: float) -> np.ndarray:
     K *= -gamma
     np.exp(K, out=K)
     return K
+
+
+class FastRBF:
+    """Single-precision RBF blocks ``exp(-gamma ||x - c||^2)`` of fixed rows ``X`` against any
+    centres, for the RVR's nomination sweeps (which only rank candidates: their gains are
+    recomputed exactly before any use).
+
+    The exponent ``2 gamma x.c - gamma |x|^2 - gamma |c|^2`` is one matrix product of the rows
+    augmented with ``(|x|^2, 1)`` by the centres augmented with ``(-gamma, -gamma |c|^2)``; then a
+    single ``exp`` pass. The rows are centred first (the kernel is shift-invariant), which keeps
+    the cancellation of the three terms small. Round-off can leave the exponent a few ulps above
+    zero; the result is then ``1 + O(1e-7)``, harmless for ranking, so it is not clipped.
+    About twice as fast as :func:`rbf` on float32 blocks.
+    """
+
+    def __init__(self, X: np.ndarray, gamma: float):
+        self.shift = X.mean(axis=0)
+        Z = X - self.shift
+        self.gamma = float(gamma)
+        self.rows = np.empty((len(X), X.shape[1] + 2), dtype=np.float32)
+        self.rows[:, :-2] = Z
+        self.rows[:, -2] = np.einsum("ij,ij->i", Z, Z)
+        self.rows[:, -1] = 1.0
+
+    def __call__(self, C: np.ndarray) -> np.ndarray:
+        """``(len(X), len(C))`` float32 kernel block against the centres ``C`` (float64 rows)."""
+        Z = C - self.shift
+        g = self.gamma
+        cols = np.empty((len(C), Z.shape[1] + 2), dtype=np.float32)
+        cols[:, :-2] = 2.0 * g * Z
+        cols[:, -2] = -g
+        cols[:, -1] = -g * np.einsum("ij,ij->i", Z, Z)
+        K = self.rows @ cols.T
+        np.exp(K, out=K)
+        return K

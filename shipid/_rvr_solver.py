@@ -15,10 +15,12 @@ appendix.
 Memory is O(N M + L^2), never N x N: the sequential updates run on a *working set* of at most
 ``L`` candidates whose Gram matrix ``Phi_W^T Phi_W`` is kept; every other candidate is visited by
 a *sweep* that computes its kernel column in blocks and its exact ``S``, ``Q`` against the current
-model (one pass over the ``N x P`` kernel, never stored). The working set is refilled from a sweep
-with the candidates of largest gain, and the fit ends only when a sweep finds no candidate outside
-the working set worth adding: the result is a fixed point of the full algorithm over all
-candidates. Each applied action has a positive exact gain, and a noise update is kept only if it
+model (one pass over the ``N x P`` kernel, never stored; single precision, the exponent of an
+RBF block one matrix product). The working set is refilled from a sweep with the candidates of
+largest gain; a sweep visits the candidates in a random order and stops as soon as it has found
+enough worth adding to fill the working set (early in a large fit a fraction of a pass does), and
+the fit ends only when a complete sweep finds no candidate outside the working set worth adding:
+the result is a fixed point of the full algorithm over all candidates. Each applied action has a positive exact gain, and a noise update is kept only if it
 raises ``L``, so the log marginal likelihood never decreases.
 """
 from __future__ import annotations
@@ -32,6 +34,8 @@ import numpy as np
 from scipy import linalg
 from scipy.linalg import blas
 from threadpoolctl import threadpool_info, threadpool_limits
+
+from shipid._rvr_kernel import FastRBF, rbf
 
 logger = logging.getLogger("shipid.rvr")
 
@@ -115,6 +119,15 @@ def inverse_spd(H: np.ndarray):
     return inv, logdet + logd
 
 
+def _add_gain(Q: np.ndarray, S: np.ndarray):
+    """Gain in log evidence of adding each candidate at its optimal alpha, and ``x = Q^2 / S``
+    (Tipping & Faul: the gain is ``(x - 1 - log x) / 2`` where ``x > 1``, else 0)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x = Q**2 / np.maximum(S, 1e-300)
+        g = np.where(x > 1.0, 0.5 * (x - 1.0 - np.log(np.maximum(x, 1e-300))), 0.0)
+    return g, x
+
+
 class FastSBL:
     """One fit of the fast sequential algorithm (see the module docstring).
 
@@ -168,6 +181,10 @@ class FastSBL:
         self.subsample_init = subsample_init
         self.tt = float(t @ t)
         self.n_sweeps = 0
+        self.swept = 0.0         # full passes' worth of candidates visited by sweeps
+        # a sweep's single-precision gain nominates from half the tolerance: a candidate just
+        # above tol is not lost to round-off (its exact gain decides in the working set)
+        self.nominate = 0.5 * tol
         self.counts = {}
 
     # ------------------------------------------------------------------ basis columns
@@ -176,14 +193,17 @@ class FastSBL:
         of ones, ids below ``n_mono`` monomials, the others kernel columns."""
         Xr = self.X[rows]
         out = np.empty((Xr.shape[0], len(ids)))
-        bias = ids == BIAS
-        out[:, bias] = 1.0
+        kern = ids >= self.n_mono
+        # sorted ids put the kernels last: an RBF block is then written in place, not copied
+        k0 = len(ids) - int(np.sum(kern))
+        if k0 < len(ids) and self.kernel.name == "rbf" and kern[k0:].all():
+            rbf(Xr, self.centres[ids[k0:] - self.n_mono], self.kernel.gamma, out=out[:, k0:])
+        elif kern.any():
+            out[:, kern] = self.kernel(Xr, self.centres[ids[kern] - self.n_mono])
+        out[:, ids == BIAS] = 1.0
         mono = (ids >= 0) & (ids < self.n_mono)
         if mono.any():
             out[:, mono] = monomial_columns(Xr, self.monomials[ids[mono]])
-        kern = ids >= self.n_mono
-        if kern.any():
-            out[:, kern] = self.kernel(Xr, self.centres[ids[kern] - self.n_mono])
         return out
 
     def _row_chunks(self, width: int):
@@ -208,7 +228,8 @@ class FastSBL:
     def set_working_set(self, ids: np.ndarray):
         """Make ``ids`` (bias first, containing the active set) the working set."""
         old = getattr(self, "W", None)
-        self.W = np.asarray(ids, dtype=np.intp)
+        # sorted: bias first, then monomials, then kernels (contiguous blocks for `columns`)
+        self.W = np.sort(np.asarray(ids, dtype=np.intp))
         self.G, self.b = self.gram(self.W)
         self.diagG = np.diag(self.G).copy()
         pos = {int(p): i for i, p in enumerate(self.W)}
@@ -395,8 +416,14 @@ class FastSBL:
         return 0.0
 
     # ------------------------------------------------------------------ sweeps
-    def sweep(self, exclude: np.ndarray):
-        """Add-gains of every candidate not in ``exclude`` (one blocked kernel pass).
+    def sweep(self, exclude: np.ndarray, need: int | None = None):
+        """Add-gains and ``x = Q^2 / S`` of the candidates not in ``exclude`` (blocked kernel pass).
+
+        With ``need``, the kernel candidates are visited in a random order and the pass stops once
+        ``need`` of them are nominated (single-precision gain above ``tol / 2``): early in a large fit thousands do, and the working
+        set has room for far fewer, so a fraction of a full pass nominates as well. Candidates
+        not visited get gain 0 and ratio ``-inf``. A pass that finds fewer than ``need`` has
+        visited everything, so a pass that finds none certifies the fixed point.
 
         In single precision: a sweep only nominates candidates for the working set, where their
         gains are recomputed exactly. (Summing the products with the active columns over a
@@ -409,48 +436,66 @@ class FastSBL:
         if getattr(self, "_X32", None) is None:
             self._X32 = self.X.astype(np.float32)
             self._C32 = self.centres.astype(np.float32)
-            self._diag = None
+            self._fast = (FastRBF(self.X, self.kernel.gamma)
+                          if self.kernel is not None and self.kernel.name == "rbf" else None)
+            self._diag = np.full(self.P, np.nan)
         nm = self.n_mono
-        first = self._diag is None
-        if first:
-            self._diag = np.empty(self.P)
         todo = np.ones(self.P, dtype=bool)
         todo[exclude[exclude >= 0]] = False
-        idx = np.flatnonzero(todo) if not first else np.arange(self.P)
+        idx = np.flatnonzero(todo)
+        if need is not None:
+            split = int(np.searchsorted(idx, nm))
+            idx = np.concatenate([idx[:split], self.rng.permutation(idx[split:])])
+        seen = np.zeros(self.P, dtype=bool)
         S_all = np.zeros(self.P)
         Q_all = np.zeros(self.P)
         PhiA = self.PhiA[:, :M]
         r32 = (self.t - PhiA @ self.mu).astype(np.float32)
         PhiA32 = PhiA.astype(np.float32)
+        found = 0
         with self._wide():
             for blk in self._sweep_blocks(idx):
-                if blk[0] < nm:          # monomial candidates (idx is sorted): exact, then cast
+                if blk[0] < nm:          # monomial candidates (listed first): exact, then cast
                     Kb = self.columns(blk).astype(np.float32)
+                elif self._fast is not None:
+                    Kb = self._fast(self.centres[blk - nm])
                 elif self.kernel.name == "callable":
                     Kb = self.kernel(self.X, self.centres[blk - nm]).astype(np.float32)
                 else:
                     Kb = self.kernel(self._X32, self._C32[blk - nm])
-                if first:
-                    self._diag[blk] = np.einsum("ij,ij->j", Kb, Kb)
+                new = np.isnan(self._diag[blk])
+                if new.any():            # |phi|^2 of a candidate, once
+                    self._diag[blk[new]] = np.einsum("ij,ij->j", Kb, Kb)[new]
                 Gab = (PhiA32.T @ Kb).astype(np.float64)
-                S_all[blk] = (beta * self._diag[blk]
-                              - beta**2 * np.einsum("ij,ij->j", self.Sigma @ Gab, Gab))
-                Q_all[blk] = beta * (r32 @ Kb)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            x = Q_all**2 / np.maximum(S_all, 1e-300)
-            g = np.where(x > 1.0, 0.5 * (x - 1.0 - np.log(np.maximum(x, 1e-300))), 0.0)
-        gain = np.where(todo, g, 0.0)
-        ratio = np.where(todo, x, -np.inf)
+                S_b = beta * self._diag[blk] - beta**2 * np.einsum("ij,ij->j", self.Sigma @ Gab, Gab)
+                Q_b = beta * (r32 @ Kb)
+                S_all[blk] = S_b
+                Q_all[blk] = Q_b
+                seen[blk] = True
+                if need is not None:
+                    found += int(np.sum(_add_gain(Q_b, S_b)[0] > self.nominate))
+                    if found >= need:
+                        break
+        gain, x = _add_gain(Q_all, S_all)
+        gain = np.where(seen, gain, 0.0)
+        ratio = np.where(seen, x, -np.inf)
         ratio[~np.isfinite(ratio)] = -np.inf
         self.n_sweeps += 1
+        self.swept += float(np.mean(seen[todo])) if todo.any() else 1.0
         return gain, ratio
 
     def _sweep_blocks(self, idx):
-        """Blocks of the sorted candidate ids ``idx``, monomials and kernels never mixed."""
-        split = int(np.searchsorted(idx, self.n_mono))
+        """Blocks of the candidate ids ``idx`` (monomials first), monomials and kernels never
+        mixed."""
+        split = int(np.sum(idx < self.n_mono))
         for part in (idx[:split], idx[split:]):
             for start in range(0, len(part), self.block):
                 yield part[start: start + self.block]
+
+    def room(self) -> int:
+        """Free places of a refilled working set: at least as many as there are relevance
+        vectors, however small ``working_set_size`` is."""
+        return max(self.L - len(self.act), len(self.act) + 16)
 
     def refill(self, gain_out, ratio_out, explore=0.0):
         """New working set: bias, the active set, then the best of the rest (by gain, then by
@@ -466,8 +511,7 @@ class FastSBL:
         act_c = self.W[self.act[1:]]
         g[act_c] = -np.inf
         score[act_c] = -np.inf
-        # at least as many free places as relevance vectors, however small working_set_size is
-        room = max(self.L - len(self.act), len(self.act) + 16)
+        room = self.room()
         n_best = room - int(explore * room)
         order = np.lexsort((-score, -g))
         chosen = [c for c in order[:n_best] if np.isfinite(score[c]) or g[c] > 0]
@@ -562,6 +606,12 @@ class FastSBL:
             inv_new, gain, active = self.gains()
             i = int(np.argmax(gain))
             if gain[i] <= self.tol:
+                if since_recompute:
+                    # S and Q carry the rank-one updates' round-off: judge convergence on
+                    # fresh ones
+                    self.recompute()
+                    since_recompute = 0
+                    continue
                 g_beta = self.update_beta()
                 if g_beta > 0.0:                  # kept: it is an iteration of its own
                     n_iter += 1
@@ -569,12 +619,16 @@ class FastSBL:
                 if g_beta > self.tol:
                     changes += 1
                     continue
+                if g_beta > 0.0 and self.gains()[1].max() > self.tol:
+                    continue                      # a small noise update made an action worth it
                 # a sweep, unless nothing has changed since the last one nominated candidates
                 if not full and refilled_at != changes:
-                    g_out, ratio = self.sweep(self.W)
-                    if g_out.max() > self.tol:
-                        logger.debug("sweep %d: %d candidates gain > tol", self.n_sweeps,
-                                     int(np.sum(g_out > self.tol)))
+                    # enough nominees to fill the refilled working set end the sweep early
+                    g_out, ratio = self.sweep(self.W, need=self.room())
+                    if g_out.max() > self.nominate:
+                        logger.debug("sweep %d: %d candidates nominated (%.2f passes so far)",
+                                     self.n_sweeps, int(np.sum(g_out > self.nominate)),
+                                     self.swept)
                         self.refill(g_out, ratio)
                         refilled_at = changes
                         continue
