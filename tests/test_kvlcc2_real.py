@@ -58,7 +58,8 @@ OVERSHOOT_TOL_DEG = 2.0
 #: {0.5, 1, 2, 3, 4, 5}, gamma in {0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1}, nu = 0.5, mode
 #: "coordinate" for dynamic simulation; per-output 10-fold CV on the same grid); the same values
 #: are in models/kvlcc2_nusvr_ds.json and models/kvlcc2_nusvr_cv.json. Hold-out scores of the
-#: dynamic-simulation picks: nu-SVR 0.0734 m, eps-SVR 0.0787 m, RVR 0.0727 m (RVR rows refitted
+#: dynamic-simulation picks: nu-SVR 0.0734 m, eps-SVR 0.0787 m, RVR 0.0727 m (0.0563 m with the
+#: RVR of 8937a41, same settings; RVR rows refitted
 #: on the full working set, run of 2026-12-14 06:49 UTC; the earlier 0.0821 m came from the
 #: RVR's random working set and did not reproduce), polynomial RVR 0.1126 m without and
 #: 0.1131 m with RBF columns. The nu-SVR stays "the tuned model" ("best ds") of these tests: the
@@ -89,8 +90,11 @@ TUNED["best ds"] = TUNED["nu-svr ds"]
 RESULTS = {
     "nu-svr ds": {"holdout_m": 0.07342448595101016},
     "nu-svr cv": {"holdout_m": 0.10430872170458139},
-    "rvm ds": {"holdout_m": 0.07273047016845495},
-    "rvm cv": {"holdout_m": 0.1297112675879454},
+    # RVR rows re-scored (same settings, not re-searched) after 8937a41 made the RVR judge
+    # convergence on fresh S, Q and after its last noise update; the fits of 2026-12-14 had
+    # stopped early at 0.0727 m (ds) and 0.1297 m (cv)
+    "rvm ds": {"holdout_m": 0.05626396439610313},
+    "rvm cv": {"holdout_m": 0.11936623120183538},
     "best ds": {"rmse": {"HSVA 10/10 S": (0.030552, 0.015979, 0.009425),
                          "HSVA 15/5": (0.019467, 0.020388, 0.008227),
                          "HSVA 20/10 S": (0.033505, 0.054125, 0.014868)}},
