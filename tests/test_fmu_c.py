@@ -458,14 +458,18 @@ def test_fmpy_compile_rebuilds_from_sources(built, tmp_path):
         pytest.skip("fmpy compile needs cmake")
     model_json, fmu, _ = built["rvr", 3]
     copy = tmp_path / "RVR3.fmu"
-    shutil.copy(fmu, copy)
-    with zipfile.ZipFile(copy) as zf:
-        old = zf.read("binaries/x86_64-linux/RVR3.so")
+    # the copy carries no binary: comparing a rebuilt binary with the shipped one cannot tell a
+    # rebuild (the build is reproducible, and CMake's install keeps a file of the same size and
+    # time as "Up-to-date")
+    with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(copy, "w", zipfile.ZIP_DEFLATED) as dst:
+        for item in src.infolist():
+            if not item.filename.startswith("binaries/"):
+                dst.writestr(item, src.read(item.filename))
     proc = subprocess.run([str(VENV_BIN / "fmpy"), "compile", str(copy)], capture_output=True,
                           text=True, timeout=300)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     with zipfile.ZipFile(copy) as zf:
-        assert zf.read("binaries/x86_64-linux/RVR3.so") != old  # really rebuilt
+        assert "binaries/x86_64-linux/RVR3.so" in zf.namelist()   # built from the sources
     res = fmpy.simulate_fmu(str(copy), stop_time=10.0, output_interval=0.5)
     t = res["time"]
     ref = ShipModel.load(model_json).simulate_rudder(t, np.zeros_like(t))
