@@ -143,9 +143,12 @@ class RVR(RegressorMixin, BaseEstimator):
     Every action's gain is exact. When there are more candidates than ``working_set_size``, the
     sequential updates run on a working set of candidates, started from a fit on a random subset
     of them; the others are visited by blocked sweeps in single precision that nominate
-    candidates for the working set, where their gains are recomputed exactly. The fit stops only when a sweep over all samples
-    nominates nothing, so the result is a fixed point of the algorithm over all candidates (up
-    to single-precision rounding of the sweep). Memory: ``8 * N * (M + block_size)`` bytes for
+    candidates for the working set, where their gains are recomputed exactly. A sweep visits the
+    candidates in a random order and stops once it has nominated enough to refill the working
+    set; the fit stops only when a sweep over all candidates nominates nothing (nothing gaining
+    over ``tol / 2`` in single precision), so the result is a fixed point of the algorithm over
+    all candidates. With ``random_state=None`` such large fits differ from run to run by a few
+    relevance vectors; fix it for reproducible models. Memory: ``8 * N * (M + block_size)`` bytes for
     kernel columns plus ``8 * working_set_size**2`` for the working-set Gram matrix.
 
     References
