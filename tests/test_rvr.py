@@ -10,7 +10,7 @@ from sklearn.exceptions import ConvergenceWarning
 from sklearn.utils.estimator_checks import parametrize_with_checks
 
 from shipid import RVR
-from shipid._rvr_kernel import rbf
+from shipid._rvr_kernel import FastRBF, rbf
 from shipid.errors import ModelError
 
 
@@ -397,3 +397,16 @@ def test_small_working_set_scores_never_decrease_ill_conditioned():
     y = y + np.sin(2.0 * X[:, 2])
     small = RVR(gamma=0.5, polynomial_degree=0, working_set_size=64, random_state=0).fit(X, y)
     assert np.all(np.diff(small.scores_) >= -1e-9 * abs(small.scores_[-1]))
+
+
+@pytest.mark.parametrize("offset", [0.0, 1e3])
+def test_single_precision_sweep_kernel_equals_rbf(offset):
+    """The sweeps' one-product float32 RBF block equals the exact kernel to float32 rounding,
+    also for inputs far from the origin (the rows are centred first)."""
+    rng = np.random.default_rng(3)
+    X = rng.uniform(-2.0, 2.0, size=(500, 4)) + offset
+    C = X[rng.choice(500, size=64, replace=False)]
+    fast = FastRBF(X, 0.5)(C)
+    assert fast.dtype == np.float32
+    # exponents up to ~0.5 * 64 in magnitude, float32 epsilon 6e-8: absolute error below 1e-5
+    np.testing.assert_allclose(fast, rbf(X, C, 0.5), rtol=0, atol=1e-5)
