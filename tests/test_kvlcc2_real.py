@@ -58,8 +58,8 @@ OVERSHOOT_TOL_DEG = 2.0
 #: {0.5, 1, 2, 3, 4, 5}, gamma in {0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1}, nu = 0.5, mode
 #: "coordinate" for dynamic simulation; per-output 10-fold CV on the same grid); the same values
 #: are in models/kvlcc2_nusvr_ds.json and models/kvlcc2_nusvr_cv.json. Hold-out scores of the
-#: dynamic-simulation picks: nu-SVR 0.0734 m, eps-SVR 0.0787 m, RVR 0.0727 m (0.0563 m with the
-#: RVR of 8937a41, same settings; RVR rows refitted
+#: dynamic-simulation picks: nu-SVR 0.0734 m, eps-SVR 0.0787 m, RVR 0.0727 m (0.0690 m in the
+#: re-run with the RVR of 8937a41, see below; RVR rows refitted
 #: on the full working set, run of 2026-12-14 06:49 UTC; the earlier 0.0821 m came from the
 #: RVR's random working set and did not reproduce), polynomial RVR 0.1126 m without and
 #: 0.1131 m with RBF columns. The nu-SVR stays "the tuned model" ("best ds") of these tests: the
@@ -83,18 +83,19 @@ TUNED["rvr poly"] = ("rvm", {"u": {"gamma": 0.0, "polynomial_degree": 3},
 TUNED["rvr poly+rbf"] = ("rvm", {"u": {"gamma": 0.2, "polynomial_degree": 3},
                                  "v": {"gamma": 1.0, "polynomial_degree": 2},
                                  "r": {"gamma": 0.01, "polynomial_degree": 3}})
-TUNED["rvm ds"] = ("rvm", {"u": {"gamma": 0.01}, "v": {"gamma": 0.02}, "r": {"gamma": 0.05}})
-TUNED["rvm cv"] = ("rvm", {"u": {"gamma": 0.05}, "v": {"gamma": 0.1}, "r": {"gamma": 0.1}})
+#: RVR rows: `examples/kvlcc2_nusvr_paper.py --methods rvm`, run of 2026-12-15 18:40 UTC with the
+#: RVR of 8937a41 (which judges convergence on fresh S, Q and after its last noise update);
+#: models/kvlcc2_rvr_ds.json and models/kvlcc2_rvr_cv.json. The run of 2026-12-14 had picked
+#: gamma 0.01/0.02/0.05 (ds) and 0.05/0.1/0.1 (cv) with the RVR that stopped early.
+TUNED["rvm ds"] = ("rvm", {"u": {"gamma": 0.05}, "v": {"gamma": 0.01}, "r": {"gamma": 0.05}})
+TUNED["rvm cv"] = ("rvm", {"u": {"gamma": 0.2}, "v": {"gamma": 0.1}, "r": {"gamma": 0.1}})
 TUNED["best ds"] = TUNED["nu-svr ds"]
 #: What the example measured with those settings (hold-out m at model scale; RMSE full scale).
 RESULTS = {
     "nu-svr ds": {"holdout_m": 0.07342448595101016},
     "nu-svr cv": {"holdout_m": 0.10430872170458139},
-    # RVR rows re-scored (same settings, not re-searched) after 8937a41 made the RVR judge
-    # convergence on fresh S, Q and after its last noise update; the fits of 2026-12-14 had
-    # stopped early at 0.0727 m (ds) and 0.1297 m (cv)
-    "rvm ds": {"holdout_m": 0.05626396439610313},
-    "rvm cv": {"holdout_m": 0.11936623120183538},
+    "rvm ds": {"holdout_m": 0.06896504682930857},
+    "rvm cv": {"holdout_m": 0.12055159282994787},
     "best ds": {"rmse": {"HSVA 10/10 S": (0.030552, 0.015979, 0.009425),
                          "HSVA 15/5": (0.019467, 0.020388, 0.008227),
                          "HSVA 20/10 S": (0.033505, 0.054125, 0.014868)}},
