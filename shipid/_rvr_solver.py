@@ -20,8 +20,9 @@ RBF block one matrix product). The working set is refilled from a sweep with the
 largest gain; a sweep visits the candidates in a random order and stops as soon as it has found
 enough worth adding to fill the working set (early in a large fit a fraction of a pass does), and
 the fit ends only when a complete sweep finds no candidate outside the working set worth adding:
-the result is a fixed point of the full algorithm over all candidates. Each applied action has a positive exact gain, and a noise update is kept only if it
-raises ``L``, so the log marginal likelihood never decreases.
+the result is a fixed point of the full algorithm over all candidates. Each applied action has a
+positive exact gain, and a noise update is kept only if it raises ``L``, so the log marginal
+likelihood never decreases.
 """
 from __future__ import annotations
 
@@ -420,8 +421,9 @@ class FastSBL:
         """Add-gains and ``x = Q^2 / S`` of the candidates not in ``exclude`` (blocked kernel pass).
 
         With ``need``, the kernel candidates are visited in a random order and the pass stops once
-        ``need`` of them are nominated (single-precision gain above ``tol / 2``): early in a large fit thousands do, and the working
-        set has room for far fewer, so a fraction of a full pass nominates as well. Candidates
+        ``need`` of them are nominated (single-precision gain above ``tol / 2``): early in a large
+        fit thousands are, and the working set has room for far fewer, so a fraction of a full
+        pass nominates as well. Candidates
         not visited get gain 0 and ratio ``-inf``. A pass that finds fewer than ``need`` has
         visited everything, so a pass that finds none certifies the fixed point.
 
@@ -433,11 +435,8 @@ class FastSBL:
         """
         M = len(self.act)
         beta = self.beta
-        if getattr(self, "_X32", None) is None:
-            self._X32 = self.X.astype(np.float32)
-            self._C32 = self.centres.astype(np.float32)
-            self._fast = (FastRBF(self.X, self.kernel.gamma)
-                          if self.kernel is not None and self.kernel.name == "rbf" else None)
+        if getattr(self, "_kernel_block", None) is None:
+            self._kernel_block = self._single_precision_kernel()
             self._diag = np.full(self.P, np.nan)
         nm = self.n_mono
         todo = np.ones(self.P, dtype=bool)
@@ -447,8 +446,8 @@ class FastSBL:
             split = int(np.searchsorted(idx, nm))
             idx = np.concatenate([idx[:split], self.rng.permutation(idx[split:])])
         seen = np.zeros(self.P, dtype=bool)
-        S_all = np.zeros(self.P)
-        Q_all = np.zeros(self.P)
+        gain = np.zeros(self.P)
+        ratio = np.full(self.P, -np.inf)
         PhiA = self.PhiA[:, :M]
         r32 = (self.t - PhiA @ self.mu).astype(np.float32)
         PhiA32 = PhiA.astype(np.float32)
@@ -457,32 +456,38 @@ class FastSBL:
             for blk in self._sweep_blocks(idx):
                 if blk[0] < nm:          # monomial candidates (listed first): exact, then cast
                     Kb = self.columns(blk).astype(np.float32)
-                elif self._fast is not None:
-                    Kb = self._fast(self.centres[blk - nm])
-                elif self.kernel.name == "callable":
-                    Kb = self.kernel(self.X, self.centres[blk - nm]).astype(np.float32)
                 else:
-                    Kb = self.kernel(self._X32, self._C32[blk - nm])
+                    Kb = self._kernel_block(self.centres[blk - nm])
                 new = np.isnan(self._diag[blk])
                 if new.any():            # |phi|^2 of a candidate, once
                     self._diag[blk[new]] = np.einsum("ij,ij->j", Kb, Kb)[new]
                 Gab = (PhiA32.T @ Kb).astype(np.float64)
-                S_b = beta * self._diag[blk] - beta**2 * np.einsum("ij,ij->j", self.Sigma @ Gab, Gab)
-                Q_b = beta * (r32 @ Kb)
-                S_all[blk] = S_b
-                Q_all[blk] = Q_b
+                SG = np.einsum("ij,ij->j", self.Sigma @ Gab, Gab)
+                S_b = beta * self._diag[blk] - beta**2 * SG
+                gain[blk], ratio[blk] = _add_gain(beta * (r32 @ Kb), S_b)
                 seen[blk] = True
                 if need is not None:
-                    found += int(np.sum(_add_gain(Q_b, S_b)[0] > self.nominate))
+                    found += int(np.sum(gain[blk] > self.nominate))
                     if found >= need:
                         break
-        gain, x = _add_gain(Q_all, S_all)
-        gain = np.where(seen, gain, 0.0)
-        ratio = np.where(seen, x, -np.inf)
         ratio[~np.isfinite(ratio)] = -np.inf
         self.n_sweeps += 1
         self.swept += float(np.mean(seen[todo])) if todo.any() else 1.0
         return gain, ratio
+
+    def _single_precision_kernel(self):
+        """``centres -> float32 (N, len(centres))`` kernel block of the sweeps: the one-product
+        RBF of :class:`FastRBF`, a float32 product for the linear kernel, a user callable in its
+        own precision then cast."""
+        kernel = self.kernel
+        if kernel is None:                 # a polynomial-only dictionary: no kernel candidates
+            return None
+        if kernel.name == "rbf":
+            return FastRBF(self.X, kernel.gamma)
+        if kernel.name == "linear":
+            X32 = self.X.astype(np.float32)
+            return lambda C: X32 @ C.astype(np.float32).T
+        return lambda C: kernel(self.X, C).astype(np.float32)
 
     def _sweep_blocks(self, idx):
         """Blocks of the candidate ids ``idx`` (monomials first), monomials and kernels never

@@ -174,6 +174,24 @@ def test_working_set_reaches_the_evidence_of_the_full_set():
     assert mse_small < 1.3 * mse_full  # same accuracy within 30 % (noise variance 0.01)
 
 
+@pytest.mark.parametrize("kernel, degree", [(lambda A, B: rbf(A, B, 0.5), 0), ("linear", 0),
+                                            (None, 4)], ids=["callable", "linear", "polynomial"])
+def test_sweeps_of_every_kernel_kind_reach_the_full_set(kernel, degree):
+    """Each kind of candidate (a user callable, the linear kernel, monomials only) goes through
+    the sweeps' single-precision block of its own and still ends where the full set ends."""
+    X, y, f = smooth4(400, seed=2)
+    full = RVR(kernel=kernel, polynomial_degree=degree).fit(X, y)
+    small = RVR(kernel=kernel, polynomial_degree=degree, working_set_size=30,
+                random_state=0).fit(X, y)
+    assert small.n_sweeps_ >= 2
+    # measured: callable +0.4 nats, linear -0.7 nats (0.4 %: its 400 columns span 4 directions,
+    # many alpha sets are near-equivalent), monomials -0.002 nats; 1 % as in the test above
+    assert small.log_marginal_likelihood_ >= full.log_marginal_likelihood_ - 0.01 * abs(
+        full.log_marginal_likelihood_)
+    mse_full = np.mean((full.predict(X) - f) ** 2)
+    assert np.mean((small.predict(X) - f) ** 2) < 1.3 * mse_full
+
+
 def test_candidate_pool():
     X, y, f = smooth4(600, seed=3)
     Xt, _, ft = smooth4(500, seed=4)
