@@ -256,10 +256,11 @@ def test_kcs_polynomial_rvr(kcs_rvr_poly):
                    "diameter +5.7 % (5 % asked); the 20/20 u MSE 2.8e-5 against the record "
                    "(1.8e-5 against the noise-free tank) stays above the paper's 3.27e-6, which "
                    "is itself below the record's own sensor noise (mean (u_meas - u_tank)^2 = "
-                   "9.3e-6). examples/kcs_surge_diagnosis.py: trained on noise-free records the "
-                   "same protocol reaches 1.2e-6 to 5.9e-6 against the tank, so the gap is the "
-                   "training records' noise (u' targets 25e-4 m/s^2 rms off at a 0.7 L/U "
-                   "cutoff), not the model class")
+                   "9.3e-6). examples/kcs_surge_diagnosis.py: trained on noise-free records with "
+                   "exact accelerations the same settings reach 3.0e-6 to 5.7e-6 against the "
+                   "tank (2.4e-5 with the 0.7 L/U spline that the noisy data need), so the gap "
+                   "is the training records' noise and the smoothing it forces (u' targets "
+                   "25e-4 m/s^2 rms off at 0.7 L/U), not the model class")
 def test_kcs_must_show(kcs_rvr_poly):
     _, res, paper = kcs_rvr_poly
     assert max(res["vectors"]) <= 10

@@ -58,14 +58,13 @@ OVERSHOOT_TOL_DEG = 2.0
 #: {0.5, 1, 2, 3, 4, 5}, gamma in {0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1}, nu = 0.5, mode
 #: "coordinate" for dynamic simulation; per-output 10-fold CV on the same grid); the same values
 #: are in models/kvlcc2_nusvr_ds.json and models/kvlcc2_nusvr_cv.json. Hold-out scores of the
-#: dynamic-simulation picks: nu-SVR 0.0734 m, eps-SVR 0.0787 m, RVR 0.0727 m (0.0690 m in the
-#: re-run with the RVR of 8937a41, see below; RVR rows refitted
-#: on the full working set, run of 2026-12-14 06:49 UTC; the earlier 0.0821 m came from the
-#: RVR's random working set and did not reproduce), polynomial RVR 0.1126 m without and
-#: 0.1131 m with RBF columns. The nu-SVR stays "the tuned model" ("best ds") of these tests: the
-#: RVR's 1 % lower hold-out score is within the spread of k = 5 segments, and the RVR DS model
-#: is worse on every validation zigzag of Table 2 and diverges on the 35 deg turn
-#: (reports/kvlcc2); every Table 2 and second-overshoot outcome below is the same for both.
+#: dynamic-simulation picks: nu-SVR 0.0734 m, eps-SVR 0.0787 m, RVR 0.0690 m (re-run with the
+#: RVR of 8937a41, see below), polynomial RVR 0.1126 m without and 0.1131 m with RBF columns.
+#: The nu-SVR stays "the tuned model" ("best ds") of these tests: the RVR's 6 % lower hold-out
+#: score is within the spread of k = 5 segments, while the RVR DS model is worse on every
+#: component of the three Table 2 zigzags (10/10 S u, v, r 0.045 / 0.035 / 0.010 against the
+#: nu-SVR's 0.031 / 0.016 / 0.0094; 20/10 S u 0.11 against 0.034), its MARIN 20/20 second
+#: overshoot is 13.7 deg (16.0 measured), and it diverges on the MARIN 35 deg turn at 140 s.
 TUNED = {
     "nu-svr ds": ("nu-svr", {"u": {"gamma": 0.01, "C": 5.0}, "v": {"gamma": 0.2, "C": 1.0},
                              "r": {"gamma": 0.05, "C": 2.0}}),
@@ -83,7 +82,7 @@ TUNED["rvr poly"] = ("rvm", {"u": {"gamma": 0.0, "polynomial_degree": 3},
 TUNED["rvr poly+rbf"] = ("rvm", {"u": {"gamma": 0.2, "polynomial_degree": 3},
                                  "v": {"gamma": 1.0, "polynomial_degree": 2},
                                  "r": {"gamma": 0.01, "polynomial_degree": 3}})
-#: RVR rows: `examples/kvlcc2_nusvr_paper.py --methods rvm`, run of 2026-12-15 18:40 UTC with the
+#: RVR rows: `examples/kvlcc2_nusvr_paper.py --methods rvm`, run of 2026-12-15 18:20 UTC with the
 #: RVR of 8937a41 (which judges convergence on fresh S, Q and after its last noise update);
 #: models/kvlcc2_rvr_ds.json and models/kvlcc2_rvr_cv.json. The run of 2026-12-14 had picked
 #: gamma 0.01/0.02/0.05 (ds) and 0.05/0.1/0.1 (cv) with the RVR that stopped early.
