@@ -18,7 +18,9 @@ relevance vectors per output. Two more RVR rows use a dictionary that holds, bes
 the RBF columns, every monomial of the standardised inputs (u, v, r, delta) up to degree 3 (an
 Abkowitz-like polynomial part, 34 candidates; ``polynomial_degree=3``): one with the RBF columns
 (gamma tuned, 0 allowed) and one polynomial-only (gamma 0); both tuned by the same hold-out search,
-and the one with the better hold-out score is saved as ``models/kcs_rvr.json``. "vectors" counts
+and the one with the better hold-out score is refined by output error (its weights fitted to
+the simulated trajectories of the same training samples, :mod:`shipid.refine`; row "... +
+output-error") and saved as ``models/kcs_rvr.json``. "vectors" counts
 relevance vectors (kernel centres) only; the monomials kept are given next to them. The training parts are every 4th sample of the first 72.8 s of the -10/-10 record and
 every 3rd of the first 84.3 s of the -20/-20 record (183 + 282 samples spread over the whole
 maneuvers rather than two short contiguous windows); inputs paired as in the paper (state n,
@@ -43,6 +45,7 @@ import numpy as np
 from shipid.errors import ExtrapolationWarning, ModelError, RecordError
 from shipid.identify import hyperparameters, model_from_training_set, training_set
 from shipid.metrics import channel_errors, turning_metrics, zigzag_metrics
+from shipid.refine import refine_output_error
 from shipid.tank import run_maneuver
 
 PAPER_SETTINGS = {
@@ -203,9 +206,21 @@ def main(argv=None) -> int:
             rows.append(res)
 
     if poly_best is not None:
-        poly_best[2].provenance["selected"] = (f"{poly_best[1]}: best hold-out score among the "
-                                               f"polynomial-dictionary RVRs ({poly_best[0]:.4g} m)")
-        poly_best[2].save(Path(args.models) / "kcs_rvr.json")
+        score, label, model = poly_best
+        model.provenance["selected"] = (f"{label}: best hold-out score among the "
+                                        f"polynomial-dictionary RVRs ({score:.4g} m)")
+        # Output-error refinement of the selected model on the same training samples: the
+        # relevance vectors and monomials stay, the weights are fitted to the simulated
+        # trajectories (shipid.refine). This is the project's KCS model.
+        refined = refine_output_error(model, train, window=WINDOWS, every=EVERY, prior=1.0,
+                                      cutoff_period=cutoff)
+        res = score_model(refined, tests, truth)
+        refined.provenance["scores"] = {k: v for k, v in res.items() if k != "preds"}
+        refined.save(Path(args.models) / "kcs_rvr.json")
+        res.update(method="rvm", label=f"{label} + output-error",
+                   settings=rows[[r["label"] for r in rows].index(label)]["settings"],
+                   fit_s=model.provenance["fit_time_s"] + refined.provenance["refinement"]["time_s"])
+        rows.insert([r["label"] for r in rows].index(label) + 1, res)
     lines = ["# KCS, RVM paper protocol on the virtual tank", "",
              f"Training: {protocol['samples']} samples ({' + '.join(map(str, protocol['samples_per_record']))}) "
              f"of the noisy -10/-10 and -20/-20 zigzags; pairing {args.pairing}; RK4 0.05 s. "

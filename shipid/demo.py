@@ -104,8 +104,9 @@ def identify_like(saved, records: dict):
     """Identify a model from ``records`` with the protocol and settings of a saved model.
 
     The saved model's provenance names the training maneuvers, the window and sub-sampling of
-    each, the input pairing, the smoothing cutoff, the integrator and the hyperparameters per
-    output; the same identification is repeated on the given records.
+    each, the input pairing, the smoothing cutoff, the integrator, the hyperparameters per
+    output and any output-error refinement; the same identification is repeated on the given
+    records.
     """
     from shipid.identify import model_from_training_set, training_set
 
@@ -116,8 +117,18 @@ def identify_like(saved, records: dict):
                       every=[r["every"] for r in prov["records"]], pairing=prov["pairing"],
                       cutoff_period=protocol.get("cutoff_period_s"))
     provenance = {"experiment": "shipid demo", "repeats": prov.get("experiment"), "protocol": protocol}
-    return model_from_training_set(ts, prov["method"], settings=prov["hyperparameters"],
-                                   integrator=saved.method, dt=saved.dt, provenance=provenance)
+    model = model_from_training_set(ts, prov["method"], settings=prov["hyperparameters"],
+                                    integrator=saved.method, dt=saved.dt, provenance=provenance)
+    refinement = prov.get("refinement")
+    if refinement:
+        from shipid.refine import refine_output_error
+
+        model = refine_output_error(
+            model, used, window=[tuple(r["window_s"]) for r in prov["records"]],
+            every=[r["every"] for r in prov["records"]], channels=refinement["channels"],
+            prior=refinement["prior"], noise_sd="misfit" if refinement.get("noise") == "misfit" else None,
+            cutoff_period=protocol.get("cutoff_period_s"))
+    return model
 
 
 def identification(out: Path, records: dict) -> tuple[dict, list[str]]:

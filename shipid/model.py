@@ -462,6 +462,24 @@ class ShipModel:
         c, s = np.cos(S[:, 3]), np.sin(S[:, 3])
         return np.column_stack([acc, S[:, 2], S[:, 0] * c - S[:, 1] * s, S[:, 0] * s + S[:, 1] * c])
 
+    def advance_batch(self, S, delta, W, interval: float, offset=None) -> np.ndarray:
+        """:meth:`advance` for ``n`` states ``S`` (n, 6), rudders ``delta`` (n,) and weight sets
+        ``W`` (``{"u": (n, 1+P+M), ...}`` of ``[bias, monomial_weights, weights]``), with an optional
+        acceleration offset ``(n, 3)`` held over the interval."""
+        m = substeps(interval, self.dt)
+        h = interval / m
+        f = self._batch_derivatives
+        for _ in range(m):
+            if self.method == "euler":
+                S = S + h * f(S, delta, W, offset)
+            else:
+                k1 = f(S, delta, W, offset)
+                k2 = f(S + 0.5 * h * k1, delta, W, offset)
+                k3 = f(S + 0.5 * h * k2, delta, W, offset)
+                k4 = f(S + h * k3, delta, W, offset)
+                S = S + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        return S
+
     def _band(self, t, s0, replay, program, actuator, *, level, n_samples, seed, correlation_time=None):
         if not 0 < level < 1:
             raise ModelError(f"level must be a probability in (0, 1), got {level!r}")
@@ -484,7 +502,6 @@ class ShipModel:
             for p in programs:
                 p.reset(float(t[0]), S[0].copy())
             current = np.full(n_s, d)
-        f = self._batch_derivatives
         for k in range(t.size - 1):
             H = t[k + 1] - t[k]
             if program is not None:
@@ -495,18 +512,7 @@ class ShipModel:
                 current = nxt
             else:
                 held = np.full(n_s, replay[k + 1] if next_rudder else replay[k])
-            m = substeps(H, self.dt)
-            h = H / m
-            off = xi * sd
-            for _ in range(m):
-                if self.method == "euler":
-                    S = S + h * f(S, held, W, off)
-                else:
-                    k1 = f(S, held, W, off)
-                    k2 = f(S + 0.5 * h * k1, held, W, off)
-                    k3 = f(S + 0.5 * h * k2, held, W, off)
-                    k4 = f(S + h * k3, held, W, off)
-                    S = S + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            S = self.advance_batch(S, held, W, H, xi * sd)
             a = math.exp(-H / correlation_time)
             xi = a * xi + math.sqrt(1.0 - a * a) * rng.standard_normal(xi.shape)
             traj[k + 1] = S

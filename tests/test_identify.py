@@ -250,22 +250,64 @@ def test_kcs_polynomial_rvr(kcs_rvr_poly):
     assert abs(res["tactical_L"] / res["tactical_tank_L"] - 1) <= 0.08
 
 
+@pytest.fixture(scope="module")
+def kcs_rvr_refined(kcs_rvr_poly):
+    """The polynomial-dictionary RVR refined by output error on its own training samples."""
+    from shipid.refine import refine_output_error
+
+    ex = _kcs_example()
+    model, _, paper = kcs_rvr_poly
+    train, _, tests, truth = ex.make_data(0)
+    cutoff = 0.7 * train[0].meta.lpp / float(np.median(train[0].u[:10]))
+    refined = refine_output_error(model, train, window=ex.WINDOWS, every=ex.EVERY, prior=1.0,
+                                  cutoff_period=cutoff)
+    return refined, ex.score_model(refined, tests, truth), paper
+
+
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="issue 4 must-show not fully reached: with the polynomial "
-                   "dictionary the -35 turn's u MSE is 1.2e-3 (paper 6.4e-4) and its tactical "
-                   "diameter +5.7 % (5 % asked); the 20/20 u MSE 2.8e-5 against the record "
-                   "(1.8e-5 against the noise-free tank) stays above the paper's 3.27e-6, which "
-                   "is itself below the record's own sensor noise (mean (u_meas - u_tank)^2 = "
-                   "9.3e-6). examples/kcs_surge_diagnosis.py: trained on noise-free records with "
-                   "exact accelerations the same settings reach 3.0e-6 to 5.7e-6 against the "
-                   "tank (2.4e-5 with the 0.7 L/U spline that the noisy data need), so the gap "
-                   "is the training records' noise and the smoothing it forces (u' targets "
-                   "25e-4 m/s^2 rms off at 0.7 L/U), not the model class")
-def test_kcs_must_show(kcs_rvr_poly):
-    _, res, paper = kcs_rvr_poly
+def test_kcs_output_error_refinement(kcs_rvr_poly, kcs_rvr_refined):
+    """Issue 4's KCS must-show with the output-error refined RVR (models/kcs_rvr.json): what it
+    reaches. Measured (noise seed 0, examples/kcs_rvm_paper.py row "+ output-error"): 20/20 MSE
+    u, v, r 1.52e-5 / 9.46e-6 / 0.0025 against the record, 6.3e-6 / 1.6e-6 / 0.0016 against the
+    noise-free tank; -35 turn 5.7e-5 / 1.9e-5 / 0.048 (record); overshoot 16.66 deg (tank 16.24);
+    advance +1.4 %, tactical diameter -0.1 %."""
+    refined, res, paper = kcs_rvr_refined
+    _, before, _ = kcs_rvr_poly
+    assert max(res["vectors"]) <= 10 and res["vectors"] == before["vectors"]
+    zz, turn = res["zigzag_mse_measured"], res["turn_mse_measured"]
+    zz_true, turn_true = res["zigzag_mse_truth"], res["turn_mse_truth"]
+    # every channel of the turn, against the record and against the tank, at or below the paper
+    assert all(g <= p for g, p in zip(turn, paper["turn"]))
+    assert all(g <= p for g, p in zip(turn_true, paper["turn"]))
+    # 20/20 v and r below the paper's (measured 19x and 28x below for v and r against the record)
+    assert zz[1] <= paper["zigzag"][1] and zz[2] <= paper["zigzag"][2]
+    # the refinement halves (at least) every 20/20 and turn error of the unrefined model
+    for name in ("zigzag_mse_truth", "turn_mse_truth"):
+        assert all(a <= 0.5 * b for a, b in zip(res[name], before[name]))
+    # 20/20 u against the tank: 6.3e-6; 30 % margin for BLAS round-off in the RVR's choices
+    assert zz_true[0] < 8.2e-6
+    assert abs(res["overshoot"] - res["overshoot_tank"]) <= 1.0
+    assert abs(res["advance_L"] / res["advance_tank_L"] - 1) <= 0.05
+    assert abs(res["tactical_L"] / res["tactical_tank_L"] - 1) <= 0.05
+    info = refined.provenance["refinement"]
+    assert info["channels"] == ["u", "v", "r", "psi"] and info["cost_after"] < 0.1 * info["cost_before"]
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="issue 4 must-show not fully reached: the output-error "
+                   "refined RVR meets every number on noise seed 0 except the 20/20 u MSE: 1.5e-5 "
+                   "against the record and 6.3e-6 against the noise-free tank, paper 3.27e-6. "
+                   "Against the record the paper's number is out of reach by construction (the "
+                   "record's own u noise is 9.3e-6); against the tank it is 1.9x the paper's. "
+                   "(Seeds 1 and 2: 20/20 u 2.7e-6 and 4.8e-6 against the tank, but the -35 turn's "
+                   "u MSE 3.4e-3 and 1.4e-3, above the paper's 6.4e-4: the turn extrapolates "
+                   "to 35 deg of rudder from zigzags of 20.)")
+def test_kcs_must_show(kcs_rvr_refined):
+    _, res, paper = kcs_rvr_refined
     assert max(res["vectors"]) <= 10
+    # against the noise-free tank: what the paper's MSE against its own records estimates
     for name in ("zigzag", "turn"):
-        got = res[f"{name}_mse_measured"]
+        got = res[f"{name}_mse_truth"]
         assert got is not None and all(g <= p for g, p in zip(got, paper[name]))
     assert abs(res["overshoot"] - res["overshoot_tank"]) <= 1.0
     assert abs(res["advance_L"] / res["advance_tank_L"] - 1) <= 0.05

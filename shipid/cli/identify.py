@@ -58,6 +58,16 @@ def register(subparsers):
     p.add_argument("--k", type=int, default=5, help="starting points in the hold-out record")
     p.add_argument("--n-jobs", type=int, default=1, help="joblib workers (-1: all cores)")
     p.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://host:port")
+    p.add_argument("--refine", action="store_true",
+                   help="refine the weights by output error: fit the simulated trajectories of the "
+                        "training records (shipid.refine; best with RVR, whose posterior is the prior)")
+    p.add_argument("--refine-channels", default="u,v,r,psi",
+                   help="measured channels of the output-error misfit (default u,v,r,psi)")
+    p.add_argument("--refine-prior", type=float, default=1.0,
+                   help="weight of the regression's posterior as the prior (0: none, needed for SVR)")
+    p.add_argument("--refine-noise", choices=("spline", "misfit"), default="spline",
+                   help="channel weights: noise estimated from each record's smoothing spline, or "
+                        "the unrefined model's RMS misfit (smooth records far from the model class)")
     p.add_argument("-o", "--output", required=True, help="model JSON to write")
     p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
     p.set_defaults(func=run)
@@ -96,13 +106,21 @@ def run(args) -> int:
         provenance["tuning"]["holdout"] = holdout.label
     model = identify(records, method=args.method, integrator=args.integrator, dt=args.dt,
                      provenance=provenance, **hyper, **options)
+    if args.refine:
+        from shipid.refine import refine_output_error
+
+        model = refine_output_error(model, records, window=options["window"], every=args.every,
+                                    channels=[c.strip() for c in args.refine_channels.split(",") if c.strip()],
+                                    prior=args.refine_prior,
+                                    noise_sd="misfit" if args.refine_noise == "misfit" else None)
     model.save(args.output)
     prov = model.provenance
     summary = {"model": args.output, "ship": model.ship, "scale": model.scale,
                "method": args.method, "samples": prov["samples"], "n_vectors": prov["n_vectors"],
                "hyperparameters": prov["hyperparameters"], "fit_time_s": prov["fit_time_s"]}
-    if "tuning" in prov:
-        summary["tuning"] = prov["tuning"]
+    for key in ("tuning", "refinement"):
+        if key in prov:
+            summary[key] = prov[key]
     if args.json:
         print(json.dumps(summary))
     else:

@@ -1,0 +1,320 @@
+"""Output-error refinement: an identified model's weights fitted to whole free-running trajectories.
+
+:func:`shipid.identify.identify` is an *equation-error* fit: it regresses accelerations
+differentiated from measured speeds. With sensor noise those targets must be smoothed first, and
+the smoothing that removes the noise also flattens the short peaks of the accelerations, so the
+fitted model loses too little speed in a zigzag's swings; the noise that remains in the inputs
+biases the fit further (errors in variables). An *output-error* fit has neither problem: it
+simulates every training record from its first state with the record's own rudder, as a
+prediction is made, and minimises the misfit of the simulated speeds to the measured ones, where
+the measurement noise is additive and its variance known.
+
+:func:`refine_output_error` starts from an identified model and keeps everything the regression
+chose (relevance vectors or support vectors, monomials, kernel width, standardisation); it moves
+only the linear weights ``[bias, monomial_weights, weights]`` of every output and, per record, the
+initial (u, v, r, psi). Objective (a maximum a posteriori estimate)::
+
+    sum over records, selected samples n, channels c of ((s_c(t_n) - m_c(t_n)) / sd_c)^2
+      + prior * sum over outputs of (w - w_0)^T Sigma_0^-1 (w - w_0)
+
+with ``s`` the simulated and ``m`` the measured channel, ``sd_c`` the channel's noise standard
+deviation (estimated from each record's deviation from its smoothing spline unless given), and
+``w_0, Sigma_0`` the RVR posterior of the equation-error fit (the prior; without it, models
+without a posterior get none). Minimised by a trust-region Gauss-Newton method
+(:func:`scipy.optimize.least_squares`); the Jacobian comes from forward differences simulated in
+one batch (every perturbed parameter vector is one trajectory of a vectorised simulation). The
+refined model's ``sigma`` is the Gauss-Newton posterior covariance ``(J^T J + prior Sigma_0^-1)^-1``
+of each output's weights, so its uncertainty band describes the refined fit.
+
+Only the samples the training set used (``window``, ``every``) enter the misfit, so the refined
+model sees the same measurements as the regression; the simulation in between needs the rudder,
+an input that is known throughout.
+
+References
+----------
+Ljung, L. System Identification: Theory for the User, 2nd ed., 1999, sections 4.2 and 7.3
+(output-error model structures; prediction-error methods and their consistency under measurement
+noise, which equation-error least squares lacks).
+"""
+from __future__ import annotations
+
+import math
+import time
+import warnings
+from dataclasses import replace
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from shipid.errors import ModelError, RecordError
+from shipid.expansion import KernelExpansion
+from shipid.identify import _per_record, check_records, prepare_record
+from shipid.model import OUTPUTS, ShipModel, substeps
+from shipid.records import MAX_YAW_RATE_RAD
+
+#: Channels of the misfit that may be chosen, as state indices.
+CHANNELS = {"u": 0, "v": 1, "r": 2, "psi": 3}
+#: Misfit given to every sample of a simulation that diverged (in noise standard deviations).
+_DIVERGED = 1.0e3
+
+
+def _selected_times(record, window, every):
+    t = record.t
+    keep = np.ones(t.size, bool)
+    if window is not None:
+        t0, t1 = window
+        if t0 is not None:
+            keep &= t >= t0
+        if t1 is not None:
+            keep &= t <= t1
+    if int(every) != every or every < 1:
+        raise RecordError(f"every must be a positive integer, got {every!r}")
+    index = np.flatnonzero(keep)[:: int(every)]
+    if index.size < 2:
+        raise RecordError(f"{record.label}: the selection {window} keeps {index.size} sample(s); "
+                          "an output-error fit needs at least 2 per record")
+    return index
+
+
+def _noise_sd(record, cutoff_period):
+    """Standard deviation of each channel's deviation from its smoothing spline."""
+    smoothed, _ = prepare_record(record, cutoff_period=cutoff_period)
+    sd = {}
+    for c in ("u", "v", "r"):
+        sd[c] = float(np.std(getattr(record, c) - getattr(smoothed, c)))
+    # the heading is not smoothed by prepare(): its noise is estimated from second differences
+    # (a smooth heading's second difference is far below a sensor's noise at a tank's step)
+    d2 = np.diff(record.psi, 2)
+    sd["psi"] = float(np.std(d2) / math.sqrt(6.0))
+    return sd
+
+
+class _Problem:
+    """The stacked parameter vector, the batched simulation and the residuals."""
+
+    def __init__(self, model, records, windows, steps, channels, sd, prior):
+        self.model = model
+        self.channels = [CHANNELS[c] for c in channels]
+        self.next_rudder = model.pairing == "next"
+        self.blocks = []
+        start = 0
+        for name in OUTPUTS:
+            e = model.expansions[name]
+            w0 = np.concatenate([[e.bias], e.monomial_weights, e.weights])
+            self.blocks.append((name, slice(start, start + w0.size), w0))
+            start += w0.size
+        self.n_weights = start
+        self.runs = []
+        for rec, win, step in zip(records, windows, steps):
+            index = _selected_times(rec, win, step)
+            first, last = index[0], index[-1]
+            t = rec.t[first:last + 1]
+            delta = rec.delta[first:last + 1]
+            measured = rec.state()[index][:, self.channels]
+            scale = np.array([sd[id(rec)][c] for c in channels])
+            self.runs.append({"t": t, "delta": delta, "at": index - first, "measured": measured,
+                              "scale": scale, "s0": rec.state()[first].copy(), "label": rec.label})
+        self.theta0 = np.concatenate([b[2] for b in self.blocks]
+                                     + [run["s0"][:4] for run in self.runs])
+        self.prior_rows = self._prior(prior)
+
+    def _prior(self, prior):
+        """Rows R with ``|R (theta - theta0)|^2`` the prior term, or None."""
+        if not prior:
+            return None
+        rows = np.zeros((self.n_weights, self.theta0.size))
+        for name, sl, _ in self.blocks:
+            sigma = self.model.expansions[name].sigma
+            if sigma is None:
+                raise ModelError(f"output {name!r} has no posterior covariance to serve as the prior; "
+                                 "pass prior=0 for a model without one (an SVR)")
+            vals, vecs = np.linalg.eigh(0.5 * (sigma + sigma.T))
+            vals = np.maximum(vals, 1e-12 * max(float(vals.max()), 1e-300))
+            rows[sl, sl] = math.sqrt(prior) * (vecs / np.sqrt(vals)).T
+        return rows
+
+    def scale_by_misfit(self):
+        """Scale every record's channels by the RMS misfit of the unrefined model's simulation."""
+        for k, run in enumerate(self.runs):
+            run["scale"] = np.ones_like(run["scale"])
+            res = self._misfit(self.theta0[None, :], only=k)[0].reshape(-1, len(self.channels))
+            rms = np.sqrt(np.mean(res ** 2, axis=0))
+            run["scale"] = np.where(np.isfinite(rms) & (rms > 0), rms, 1.0)
+
+    def weights(self, theta):
+        return {name: theta[sl] for name, sl, _ in self.blocks}
+
+    def _misfit(self, Theta, only=None):
+        """Residual rows ``(n_theta_sets, n_residuals)`` of the data term (of run ``only``)."""
+        n = Theta.shape[0]
+        W = {name: Theta[:, sl] for name, sl, _ in self.blocks}
+        out = []
+        model = self.model
+        for k, run in enumerate(self.runs):
+            if only is not None and k != only:
+                continue
+            offset = self.n_weights + 4 * k
+            S0 = np.tile(run["s0"], (n, 1))
+            S0[:, :4] = Theta[:, offset:offset + 4]
+            traj = _simulate_batch(model, run["t"], run["delta"], S0, W, self.next_rudder)
+            sim = traj[run["at"]][:, :, self.channels]                  # (n_at, n, channels)
+            res = (sim - run["measured"][:, None, :]) / run["scale"]
+            res = np.moveaxis(res, 1, 0).reshape(n, -1)
+            bad = ~np.all(np.isfinite(res), axis=1)
+            res[bad] = _DIVERGED
+            out.append(res)
+        return np.hstack(out)
+
+    def residuals(self, theta):
+        data = self._misfit(theta[None, :])[0]
+        if self.prior_rows is None:
+            return data
+        return np.concatenate([data, self.prior_rows @ (theta - self.theta0)])
+
+    def jacobian(self, theta):
+        steps = 1e-6 * np.maximum(1.0, np.abs(theta))
+        Theta = np.vstack([theta, theta + np.diag(steps)])
+        rows = self._misfit(Theta)
+        J = ((rows[1:] - rows[0]) / steps[:, None]).T
+        if self.prior_rows is None:
+            return J
+        return np.vstack([J, self.prior_rows])
+
+
+def _simulate_batch(model: ShipModel, t, delta, S0, W, next_rudder):
+    """States ``(len(t), n, 6)`` of ``n`` weight sets replaying the rudder ``delta``."""
+    S = np.array(S0, dtype=float)
+    traj = np.empty((t.size,) + S.shape)
+    traj[0] = S
+    for k in range(t.size - 1):
+        held = np.full(S.shape[0], delta[k + 1] if next_rudder else delta[k])
+        S = model.advance_batch(S, held, W, t[k + 1] - t[k])
+        with np.errstate(invalid="ignore"):
+            wild = ~np.isfinite(S[:, 2]) | (np.abs(S[:, 2]) > MAX_YAW_RATE_RAD)
+        if wild.any():
+            S[wild] = np.nan
+        traj[k + 1] = S
+    return traj
+
+
+def _covariance(J):
+    """``(J^T J)^-1`` from the SVD of ``J``: symmetric positive semi-definite even when ``J`` is
+    nearly rank deficient (directions the records leave unidentified get a large, finite
+    variance instead of a round-off sign)."""
+    _, s, vt = np.linalg.svd(J, full_matrices=False)
+    s = np.maximum(s, 1e-8 * max(float(s[0]), 1e-300))
+    root = vt.T / s
+    return root @ root.T
+
+
+def refine_output_error(model: ShipModel, records, *, window=None, every=1,
+                        channels=("u", "v", "r", "psi"), noise_sd=None, prior: float = 1.0,
+                        cutoff_period: float | None = None, max_nfev: int = 30,
+                        tol: float = 1e-6) -> ShipModel:
+    """Refit a model's weights so that its free-running simulations match the records.
+
+    Parameters
+    ----------
+    model : ShipModel
+        An identified model (usually RVR: its posterior is the prior of the refinement).
+    records : sequence of Record
+        Training records of the model's ship (other scales are converted by Froude similarity).
+    window, every
+        The samples whose misfit counts, as in :func:`shipid.identify.training_set` (one for all
+        records or one per record); each record is simulated from its first selected sample.
+    channels : sequence of {"u", "v", "r", "psi"}
+        Measured channels of the misfit.
+    noise_sd : dict or "misfit", optional
+        Noise standard deviation per channel in SI units (m/s, rad/s, rad); default estimated
+        from every record (deviation from its smoothing spline of ``cutoff_period``), which
+        suits records whose misfit is mostly sensor noise (a virtual tank). ``"misfit"`` scales
+        every record's channels by the RMS misfit of the unrefined model's simulation instead,
+        for records that are smooth but far from any model of the class (filtered tank data,
+        where the spline deviation is far below the model error and would let the heading
+        dominate).
+    prior : float
+        Weight of the equation-error posterior as a prior (1: as fitted; 0: none).
+    cutoff_period : float, optional
+        Cutoff period (s) of the splines that estimate the noise (default as in
+        :func:`shipid.preprocess.prepare`).
+    max_nfev : int
+        Most evaluations of the trajectories' misfit.
+    tol : float
+        Relative tolerance on the cost and the step (``ftol``, ``xtol`` of least_squares).
+
+    Returns
+    -------
+    ShipModel
+        Same kernel centres, monomials and settings, refined weights and posterior covariance;
+        ``provenance["refinement"]`` holds the records, channels, noise levels, costs before and
+        after, evaluations and time.
+    """
+    unknown = set(channels) - set(CHANNELS)
+    if unknown or not channels:
+        raise ModelError(f"channels {sorted(unknown) or list(channels)}; expected some of {list(CHANNELS)}")
+    if not (prior >= 0 and math.isfinite(prior)):
+        raise ModelError(f"prior must be a finite weight >= 0, got {prior!r}")
+    originals = list(records)
+    records, scale = check_records(originals)
+    for rec in records:
+        if rec.meta.ship.lower() != model.ship.lower():
+            raise RecordError(f"{rec.label}: ship {rec.meta.ship!r}, but the model is of {model.ship!r}")
+    if not math.isclose(scale, model.scale, rel_tol=1e-9):
+        records = [rec.froude_scaled(model.scale) for rec in records]
+    windows = _per_record(window, len(records), "window")
+    steps = _per_record(every, len(records), "every")
+    sd = {}
+    misfit_scaled = isinstance(noise_sd, str)
+    if misfit_scaled and noise_sd != "misfit":
+        raise ModelError(f"noise_sd {noise_sd!r}; expected a dict, None or 'misfit'")
+    for rec in records:
+        own = _noise_sd(rec, cutoff_period) if noise_sd is None or misfit_scaled else {}
+        if noise_sd is not None and not misfit_scaled:
+            missing = set(channels) - set(noise_sd)
+            if missing:
+                raise ModelError(f"noise_sd: no value for {sorted(missing)}; expected one per channel")
+            own = {c: float(noise_sd[c]) for c in channels}
+        for c in channels:
+            if not (own[c] > 0 and math.isfinite(own[c])):
+                raise ModelError(f"{rec.label}: noise standard deviation of {c!r} is {own[c]!r}; "
+                                 "expected a positive number (pass noise_sd for noise-free records)")
+        sd[id(rec)] = own
+    problem = _Problem(model, records, windows, steps, list(channels), sd, prior)
+    if misfit_scaled:
+        problem.scale_by_misfit()
+        sd = {id(rec): dict(zip(channels, run["scale"].tolist())) for rec, run in zip(records, problem.runs)}
+    start = time.perf_counter()
+    cost0 = 0.5 * float(np.sum(problem.residuals(problem.theta0) ** 2))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        fit = least_squares(problem.residuals, problem.theta0, jac=problem.jacobian, method="trf",
+                            x_scale="jac", ftol=tol, xtol=tol, gtol=tol, max_nfev=max_nfev)
+    elapsed = time.perf_counter() - start
+    J = fit.jac
+    expansions = {}
+    for name, sl, _ in problem.blocks:
+        e = model.expansions[name]
+        w = fit.x[sl]
+        p = e.n_monomials
+        cov = _covariance(J[:, sl])
+        expansions[name] = replace(e, bias=float(w[0]), monomial_weights=w[1:1 + p], weights=w[1 + p:],
+                                   sigma=cov if e.sigma is not None else None)
+    prov = dict(model.provenance)
+    prov["refinement"] = {
+        "method": "output-error",
+        "records": [rec.label for rec in records],
+        "window": window, "every": every, "channels": list(channels),
+        "noise": "misfit" if misfit_scaled else ("given" if noise_sd is not None else "spline"),
+        "noise_sd": {rec.label: sd[id(rec)] for rec in records},
+        "cutoff_period_s": cutoff_period,
+        "prior": float(prior),
+        "cost_before": cost0, "cost_after": float(fit.cost),
+        "n_residuals": int(fit.fun.size), "nfev": int(fit.nfev), "status": int(fit.status),
+        "time_s": elapsed,
+        "initial_states": {rec.label: fit.x[problem.n_weights + 4 * k: problem.n_weights + 4 * k + 4].tolist()
+                           for k, rec in enumerate(records)},
+    }
+    return ShipModel(expansions=expansions, ship=model.ship, lpp=model.lpp, scale=model.scale,
+                     method=model.method, dt=model.dt, envelope_low=model.envelope_low,
+                     envelope_high=model.envelope_high, initial_state=model.initial_state,
+                     provenance=prov)

@@ -1,0 +1,140 @@
+"""Output-error refinement (shipid.refine): known answers, the CLI flag, bad input."""
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from shipid.cli import main
+from shipid.errors import ModelError, RecordError
+from shipid.model import ShipModel
+from shipid.refine import refine_output_error
+from shipid.tank import run_maneuver
+
+MODELS = Path(__file__).resolve().parents[1] / "models"
+#: Noise level told to the refinement for the model-made records (they carry none); it only scales
+#: the cost.
+SD = {"u": 1e-3, "v": 1e-3, "r": 1e-4, "psi": 1e-3}
+
+
+@pytest.fixture(scope="module")
+def truth_model():
+    """The tuned KCS RVR (8 + 9 + 9 relevance vectors), same-sample pairing.
+
+    (The paper-settings RVR would not do: its v and r weights are in the hundreds and cancel, so
+    two zigzags leave directions of them unidentified.)"""
+    model = ShipModel.load(MODELS / "kcs_rvm_tuned.json")
+    return ShipModel(**{**{k: getattr(model, k) for k in (
+        "expansions", "ship", "lpp", "scale", "method", "dt", "envelope_low", "envelope_high",
+        "initial_state")}, "provenance": {**model.provenance, "pairing": "same"}})
+
+
+def _record(model, maneuver, duration):
+    rec = model.simulate(maneuver, duration, dt=0.1, warn=False)
+    return replace(rec, meta=replace(rec.meta, source="shipid model"))
+
+
+def _perturbed(model, factor):
+    """The model with every output's bias and weights scaled by ``factor``."""
+    expansions = {k: replace(e, bias=e.bias * factor, weights=e.weights * factor,
+                             monomial_weights=e.monomial_weights * factor)
+                  for k, e in model.expansions.items()}
+    return ShipModel(**{**{k: getattr(model, k) for k in (
+        "ship", "lpp", "scale", "method", "dt", "envelope_low", "envelope_high", "initial_state",
+        "provenance")}, "expansions": expansions})
+
+
+def test_recovers_the_model_that_made_the_records(truth_model):
+    """Records simulated by a model; the same model with weights 5 % off is refined back to it."""
+    records = [_record(truth_model, "zigzag 10 10", 30.0), _record(truth_model, "zigzag -20 -20", 30.0)]
+    start = _perturbed(truth_model, 1.05)
+    refined = refine_output_error(start, records, noise_sd=SD, prior=0.0, every=2)
+    info = refined.provenance["refinement"]
+    assert info["cost_after"] < 1e-6 * info["cost_before"]
+    # a maneuver not refined on: the refined model predicts what the true one does
+    other = truth_model.simulate("zigzag 15 15", 30.0, dt=0.1, warn=False)
+    pred = refined.simulate("zigzag 15 15", 30.0, dt=0.1, warn=False)
+    wrong = start.simulate("zigzag 15 15", 30.0, dt=0.1, warn=False)
+    for c in ("u", "v", "r", "psi"):
+        err = np.max(np.abs(getattr(pred, c) - getattr(other, c)))
+        # measured 2e-10 against 0.01-0.04 unrefined: the optimum is the truth up to the
+        # solver's tolerance; 1e-6 of the unrefined error leaves room for BLAS round-off
+        assert err < 1e-6 * np.max(np.abs(getattr(wrong, c) - getattr(other, c)))
+    # the structure is kept (same centres, monomials, settings) and the weights are the truth's
+    for k in "uvr":
+        a, b = refined.expansions[k], truth_model.expansions[k]
+        assert np.allclose(a.weights, b.weights, rtol=0, atol=1e-4 * np.max(np.abs(b.weights)))
+        assert np.array_equal(a.centres, b.centres) and a.gamma == b.gamma
+        eig = np.linalg.eigvalsh(a.sigma)
+        assert a.sigma.shape == b.sigma.shape and np.all(eig >= -1e-12 * eig.max())
+    # and the refined model round-trips through JSON
+    back = ShipModel.from_dict(json.loads(json.dumps(refined.to_dict())))
+    assert np.array_equal(back.simulate(records[0]).u, refined.simulate(records[0]).u)
+
+
+def test_prior_holds_the_weights(truth_model):
+    """With a strong prior the weights stay near the regression's; with none they move."""
+    records = [_record(truth_model, "zigzag 10 10", 20.0)]
+    start = _perturbed(truth_model, 1.05)
+    free = refine_output_error(start, records, noise_sd=SD, prior=0.0, every=2, channels=("u", "r"))
+    held = refine_output_error(start, records, noise_sd=SD, prior=1e12, every=2, channels=("u", "r"))
+    w0 = start.expansions["u"].weights
+    assert np.max(np.abs(held.expansions["u"].weights - w0)) < 1e-3 * np.max(np.abs(w0))
+    assert np.max(np.abs(free.expansions["u"].weights - w0)) > 1e-2 * np.max(np.abs(w0))
+
+
+def test_noisy_tank_records_noise_estimate_and_misfit_scaling(truth_model):
+    """The default channel weights are the records' noise levels (tank: u, v 0.003 m/s, filtered)."""
+    tank = [run_maneuver("kcs", "zigzag -10 -10", 20.0, noise=True, seed=1)]
+    m = _perturbed(truth_model, 1.0)
+    cutoff = 0.7 * m.lpp / 2.006  # the KCS example's spline cutoff, 0.7 L/U
+    refined = refine_output_error(m, tank, channels=("u", "v"), every=4, max_nfev=2, cutoff_period=cutoff)
+    sd = next(iter(refined.provenance["refinement"]["noise_sd"].values()))
+    # The spline keeps the slow part of the noise (0.2 s low-pass): 60-90 % of 0.003 m/s is left
+    # in the deviation (measured 0.0022-0.0023 m/s on the example's records).
+    assert 0.0018 < sd["u"] < 0.0027 and 0.0018 < sd["v"] < 0.0027
+    scaled = refine_output_error(m, tank, channels=("u", "v"), every=4, noise_sd="misfit", max_nfev=2)
+    info = scaled.provenance["refinement"]
+    # scaled by the unrefined model's own RMS misfit, every channel's mean square starts at 1:
+    # the starting cost is half the number of data residuals (the prior term starts at 0)
+    n_weights = sum(e.n_basis for e in m.expansions.values())
+    assert info["noise"] == "misfit"
+    assert info["cost_before"] == pytest.approx(0.5 * (info["n_residuals"] - n_weights), rel=1e-9)
+
+
+def test_bad_input(truth_model):
+    rec = _record(truth_model, "zigzag 10 10", 10.0)
+    with pytest.raises(ModelError, match="channels"):
+        refine_output_error(truth_model, [rec], channels=("u", "yaw"), noise_sd=SD)
+    with pytest.raises(ModelError, match="prior"):
+        refine_output_error(truth_model, [rec], prior=-1.0, noise_sd=SD)
+    with pytest.raises(ModelError, match="noise_sd"):
+        refine_output_error(truth_model, [rec], noise_sd={"u": 1e-3}, channels=("u", "v"))
+    with pytest.raises(ModelError, match="noise_sd 'auto'"):
+        refine_output_error(truth_model, [rec], noise_sd="auto")
+    with pytest.raises(ModelError, match="positive number"):
+        refine_output_error(truth_model, [rec], noise_sd={"u": 0.0}, channels=("u",))
+    with pytest.raises(RecordError, match="keeps 1 sample"):
+        refine_output_error(truth_model, [rec], noise_sd=SD, window=(0.0, 0.05))
+    other = replace(rec, meta=replace(rec.meta, ship="KVLCC2"))
+    with pytest.raises(RecordError, match="ship"):
+        refine_output_error(truth_model, [other], noise_sd=SD)
+    svr = ShipModel.load(MODELS / "kcs_eps-svr_paper.json")
+    with pytest.raises(ModelError, match="no posterior covariance"):
+        refine_output_error(svr, [rec], noise_sd=SD, window=(0.0, 1.0))
+
+
+def test_cli_identify_refine(tmp_path, capsys):
+    paths = [str(run_maneuver("kcs", m, 30.0, noise=True, seed=s).to_csv(tmp_path / f"{s}.csv"))
+             for m, s in (("zigzag -10 -10", 1), ("zigzag -20 -20", 2))]
+    out = str(tmp_path / "oe.json")
+    assert main(["identify", *paths, "--method", "rvm", "--gamma", "0.1", "--every", "3",
+                 "--integrator", "rk4", "--dt", "0.05", "--refine", "--refine-channels", "u,v,r",
+                 "-o", out, "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    info = summary["refinement"]
+    assert info["channels"] == ["u", "v", "r"] and info["every"] == 3
+    # the trajectories' misfit falls (measured: by more than half on these records)
+    assert info["cost_after"] < 0.8 * info["cost_before"]
+    assert ShipModel.load(out).provenance["refinement"]["cost_after"] == info["cost_after"]
