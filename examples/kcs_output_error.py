@@ -1,0 +1,101 @@
+"""Output-error refinement of the KCS RVR over noise seeds: what it changes, and how robustly.
+
+For every noise seed the RVM paper's KCS protocol (``examples/kcs_rvm_paper.py``: 465 samples of
+the noisy -10/-10 and -20/-20 zigzags, state n with rudder n+1, RK4 0.05 s) is identified with the
+settings of the saved KCS model (``models/kcs_rvr.json``, found by its hold-out search on seed 0;
+they are not re-tuned per seed), then refined by output error (:mod:`shipid.refine`) on the same
+training samples with the saved model's refinement options. Both are scored on the 20/20 zigzag
+and the -35 turn of that seed against the record and the noise-free tank.
+
+Usage::
+
+    .venv/bin/python examples/kcs_output_error.py --seeds 0 1 2 --out reports/kcs_output_error
+"""
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+from pathlib import Path
+
+import numpy as np
+
+from shipid.identify import model_from_training_set, training_set
+from shipid.model import ShipModel
+from shipid.refine import refine_output_error
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _paper_example():
+    spec = importlib.util.spec_from_file_location("kcs_rvm_paper", ROOT / "examples" / "kcs_rvm_paper.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def run_seed(ex, saved: ShipModel, seed: int) -> list[dict]:
+    """Scores of the unrefined and the refined model of one noise seed."""
+    prov = saved.provenance
+    train, _, tests, truth = ex.make_data(seed)
+    cutoff = 0.7 * train[0].meta.lpp / float(np.median(train[0].u[:10]))
+    ts = training_set(train, window=ex.WINDOWS, every=ex.EVERY, pairing=prov["pairing"],
+                      cutoff_period=cutoff)
+    model = model_from_training_set(ts, "rvm", settings=prov["hyperparameters"],
+                                    integrator=saved.method, dt=saved.dt)
+    options = prov["refinement"]
+    refined = refine_output_error(model, train, window=ex.WINDOWS, every=ex.EVERY,
+                                  channels=options["channels"], prior=options["prior"],
+                                  cutoff_period=cutoff)
+    rows = []
+    for label, m in (("RVR", model), ("RVR + output-error", refined)):
+        res = ex.score_model(m, tests, truth)
+        res.pop("preds")
+        res.update(seed=seed, label=label)
+        if m is refined:
+            res["refine_s"] = refined.provenance["refinement"]["time_s"]
+        rows.append(res)
+    return rows
+
+
+def table(ex, rows) -> str:
+    lines = ["| seed | model | vectors (+ monomials) | 20/20 MSE meas. | 20/20 MSE truth | -35 turn MSE meas. "
+             "| -35 turn MSE truth | 1st overshoot (tank) | advance | tactical D |",
+             "|" + "---|" * 10]
+    fmt, num, pct, paper = ex.fmt, ex.num, ex.pct, ex.PAPER["rvm"]
+    for r in rows:
+        lines.append(
+            f"| {r['seed']} | {r['label']} | {fmt(r['vectors'], '{:d}')} (+ {fmt(r['monomials'], '{:d}')}) | "
+            f"{fmt(r['zigzag_mse_measured'])} | {fmt(r['zigzag_mse_truth'])} | {fmt(r['turn_mse_measured'])} | "
+            f"{fmt(r['turn_mse_truth'])} | {num(r['overshoot'])} ({r['overshoot_tank']:.2f}) | "
+            f"{pct(r['advance_L'], r['advance_tank_L'])} | {pct(r['tactical_L'], r['tactical_tank_L'])} |")
+    lines.append(f"| - | paper RVM | 3 / 5 / 4 | {fmt(paper['zigzag'])} | - | {fmt(paper['turn'])} | - | - | - | - |")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument("--model", default=str(ROOT / "models" / "kcs_rvr.json"),
+                        help="saved model whose settings and refinement options are repeated")
+    parser.add_argument("--out", default="reports/kcs_output_error")
+    args = parser.parse_args(argv)
+    saved = ShipModel.load(args.model)
+    if "refinement" not in saved.provenance:
+        parser.error(f"{args.model}: no output-error refinement in its provenance")
+    ex = _paper_example()
+    rows = [row for seed in args.seeds for row in run_seed(ex, saved, seed)]
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    text = ("# KCS RVR before and after output-error refinement, per noise seed\n\n"
+            f"Settings of `{Path(args.model).name}` (not re-tuned per seed). MSE units: u, v (m/s)^2, "
+            "r (deg/s)^2; 'meas.' against the noisy record, 'truth' against the noise-free tank.\n\n"
+            + table(ex, rows) + "\n")
+    (out / "README.md").write_text(text, encoding="utf-8")
+    (out / "results.json").write_text(json.dumps(rows, indent=1, default=float), encoding="utf-8")
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
