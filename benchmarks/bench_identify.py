@@ -11,6 +11,10 @@ Work measured, each in a child process on one thread (see benchmarks/README.md):
 - ``turn700s``: a 700 s turn (7,000 steps of 0.1 s, Euler), the same model.
 - ``sklearn``: the same 700-sample Euler simulation evaluating the fitted scikit-learn SVRs with
   ``estimator.predict`` at every step (what a user of scikit-learn alone would run).
+
+Row ``rvm + output-error``: the project's KCS model (``models/kcs_rvr.json``): the RVR with the
+polynomial dictionary and that model's settings, then refined by output error on the same
+training samples (:mod:`shipid.refine`); "identify" is fit plus refinement.
 """
 from __future__ import annotations
 
@@ -21,6 +25,9 @@ from _harness import Section, fmt_ratio, fmt_seconds, ratio
 
 TITLE = "Identification and simulation: KCS model, RVR vs SVR/NuSVR"
 METHODS = ("rvm", "eps-svr", "nu-svr")
+#: The project's KCS model: settings and refinement options repeated from its provenance.
+REFINED = "rvm + output-error"
+SAVED_MODEL = "models/kcs_rvr.json"
 PAPER_SETTINGS = {
     "rvm": {"gamma": (0.09, 0.08, 0.01)},
     "eps-svr": {"C": (1e3, 4e3, 150), "gamma": (1e-2, 1e-2, 1e-2), "epsilon": (1e-3, 1e-2, 1e-2)},
@@ -28,13 +35,38 @@ PAPER_SETTINGS = {
 }
 
 
-def _training_set():
+WINDOWS, EVERY = [(0.0, 72.85), (0.0, 84.35)], [4, 3]
+
+
+def _training_set(cutoff_period=None):
     from shipid.identify import training_set
     from shipid.tank import run_maneuver
 
     train = [run_maneuver("kcs", "zigzag -10 -10", noise=True, seed=1),
              run_maneuver("kcs", "zigzag -20 -20", noise=True, seed=2)]
-    return training_set(train, window=[(0.0, 72.85), (0.0, 84.35)], every=[4, 3], pairing="next")
+    return train, training_set(train, window=WINDOWS, every=EVERY, pairing="next",
+                               cutoff_period=cutoff_period)
+
+
+def _refined_model():
+    """Fit and refine like the saved KCS model; returns (model, training set, seconds)."""
+    from pathlib import Path
+
+    from shipid.identify import model_from_training_set
+    from shipid.model import ShipModel
+    from shipid.refine import refine_output_error
+
+    saved = ShipModel.load(Path(__file__).resolve().parents[1] / SAVED_MODEL)
+    prov = saved.provenance
+    cutoff = prov["protocol"]["cutoff_period_s"]
+    train, ts = _training_set(cutoff)
+    start = time.perf_counter()
+    model = model_from_training_set(ts, "rvm", settings=prov["hyperparameters"],
+                                    integrator=saved.method, dt=saved.dt)
+    model = refine_output_error(model, train, window=WINDOWS, every=EVERY,
+                                channels=prov["refinement"]["channels"],
+                                prior=prov["refinement"]["prior"], cutoff_period=cutoff)
+    return model, ts, time.perf_counter() - start
 
 
 def job(method: str, work: str) -> dict:
@@ -46,11 +78,16 @@ def job(method: str, work: str) -> dict:
     from shipid.identify import hyperparameters, make_estimator, model_from_training_set
 
     warnings.simplefilter("ignore")
-    ts = _training_set()
-    settings = hyperparameters(method, **PAPER_SETTINGS[method])
-    start = time.perf_counter()
-    model = model_from_training_set(ts, method, settings=settings, integrator="rk4", dt=0.05)
-    fit_s = time.perf_counter() - start
+    if method == REFINED:
+        if work == "sklearn":
+            raise ValueError("work 'sklearn' has no refined counterpart")
+        model, ts, fit_s = _refined_model()
+    else:
+        _, ts = _training_set()
+        settings = hyperparameters(method, **PAPER_SETTINGS[method])
+        start = time.perf_counter()
+        model = model_from_training_set(ts, method, settings=settings, integrator="rk4", dt=0.05)
+        fit_s = time.perf_counter() - start
     out = {"fit_s": fit_s, "n_vectors": sum(e.n_vectors for e in model.expansions.values()),
            "samples": len(ts)}
     if work == "identify":
@@ -98,37 +135,43 @@ def run(ctx) -> list[Section]:
     """Time identification and simulations of each regressor; ratios against RVR."""
     reps = 1 if ctx.quick else 5
     results = {}
-    for method in METHODS:
-        for work in ("identify", "turn700", "turn700s", "sklearn"):
+    for method in METHODS + (REFINED,):
+        works = ("identify", "turn700", "turn700s") + (("sklearn",) if method != REFINED else ())
+        for work in works:
             ctx.log(f"  {method:8s} {work}: {reps} run(s)")
             results[method, work] = ctx.run("bench_identify.py:job", {"method": method, "work": work},
                                              repeats=reps)
     rows = []
-    for method in METHODS:
+    for method in METHODS + (REFINED,):
         ident = results[method, "identify"]
-        sims = [results[method, w] for w in ("turn700", "turn700s", "sklearn")]
+        sims = [results.get((method, w)) for w in ("turn700", "turn700s", "sklearn")]
         rows.append([
             method,
             str(int(ident.get("n_vectors"))) if ident.ok else ident.describe(),
             fmt_seconds(ident.get("fit_s")),
-            *[fmt_seconds(r.get("simulate_s")) if r.ok else r.describe() for r in sims],
+            *["-" if r is None else (fmt_seconds(r.get("simulate_s")) if r.ok else r.describe()) for r in sims],
         ])
     ratios = []
-    rvr = results["rvm", "identify"].get("fit_s")
-    for method in ("eps-svr", "nu-svr"):
-        ratios.append([
-            f"{method} / RVR",
-            fmt_ratio(ratio(results[method, "identify"].get("fit_s"), rvr)),
-            *[fmt_ratio(ratio(results[method, w].get("simulate_s"), results["rvm", w].get("simulate_s")))
-              for w in ("turn700", "turn700s")],
-            fmt_ratio(ratio(results[method, "sklearn"].get("simulate_s"), results["rvm", "turn700"].get("simulate_s"))),
-        ])
+    for base, name in (("rvm", "RVR"), (REFINED, REFINED)):
+        fit = results[base, "identify"].get("fit_s")
+        for method in ("eps-svr", "nu-svr"):
+            ratios.append([
+                f"{method} / {name}",
+                fmt_ratio(ratio(results[method, "identify"].get("fit_s"), fit)),
+                *[fmt_ratio(ratio(results[method, w].get("simulate_s"), results[base, w].get("simulate_s")))
+                  for w in ("turn700", "turn700s")],
+                fmt_ratio(ratio(results[method, "sklearn"].get("simulate_s"),
+                                results[base, "turn700"].get("simulate_s"))),
+            ])
     notes = [
         f"Median of {reps} child runs each, one thread. KCS virtual tank, 465 training samples, "
         "paper Table 7 settings; the RVR's times include its marginal-likelihood fit of all three outputs.",
         "Paper (their machine): prediction of u, v, r on the test maneuvers RVM 0.749 s, eps-SVR 4.307 s, "
         "nu-SVR 3.985 s.",
         "A diverging model (the -35 turn is outside the training envelope) still runs all steps: timings stand.",
+        f"Row '{REFINED}': the project's KCS model ({SAVED_MODEL}: polynomial-dictionary RVR with its "
+        "settings, then output-error refinement on the same 465 samples); 'vectors' counts relevance "
+        "vectors without the monomials; 'identify' is fit plus refinement.",
     ]
     return [
         Section("Identification (KCS, 465 samples) and turn simulations",
