@@ -45,6 +45,7 @@ from dataclasses import replace
 
 import numpy as np
 from scipy.optimize import least_squares
+from sklearn.exceptions import ConvergenceWarning
 
 from shipid.errors import ModelError, RecordError
 from shipid.expansion import KernelExpansion
@@ -140,9 +141,6 @@ class _Problem:
             res = self._misfit(self.theta0[None, :], only=k)[0].reshape(-1, len(self.channels))
             rms = np.sqrt(np.mean(res ** 2, axis=0))
             run["scale"] = np.where(np.isfinite(rms) & (rms > 0), rms, 1.0)
-
-    def weights(self, theta):
-        return {name: theta[sl] for name, sl, _ in self.blocks}
 
     def _misfit(self, Theta, only=None):
         """Residual rows ``(n_theta_sets, n_residuals)`` of the data term (of run ``only``)."""
@@ -290,6 +288,10 @@ def refine_output_error(model: ShipModel, records, *, window=None, every=1,
         fit = least_squares(problem.residuals, problem.theta0, jac=problem.jacobian, method="trf",
                             x_scale="jac", ftol=tol, xtol=tol, gtol=tol, max_nfev=max_nfev)
     elapsed = time.perf_counter() - start
+    if fit.status == 0:
+        warnings.warn(f"output-error refinement stopped at max_nfev = {max_nfev} evaluations before "
+                      f"reaching tol = {tol:g} (cost {cost0:.6g} -> {fit.cost:.6g}); raise max_nfev",
+                      ConvergenceWarning, stacklevel=2)
     J = fit.jac
     expansions = {}
     for name, sl, _ in problem.blocks:

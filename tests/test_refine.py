@@ -5,6 +5,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from sklearn.exceptions import ConvergenceWarning
 
 from shipid.cli import main
 from shipid.errors import ModelError, RecordError
@@ -89,12 +90,15 @@ def test_noisy_tank_records_noise_estimate_and_misfit_scaling(truth_model):
     tank = [run_maneuver("kcs", "zigzag -10 -10", 20.0, noise=True, seed=1)]
     m = _perturbed(truth_model, 1.0)
     cutoff = 0.7 * m.lpp / 2.006  # the KCS example's spline cutoff, 0.7 L/U
-    refined = refine_output_error(m, tank, channels=("u", "v"), every=4, max_nfev=2, cutoff_period=cutoff)
+    with pytest.warns(ConvergenceWarning, match="max_nfev = 2"):
+        refined = refine_output_error(m, tank, channels=("u", "v"), every=4, max_nfev=2,
+                                      cutoff_period=cutoff)
     sd = next(iter(refined.provenance["refinement"]["noise_sd"].values()))
     # The spline keeps the slow part of the noise (0.2 s low-pass): 60-90 % of 0.003 m/s is left
     # in the deviation (measured 0.0022-0.0023 m/s on the example's records).
     assert 0.0018 < sd["u"] < 0.0027 and 0.0018 < sd["v"] < 0.0027
-    scaled = refine_output_error(m, tank, channels=("u", "v"), every=4, noise_sd="misfit", max_nfev=2)
+    with pytest.warns(ConvergenceWarning):
+        scaled = refine_output_error(m, tank, channels=("u", "v"), every=4, noise_sd="misfit", max_nfev=2)
     info = scaled.provenance["refinement"]
     # scaled by the unrefined model's own RMS misfit, every channel's mean square starts at 1:
     # the starting cost is half the number of data residuals (the prior term starts at 0)
