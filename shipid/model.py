@@ -57,6 +57,22 @@ INITIAL_STATE = ("u0", "v0", "r0", "psi0", "x0", "y0")
 CORRELATION_LU = 0.25
 
 
+#: Column index of each input, for gathering from a power table.
+_COLUMNS = np.arange(len(INPUTS))
+
+
+def power_table(z, rows: int) -> np.ndarray:
+    """``z ** k`` for k = 0 .. rows - 1 (stacked on a new axis 0), by repeated multiplication as
+    the C FMU tabulates powers (``z^k = z^(k-1) * z``); for a batch of points far faster than
+    ``z ** exponents`` (one ``pow`` per element)."""
+    z = np.asarray(z, dtype=float)
+    table = np.empty((rows,) + z.shape)
+    table[0] = 1.0
+    for k in range(1, rows):
+        table[k] = table[k - 1] * z
+    return table
+
+
 def substeps(interval: float, h: float) -> int:
     """Number of equal internal steps for a communication interval (see the module docstring)."""
     return max(1, math.ceil(interval / h - 1e-9))
@@ -126,6 +142,7 @@ class ShipModel:
 
     def _pack(self):
         """Cache the expansions as arrays for fast single-point evaluation."""
+        self._fused_cache = None
         self._packed = []
         for name in OUTPUTS:
             e = self.expansions[name]
@@ -437,22 +454,62 @@ class ShipModel:
             out[name] = mean + rng.standard_normal((int(n_samples), mean.size)) @ root.T
         return out
 
+    def _fused(self):
+        """The three expansions stacked for batched evaluation (built once, see
+        :meth:`pack_weights`): standardisations, every kernel centre and monomial with the
+        output it belongs to."""
+        if getattr(self, "_fused_cache", None) is None:
+            es = [self.expansions[o] for o in OUTPUTS]
+            cent_owner = np.concatenate([np.full(x.n_vectors, k) for k, x in enumerate(es)]).astype(np.intp)
+            mono_owner = np.concatenate([np.full(x.n_monomials, k) for k, x in enumerate(es)]).astype(np.intp)
+            self._fused_cache = {
+                "mean": np.array([x.input_mean for x in es]), "scale": np.array([x.input_scale for x in es]),
+                "centres": np.vstack([x.centres for x in es]), "cent_owner": cent_owner,
+                "gamma": np.concatenate([np.full(x.n_vectors, x.gamma) for x in es]),
+                "rbf": np.concatenate([np.full(x.n_vectors, x.kernel == "rbf") for x in es]),
+                "monomials": np.vstack([x.monomials for x in es]), "mono_owner": mono_owner,
+                "mono_rows": 1 + max([int(x.monomials.max()) for x in es if x.n_monomials] or [0]),
+                "cent_sum": np.eye(3)[cent_owner], "mono_sum": np.eye(3)[mono_owner],
+                "out_mean": np.array([x.output_mean for x in es]),
+                "out_scale": np.array([x.output_scale for x in es]),
+                "sizes": [(x.n_monomials, x.n_vectors) for x in es],
+            }
+        return self._fused_cache
+
+    def pack_weights(self, W) -> tuple:
+        """``W`` (``{"u": (n, 1+P+M), ...}`` of ``[bias, monomial_weights, weights]``) as the
+        stacked arrays of the batched evaluation: biases (n, 3), monomial weights and kernel
+        weights of all outputs side by side."""
+        if isinstance(W, tuple):
+            return W
+        sizes = self._fused()["sizes"]
+        bias = np.column_stack([W[o][:, 0] for o in OUTPUTS])
+        mono = np.hstack([W[o][:, 1:1 + p] for o, (p, _) in zip(OUTPUTS, sizes)])
+        kern = np.hstack([W[o][:, 1 + p:] for o, (p, _) in zip(OUTPUTS, sizes)])
+        return bias, mono, kern
+
     def _batch_accelerations(self, S, delta, W, offset=None):
-        """Accelerations of ``S`` states ``(n, 6)`` and rudders ``(n,)`` with sampled weights."""
+        """Accelerations of ``S`` states ``(n, 6)`` and rudders ``(n,)`` with weight sets ``W``
+        (a dict as in :meth:`pack_weights`, or its packed tuple)."""
+        f = self._fused()
+        bias, mono, kern = self.pack_weights(W)
         X = np.column_stack([S[:, 0], S[:, 1], S[:, 2], delta])
-        out = np.empty((S.shape[0], 3))
-        for k, name in enumerate(OUTPUTS):
-            e = self.expansions[name]
-            Z = (X - e.input_mean) / e.input_scale
-            if e.kernel == "rbf":
-                diff = e.centres[None, :, :] - Z[:, None, :]
-                K = np.exp(-e.gamma * np.einsum("nij,nij->ni", diff, diff))
+        Z = (X[:, None, :] - f["mean"]) / f["scale"]                       # (n, 3, 4)
+        acc = bias.copy()
+        if kern.shape[1]:
+            Zc = Z[:, f["cent_owner"], :]                                  # (n, M, 4)
+            if f["rbf"].all():
+                diff = Zc - f["centres"]
+                K = np.exp(-f["gamma"] * np.einsum("nij,nij->ni", diff, diff))
             else:
-                K = Z @ e.centres.T
-            w = W[name]
-            if e.n_monomials:
-                K = np.hstack([np.prod(Z[:, None, :] ** e.monomials[None, :, :], axis=2), K])
-            out[:, k] = e.output_mean + e.output_scale * (w[:, 0] + np.einsum("ni,ni->n", K, w[:, 1:]))
+                dist = np.einsum("nij,nij->ni", Zc - f["centres"], Zc - f["centres"])
+                K = np.where(f["rbf"], np.exp(-f["gamma"] * dist), np.einsum("nij,ij->ni", Zc, f["centres"]))
+            acc += (K * kern) @ f["cent_sum"]
+        if mono.shape[1]:
+            table = power_table(Z, f["mono_rows"])                        # (rows, n, 3, 4)
+            M = np.prod(table[f["monomials"], :, f["mono_owner"][:, None], _COLUMNS], axis=1).T
+            acc += (M * mono) @ f["mono_sum"]
+        out = f["out_mean"] + f["out_scale"] * acc
         if offset is not None:
             out += offset
         return out
@@ -464,8 +521,10 @@ class ShipModel:
 
     def advance_batch(self, S, delta, W, interval: float, offset=None) -> np.ndarray:
         """:meth:`advance` for ``n`` states ``S`` (n, 6), rudders ``delta`` (n,) and weight sets
-        ``W`` (``{"u": (n, 1+P+M), ...}`` of ``[bias, monomial_weights, weights]``), with an optional
-        acceleration offset ``(n, 3)`` held over the interval."""
+        ``W`` (``{"u": (n, 1+P+M), ...}`` of ``[bias, monomial_weights, weights]``, or
+        :meth:`pack_weights` of it), with an optional acceleration offset ``(n, 3)`` held over
+        the interval."""
+        W = self.pack_weights(W)
         m = substeps(interval, self.dt)
         h = interval / m
         f = self._batch_derivatives
@@ -483,7 +542,7 @@ class ShipModel:
     def _band(self, t, s0, replay, program, actuator, *, level, n_samples, seed, correlation_time=None):
         if not 0 < level < 1:
             raise ModelError(f"level must be a probability in (0, 1), got {level!r}")
-        W = self.posterior_samples(n_samples, seed)
+        W = self.pack_weights(self.posterior_samples(n_samples, seed))
         n_s = int(n_samples)
         rng = np.random.default_rng(None if seed is None else seed + 1)
         sd = np.array([self.expansions[o].output_scale * math.sqrt(self.expansions[o].noise_variance)

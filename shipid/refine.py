@@ -182,6 +182,7 @@ class _Problem:
 def _simulate_batch(model: ShipModel, t, delta, S0, W, next_rudder):
     """States ``(len(t), n, 6)`` of ``n`` weight sets replaying the rudder ``delta``."""
     S = np.array(S0, dtype=float)
+    W = model.pack_weights(W)
     traj = np.empty((t.size,) + S.shape)
     traj[0] = S
     for k in range(t.size - 1):
