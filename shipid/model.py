@@ -173,6 +173,8 @@ class ShipModel:
         """Time derivative of the 6-state at one point."""
         u, v, r, psi = state[0], state[1], state[2], state[3]
         acc = self.accelerations(u, v, r, delta)
+        if not math.isfinite(psi):  # a diverged state: math.cos(inf) would raise
+            return np.full(6, np.nan)
         c, s = math.cos(psi), math.sin(psi)
         return np.array([acc[0], acc[1], acc[2], r, u * c - v * s, u * s + v * c])
 
@@ -391,20 +393,25 @@ class ShipModel:
         else:
             deltas[:] = replay
         s = states[0]
-        for k in range(t.size - 1):
-            h = steps[k]
-            if program is not None:
-                cmd = float(np.clip(program.command(float(t[k]), s.copy()), -limit, limit))
-                deltas[k + 1] = _rate_limit(deltas[k], cmd, rate * h)
-            held = deltas[k + 1] if next_rudder else deltas[k]
-            x = np.array([s[0], s[1], s[2], held])
-            out = (x < low) | (x > high)
-            if out.any():
-                if first is None:
-                    first = (float(t[k]), x.copy())
-                violations |= out
-            s = self.advance(s, held, h)
-            states[k + 1] = s
+        # a diverging model overflows: reported below as a ModelError, not as a RuntimeWarning
+        with np.errstate(over="ignore", invalid="ignore"):
+            for k in range(t.size - 1):
+                h = steps[k]
+                if program is not None:
+                    cmd = float(np.clip(program.command(float(t[k]), s.copy()), -limit, limit))
+                    deltas[k + 1] = _rate_limit(deltas[k], cmd, rate * h)
+                held = deltas[k + 1] if next_rudder else deltas[k]
+                x = np.array([s[0], s[1], s[2], held])
+                out = (x < low) | (x > high)
+                if out.any():
+                    if first is None:
+                        first = (float(t[k]), x.copy())
+                    violations |= out
+                s = self.advance(s, held, h)
+                states[k + 1] = s
+                if not (abs(s[2]) <= MAX_YAW_RATE_RAD and math.isfinite(s[3])):
+                    states[k + 2:] = np.nan  # diverged: reported below with its time
+                    break
         wild = ~np.all(np.isfinite(states), axis=1) | (np.abs(states[:, 2]) > MAX_YAW_RATE_RAD)
         if wild.any():
             bad = int(np.flatnonzero(wild)[0])
