@@ -29,6 +29,10 @@ free-running model tests (1:45.714) and checked against the MARIN full-scale run
    the degree, and gamma for the RBF columns; same k, mode and scoring as above), never on the
    validation maneuvers; no 10-fold CV row. Saved as ``models/kvlcc2_rvr_poly.json`` and
    ``models/kvlcc2_rvr_poly_rbf.json``.
+6. Output-error refinement (:mod:`shipid.refine`, not in the paper): every dynamic-simulation RVR
+   row refined on the two training records (u, v, r, psi, each record's channels scaled by the
+   unrefined model's misfit, every 3rd sample), rows "... + output-error", saved as
+   ``models/kvlcc2_<stem>_oe.json``; ``--no-refine`` leaves them out.
 
 Writes to ``--out`` (default ``reports/kvlcc2``): ``README.md`` (the tables), ``results.json``
 (every number), PNG figures (measured vs predicted with the RVR 95 % uncertainty band, at full
@@ -56,6 +60,7 @@ import warnings
 from pathlib import Path
 
 import numpy as np
+from sklearn.exceptions import ConvergenceWarning
 
 from shipid.errors import ExtrapolationWarning, ModelError, RecordError
 from shipid.identify import OUTPUTS, hyperparameters, model_from_training_set, prepare_record, training_set
@@ -63,6 +68,7 @@ from shipid.io import read_record
 from shipid.metrics import channel_errors, turning_metrics, zigzag_metrics
 from shipid.model import ShipModel
 from shipid.preprocess import PAPER_STEP_S
+from shipid.refine import refine_output_error
 from shipid.tuning import cross_validation_search, dynamic_simulation_search, holdout_score
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -111,6 +117,9 @@ QUICK_C = (1.0, 2.0, 5.0)
 QUICK_GAMMA = (0.02, 0.05, 0.2, 1.0)
 #: Starting points in the hold-out record (each segment: the record's duration / K).
 K_STARTS = 5
+#: Output-error refinement of the RVR rows: channels of the misfit and its sub-sampling.
+REFINE_CHANNELS = ("u", "v", "r", "psi")
+REFINE_EVERY = 3
 #: Fixed settings of the searches: nu fixed at 0.5 as in the paper; epsilon of eps-SVR.
 FIXED = {"nu-svr": {"nu": 0.5}, "eps-svr": {"epsilon": 0.01}, "rvm": {}}
 METHOD_NAMES = {"nu-svr": "nu-SVR", "eps-svr": "eps-SVR", "rvm": "RVR",
@@ -374,7 +383,7 @@ def _jsonable(value):
 # ---------------------------------------------------------------------------- main
 def run(out: Path, *, quick: bool = False, data_dir: Path = DEFAULT_DATA, n_jobs: int = 2,
         methods=("nu-svr", "eps-svr", "rvm", "rvm-poly", "rvm-poly-rbf"), progress: bool = True,
-        keep_rows: bool = False) -> dict:
+        keep_rows: bool = False, refine: bool = True) -> dict:
     """The whole experiment; returns the results dictionary written to ``results.json``.
 
     With ``keep_rows``, the rows of an earlier ``results.json`` in ``out`` (same ``quick``) whose
@@ -427,6 +436,8 @@ def run(out: Path, *, quick: bool = False, data_dir: Path = DEFAULT_DATA, n_jobs
                          "tuning": kind, "stem": f"{FILE_STEMS[method]}_{'ds' if kind.startswith('dyn') else 'cv'}",
                          "model": res["model"], "settings": res["search"].best,
                          "holdout_m": res["holdout_m"], "search": res["search"].to_dict()})
+    if refine:
+        rows += refined_rows(rows, [records[k] for k in TRAIN], holdout_prepared)
     measured = {key: record_metrics(rec) for key, rec in records.items()}
     created = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
     for r in rows:
@@ -470,6 +481,28 @@ def run(out: Path, *, quick: bool = False, data_dir: Path = DEFAULT_DATA, n_jobs
     (out / "results.json").write_text(json.dumps(_jsonable(results), indent=1), encoding="utf-8")
     (out / "README.md").write_text(report(results, rows, records), encoding="utf-8")
     return results
+
+
+def refined_rows(rows, train_records, holdout_prepared) -> list[dict]:
+    """Every dynamic-simulation RVR row refined by output error on the training records.
+
+    The misfit is scaled per record and channel by the unrefined model's own misfit
+    (``noise_sd="misfit"``): the HSVA records are smooth, their deviation from a spline far below
+    any model's error, so noise-scaled channels would let the heading dominate. Every third
+    sample of the 0.05 s records enters the misfit (the training set's 0.15 s step).
+    """
+    out = []
+    for r in rows:
+        if not (r["method"].startswith("RVR") and r["tuning"] == "dynamic simulation"):
+            continue
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ConvergenceWarning)
+            model = refine_output_error(r["model"], train_records, every=REFINE_EVERY,
+                                        channels=REFINE_CHANNELS, noise_sd="misfit")
+        out.append({**{k: v for k, v in r.items() if k != "search"}, "model": model,
+                    "name": f"{r['name']} + output-error", "tuning": "dynamic simulation + output error",
+                    "stem": f"{r['stem']}_oe", "holdout_m": score_holdout(model, holdout_prepared)})
+    return out
 
 
 def best_ds_note(rows) -> str:
@@ -561,6 +594,8 @@ def main(argv=None) -> int:
     parser.add_argument("--methods", default="nu-svr,eps-svr,rvm,rvm-poly,rvm-poly-rbf",
                         help="comma-separated regressors (rvm-poly: polynomial RVR without RBF "
                              "columns, rvm-poly-rbf: with them)")
+    parser.add_argument("--no-refine", action="store_true",
+                        help="no output-error rows (the RVR rows refined on the training records)")
     parser.add_argument("--keep-rows", action="store_true",
                         help="keep the rows of an earlier results.json in --out that this run "
                              "does not refit")
@@ -570,7 +605,7 @@ def main(argv=None) -> int:
     if unknown:
         parser.error(f"--methods: unknown {unknown}; expected some of {list(METHOD_NAMES)}")
     run(Path(args.out), quick=args.quick, data_dir=Path(args.data), n_jobs=args.n_jobs,
-        methods=methods, keep_rows=args.keep_rows)
+        methods=methods, keep_rows=args.keep_rows, refine=not args.no_refine)
     sys.stdout.write((Path(args.out) / "README.md").read_text(encoding="utf-8"))
     return 0
 

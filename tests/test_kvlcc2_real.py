@@ -25,8 +25,9 @@ import math
 import warnings
 
 import pytest
+from sklearn.exceptions import ConvergenceWarning
 
-from shipid.errors import ExtrapolationWarning
+from shipid.errors import ExtrapolationWarning, ModelError
 from shipid.identify import model_from_training_set, prepare_record, training_set
 from shipid.io import read_record
 from shipid.metrics import channel_errors, zigzag_metrics
@@ -79,9 +80,13 @@ TUNED = {
 TUNED["rvr poly"] = ("rvm", {"u": {"gamma": 0.0, "polynomial_degree": 3},
                              "v": {"gamma": 0.0, "polynomial_degree": 3},
                              "r": {"gamma": 0.0, "polynomial_degree": 2}})
+#: The poly+RBF row was re-searched on 2026-12-15 19:57 UTC (`--methods rvm,rvm-poly,rvm-poly-rbf`)
+#: with the converged RVR of 8937a41: the pick moved from r gamma 0.01 (hold-out 0.1131 m, MARIN
+#: 20/20 overshoots 11.4 / 16.3 deg) to r gamma 0.05 (0.0996 m), whose model diverges on the
+#: MARIN 20/20 at 39 s; the poly row's pick is unchanged.
 TUNED["rvr poly+rbf"] = ("rvm", {"u": {"gamma": 0.2, "polynomial_degree": 3},
                                  "v": {"gamma": 1.0, "polynomial_degree": 2},
-                                 "r": {"gamma": 0.01, "polynomial_degree": 3}})
+                                 "r": {"gamma": 0.05, "polynomial_degree": 3}})
 #: RVR rows: `examples/kvlcc2_nusvr_paper.py --methods rvm`, run of 2026-12-15 18:20 UTC with the
 #: RVR of 8937a41 (which judges convergence on fresh S, Q and after its last noise update);
 #: models/kvlcc2_rvr_ds.json and models/kvlcc2_rvr_cv.json. The run of 2026-12-14 had picked
@@ -103,12 +108,19 @@ RESULTS = {
                           "HSVA 15/5": (0.028284, 0.024145, 0.012234),
                           "HSVA 20/10 S": (0.077179, 0.092996, 0.033136)},
                  "overshoots_deg": (15.167, 16.334)},
-    "rvr poly+rbf": {"holdout_m": 0.11311852367443935,
-                     "rmse": {"HSVA 10/10 S": (0.041319, 0.048324, 0.016591),
-                              "HSVA 15/5": (0.027145, 0.029059, 0.009755),
-                              "HSVA 20/10 S": (0.069956, 0.078621, 0.021023)},
-                     "overshoots_deg": (11.449, 16.288)},
+    "rvr poly+rbf": {"holdout_m": 0.09962950695547726,
+                     "rmse": {"HSVA 10/10 S": (0.041521, 0.060226, 0.022895),
+                              "HSVA 15/5": (0.028869, 0.032640, 0.011208),
+                              "HSVA 20/10 S": (0.074819, 0.083574, 0.030577)}},
+    # the RVR DS row refined by output error (example row "RVR, dynamic simulation + output-error")
+    "rvm ds oe": {"holdout_m": 0.07930068553049582,
+                  "rmse": {"HSVA 10/10 S": (0.023671, 0.031814, 0.009238),
+                           "HSVA 15/5": (0.021501, 0.032172, 0.013115),
+                           "HSVA 20/10 S": (0.101186, 0.142918, 0.033335)},
+                  "overshoots_deg": (11.776, 15.530)},
 }
+#: Output-error refinement of the example (examples/kvlcc2_nusvr_paper.py REFINE_*).
+REFINE = {"every": 3, "channels": ("u", "v", "r", "psi"), "noise_sd": "misfit"}
 POLY = ("rvr poly", "rvr poly+rbf")
 
 
@@ -140,8 +152,16 @@ def holdout(records):
 _MODELS = {}
 
 
-def model(train, name):
-    """Fit (once per module) one of the recorded settings."""
+def model(train, name, records=None):
+    """Fit (once per module) one of the recorded settings; ``"<name> oe"``: refined by output
+    error on the training records as the example does."""
+    if name.endswith(" oe") and name not in _MODELS:
+        from shipid.refine import refine_output_error
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ConvergenceWarning)
+            _MODELS[name] = refine_output_error(model(train, name[:-3]),
+                                                [records["HSVA 10/5"], records["HSVA 30/5"]], **REFINE)
     if name not in _MODELS:
         method, table = TUNED[name]
         with warnings.catch_warnings():
@@ -217,10 +237,25 @@ def test_polynomial_rvr_reproduces_example(records, train, holdout, name):
         assert got == pytest.approx(expected, rel=0.01), maneuver
 
 
+def test_output_error_refinement_reproduces_example(records, train, holdout):
+    """The RVR DS row refined by output error on the two training records: the example's
+    hold-out score and full-scale RMSE (the refinement moves them: hold-out 0.0690 -> 0.0793 m,
+    10/10 S u 0.045 -> 0.024 m/s, 20/10 S v 0.116 -> 0.143 m/s; Table 2 still not reached)."""
+    m = model(train, "rvm ds oe", records)
+    info = m.provenance["refinement"]
+    assert info["noise"] == "misfit" and info["cost_after"] < 0.3 * info["cost_before"]
+    # 2 %: the RVR fit's 1 % (above) carried through a Gauss-Newton fit stopped at xtol 1e-6
+    assert holdout_score(m, holdout, k=K) == pytest.approx(RESULTS["rvm ds oe"]["holdout_m"], rel=0.02)
+    for maneuver, expected in RESULTS["rvm ds oe"]["rmse"].items():
+        _, got = full_scale_rmse(m, records[maneuver])
+        assert got == pytest.approx(expected, rel=0.02), maneuver
+        assert any(g > p for g, p in zip(got, PAPER_TABLE2[maneuver]))  # the Table 2 gap stays
+
+
 #: Table 2 gap of the polynomial rows (example run, full scale; every one of these maneuvers has
 #: at least one component above the paper): RVR poly 10/10 S 0.0368/0.0331/0.0128, 15/5
 #: 0.0283/0.0241/0.0122, 20/10 S 0.0772/0.0930/0.0331; RVR poly+RBF 10/10 S
-#: 0.0413/0.0483/0.0166, 15/5 0.0271/0.0291/0.00976, 20/10 S 0.0700/0.0786/0.0210 (u, v m/s;
+#: 0.0415/0.0602/0.0229, 15/5 0.0289/0.0326/0.0112, 20/10 S 0.0748/0.0836/0.0306 (u, v m/s;
 #: r deg/s) against the paper's 0.0107/0.00758/0.00258, 0.0115/0.0376/0.0119,
 #: 0.0132/0.0398/0.0133.
 _POLY_TABLE2_GAP = ("the DS-tuned polynomial RVR rows do not reach Table 2 on these records "
@@ -238,7 +273,7 @@ def test_polynomial_rvr_speed_rmse_at_or_below_paper_table2(records, train, name
 
 # ---------------------------------------------------------------------------- MARIN 20/20
 def _marin_2020_overshoots(records, train, name):
-    pred, _ = full_scale_rmse(model(train, name), records["MARIN 20/20"])
+    pred, _ = full_scale_rmse(model(train, name, records), records["MARIN 20/20"])
     assert pred.meta.scale == 1.0  # returned at the record's (full) scale
     return zigzag_metrics(pred).overshoots_deg
 
@@ -255,6 +290,8 @@ _NUSVR_SECOND = ("the DS nu-SVR's 20/20 overshoots are 12.7 / 11.3 deg (example 
                  "12.6 / 16.0 measured; the paper's own nu-SVR gives 15.0 / 11.0")
 _POLY_FIRST = ("the DS-tuned polynomial RVR without RBF columns (degrees 3/3/2) gives 20/20 "
                "overshoots 15.2 / 16.3 deg (example run): the first is 2.6 deg above 12.6")
+_POLY_RBF_DIVERGES = ("the re-searched polynomial + RBF RVR diverges on the MARIN 20/20 at 39 s "
+                      "(example run of 2026-12-15)")
 
 
 @pytest.mark.parametrize("name, which", [
@@ -262,14 +299,16 @@ _POLY_FIRST = ("the DS-tuned polynomial RVR without RBF columns (degrees 3/3/2) 
     pytest.param("best ds", 1, marks=pytest.mark.xfail(strict=True, reason=_NUSVR_SECOND)),
     pytest.param("rvr poly", 0, marks=pytest.mark.xfail(strict=True, reason=_POLY_FIRST)),
     ("rvr poly", 1),
-    ("rvr poly+rbf", 0),
-    ("rvr poly+rbf", 1),
+    pytest.param("rvr poly+rbf", 0, marks=pytest.mark.xfail(strict=True, raises=ModelError,
+                                                            reason=_POLY_RBF_DIVERGES)),
+    ("rvm ds oe", 0),
+    ("rvm ds oe", 1),
 ])
 def test_marin_2020_overshoot_within_2_deg(records, train, name, which):
     """Must-show: the model-scale model replays the full-scale MARIN 20/20 (Froude); first and
-    second overshoots within 2 deg of the measured ones. Met by the polynomial RVR with RBF
-    columns (11.4 / 16.3 deg); the nu-SVR meets only the first, the polynomial-only RVR only the
-    second."""
+    second overshoots within 2 deg of the measured ones. Met by the RVR DS refined by output
+    error (11.8 / 15.5 deg; before the refinement 12.5 / 13.7); the nu-SVR meets only the first,
+    the polynomial-only RVR only the second, and the polynomial + RBF RVR diverges."""
     got = _marin_2020_overshoots(records, train, name)
     if name in RESULTS and "overshoots_deg" in RESULTS[name]:
         # Regression guard on the example's value (0.2 deg: the RMSE guard's 1 % scaled to a
