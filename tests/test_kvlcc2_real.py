@@ -60,7 +60,8 @@ OVERSHOOT_TOL_DEG = 2.0
 #: "coordinate" for dynamic simulation; per-output 10-fold CV on the same grid); the same values
 #: are in models/kvlcc2_nusvr_ds.json and models/kvlcc2_nusvr_cv.json. Hold-out scores of the
 #: dynamic-simulation picks: nu-SVR 0.0734 m, eps-SVR 0.0787 m, RVR 0.0690 m (re-run with the
-#: RVR of 8937a41, see below), polynomial RVR 0.1126 m without and 0.1131 m with RBF columns.
+#: RVR of 8937a41, see below), polynomial RVR 0.1126 m without and 0.0996 m with RBF columns
+#: (re-searched 2026-12-15, below).
 #: The nu-SVR stays "the tuned model" ("best ds") of these tests: the RVR's 6 % lower hold-out
 #: score is within the spread of k = 5 segments, while the RVR DS model is worse on every
 #: component of the three Table 2 zigzags (10/10 S u, v, r 0.045 / 0.035 / 0.010 against the
