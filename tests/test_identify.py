@@ -294,6 +294,21 @@ def test_kcs_output_error_refinement(kcs_rvr_poly, kcs_rvr_refined):
 
 
 @pytest.mark.slow
+def test_kcs_refined_band_covers_the_tank(kcs_rvr_refined):
+    """The refined model's 95 % band (posterior from the Gauss-Newton fit plus the regression's
+    model-error term) still covers the noise-free 20/20 zigzag (measured: u, v, r, psi 0.995 /
+    0.998 / 0.998 / 0.992). Not asserted for the -35 turn, an extrapolation to 35 deg of rudder:
+    there the refined band is too narrow (r 0.12, psi 0.29; unrefined r 0.78, psi 0.05)."""
+    refined, _, _ = kcs_rvr_refined
+    ex = _kcs_example()
+    _, _, tests, truth = ex.make_data(0)
+    _, band = refined.simulate(tests["zigzag"], uncertainty=True, level=0.95, n_samples=200, warn=False)
+    for c in ("u", "v", "r", "psi"):
+        # 200 samples: quantiles within ~1.5 %; one trajectory's samples are correlated, so 0.90
+        assert np.mean(band.covers(c, truth["zigzag"].t, getattr(truth["zigzag"], c))) >= 0.90, c
+
+
+@pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="issue 4 must-show not fully reached: the output-error "
                    "refined RVR meets every number on noise seed 0 except the 20/20 u MSE: 1.5e-5 "
                    "against the record and 6.3e-6 against the noise-free tank, paper 3.27e-6. "
