@@ -267,8 +267,11 @@ def refine_output_error(model: ShipModel, records, *, window=None, every=1,
     if misfit_scaled and noise_sd != "misfit":
         raise ModelError(f"noise_sd {noise_sd!r}; expected a dict, None or 'misfit'")
     for rec in records:
-        own = _noise_sd(rec, cutoff_period) if noise_sd is None or misfit_scaled else {}
-        if noise_sd is not None and not misfit_scaled:
+        if misfit_scaled:
+            own = dict.fromkeys(channels, 1.0)  # replaced by the misfit scales below
+        elif noise_sd is None:
+            own = _noise_sd(rec, cutoff_period)
+        else:
             missing = set(channels) - set(noise_sd)
             if missing:
                 raise ModelError(f"noise_sd: no value for {sorted(missing)}; expected one per channel")

@@ -69,6 +69,9 @@ def test_recovers_the_model_that_made_the_records(truth_model):
         assert np.array_equal(a.centres, b.centres) and a.gamma == b.gamma
         eig = np.linalg.eigvalsh(a.sigma)
         assert a.sigma.shape == b.sigma.shape and np.all(eig >= -1e-12 * eig.max())
+    # channels scaled by the misfit instead (noise-free records need no noise level): same optimum
+    scaled = refine_output_error(start, records, noise_sd="misfit", prior=0.0, every=2)
+    assert np.max(np.abs(scaled.simulate("zigzag 15 15", 30.0, dt=0.1, warn=False).u - other.u)) < 1e-8
     # and the refined model round-trips through JSON
     back = ShipModel.from_dict(json.loads(json.dumps(refined.to_dict())))
     assert np.array_equal(back.simulate(records[0]).u, refined.simulate(records[0]).u)
