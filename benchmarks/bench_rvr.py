@@ -184,12 +184,17 @@ def repeats_for(name: str, n: int, quick: bool) -> int:
     return 1 if quick else 3
 
 
+#: Fraction of the timeout that a time-bound peer's predicted fit time may use and still be run.
+TIMEOUT_MARGIN = 0.6
+
+
 def skip_reason(name: str, n: int, done: dict, timeout: float = 600.0) -> str:
     """Why ``name`` is not run at ``n`` (empty when it is run), from its largest measured run.
 
     Beyond its largest size, a memory-bound peer is never run (the reason extrapolates its peak
     as O(N^2)); a time-bound one is run unless its measured fit-time scaling predicts more than
-    ``timeout`` seconds.
+    ``TIMEOUT_MARGIN`` of ``timeout`` seconds (the extrapolation from two sizes is rough: SVR at
+    C = 10 was predicted just under 600 s at N = 100,000 and ran into the timeout).
     """
     _, _, largest, kind = ESTIMATORS[name]
     if largest is None or n <= largest:
@@ -212,11 +217,11 @@ def skip_reason(name: str, n: int, done: dict, timeout: float = 600.0) -> str:
         if t_small and t_big and t_big > t_small:
             exponent = math.log(t_big / t_small) / math.log(m_big / m_small)
     expected_s = r_big.get("fit_s") * (n / m_big) ** exponent
-    if expected_s < timeout:
+    if expected_s < TIMEOUT_MARGIN * timeout:
         return ""
     return (f"not run: expected about {fmt_seconds(expected_s)} from its measured fit-time "
             f"scaling N^{exponent:.2f} ({fmt_seconds(r_big.get('fit_s'))} at N = {m_big:,}), over "
-            f"the {timeout:.0f} s timeout")
+            f"{TIMEOUT_MARGIN:.0%} of the {timeout:.0f} s timeout")
 
 
 # ----------------------------------------------------------------------------- run
