@@ -170,6 +170,26 @@ def _per_record(spec, n_records: int, what: str) -> list:
     return spec
 
 
+def selected_samples(t, window=None, every=1, label: str = "record", minimum: int = 1) -> np.ndarray:
+    """Indices of the samples of times ``t`` inside ``window`` (``(t0, t1)``, either bound may be
+    None), every ``every``-th of them: the selection of :func:`training_set`. Raises
+    :class:`RecordError` when fewer than ``minimum`` are kept."""
+    keep = np.ones(t.size, bool)
+    if window is not None:
+        t0, t1 = window
+        if t0 is not None:
+            keep &= t >= t0
+        if t1 is not None:
+            keep &= t <= t1
+    if int(every) != every or every < 1:
+        raise RecordError(f"every must be a positive integer, got {every!r}")
+    index = np.flatnonzero(keep)[:: int(every)]
+    if index.size < minimum:
+        raise RecordError(f"{label}: the selection {window} keeps {index.size} sample(s), expected at "
+                          f"least {minimum} (record spans {t[0]:g} to {t[-1]:g} s)")
+    return index
+
+
 def prepare_record(record: Record, *, smoothing=None, resample_dt=None, cutoff_period=None):
     """Smooth (and optionally resample) a record and differentiate its speeds.
 
@@ -225,22 +245,8 @@ def training_set(records, *, window=None, every=1, pairing="same", smoothing=Non
         if pairing == "next":
             inputs = np.column_stack([inputs[:-1, :3], inputs[1:, 3]])
             acc, t = acc[:-1], t[:-1]
-        keep = np.ones(t.size, bool)
-        win = windows[k]
-        if win is not None:
-            t0, t1 = win
-            if t0 is not None:
-                keep &= t >= t0
-            if t1 is not None:
-                keep &= t <= t1
-        index = np.flatnonzero(keep)
-        step = steps[k]
-        if int(step) != step or step < 1:
-            raise RecordError(f"every must be a positive integer, got {step!r}")
-        index = index[:: int(step)]
-        if index.size == 0:
-            raise RecordError(f"{rec.label}: the selection {win} keeps no sample "
-                              f"(record spans {t[0]:g} to {t[-1]:g} s)")
+        win, step = windows[k], steps[k]
+        index = selected_samples(t, win, step, rec.label)
         X.append(inputs[index])
         Y.append(acc[index])
         dts.append(prepared.dt)

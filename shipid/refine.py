@@ -49,7 +49,7 @@ from sklearn.exceptions import ConvergenceWarning
 
 from shipid.errors import ModelError, RecordError
 from shipid.expansion import KernelExpansion
-from shipid.identify import _per_record, check_records, prepare_record
+from shipid.identify import _per_record, check_records, prepare_record, selected_samples
 from shipid.model import OUTPUTS, ShipModel, substeps
 from shipid.records import MAX_YAW_RATE_RAD
 
@@ -57,24 +57,6 @@ from shipid.records import MAX_YAW_RATE_RAD
 CHANNELS = {"u": 0, "v": 1, "r": 2, "psi": 3}
 #: Misfit given to every sample of a simulation that diverged (in noise standard deviations).
 _DIVERGED = 1.0e3
-
-
-def _selected_times(record, window, every):
-    t = record.t
-    keep = np.ones(t.size, bool)
-    if window is not None:
-        t0, t1 = window
-        if t0 is not None:
-            keep &= t >= t0
-        if t1 is not None:
-            keep &= t <= t1
-    if int(every) != every or every < 1:
-        raise RecordError(f"every must be a positive integer, got {every!r}")
-    index = np.flatnonzero(keep)[:: int(every)]
-    if index.size < 2:
-        raise RecordError(f"{record.label}: the selection {window} keeps {index.size} sample(s); "
-                          "an output-error fit needs at least 2 per record")
-    return index
 
 
 def _noise_sd(record, cutoff_period):
@@ -107,7 +89,8 @@ class _Problem:
         self.n_weights = start
         self.runs = []
         for rec, win, step in zip(records, windows, steps):
-            index = _selected_times(rec, win, step)
+            # an output-error fit needs a start and at least one sample to compare
+            index = selected_samples(rec.t, win, step, rec.label, minimum=2)
             first, last = index[0], index[-1]
             t = rec.t[first:last + 1]
             delta = rec.delta[first:last + 1]

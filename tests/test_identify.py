@@ -79,6 +79,10 @@ def test_other_scale_is_converted_by_froude(kcs_zigzag, kcs_noisy):
 def test_too_few_samples_and_nan(kcs_zigzag):
     with pytest.raises(RecordError, match=rf"1[0-9] samples, expected at least {MIN_SAMPLES}"):
         training_set([kcs_zigzag], window=(0.0, 1.5))
+    with pytest.raises(RecordError, match=r"selection \(500.0, None\) keeps 0 sample\(s\), expected at least 1"):
+        training_set([kcs_zigzag], window=(500.0, None))
+    with pytest.raises(RecordError, match="every must be a positive integer, got 0"):
+        training_set([kcs_zigzag], every=0)
     X = np.ones((30, 4))
     X[7, 3] = np.nan
     with pytest.raises(RecordError, match=r"X column 'delta' holds NaN or infinity at sample 7"):

@@ -122,7 +122,7 @@ def test_bad_input(truth_model):
         refine_output_error(truth_model, [rec], noise_sd="auto")
     with pytest.raises(ModelError, match="positive number"):
         refine_output_error(truth_model, [rec], noise_sd={"u": 0.0}, channels=("u",))
-    with pytest.raises(RecordError, match="keeps 1 sample"):
+    with pytest.raises(RecordError, match=r"keeps 1 sample\(s\), expected at least 2"):
         refine_output_error(truth_model, [rec], noise_sd=SD, window=(0.0, 0.05))
     other = replace(rec, meta=replace(rec.meta, ship="KVLCC2"))
     with pytest.raises(RecordError, match="ship"):
