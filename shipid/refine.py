@@ -48,9 +48,8 @@ from scipy.optimize import least_squares
 from sklearn.exceptions import ConvergenceWarning
 
 from shipid.errors import ModelError, RecordError
-from shipid.expansion import KernelExpansion
 from shipid.identify import _per_record, check_records, prepare_record, selected_samples
-from shipid.model import OUTPUTS, ShipModel, substeps
+from shipid.model import OUTPUTS, ShipModel
 from shipid.records import MAX_YAW_RATE_RAD
 
 #: Channels of the misfit that may be chosen, as state indices.
@@ -72,10 +71,26 @@ def _noise_sd(record, cutoff_period):
     return sd
 
 
+def _channel_scales(record, channels, noise_sd, cutoff_period) -> np.ndarray:
+    """Noise standard deviation of each misfit channel of one record: given, or estimated."""
+    if noise_sd is None:
+        own = _noise_sd(record, cutoff_period)
+    else:
+        missing = set(channels) - set(noise_sd)
+        if missing:
+            raise ModelError(f"noise_sd: no value for {sorted(missing)}; expected one per channel")
+        own = {c: float(noise_sd[c]) for c in channels}
+    for c in channels:
+        if not (own[c] > 0 and math.isfinite(own[c])):
+            raise ModelError(f"{record.label}: noise standard deviation of {c!r} is {own[c]!r}; "
+                             "expected a positive number (pass noise_sd for noise-free records)")
+    return np.array([own[c] for c in channels])
+
+
 class _Problem:
     """The stacked parameter vector, the batched simulation and the residuals."""
 
-    def __init__(self, model, records, windows, steps, channels, sd, prior):
+    def __init__(self, model, records, windows, steps, channels, scales, prior):
         self.model = model
         self.channels = [CHANNELS[c] for c in channels]
         self.next_rudder = model.pairing == "next"
@@ -88,14 +103,13 @@ class _Problem:
             start += w0.size
         self.n_weights = start
         self.runs = []
-        for rec, win, step in zip(records, windows, steps):
+        for rec, win, step, scale in zip(records, windows, steps, scales):
             # an output-error fit needs a start and at least one sample to compare
             index = selected_samples(rec.t, win, step, rec.label, minimum=2)
             first, last = index[0], index[-1]
             t = rec.t[first:last + 1]
             delta = rec.delta[first:last + 1]
             measured = rec.state()[index][:, self.channels]
-            scale = np.array([sd[id(rec)][c] for c in channels])
             self.runs.append({"t": t, "delta": delta, "at": index - first, "measured": measured,
                               "scale": scale, "s0": rec.state()[first].copy(), "label": rec.label})
         self.theta0 = np.concatenate([b[2] for b in self.blocks]
@@ -245,29 +259,14 @@ def refine_output_error(model: ShipModel, records, *, window=None, every=1,
         records = [rec.froude_scaled(model.scale) for rec in records]
     windows = _per_record(window, len(records), "window")
     steps = _per_record(every, len(records), "every")
-    sd = {}
     misfit_scaled = isinstance(noise_sd, str)
     if misfit_scaled and noise_sd != "misfit":
         raise ModelError(f"noise_sd {noise_sd!r}; expected a dict, None or 'misfit'")
-    for rec in records:
-        if misfit_scaled:
-            own = dict.fromkeys(channels, 1.0)  # replaced by the misfit scales below
-        elif noise_sd is None:
-            own = _noise_sd(rec, cutoff_period)
-        else:
-            missing = set(channels) - set(noise_sd)
-            if missing:
-                raise ModelError(f"noise_sd: no value for {sorted(missing)}; expected one per channel")
-            own = {c: float(noise_sd[c]) for c in channels}
-        for c in channels:
-            if not (own[c] > 0 and math.isfinite(own[c])):
-                raise ModelError(f"{rec.label}: noise standard deviation of {c!r} is {own[c]!r}; "
-                                 "expected a positive number (pass noise_sd for noise-free records)")
-        sd[id(rec)] = own
-    problem = _Problem(model, records, windows, steps, list(channels), sd, prior)
+    scales = [np.ones(len(channels)) if misfit_scaled  # replaced by the misfit scales below
+              else _channel_scales(rec, channels, noise_sd, cutoff_period) for rec in records]
+    problem = _Problem(model, records, windows, steps, list(channels), scales, prior)
     if misfit_scaled:
         problem.scale_by_misfit()
-        sd = {id(rec): dict(zip(channels, run["scale"].tolist())) for rec, run in zip(records, problem.runs)}
     start = time.perf_counter()
     cost0 = 0.5 * float(np.sum(problem.residuals(problem.theta0) ** 2))
     with warnings.catch_warnings():
@@ -294,7 +293,7 @@ def refine_output_error(model: ShipModel, records, *, window=None, every=1,
         "records": [rec.label for rec in records],
         "window": window, "every": every, "channels": list(channels),
         "noise": "misfit" if misfit_scaled else ("given" if noise_sd is not None else "spline"),
-        "noise_sd": {rec.label: sd[id(rec)] for rec in records},
+        "noise_sd": {run["label"]: dict(zip(channels, run["scale"].tolist())) for run in problem.runs},
         "cutoff_period_s": cutoff_period,
         "prior": float(prior),
         "cost_before": cost0, "cost_after": float(fit.cost),
@@ -303,7 +302,4 @@ def refine_output_error(model: ShipModel, records, *, window=None, every=1,
         "initial_states": {rec.label: fit.x[problem.n_weights + 4 * k: problem.n_weights + 4 * k + 4].tolist()
                            for k, rec in enumerate(records)},
     }
-    return ShipModel(expansions=expansions, ship=model.ship, lpp=model.lpp, scale=model.scale,
-                     method=model.method, dt=model.dt, envelope_low=model.envelope_low,
-                     envelope_high=model.envelope_high, initial_state=model.initial_state,
-                     provenance=prov)
+    return replace(model, expansions=expansions, provenance=prov)

@@ -26,9 +26,7 @@ def truth_model():
     (The paper-settings RVR would not do: its v and r weights are in the hundreds and cancel, so
     two zigzags leave directions of them unidentified.)"""
     model = ShipModel.load(MODELS / "kcs_rvm_tuned.json")
-    return ShipModel(**{**{k: getattr(model, k) for k in (
-        "expansions", "ship", "lpp", "scale", "method", "dt", "envelope_low", "envelope_high",
-        "initial_state")}, "provenance": {**model.provenance, "pairing": "same"}})
+    return replace(model, provenance={**model.provenance, "pairing": "same"})
 
 
 def _record(model, maneuver, duration):
@@ -41,9 +39,7 @@ def _perturbed(model, factor):
     expansions = {k: replace(e, bias=e.bias * factor, weights=e.weights * factor,
                              monomial_weights=e.monomial_weights * factor)
                   for k, e in model.expansions.items()}
-    return ShipModel(**{**{k: getattr(model, k) for k in (
-        "ship", "lpp", "scale", "method", "dt", "envelope_low", "envelope_high", "initial_state",
-        "provenance")}, "expansions": expansions})
+    return replace(model, expansions=expansions)
 
 
 def test_recovers_the_model_that_made_the_records(truth_model):
