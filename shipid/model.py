@@ -180,18 +180,21 @@ class ShipModel:
 
     def advance(self, state, delta: float, interval: float) -> np.ndarray:
         """The state after ``interval`` seconds with the rudder held at ``delta``."""
+        return self._integrate(self.derivatives, np.asarray(state, dtype=float), interval, delta)
+
+    def _integrate(self, f, s, interval: float, *args):
+        """``s`` after ``interval`` seconds of ``ds/dt = f(s, *args)`` by the model's integrator
+        and sub-steps (one state or a batch of them: ``f`` decides)."""
         n = substeps(interval, self.dt)
         h = interval / n
-        s = np.asarray(state, dtype=float).copy()
-        f = self.derivatives
         for _ in range(n):
             if self.method == "euler":
-                s = s + h * f(s, delta)
+                s = s + h * f(s, *args)
             else:
-                k1 = f(s, delta)
-                k2 = f(s + 0.5 * h * k1, delta)
-                k3 = f(s + 0.5 * h * k2, delta)
-                k4 = f(s + h * k3, delta)
+                k1 = f(s, *args)
+                k2 = f(s + 0.5 * h * k1, *args)
+                k3 = f(s + 0.5 * h * k2, *args)
+                k4 = f(s + h * k3, *args)
                 s = s + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         return s
 
@@ -505,12 +508,10 @@ class ShipModel:
         acc = bias.copy()
         if kern.shape[1]:
             Zc = Z[:, f["cent_owner"], :]                                  # (n, M, 4)
-            if f["rbf"].all():
-                diff = Zc - f["centres"]
-                K = np.exp(-f["gamma"] * np.einsum("nij,nij->ni", diff, diff))
-            else:
-                dist = np.einsum("nij,nij->ni", Zc - f["centres"], Zc - f["centres"])
-                K = np.where(f["rbf"], np.exp(-f["gamma"] * dist), np.einsum("nij,ij->ni", Zc, f["centres"]))
+            diff = Zc - f["centres"]
+            K = np.exp(-f["gamma"] * np.einsum("nij,nij->ni", diff, diff))
+            if not f["rbf"].all():                                         # linear centres
+                K = np.where(f["rbf"], K, np.einsum("nij,ij->ni", Zc, f["centres"]))
             acc += (K * kern) @ f["cent_sum"]
         if mono.shape[1]:
             table = power_table(Z, f["mono_rows"])                        # (rows, n, 3, 4)
@@ -531,20 +532,7 @@ class ShipModel:
         ``W`` (``{"u": (n, 1+P+M), ...}`` of ``[bias, monomial_weights, weights]``, or
         :meth:`pack_weights` of it), with an optional acceleration offset ``(n, 3)`` held over
         the interval."""
-        W = self.pack_weights(W)
-        m = substeps(interval, self.dt)
-        h = interval / m
-        f = self._batch_derivatives
-        for _ in range(m):
-            if self.method == "euler":
-                S = S + h * f(S, delta, W, offset)
-            else:
-                k1 = f(S, delta, W, offset)
-                k2 = f(S + 0.5 * h * k1, delta, W, offset)
-                k3 = f(S + 0.5 * h * k2, delta, W, offset)
-                k4 = f(S + h * k3, delta, W, offset)
-                S = S + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        return S
+        return self._integrate(self._batch_derivatives, S, interval, delta, self.pack_weights(W), offset)
 
     def _band(self, t, s0, replay, program, actuator, *, level, n_samples, seed, correlation_time=None):
         if not 0 < level < 1:
