@@ -14,7 +14,8 @@ Work measured, each in a child process on one thread (see benchmarks/README.md):
 
 Row ``rvm + output-error``: the project's KCS model (``models/kcs_rvr.json``): the RVR with the
 polynomial dictionary and that model's settings, then refined by output error on the same
-training samples (:mod:`shipid.refine`); "identify" is fit plus refinement.
+training samples (:func:`shipid.identify.identify_like`); "identify" is its training set
+(smoothing splines, a few ms), fit and refinement.
 """
 from __future__ import annotations
 
@@ -35,38 +36,31 @@ PAPER_SETTINGS = {
 }
 
 
-WINDOWS, EVERY = [(0.0, 72.85), (0.0, 84.35)], [4, 3]
-
-
-def _training_set(cutoff_period=None):
-    from shipid.identify import training_set
+def _records():
     from shipid.tank import run_maneuver
 
-    train = [run_maneuver("kcs", "zigzag -10 -10", noise=True, seed=1),
-             run_maneuver("kcs", "zigzag -20 -20", noise=True, seed=2)]
-    return train, training_set(train, window=WINDOWS, every=EVERY, pairing="next",
-                               cutoff_period=cutoff_period)
+    return [run_maneuver("kcs", "zigzag -10 -10", noise=True, seed=1),
+            run_maneuver("kcs", "zigzag -20 -20", noise=True, seed=2)]
+
+
+def _training_set():
+    from shipid.identify import training_set
+
+    return training_set(_records(), window=[(0.0, 72.85), (0.0, 84.35)], every=[4, 3], pairing="next")
 
 
 def _refined_model():
-    """Fit and refine like the saved KCS model; returns (model, training set, seconds)."""
+    """Identify and refine like the saved KCS model; returns (model, seconds)."""
     from pathlib import Path
 
-    from shipid.identify import model_from_training_set
+    from shipid.identify import identify_like
     from shipid.model import ShipModel
-    from shipid.refine import refine_output_error
 
     saved = ShipModel.load(Path(__file__).resolve().parents[1] / SAVED_MODEL)
-    prov = saved.provenance
-    cutoff = prov["protocol"]["cutoff_period_s"]
-    train, ts = _training_set(cutoff)
+    records = {rec.meta.maneuver: rec for rec in _records()}
     start = time.perf_counter()
-    model = model_from_training_set(ts, "rvm", settings=prov["hyperparameters"],
-                                    integrator=saved.method, dt=saved.dt)
-    model = refine_output_error(model, train, window=WINDOWS, every=EVERY,
-                                channels=prov["refinement"]["channels"],
-                                prior=prov["refinement"]["prior"], cutoff_period=cutoff)
-    return model, ts, time.perf_counter() - start
+    model = identify_like(saved, records)
+    return model, time.perf_counter() - start
 
 
 def job(method: str, work: str) -> dict:
@@ -81,15 +75,15 @@ def job(method: str, work: str) -> dict:
     if method == REFINED:
         if work == "sklearn":
             raise ValueError("work 'sklearn' has no refined counterpart")
-        model, ts, fit_s = _refined_model()
+        model, fit_s = _refined_model()
     else:
-        _, ts = _training_set()
+        ts = _training_set()
         settings = hyperparameters(method, **PAPER_SETTINGS[method])
         start = time.perf_counter()
         model = model_from_training_set(ts, method, settings=settings, integrator="rk4", dt=0.05)
         fit_s = time.perf_counter() - start
     out = {"fit_s": fit_s, "n_vectors": sum(e.n_vectors for e in model.expansions.values()),
-           "samples": len(ts)}
+           "samples": model.provenance["samples"]}
     if work == "identify":
         return out
     t = np.arange(700) * 0.1

@@ -2,8 +2,8 @@
 
 For every noise seed the RVM paper's KCS protocol (``examples/kcs_rvm_paper.py``: 465 samples of
 the noisy -10/-10 and -20/-20 zigzags, state n with rudder n+1, RK4 0.05 s) is identified with the
-settings of the saved KCS model (``models/kcs_rvr.json``, found by its hold-out search on seed 0;
-they are not re-tuned per seed), then refined by output error (:mod:`shipid.refine`) on the same
+settings and spline cutoff of the saved KCS model (``models/kcs_rvr.json``, found by its
+hold-out search on seed 0; not re-tuned per seed, :func:`shipid.identify.identify_like`), then refined by output error (:mod:`shipid.refine`) on the same
 training samples with the saved model's refinement options. Both are scored on the 20/20 zigzag
 and the -35 turn of that seed against the record and the noise-free tank.
 
@@ -18,11 +18,9 @@ import importlib.util
 import json
 from pathlib import Path
 
-import numpy as np
-
-from shipid.identify import model_from_training_set, training_set
+from shipid.identify import identify_like
 from shipid.model import ShipModel
-from shipid.refine import refine_output_error
+from shipid.refine import refine_like
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -36,17 +34,10 @@ def _paper_example():
 
 def run_seed(ex, saved: ShipModel, seed: int) -> list[dict]:
     """Scores of the unrefined and the refined model of one noise seed."""
-    prov = saved.provenance
     train, _, tests, truth = ex.make_data(seed)
-    cutoff = 0.7 * train[0].meta.lpp / float(np.median(train[0].u[:10]))
-    ts = training_set(train, window=ex.WINDOWS, every=ex.EVERY, pairing=prov["pairing"],
-                      cutoff_period=cutoff)
-    model = model_from_training_set(ts, "rvm", settings=prov["hyperparameters"],
-                                    integrator=saved.method, dt=saved.dt)
-    options = prov["refinement"]
-    refined = refine_output_error(model, train, window=ex.WINDOWS, every=ex.EVERY,
-                                  channels=options["channels"], prior=options["prior"],
-                                  cutoff_period=cutoff)
+    by_name = {rec.meta.maneuver: rec for rec in train}
+    model = identify_like(saved, by_name, refine=False)
+    refined = refine_like(saved, model, train)
     rows = []
     for label, m in (("RVR", model), ("RVR + output-error", refined)):
         res = ex.score_model(m, tests, truth)

@@ -100,40 +100,10 @@ def saved_model_path(method: str) -> Path | None:
     return None
 
 
-def identify_like(saved, records: dict):
-    """Identify a model from ``records`` with the protocol and settings of a saved model.
-
-    The saved model's provenance names the training maneuvers, the window and sub-sampling of
-    each, the input pairing, the smoothing cutoff, the integrator, the hyperparameters per
-    output and any output-error refinement; the same identification is repeated on the given
-    records.
-    """
-    from shipid.identify import model_from_training_set, training_set
-
-    prov = saved.provenance
-    protocol = prov.get("protocol", {})
-    used = [records[r["maneuver"]] for r in prov["records"]]
-    ts = training_set(used, window=[tuple(r["window_s"]) for r in prov["records"]],
-                      every=[r["every"] for r in prov["records"]], pairing=prov["pairing"],
-                      cutoff_period=protocol.get("cutoff_period_s"))
-    provenance = {"experiment": "shipid demo", "repeats": prov.get("experiment"), "protocol": protocol}
-    model = model_from_training_set(ts, prov["method"], settings=prov["hyperparameters"],
-                                    integrator=saved.method, dt=saved.dt, provenance=provenance)
-    refinement = prov.get("refinement")
-    if refinement:
-        from shipid.refine import refine_output_error
-
-        model = refine_output_error(
-            model, used, window=[tuple(r["window_s"]) for r in prov["records"]],
-            every=[r["every"] for r in prov["records"]], channels=refinement["channels"],
-            prior=refinement["prior"], noise_sd="misfit" if refinement.get("noise") == "misfit" else None,
-            cutoff_period=protocol.get("cutoff_period_s"))
-    return model
-
-
 def identification(out: Path, records: dict) -> tuple[dict, list[str]]:
     """Stage 2: identify the three regressors and predict the test maneuvers."""
     from shipid.evaluate import evaluate_record
+    from shipid.identify import identify_like
     from shipid.model import ShipModel
 
     models, rows, figures = {}, [], []
@@ -142,7 +112,7 @@ def identification(out: Path, records: dict) -> tuple[dict, list[str]]:
         if path is None:
             rows.append(f"| {method} | (no saved model in models/ to take the protocol from) |" + " |" * 7)
             continue
-        model = identify_like(ShipModel.load(path), records)
+        model = identify_like(ShipModel.load(path), records, provenance={"experiment": "shipid demo"})
         model.save(out / f"kcs_{method}.json")
         models[method] = model
         n = [model.expansions[k].n_vectors for k in "uvr"]

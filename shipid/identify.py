@@ -474,6 +474,46 @@ def identify(records, method: str = "rvm", *, gamma=None, C=None, epsilon=None, 
                                    rvr_options=rvr_options, provenance=extra)
 
 
+def identify_like(saved: ShipModel, records: dict, *, refine: bool = True,
+                  provenance=None) -> ShipModel:
+    """Identify a model from ``records`` with the protocol and settings of a saved model.
+
+    The saved model's provenance names the training maneuvers, the window and sub-sampling of
+    each, the input pairing, the smoothing cutoff, the integrator, the hyperparameters per output
+    and any output-error refinement; the same identification is repeated on the given records.
+
+    Parameters
+    ----------
+    saved : ShipModel
+        A model identified by this library (its provenance says how).
+    records : dict
+        Records by maneuver name (``"zigzag -10 -10"``); those the saved model was trained on are
+        used.
+    refine : bool
+        Repeat the saved model's output-error refinement too (if it had one).
+    provenance : dict, optional
+        Extra facts stored in the new model's provenance.
+    """
+    prov = saved.provenance
+    missing = [r["maneuver"] for r in prov["records"] if r["maneuver"] not in records]
+    if missing:
+        raise RecordError(f"no record of {missing}: the saved model was trained on "
+                          f"{[r['maneuver'] for r in prov['records']]}")
+    protocol = prov.get("protocol", {})
+    used = [records[r["maneuver"]] for r in prov["records"]]
+    ts = training_set(used, window=[r["window_s"] for r in prov["records"]],
+                      every=[r["every"] for r in prov["records"]], pairing=prov["pairing"],
+                      cutoff_period=protocol.get("cutoff_period_s"))
+    extra = {"repeats": prov.get("experiment"), "protocol": protocol, **(provenance or {})}
+    model = model_from_training_set(ts, prov["method"], settings=prov["hyperparameters"],
+                                    integrator=saved.method, dt=saved.dt, provenance=extra)
+    if refine and prov.get("refinement"):
+        from shipid.refine import refine_like
+
+        model = refine_like(saved, model, used)
+    return model
+
+
 def _version() -> str:
     from importlib.metadata import PackageNotFoundError, version
 

@@ -303,3 +303,15 @@ def refine_output_error(model: ShipModel, records, *, window=None, every=1,
                            for k, rec in enumerate(records)},
     }
     return replace(model, expansions=expansions, provenance=prov)
+
+
+def refine_like(saved: ShipModel, model: ShipModel, records) -> ShipModel:
+    """Refine ``model`` on ``records`` with the output-error options recorded in ``saved``'s
+    provenance (window, every, channels, noise weighting, spline cutoff, prior)."""
+    options = saved.provenance.get("refinement")
+    if not options:
+        raise ModelError("the saved model records no output-error refinement to repeat")
+    return refine_output_error(model, records, window=options["window"], every=options["every"],
+                               channels=options["channels"], prior=options["prior"],
+                               noise_sd="misfit" if options.get("noise") == "misfit" else None,
+                               cutoff_period=options.get("cutoff_period_s"))
