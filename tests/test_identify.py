@@ -1,10 +1,11 @@
 """Identification: training sets from records, checks on bad input, fits reduced to a ShipModel."""
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from shipid.errors import RecordError
+from shipid.errors import ModelError, RecordError
 from shipid.identify import (
     MIN_SAMPLES, TrainingSet, check_records, hyperparameters, identify, per_output, training_set,
 )
@@ -295,6 +296,33 @@ def test_kcs_output_error_refinement(kcs_rvr_poly, kcs_rvr_refined):
     assert abs(res["tactical_L"] / res["tactical_tank_L"] - 1) <= 0.05
     info = refined.provenance["refinement"]
     assert info["channels"] == ["u", "v", "r", "psi"] and info["cost_after"] < 0.1 * info["cost_before"]
+
+
+@pytest.mark.slow
+def test_identify_like_reproduces_the_saved_kcs_model():
+    """models/kcs_rvr.json re-identified from its provenance (protocol, settings, refinement) on
+    the same tank records gives the same model."""
+    from shipid.identify import identify_like
+    from shipid.model import ShipModel
+    from shipid.refine import refine_like
+
+    saved = ShipModel.load(Path(__file__).resolve().parents[1] / "models" / "kcs_rvr.json")
+    train, _, _, _ = _kcs_example().make_data(0)
+    records = {rec.meta.maneuver: rec for rec in train}
+    again = identify_like(saved, records)
+    for k in "uvr":
+        a, b = again.expansions[k], saved.expansions[k]
+        assert np.array_equal(a.centres, b.centres) and np.array_equal(a.monomials, b.monomials)
+        # the refinement stops at xtol 1e-6 relative: weights agree to far better than that
+        # between runs of the same arithmetic; 1e-6 of the largest leaves room for BLAS order
+        w, w0 = np.concatenate([a.monomial_weights, a.weights]), np.concatenate([b.monomial_weights, b.weights])
+        assert np.allclose(w, w0, rtol=0, atol=1e-6 * np.max(np.abs(w0)))
+    with pytest.raises(RecordError, match=r"no record of \['zigzag -20 -20'\]"):
+        identify_like(saved, {"zigzag -10 -10": train[0]})
+    plain = identify_like(saved, records, refine=False)
+    assert "refinement" not in plain.provenance
+    with pytest.raises(ModelError, match="records no output-error refinement"):
+        refine_like(plain, plain, train)
 
 
 @pytest.mark.slow
