@@ -138,6 +138,7 @@ def test_cli_identify_refine(tmp_path, capsys):
     summary = json.loads(capsys.readouterr().out)
     info = summary["refinement"]
     assert info["channels"] == ["u", "v", "r"] and info["every"] == 3
-    # the trajectories' misfit falls (measured: by more than half on these records)
-    assert info["cost_after"] < 0.8 * info["cost_before"]
+    # the trajectories' misfit halves (measured 0.496 of the start on these records; 0.6 leaves
+    # room for the RVR's and the solver's round-off)
+    assert info["cost_after"] < 0.6 * info["cost_before"]
     assert ShipModel.load(out).provenance["refinement"]["cost_after"] == info["cost_after"]
