@@ -217,10 +217,10 @@ def main(argv=None) -> int:
         res = score_model(refined, tests, truth)
         refined.provenance["scores"] = {k: v for k, v in res.items() if k != "preds"}
         refined.save(Path(args.models) / "kcs_rvr.json")
-        res.update(method="rvm", label=f"{label} + output-error",
-                   settings=rows[[r["label"] for r in rows].index(label)]["settings"],
+        at = [r["label"] for r in rows].index(label)
+        res.update(method="rvm", label=f"{label} + output-error", settings=rows[at]["settings"],
                    fit_s=model.provenance["fit_time_s"] + refined.provenance["refinement"]["time_s"])
-        rows.insert([r["label"] for r in rows].index(label) + 1, res)
+        rows.insert(at + 1, res)
     lines = ["# KCS, RVM paper protocol on the virtual tank", "",
              f"Training: {protocol['samples']} samples ({' + '.join(map(str, protocol['samples_per_record']))}) "
              f"of the noisy -10/-10 and -20/-20 zigzags; pairing {args.pairing}; RK4 0.05 s. "
