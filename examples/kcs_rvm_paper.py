@@ -64,6 +64,11 @@ PAPER = {
 }
 WINDOWS = [(0.0, 72.85), (0.0, 84.35)]
 EVERY = [4, 3]
+#: Channels of the output-error refinement: the speeds, heading and the track. The track (tank
+#: position noise about 1 cm) carries the integrated surge speed; with it the 20/20 u MSE
+#: against the tank drops from 6.3e-6 to 4.2e-6 (noise seed 0; 4.0e-6 / 5.8e-6 -> 2.9e-6 /
+#: 2.8e-6 on seeds 1 and 2), measured with examples/kcs_output_error.py.
+REFINE_CHANNELS = ("u", "v", "r", "psi", "x", "y")
 DEG = 180.0 / math.pi
 
 
@@ -211,9 +216,9 @@ def main(argv=None) -> int:
                                         f"polynomial-dictionary RVRs ({score:.4g} m)")
         # Output-error refinement of the selected model on the same training samples: the
         # relevance vectors and monomials stay, the weights are fitted to the simulated
-        # trajectories (shipid.refine). This is the project's KCS model.
+        # trajectories and tracks (shipid.refine). This is the project's KCS model.
         refined = refine_output_error(model, train, window=WINDOWS, every=EVERY, prior=1.0,
-                                      cutoff_period=cutoff)
+                                      channels=REFINE_CHANNELS, cutoff_period=cutoff)
         res = score_model(refined, tests, truth)
         refined.provenance["scores"] = {k: v for k, v in res.items() if k != "preds"}
         refined.save(Path(args.models) / "kcs_rvr.json")

@@ -12,7 +12,7 @@ the measurement noise is additive and its variance known.
 :func:`refine_output_error` starts from an identified model and keeps everything the regression
 chose (relevance vectors or support vectors, monomials, kernel width, standardisation); it moves
 only the linear weights ``[bias, monomial_weights, weights]`` of every output and, per record, the
-initial (u, v, r, psi). Objective (a maximum a posteriori estimate)::
+initial (u, v, r, psi), and (x, y) too when positions are among the channels. Objective (a maximum a posteriori estimate)::
 
     sum over records, selected samples n, channels c of ((s_c(t_n) - m_c(t_n)) / sd_c)^2
       + prior * sum over outputs of (w - w_0)^T Sigma_0^-1 (w - w_0)
@@ -53,7 +53,9 @@ from shipid.model import OUTPUTS, ShipModel
 from shipid.records import MAX_YAW_RATE_RAD
 
 #: Channels of the misfit that may be chosen, as state indices.
-CHANNELS = {"u": 0, "v": 1, "r": 2, "psi": 3}
+CHANNELS = {"u": 0, "v": 1, "r": 2, "psi": 3, "x": 4, "y": 5}
+#: Channels whose noise is estimated from second differences: the spline does not smooth them.
+_INTEGRATED = ("psi", "x", "y")
 #: Misfit given to every sample of a simulation that diverged (in noise standard deviations).
 _DIVERGED = 1.0e3
 
@@ -64,10 +66,11 @@ def _noise_sd(record, cutoff_period):
     sd = {}
     for c in ("u", "v", "r"):
         sd[c] = float(np.std(getattr(record, c) - getattr(smoothed, c)))
-    # the heading is not smoothed by prepare(): its noise is estimated from second differences
-    # (a smooth heading's second difference is far below a sensor's noise at a tank's step)
-    d2 = np.diff(record.psi, 2)
-    sd["psi"] = float(np.std(d2) / math.sqrt(6.0))
+    # heading and positions are not smoothed by prepare(): their noise is estimated from second
+    # differences (a smooth heading's or track's second difference is far below a sensor's noise
+    # at a tank's step; white noise of variance s^2 gives second differences of variance 6 s^2)
+    for c in _INTEGRATED:
+        sd[c] = float(np.std(np.diff(getattr(record, c), 2)) / math.sqrt(6.0))
     return sd
 
 
@@ -93,6 +96,8 @@ class _Problem:
     def __init__(self, model, records, windows, steps, channels, scales, prior):
         self.model = model
         self.channels = [CHANNELS[c] for c in channels]
+        # initial states fitted per record: (u, v, r, psi), and (x, y) when the track is measured
+        self.n_initial = 6 if {"x", "y"} & set(channels) else 4
         self.next_rudder = model.pairing == "next"
         self.blocks = []
         start = 0
@@ -113,7 +118,7 @@ class _Problem:
             self.runs.append({"t": t, "delta": delta, "at": index - first, "measured": measured,
                               "scale": scale, "s0": rec.state()[first].copy(), "label": rec.label})
         self.theta0 = np.concatenate([b[2] for b in self.blocks]
-                                     + [run["s0"][:4] for run in self.runs])
+                                     + [run["s0"][:self.n_initial] for run in self.runs])
         self.prior_rows = self._prior(prior)
 
     def _prior(self, prior):
@@ -148,9 +153,9 @@ class _Problem:
         for k, run in enumerate(self.runs):
             if only is not None and k != only:
                 continue
-            offset = self.n_weights + 4 * k
+            offset = self.n_weights + self.n_initial * k
             S0 = np.tile(run["s0"], (n, 1))
-            S0[:, :4] = Theta[:, offset:offset + 4]
+            S0[:, :self.n_initial] = Theta[:, offset:offset + self.n_initial]
             traj = _simulate_batch(model, run["t"], run["delta"], S0, W, self.next_rudder)
             sim = traj[run["at"]][:, :, self.channels]                  # (n_at, n, channels)
             res = (sim - run["measured"][:, None, :]) / run["scale"]
@@ -218,10 +223,12 @@ def refine_output_error(model: ShipModel, records, *, window=None, every=1,
     window, every
         The samples whose misfit counts, as in :func:`shipid.identify.training_set` (one for all
         records or one per record); each record is simulated from its first selected sample.
-    channels : sequence of {"u", "v", "r", "psi"}
-        Measured channels of the misfit.
+    channels : sequence of {"u", "v", "r", "psi", "x", "y"}
+        Measured channels of the misfit. The track (x, y; its start is then fitted per record as
+        well) carries the speeds integrated: with a tank's position noise of centimetres it pins
+        the mean surge speed better than the noisy speed samples do.
     noise_sd : dict or "misfit", optional
-        Noise standard deviation per channel in SI units (m/s, rad/s, rad); default estimated
+        Noise standard deviation per channel in SI units (m/s, rad/s, rad, m); default estimated
         from every record (deviation from its smoothing spline of ``cutoff_period``), which
         suits records whose misfit is mostly sensor noise (a virtual tank). ``"misfit"`` scales
         every record's channels by the RMS misfit of the unrefined model's simulation instead,
@@ -299,7 +306,8 @@ def refine_output_error(model: ShipModel, records, *, window=None, every=1,
         "cost_before": cost0, "cost_after": float(fit.cost),
         "n_residuals": int(fit.fun.size), "nfev": int(fit.nfev), "status": int(fit.status),
         "time_s": elapsed,
-        "initial_states": {rec.label: fit.x[problem.n_weights + 4 * k: problem.n_weights + 4 * k + 4].tolist()
+        "initial_states": {rec.label: fit.x[problem.n_weights + problem.n_initial * k:
+                                            problem.n_weights + problem.n_initial * (k + 1)].tolist()
                            for k, rec in enumerate(records)},
     }
     return replace(model, expansions=expansions, provenance=prov)

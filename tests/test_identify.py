@@ -265,17 +265,17 @@ def kcs_rvr_refined(kcs_rvr_poly):
     train, _, tests, truth = ex.make_data(0)
     cutoff = 0.7 * train[0].meta.lpp / float(np.median(train[0].u[:10]))
     refined = refine_output_error(model, train, window=ex.WINDOWS, every=ex.EVERY, prior=1.0,
-                                  cutoff_period=cutoff)
+                                  channels=ex.REFINE_CHANNELS, cutoff_period=cutoff)
     return refined, ex.score_model(refined, tests, truth), paper
 
 
 @pytest.mark.slow
 def test_kcs_output_error_refinement(kcs_rvr_poly, kcs_rvr_refined):
     """Issue 4's KCS must-show with the output-error refined RVR (models/kcs_rvr.json): what it
-    reaches. Measured (noise seed 0, examples/kcs_rvm_paper.py row "+ output-error"): 20/20 MSE
-    u, v, r 1.52e-5 / 9.46e-6 / 0.0025 against the record, 6.3e-6 / 1.6e-6 / 0.0016 against the
-    noise-free tank; -35 turn 5.7e-5 / 1.9e-5 / 0.048 (record); overshoot 16.66 deg (tank 16.24);
-    advance +1.4 %, tactical diameter -0.1 %."""
+    reaches. Measured (noise seed 0, examples/kcs_rvm_paper.py row "+ output-error", misfit of
+    u, v, r, psi and the track x, y): 20/20 MSE u, v, r 1.30e-5 / 1.04e-5 / 0.0027 against the
+    record, 4.18e-6 / 1.73e-6 / 0.0017 against the noise-free tank; -35 turn 3.0e-5 / 1.4e-5 /
+    0.042 (record); overshoot 16.55 deg (tank 16.24); advance +2.3 %, tactical diameter +0.2 %."""
     refined, res, paper = kcs_rvr_refined
     _, before, _ = kcs_rvr_poly
     assert max(res["vectors"]) <= 10 and res["vectors"] == before["vectors"]
@@ -289,13 +289,16 @@ def test_kcs_output_error_refinement(kcs_rvr_poly, kcs_rvr_refined):
     # the refinement halves (at least) every 20/20 and turn error of the unrefined model
     for name in ("zigzag_mse_truth", "turn_mse_truth"):
         assert all(a <= 0.5 * b for a, b in zip(res[name], before[name]))
-    # 20/20 u against the tank: 6.3e-6; 30 % margin for BLAS round-off in the RVR's choices
-    assert zz_true[0] < 8.2e-6
+    # 20/20 u against the tank: 4.18e-6 (6.3e-6 without the track in the misfit); 30 % margin
+    # for BLAS round-off in the RVR's choices
+    assert zz_true[0] < 5.5e-6
     assert abs(res["overshoot"] - res["overshoot_tank"]) <= 1.0
     assert abs(res["advance_L"] / res["advance_tank_L"] - 1) <= 0.05
     assert abs(res["tactical_L"] / res["tactical_tank_L"] - 1) <= 0.05
     info = refined.provenance["refinement"]
-    assert info["channels"] == ["u", "v", "r", "psi"] and info["cost_after"] < 0.1 * info["cost_before"]
+    assert info["channels"] == ["u", "v", "r", "psi", "x", "y"]
+    # the cost falls 1340x (the track's misfit starts far above its centimetre noise); 100x
+    assert info["cost_after"] < 0.01 * info["cost_before"]
 
 
 @pytest.mark.slow
@@ -342,13 +345,14 @@ def test_kcs_refined_band_covers_the_tank(kcs_rvr_refined):
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="issue 4 must-show not fully reached: the output-error "
-                   "refined RVR meets every number on noise seed 0 except the 20/20 u MSE: 1.5e-5 "
-                   "against the record and 6.3e-6 against the noise-free tank, paper 3.27e-6. "
+                   "refined RVR meets every number on noise seed 0 except the 20/20 u MSE: 1.3e-5 "
+                   "against the record and 4.18e-6 against the noise-free tank, paper 3.27e-6. "
                    "Against the record the paper's number is out of reach by construction (the "
-                   "record's own u noise is 9.3e-6); against the tank it is 1.9x the paper's. "
-                   "(Seeds 1 and 2: 20/20 u 2.7e-6 and 4.8e-6 against the tank, but the -35 turn's "
-                   "u MSE 3.4e-3 and 1.4e-3, above the paper's 6.4e-4: the turn extrapolates "
-                   "to 35 deg of rudder from zigzags of 20.)")
+                   "record's own u noise is 9.3e-6); against the tank it is 1.3x the paper's. "
+                   "(Seeds 1 and 2: 20/20 u 2.85e-6 and 2.76e-6 against the tank, but seed 1's "
+                   "-35 turn u MSE 3.6e-3 (above the paper's 6.4e-4) and seed 2's turn r MSE "
+                   "0.265 (paper 0.237): the turn extrapolates to 35 deg of rudder from zigzags "
+                   "of 20.)")
 def test_kcs_must_show(kcs_rvr_refined):
     _, res, paper = kcs_rvr_refined
     assert max(res["vectors"]) <= 10

@@ -73,6 +73,39 @@ def test_recovers_the_model_that_made_the_records(truth_model):
     assert np.array_equal(back.simulate(records[0]).u, refined.simulate(records[0]).u)
 
 
+def test_track_channels_fit_the_start_of_the_track(truth_model):
+    """With x, y in the misfit the start of each record's track is fitted too: on records whose
+    first position sample is 5 cm off (5 noise standard deviations) the fitted start is the true
+    one, and the weights are refined back to the truth's."""
+    records = [_record(truth_model, "zigzag 10 10", 30.0), _record(truth_model, "zigzag -20 -20", 30.0)]
+    first = np.arange(records[0].x.size) == 0
+    bumped = [replace(rec, x=np.where(first, rec.x + 0.05, rec.x), y=np.where(first, rec.y - 0.05, rec.y))
+              for rec in records]
+    start = _perturbed(truth_model, 1.05)
+    refined = refine_output_error(start, bumped, noise_sd=dict(SD, x=1e-2, y=1e-2), prior=0.0,
+                                  every=2, channels=("u", "v", "r", "psi", "x", "y"))
+    for rec in bumped:
+        x0 = refined.provenance["refinement"]["initial_states"][rec.label]
+        # (u, v, r, psi, x, y): the bumped sample is one residual among 151 per channel that
+        # agree on the true start (0, 0), so the fitted start lies close to it: measured 1.1 and
+        # 1.7 mm off, against the 50 mm of the bumped sample
+        assert len(x0) == 6 and abs(x0[4]) < 3e-3 and abs(x0[5]) < 3e-3
+    other = truth_model.simulate("zigzag 15 15", 30.0, dt=0.1, warn=False)
+    for c in ("u", "r"):
+        err = [np.max(np.abs(getattr(m.simulate("zigzag 15 15", 30.0, dt=0.1, warn=False), c)
+                             - getattr(other, c))) for m in (refined, start)]
+        # measured 1e-3 (u) and 2e-4 (r) of the unrefined model's error
+        assert err[0] < 0.01 * err[1], c
+    # a noisy tank record: the track's noise (0.01 m, 0.2 s low-pass) is estimated from second
+    # differences, which the low-pass halves (measured 0.0054-0.0058 m on the example's records)
+    tank = [run_maneuver("kcs", "zigzag -10 -10", 20.0, noise=True, seed=1)]
+    with pytest.warns(ConvergenceWarning):
+        noisy = refine_output_error(_perturbed(truth_model, 1.0), tank, channels=("x", "y"),
+                                    every=4, max_nfev=1)
+    sd = next(iter(noisy.provenance["refinement"]["noise_sd"].values()))
+    assert 0.004 < sd["x"] < 0.008 and 0.004 < sd["y"] < 0.008
+
+
 def test_prior_holds_the_weights(truth_model):
     """With a strong prior the weights stay near the regression's; with none they move."""
     records = [_record(truth_model, "zigzag 10 10", 20.0)]

@@ -62,7 +62,8 @@ def register(subparsers):
                    help="refine the weights by output error: fit the simulated trajectories of the "
                         "training records (shipid.refine; best with RVR, whose posterior is the prior)")
     p.add_argument("--refine-channels", default="u,v,r,psi",
-                   help="measured channels of the output-error misfit (default u,v,r,psi)")
+                   help="measured channels of the output-error misfit, of u,v,r,psi,x,y (default "
+                        "u,v,r,psi; add x,y to fit the measured track as well)")
     p.add_argument("--refine-prior", type=float, default=1.0,
                    help="weight of the regression's posterior as the prior (0: none, needed for SVR)")
     p.add_argument("--refine-noise", choices=("spline", "misfit"), default="spline",
