@@ -12,7 +12,8 @@ the measurement noise is additive and its variance known.
 :func:`refine_output_error` starts from an identified model and keeps everything the regression
 chose (relevance vectors or support vectors, monomials, kernel width, standardisation); it moves
 only the linear weights ``[bias, monomial_weights, weights]`` of every output and, per record, the
-initial (u, v, r, psi), and (x, y) too when positions are among the channels. Objective (a maximum a posteriori estimate)::
+initial (u, v, r, psi), and the initial (x, y) too when the track is among the channels.
+Objective (a maximum a posteriori estimate)::
 
     sum over records, selected samples n, channels c of ((s_c(t_n) - m_c(t_n)) / sd_c)^2
       + prior * sum over outputs of (w - w_0)^T Sigma_0^-1 (w - w_0)
