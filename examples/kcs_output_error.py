@@ -4,12 +4,16 @@ For every noise seed the RVM paper's KCS protocol (``examples/kcs_rvm_paper.py``
 the noisy -10/-10 and -20/-20 zigzags, state n with rudder n+1, RK4 0.05 s) is identified with the
 settings and spline cutoff of the saved KCS model (``models/kcs_rvr.json``, found by its
 hold-out search on seed 0; not re-tuned per seed, :func:`shipid.identify.identify_like`), then refined by output error (:mod:`shipid.refine`) on the same
-training samples with the saved model's refinement options. Both are scored on the 20/20 zigzag
-and the -35 turn of that seed against the record and the noise-free tank.
+training samples with the saved model's refinement options, and refined with its basis
+re-selected (:func:`shipid.refine.reselect_and_refine`, ``RESELECTIONS`` rounds of the KCS
+example). All three are scored on the 20/20 zigzag and the -35 turn of that seed against the
+record and the noise-free tank, and the two refined ones on the hold-out -15/-15 zigzag as the
+KCS example scores them (its ``HOLDOUT``, on the smoothed record): the column "picked" marks the
+one that example would keep.
 
 Usage::
 
-    .venv/bin/python examples/kcs_output_error.py --seeds 0 1 2 --out reports/kcs_output_error
+    .venv/bin/python examples/kcs_output_error.py --seeds 0 1 2 3 4 --out reports/kcs_output_error
 """
 from __future__ import annotations
 
@@ -18,9 +22,10 @@ import importlib.util
 import json
 from pathlib import Path
 
-from shipid.identify import identify_like
+from shipid.identify import identify_like, prepare_record
 from shipid.model import ShipModel
-from shipid.refine import refine_like
+from shipid.refine import refine_like, refinement_options, reselect_and_refine
+from shipid.tuning import holdout_score
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -33,40 +38,48 @@ def _paper_example():
 
 
 def run_seed(ex, saved: ShipModel, seed: int) -> list[dict]:
-    """Scores of the unrefined and the refined model of one noise seed."""
-    train, _, tests, truth = ex.make_data(seed)
+    """Scores of the unrefined, the refined and the re-selected model of one noise seed."""
+    train, holdout, tests, truth = ex.make_data(seed)
     by_name = {rec.meta.maneuver: rec for rec in train}
     model = identify_like(saved, by_name, refine=False)
     refined = refine_like(saved, model, train)
+    reselected = reselect_and_refine(model, train, reselections=ex.RESELECTIONS,
+                                     **refinement_options(saved))
+    prepared, _ = prepare_record(holdout, cutoff_period=saved.provenance["protocol"]["cutoff_period_s"])
     rows = []
-    for label, m in (("RVR", model), ("RVR + output-error", refined)):
+    for label, m in (("RVR", model), ("RVR + output-error", refined),
+                     (f"RVR + output-error + re-selected x{ex.RESELECTIONS}", reselected)):
         res = ex.score_model(m, tests, truth)
         res.pop("preds")
-        res.update(seed=seed, label=label)
-        if m is refined:
-            res["refine_s"] = refined.provenance["refinement"]["time_s"]
+        res.update(seed=seed, label=label, picked="")
+        if m is not model:
+            res["holdout_m"] = holdout_score(m, prepared, **ex.HOLDOUT)
         rows.append(res)
+    best = min(rows[1:], key=lambda r: r["holdout_m"])
+    best["picked"] = "yes"
     return rows
 
 
 def table(ex, rows) -> str:
     lines = ["| seed | model | vectors (+ monomials) | 20/20 MSE meas. | 20/20 MSE truth | -35 turn MSE meas. "
-             "| -35 turn MSE truth | 1st overshoot (tank) | advance | tactical D |",
-             "|" + "---|" * 10]
+             "| -35 turn MSE truth | 1st overshoot (tank) | advance | tactical D | hold-out [m] | picked |",
+             "|" + "---|" * 12]
     fmt, num, pct, paper = ex.fmt, ex.num, ex.pct, ex.PAPER["rvm"]
     for r in rows:
+        holdout = f"{r['holdout_m']:.4g}" if "holdout_m" in r else "-"
         lines.append(
             f"| {r['seed']} | {r['label']} | {fmt(r['vectors'], '{:d}')} (+ {fmt(r['monomials'], '{:d}')}) | "
             f"{fmt(r['zigzag_mse_measured'])} | {fmt(r['zigzag_mse_truth'])} | {fmt(r['turn_mse_measured'])} | "
             f"{fmt(r['turn_mse_truth'])} | {num(r['overshoot'])} ({r['overshoot_tank']:.2f}) | "
-            f"{pct(r['advance_L'], r['advance_tank_L'])} | {pct(r['tactical_L'], r['tactical_tank_L'])} |")
-    lines.append(f"| - | paper RVM | 3 / 5 / 4 | {fmt(paper['zigzag'])} | - | {fmt(paper['turn'])} | - | - | - | - |")
+            f"{pct(r['advance_L'], r['advance_tank_L'])} | {pct(r['tactical_L'], r['tactical_tank_L'])} | "
+            f"{holdout} | {r['picked']} |")
+    lines.append(f"| - | paper RVM | 3 / 5 / 4 | {fmt(paper['zigzag'])} | - | {fmt(paper['turn'])} | - | - | - | - | - | |")
     return "\n".join(lines)
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
     parser.add_argument("--model", default=str(ROOT / "models" / "kcs_rvr.json"),
                         help="saved model whose settings and refinement options are repeated")
     parser.add_argument("--out", default="reports/kcs_output_error")

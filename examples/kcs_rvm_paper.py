@@ -19,8 +19,12 @@ the RBF columns, every monomial of the standardised inputs (u, v, r, delta) up t
 Abkowitz-like polynomial part, 34 candidates; ``polynomial_degree=3``): one with the RBF columns
 (gamma tuned, 0 allowed) and one polynomial-only (gamma 0); both tuned by the same hold-out search,
 and the one with the better hold-out score is refined by output error (its weights fitted to
-the simulated trajectories of the same training samples, :mod:`shipid.refine`; row "... +
-output-error") and saved as ``models/kcs_rvr.json``. "vectors" counts
+the simulated trajectories and track of the same training samples, :mod:`shipid.refine`; row
+"... + output-error"). It is also refined with the basis re-selected twice
+(:func:`shipid.refine.reselect_and_refine`: the regression fitted again on targets from the
+refined simulation plus the smoothed residual, then refined again; row "... + re-selected"). Of
+these two the one with the better hold-out score (the search's score: mean displacement RMSE
+of 4 segments of 12 s of the -15/-15 zigzag) is saved as ``models/kcs_rvr.json``. "vectors" counts
 relevance vectors (kernel centres) only; the monomials kept are given next to them. The training parts are every 4th sample of the first 72.8 s of the -10/-10 record and
 every 3rd of the first 84.3 s of the -20/-20 record (183 + 282 samples spread over the whole
 maneuvers rather than two short contiguous windows); inputs paired as in the paper (state n,
@@ -43,9 +47,10 @@ from pathlib import Path
 import numpy as np
 
 from shipid.errors import ExtrapolationWarning, ModelError, RecordError
-from shipid.identify import hyperparameters, model_from_training_set, training_set
+from shipid.identify import hyperparameters, model_from_training_set, prepare_record, training_set
 from shipid.metrics import channel_errors, turning_metrics, zigzag_metrics
-from shipid.refine import refine_output_error
+from shipid.refine import refine_output_error, reselect_and_refine
+from shipid.tuning import holdout_score
 from shipid.tank import run_maneuver
 
 PAPER_SETTINGS = {
@@ -64,6 +69,10 @@ PAPER = {
 }
 WINDOWS = [(0.0, 72.85), (0.0, 84.35)]
 EVERY = [4, 3]
+#: Rounds of re-selection of the refined model's basis (shipid.refine.reselect_and_refine).
+RESELECTIONS = 2
+#: Hold-out score of the searches: k segments of horizon_s seconds of the hold-out zigzag.
+HOLDOUT = {"k": 4, "horizon_s": 12.0}
 #: Channels of the output-error refinement: the speeds, heading and the track. The track (tank
 #: position noise about 1 cm) carries the integrated surge speed; with it the 20/20 u MSE
 #: against the tank drops from 6.3e-6 to 4.2e-6 (noise seed 0; 4.0e-6 / 5.8e-6 -> 2.9e-6 /
@@ -174,7 +183,7 @@ def main(argv=None) -> int:
                 grid = dict(grid={"gamma": (0.03, 0.1, 0.3), "C": (1.0, 5.0, 20.0), "u_scale": (1.0, 10.0)})
             fixed = {"nu": 0.5} if method == "nu-svr" else ({"epsilon": 0.01} if method == "eps-svr" else None)
             result = dynamic_simulation_search(ts, holdout, method, fixed=fixed, mode="coordinate",
-                                               k=4, horizon_s=12.0, integrator="rk4", dt=0.05,
+                                               **HOLDOUT, integrator="rk4", dt=0.05,
                                                n_jobs=args.n_jobs, progress=True,
                                                training_options={"cutoff_period": cutoff}, **grid)
             variants.append(("tuned", result.best, result.to_dict()))
@@ -183,7 +192,7 @@ def main(argv=None) -> int:
                                       ("poly3-only tuned", (0.0,))):
                     result = dynamic_simulation_search(
                         ts, holdout, method, fixed={"polynomial_degree": 3}, mode="coordinate",
-                        k=4, horizon_s=12.0, integrator="rk4", dt=0.05, n_jobs=args.n_jobs,
+                        **HOLDOUT, integrator="rk4", dt=0.05, n_jobs=args.n_jobs,
                         progress=True, training_options={"cutoff_period": cutoff},
                         grid={"gamma": gammas, "noise_variance": (0.01, 0.03, 0.1),
                               "u_scale": (1.0, 3.0)}, max_vectors=10)
@@ -216,16 +225,35 @@ def main(argv=None) -> int:
                                         f"polynomial-dictionary RVRs ({score:.4g} m)")
         # Output-error refinement of the selected model on the same training samples: the
         # relevance vectors and monomials stay, the weights are fitted to the simulated
-        # trajectories and tracks (shipid.refine). This is the project's KCS model.
-        refined = refine_output_error(model, train, window=WINDOWS, every=EVERY, prior=1.0,
-                                      channels=REFINE_CHANNELS, cutoff_period=cutoff)
-        res = score_model(refined, tests, truth)
-        refined.provenance["scores"] = {k: v for k, v in res.items() if k != "preds"}
-        refined.save(Path(args.models) / "kcs_rvr.json")
+        # trajectories and tracks (shipid.refine); and the same with the basis re-selected on
+        # the refined simulation. The better of the two on the hold-out is the project's model.
+        options = dict(window=WINDOWS, every=EVERY, prior=1.0, channels=REFINE_CHANNELS,
+                       cutoff_period=cutoff)
+        start = time.perf_counter()
+        refined = refine_output_error(model, train, **options)
+        refined_s = time.perf_counter() - start
+        start = time.perf_counter()
+        reselected = reselect_and_refine(model, train, reselections=RESELECTIONS, **options)
+        reselected_s = time.perf_counter() - start
         at = [r["label"] for r in rows].index(label)
-        res.update(method="rvm", label=f"{label} + output-error", settings=rows[at]["settings"],
-                   fit_s=model.provenance["fit_time_s"] + refined.provenance["refinement"]["time_s"])
-        rows.insert(at + 1, res)
+        # scored as the search scored: segments of the smoothed hold-out
+        holdout_prepared, _ = prepare_record(holdout, cutoff_period=cutoff)
+        candidates = []
+        for m, tag, seconds in ((refined, "output-error", refined_s),
+                                (reselected, f"output-error + re-selected x{RESELECTIONS}", reselected_s)):
+            res = score_model(m, tests, truth)
+            m.provenance["holdout_score_m"] = holdout_score(m, holdout_prepared, **HOLDOUT)
+            m.provenance["scores"] = {k: v for k, v in res.items() if k != "preds"}
+            res.update(method="rvm", label=f"{label} + {tag}", settings=rows[at]["settings"],
+                       fit_s=model.provenance["fit_time_s"] + seconds,
+                       holdout_m=m.provenance["holdout_score_m"])
+            candidates.append((m.provenance["holdout_score_m"], res, m))
+        best = min(candidates, key=lambda c: c[0])
+        best[2].provenance["selected"] = (
+            f"{best[1]['label']}: better hold-out score ({best[0]:.4g} m) than "
+            + ", ".join(f"{c[1]['label']} ({c[0]:.4g} m)" for c in candidates if c is not best))
+        best[2].save(Path(args.models) / "kcs_rvr.json")
+        rows[at + 1:at + 1] = [c[1] for c in candidates]
     lines = ["# KCS, RVM paper protocol on the virtual tank", "",
              f"Training: {protocol['samples']} samples ({' + '.join(map(str, protocol['samples_per_record']))}) "
              f"of the noisy -10/-10 and -20/-20 zigzags; pairing {args.pairing}; RK4 0.05 s. "

@@ -75,6 +75,18 @@ def _noise_sd(record, cutoff_period):
     return sd
 
 
+def _training_records(model, records, window, every):
+    """The records at the model's scale (refused if of another ship), with one window and one
+    sub-sampling step each."""
+    records, scale = check_records(list(records))
+    for rec in records:
+        if rec.meta.ship.lower() != model.ship.lower():
+            raise RecordError(f"{rec.label}: ship {rec.meta.ship!r}, but the model is of {model.ship!r}")
+    if not math.isclose(scale, model.scale, rel_tol=1e-9):
+        records = [rec.froude_scaled(model.scale) for rec in records]
+    return records, _per_record(window, len(records), "window"), _per_record(every, len(records), "every")
+
+
 def _channel_scales(record, channels, noise_sd, cutoff_period) -> np.ndarray:
     """Noise standard deviation of each misfit channel of one record: given, or estimated."""
     if noise_sd is None:
@@ -258,15 +270,7 @@ def refine_output_error(model: ShipModel, records, *, window=None, every=1,
         raise ModelError(f"channels {sorted(unknown) or list(channels)}; expected some of {list(CHANNELS)}")
     if not (prior >= 0 and math.isfinite(prior)):
         raise ModelError(f"prior must be a finite weight >= 0, got {prior!r}")
-    originals = list(records)
-    records, scale = check_records(originals)
-    for rec in records:
-        if rec.meta.ship.lower() != model.ship.lower():
-            raise RecordError(f"{rec.label}: ship {rec.meta.ship!r}, but the model is of {model.ship!r}")
-    if not math.isclose(scale, model.scale, rel_tol=1e-9):
-        records = [rec.froude_scaled(model.scale) for rec in records]
-    windows = _per_record(window, len(records), "window")
-    steps = _per_record(every, len(records), "every")
+    records, windows, steps = _training_records(model, records, window, every)
     misfit_scaled = isinstance(noise_sd, str)
     if misfit_scaled and noise_sd != "misfit":
         raise ModelError(f"noise_sd {noise_sd!r}; expected a dict, None or 'misfit'")
@@ -314,13 +318,133 @@ def refine_output_error(model: ShipModel, records, *, window=None, every=1,
     return replace(model, expansions=expansions, provenance=prov)
 
 
-def refine_like(saved: ShipModel, model: ShipModel, records) -> ShipModel:
-    """Refine ``model`` on ``records`` with the output-error options recorded in ``saved``'s
-    provenance (window, every, channels, noise weighting, spline cutoff, prior)."""
+def _weights(model: ShipModel) -> dict:
+    """The model's own ``[bias, monomial_weights, weights]`` per output, as one weight set."""
+    return {name: np.concatenate([[e.bias], e.monomial_weights, e.weights])[None, :]
+            for name, e in model.expansions.items()}
+
+
+def residual_training_set(model: ShipModel, records, *, window=None, every=1,
+                          cutoff_period: float | None = None):
+    """A training set whose targets are a refined model's simulation plus the smoothed residual.
+
+    Every record is simulated as :func:`refine_output_error` simulated it: from the refined
+    start (``provenance["refinement"]["initial_states"]``) with the record's own rudder. The
+    residual ``measured - simulated`` of u, v, r is smoothed by the spline that the equation-
+    error fit applies to the measured speeds. The inputs are then ``simulated + spline(residual)``
+    and the targets ``f(simulated) + spline(residual)'``, with ``f`` the model's accelerations.
+
+    The spline's bias (it flattens short acceleration peaks) now acts on the small residual
+    only, not on the whole signal, and the inputs carry no sensor noise. The samples (window,
+    every, pairing) are those of :func:`shipid.identify.training_set`, whose other facts
+    (sources, rudder, initial state) the set keeps.
+    """
+    from shipid.identify import training_set
+    from shipid.preprocess import default_cutoff_period, smoothing_spline
+
+    starts = (model.provenance.get("refinement") or {}).get("initial_states")
+    if not starts:
+        raise ModelError("residual_training_set needs a model refined by output error "
+                         "(its provenance names no refined initial states)")
+    records, windows, steps = _training_records(model, records, window, every)
+    template = training_set(records, window=windows, every=steps, pairing=model.pairing,
+                            cutoff_period=cutoff_period)
+    next_rudder = model.pairing == "next"
+    W = _weights(model)
+    X, Y = [], []
+    for rec, win, step in zip(records, windows, steps):
+        if rec.label not in starts:
+            raise ModelError(f"{rec.label}: not among the records the model was refined on "
+                             f"({sorted(starts)})")
+        # the selection of training_set: with the rudder of n+1, the last sample has no partner
+        index = selected_samples(rec.t[:-1] if next_rudder else rec.t, win, step, rec.label, minimum=2)
+        first, end = index[0], index[-1] + 2 if next_rudder else index[-1] + 1
+        t, delta = rec.t[first:end], rec.delta[first:end]
+        s0 = rec.state()[first].copy()
+        fitted = np.asarray(starts[rec.label], dtype=float)
+        s0[:fitted.size] = fitted
+        sim = _simulate_batch(model, t, delta, s0[None, :], W, next_rudder)[:, 0, :3]
+        if not np.all(np.isfinite(sim)):
+            raise ModelError(f"{rec.label}: the refined model's simulation diverges")
+        cutoff = cutoff_period if cutoff_period is not None else default_cutoff_period(rec)
+        measured = np.column_stack([rec.u, rec.v, rec.r])[first:end]
+        splines = [smoothing_spline(t, measured[:, k] - sim[:, k], cutoff_period=cutoff) for k in range(3)]
+        at = index - first
+        held = delta[at + 1] if next_rudder else delta[at]
+        f = np.array([model.accelerations(*sim[n], d) for n, d in zip(at, held)])
+        X.append(np.column_stack([sim[at] + np.column_stack([sp(t[at]) for sp in splines]), held]))
+        Y.append(f + np.column_stack([sp.derivative()(t[at]) for sp in splines]))
+    return replace(template, X=np.vstack(X), Y=np.vstack(Y))
+
+
+def reselect_and_refine(model: ShipModel, records, *, reselections: int = 2, window=None,
+                        every=1, cutoff_period: float | None = None, rvr_options=None,
+                        **options) -> ShipModel:
+    """Output-error refinement alternated with a new selection of the basis functions.
+
+    ``model`` is refined (:func:`refine_output_error` with ``options``); then ``reselections``
+    times the regression is fitted again with the model's method and hyperparameters on
+    :func:`residual_training_set` of the refined model, and that fit is refined. The regression
+    so chooses its relevance vectors and monomials from targets the smoothing no longer
+    flattens; the refinement fits the weights to the trajectories again. (An iterated
+    equation-error / output-error scheme; two rounds settle the KCS basis, a third repeats it.)
+
+    Returns the last refined model; ``provenance["refinement"]["reselections"]`` holds the count
+    and the basis sizes of every round.
+    """
+    from shipid.identify import model_from_training_set
+
+    if int(reselections) != reselections or reselections < 0:
+        raise ModelError(f"reselections must be an integer >= 0, got {reselections!r}")
+    prov = model.provenance
+    for key in ("method", "hyperparameters"):
+        if key not in prov:
+            raise ModelError(f"the model's provenance has no {key!r}: it cannot be fitted again")
+    # what the new fit states itself (basis sizes, time, ...) is not carried over, nor the
+    # refinement and scores of the model it replaces
+    base = {k: v for k, v in prov.items() if k not in _FIT_FACTS}
+    refine = dict(window=window, every=every, cutoff_period=cutoff_period, **options)
+    refined = refine_output_error(model, records, **refine)
+    rounds = [_basis_sizes(refined)]
+    for _ in range(int(reselections)):
+        ts = residual_training_set(refined, records, window=window, every=every,
+                                   cutoff_period=cutoff_period)
+        fitted = model_from_training_set(ts, prov["method"], settings=prov["hyperparameters"],
+                                         integrator=model.method, dt=model.dt,
+                                         rvr_options=rvr_options, provenance=base)
+        refined = refine_output_error(fitted, records, **refine)
+        rounds.append(_basis_sizes(refined))
+    refined.provenance["refinement"]["reselections"] = {"count": int(reselections), "bases": rounds}
+    return refined
+
+
+#: Provenance entries that a fit writes itself, or that describe a fitted model only.
+_FIT_FACTS = ("created", "shipid_version", "method", "hyperparameters", "pairing", "samples",
+              "sample_dt_s", "records", "rudder", "n_vectors", "n_monomials", "fit_time_s",
+              "refinement", "scores")
+
+
+def _basis_sizes(model: ShipModel) -> dict:
+    return {name: {"vectors": e.n_vectors, "monomials": e.n_monomials}
+            for name, e in model.expansions.items()}
+
+
+def refinement_options(saved: ShipModel) -> dict:
+    """The keyword arguments of :func:`refine_output_error` that made ``saved``'s refinement
+    (window, every, channels, noise weighting, spline cutoff, prior)."""
     options = saved.provenance.get("refinement")
     if not options:
         raise ModelError("the saved model records no output-error refinement to repeat")
-    return refine_output_error(model, records, window=options["window"], every=options["every"],
-                               channels=options["channels"], prior=options["prior"],
-                               noise_sd="misfit" if options.get("noise") == "misfit" else None,
-                               cutoff_period=options.get("cutoff_period_s"))
+    return dict(window=options["window"], every=options["every"], channels=options["channels"],
+                prior=options["prior"], noise_sd="misfit" if options.get("noise") == "misfit" else None,
+                cutoff_period=options.get("cutoff_period_s"))
+
+
+def refine_like(saved: ShipModel, model: ShipModel, records) -> ShipModel:
+    """Refine ``model`` on ``records`` as ``saved`` was refined: :func:`refinement_options`, and
+    as many re-selections of the basis (:func:`reselect_and_refine`) as it had."""
+    kwargs = refinement_options(saved)
+    rounds = (saved.provenance["refinement"].get("reselections") or {}).get("count", 0)
+    if rounds:
+        return reselect_and_refine(model, records, reselections=rounds, **kwargs)
+    return refine_output_error(model, records, **kwargs)

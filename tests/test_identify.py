@@ -343,6 +343,51 @@ def test_kcs_refined_band_covers_the_tank(kcs_rvr_refined):
         assert np.mean(band.covers(c, truth["zigzag"].t, getattr(truth["zigzag"], c))) >= 0.90, c
 
 
+@pytest.fixture(scope="module")
+def kcs_rvr_reselected(kcs_rvr_poly):
+    """The polynomial-dictionary RVR refined with its basis re-selected (the example's row
+    "+ output-error + re-selected x2")."""
+    from shipid.refine import reselect_and_refine
+
+    ex = _kcs_example()
+    model, _, paper = kcs_rvr_poly
+    train, _, tests, truth = ex.make_data(0)
+    cutoff = 0.7 * train[0].meta.lpp / float(np.median(train[0].u[:10]))
+    again = reselect_and_refine(model, train, reselections=ex.RESELECTIONS, window=ex.WINDOWS,
+                                every=ex.EVERY, prior=1.0, channels=ex.REFINE_CHANNELS,
+                                cutoff_period=cutoff)
+    return again, ex.score_model(again, tests, truth), paper
+
+
+@pytest.mark.slow
+def test_kcs_reselected_basis(kcs_rvr_poly, kcs_rvr_refined, kcs_rvr_reselected):
+    """Re-selecting the basis on the refined simulation (two rounds) brings the 20/20 u MSE
+    against the tank below the paper's: measured 2.72e-6 / 7.06e-6 / 0.0016 (paper 3.27e-6 /
+    1.78e-4 / 0.0709), against 4.18e-6 for the refined model. On the -35 turn, an extrapolation,
+    it does worse: MSE 9.7e-4 / 2.6e-4 / 0.16 (paper 6.4e-4 / 1.53e-4 / 0.237), advance +6.3 %,
+    tactical diameter +4.3 %. The example keeps the refined model, which scores better on the
+    hold-out (0.0199 vs 0.0242 m). Over noise seeds 0-4 the re-selection gives a median 20/20 u of
+    2.7e-6 (refined: 4.1e-6) and meets every KCS number on seeds 1 and 2 (refined: on none)."""
+    again, res, paper = kcs_rvr_reselected
+    _, refined, _ = kcs_rvr_refined
+    assert max(res["vectors"]) <= 10
+    zz = res["zigzag_mse_truth"]
+    assert all(g <= p for g, p in zip(zz, paper["zigzag"]))
+    assert zz[0] < refined["zigzag_mse_truth"][0]
+    assert abs(res["overshoot"] - res["overshoot_tank"]) <= 1.0
+    info = again.provenance["refinement"]["reselections"]
+    assert info["count"] == 2 and len(info["bases"]) == 3
+    # the saved protocol repeats it: refine_like re-selects as many times, to the same model
+    from shipid.refine import refine_like
+
+    ex = _kcs_example()
+    train, _, _, _ = ex.make_data(0)
+    repeated = refine_like(again, kcs_rvr_poly[0], train)
+    for k in "uvr":
+        a, b = repeated.expansions[k], again.expansions[k]
+        assert np.array_equal(a.monomials, b.monomials) and np.array_equal(a.centres, b.centres)
+
+
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="issue 4 must-show not fully reached: the output-error "
                    "refined RVR meets every number on noise seed 0 except the 20/20 u MSE: 1.3e-5 "

@@ -106,6 +106,53 @@ def test_track_channels_fit_the_start_of_the_track(truth_model):
     assert 0.004 < sd["x"] < 0.008 and 0.004 < sd["y"] < 0.008
 
 
+def test_residual_training_set_of_the_models_own_records(truth_model):
+    """Records made by a model, the model refined on them (it stays the truth): the residual is
+    zero, so the inputs are the records' states and the targets the model's own accelerations."""
+    from shipid.refine import residual_training_set
+
+    records = [_record(truth_model, "zigzag 10 10", 30.0), _record(truth_model, "zigzag -20 -20", 30.0)]
+    refined = refine_output_error(truth_model, records, noise_sd=SD, prior=0.0, every=2)
+    ts = residual_training_set(refined, records, every=2)
+    assert len(ts) == 2 * 151 and ts.pairing == "same"
+    states = np.vstack([np.column_stack([r.u, r.v, r.r, r.delta])[::2] for r in records])
+    exact = np.array([truth_model.accelerations(*x) for x in states])
+    # the refinement starts at the truth and stays there (to its tolerance): the inputs are the
+    # states to 1e-9 and the targets the exact accelerations to 1e-6 of their range (the spline
+    # of a residual of round-off is round-off)
+    assert np.max(np.abs(ts.X - states)) < 1e-9
+    assert np.max(np.abs(ts.Y - exact)) < 1e-6 * np.ptp(exact, axis=0).max()
+    with pytest.raises(ModelError, match="refined by output error"):
+        residual_training_set(truth_model, records)
+    with pytest.raises(ModelError, match="not among the records"):
+        residual_training_set(refined, [_record(truth_model, "zigzag 15 15", 20.0)])
+
+
+def test_reselect_and_refine_bookkeeping(truth_model):
+    """One round of re-selection: the regression is fitted again (new basis, counted in the
+    provenance) and refined. How well it does is a property of data and model class, shown on
+    the KCS tank in tests/test_identify.py; here the basis of an RBF truth is not recovered."""
+    from shipid.refine import reselect_and_refine
+
+    records = [_record(truth_model, "zigzag 10 10", 30.0), _record(truth_model, "zigzag -20 -20", 30.0)]
+    start = _perturbed(truth_model, 1.05)
+    with pytest.warns(ConvergenceWarning):
+        again = reselect_and_refine(start, records, reselections=1, noise_sd=SD, prior=0.0,
+                                    every=2, max_nfev=5)
+    info = again.provenance["refinement"]["reselections"]
+    assert info["count"] == 1 and len(info["bases"]) == 2
+    # the first round keeps the start's basis, the last is the returned model's
+    assert info["bases"][0] == {k: {"vectors": start.expansions[k].n_vectors, "monomials": 0} for k in "uvr"}
+    assert info["bases"][1] == {k: {"vectors": again.expansions[k].n_vectors, "monomials": 0} for k in "uvr"}
+    assert again.provenance["n_vectors"] == {k: again.expansions[k].n_vectors for k in "uvr"}
+    assert again.provenance["hyperparameters"] == start.provenance["hyperparameters"]
+    with pytest.raises(ModelError, match="reselections"):
+        reselect_and_refine(start, records, reselections=-1, noise_sd=SD)
+    bare = replace(start, provenance={k: v for k, v in start.provenance.items() if k != "hyperparameters"})
+    with pytest.raises(ModelError, match="hyperparameters"):
+        reselect_and_refine(bare, records, noise_sd=SD)
+
+
 def test_prior_holds_the_weights(truth_model):
     """With a strong prior the weights stay near the regression's; with none they move."""
     records = [_record(truth_model, "zigzag 10 10", 20.0)]
@@ -175,3 +222,12 @@ def test_cli_identify_refine(tmp_path, capsys):
     # room for the RVR's and the solver's round-off)
     assert info["cost_after"] < 0.6 * info["cost_before"]
     assert ShipModel.load(out).provenance["refinement"]["cost_after"] == info["cost_after"]
+    # --refine-reselect: the same refinement with one round of re-selection, counted in the JSON
+    again = str(tmp_path / "oe_reselected.json")
+    assert main(["identify", *paths, "--method", "rvm", "--gamma", "0.1", "--every", "3",
+                 "--integrator", "rk4", "--dt", "0.05", "--refine-channels", "u,v,r",
+                 "--refine-reselect", "1", "-o", again, "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)["refinement"]
+    assert info["reselections"]["count"] == 1 and len(info["reselections"]["bases"]) == 2
+    assert main(["identify", *paths, "--method", "rvm", "--refine-reselect", "-1", "-o", again]) == 2
+    assert "--refine-reselect -1" in capsys.readouterr().err

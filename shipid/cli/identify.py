@@ -4,6 +4,7 @@ from __future__ import annotations
 import json
 import sys
 
+from shipid.errors import ModelError
 from shipid.identify import METHODS, PAIRINGS
 
 
@@ -69,6 +70,10 @@ def register(subparsers):
     p.add_argument("--refine-noise", choices=("spline", "misfit"), default="spline",
                    help="channel weights: noise estimated from each record's smoothing spline, or "
                         "the unrefined model's RMS misfit (smooth records far from the model class)")
+    p.add_argument("--refine-reselect", type=int, default=0, metavar="N",
+                   help="after the refinement, N rounds of fitting the regression again on the "
+                        "refined simulation plus the smoothed residual and refining that (implies "
+                        "--refine; shipid.refine.reselect_and_refine)")
     p.add_argument("-o", "--output", required=True, help="model JSON to write")
     p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
     p.set_defaults(func=run)
@@ -107,13 +112,19 @@ def run(args) -> int:
         provenance["tuning"]["holdout"] = holdout.label
     model = identify(records, method=args.method, integrator=args.integrator, dt=args.dt,
                      provenance=provenance, **hyper, **options)
-    if args.refine:
-        from shipid.refine import refine_output_error
+    if args.refine_reselect < 0:
+        raise ModelError(f"--refine-reselect {args.refine_reselect}: expected 0 or more rounds")
+    if args.refine or args.refine_reselect:
+        from shipid.refine import refine_output_error, reselect_and_refine
 
-        model = refine_output_error(model, records, window=options["window"], every=args.every,
-                                    channels=[c.strip() for c in args.refine_channels.split(",") if c.strip()],
-                                    prior=args.refine_prior,
-                                    noise_sd="misfit" if args.refine_noise == "misfit" else None)
+        kwargs = dict(window=options["window"], every=args.every,
+                      channels=[c.strip() for c in args.refine_channels.split(",") if c.strip()],
+                      prior=args.refine_prior,
+                      noise_sd="misfit" if args.refine_noise == "misfit" else None)
+        if args.refine_reselect:
+            model = reselect_and_refine(model, records, reselections=args.refine_reselect, **kwargs)
+        else:
+            model = refine_output_error(model, records, **kwargs)
     model.save(args.output)
     prov = model.provenance
     summary = {"model": args.output, "ship": model.ship, "scale": model.scale,
