@@ -49,8 +49,10 @@ from scipy.optimize import least_squares
 from sklearn.exceptions import ConvergenceWarning
 
 from shipid.errors import ModelError, RecordError
-from shipid.identify import _per_record, check_records, prepare_record, selected_samples
+from shipid.identify import (_per_record, check_records, model_from_training_set, prepare_record,
+                             selected_samples, training_set)
 from shipid.model import OUTPUTS, ShipModel
+from shipid.preprocess import default_cutoff_period, smoothing_spline
 from shipid.records import MAX_YAW_RATE_RAD
 
 #: Channels of the misfit that may be chosen, as state indices.
@@ -339,9 +341,6 @@ def residual_training_set(model: ShipModel, records, *, window=None, every=1,
     every, pairing) are those of :func:`shipid.identify.training_set`, whose other facts
     (sources, rudder, initial state) the set keeps.
     """
-    from shipid.identify import training_set
-    from shipid.preprocess import default_cutoff_period, smoothing_spline
-
     starts = (model.provenance.get("refinement") or {}).get("initial_states")
     if not starts:
         raise ModelError("residual_training_set needs a model refined by output error "
@@ -386,14 +385,12 @@ def reselect_and_refine(model: ShipModel, records, *, reselections: int = 2, win
     times the regression is fitted again with the model's method and hyperparameters on
     :func:`residual_training_set` of the refined model, and that fit is refined. The regression
     so chooses its relevance vectors and monomials from targets the smoothing no longer
-    flattens; the refinement fits the weights to the trajectories again. (An iterated
-    equation-error / output-error scheme; two rounds settle the KCS basis, a third repeats it.)
+    flattens; the refinement fits the weights to the trajectories again (an iterated
+    equation-error / output-error scheme; the KCS example uses two rounds).
 
     Returns the last refined model; ``provenance["refinement"]["reselections"]`` holds the count
     and the basis sizes of every round.
     """
-    from shipid.identify import model_from_training_set
-
     if int(reselections) != reselections or reselections < 0:
         raise ModelError(f"reselections must be an integer >= 0, got {reselections!r}")
     prov = model.provenance
