@@ -253,6 +253,7 @@ def main(argv=None) -> int:
             f"{best[1]['label']}: better hold-out score ({best[0]:.4g} m) than "
             + ", ".join(f"{c[1]['label']} ({c[0]:.4g} m)" for c in candidates if c is not best))
         best[2].save(Path(args.models) / "kcs_rvr.json")
+        kept = f"`models/kcs_rvr.json` is {best[2].provenance['selected']}."
         rows[at + 1:at + 1] = [c[1] for c in candidates]
     lines = ["# KCS, RVM paper protocol on the virtual tank", "",
              f"Training: {protocol['samples']} samples ({' + '.join(map(str, protocol['samples_per_record']))}) "
@@ -279,6 +280,11 @@ def main(argv=None) -> int:
                      f"{num(p['overshoot'])} (13.56, measured) | - | - |")
     lines += ["", "Settings:", ""]
     lines += [f"- {r['method']} {r['label']}: `{json.dumps(r['settings'])}`" for r in rows]
+    if poly_best is not None:
+        lines += ["", "Refined rows: '+ output-error' refits the weights and starts to the training "
+                  "records' trajectories and tracks; '+ re-selected' also fits the regression again "
+                  "on the refined simulation plus the smoothed residual and refines that "
+                  f"({RESELECTIONS} rounds). {kept}"]
     lines += ["", "Extrapolation: the -35 turn leaves the training envelope (rudder 35 deg vs 20 deg, "
               "u down to 0.97 m/s vs 1.46 m/s): every model extrapolates there. The polynomial "
               "(Abkowitz-like) part of the RVR dictionary is what carries the turn; 'vectors' counts "
