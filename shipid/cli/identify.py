@@ -83,6 +83,8 @@ def run(args) -> int:
     from shipid.identify import identify
     from shipid.io import read_record
 
+    if args.refine_reselect < 0:  # refused before the records are read and fitted
+        raise ModelError(f"--refine-reselect {args.refine_reselect}: expected 0 or more rounds")
     records = [read_record(path, format=args.format) for path in args.records]
     options = dict(window=_window(args.window), every=args.every, pairing=args.pairing,
                    smoothing=args.smoothing, resample_dt=args.resample_dt)
@@ -112,8 +114,6 @@ def run(args) -> int:
         provenance["tuning"]["holdout"] = holdout.label
     model = identify(records, method=args.method, integrator=args.integrator, dt=args.dt,
                      provenance=provenance, **hyper, **options)
-    if args.refine_reselect < 0:
-        raise ModelError(f"--refine-reselect {args.refine_reselect}: expected 0 or more rounds")
     if args.refine or args.refine_reselect:
         from shipid.refine import refine_output_error, reselect_and_refine
 
