@@ -9,7 +9,8 @@ re-selected (:func:`shipid.refine.reselect_and_refine`, ``RESELECTIONS`` rounds 
 example). All three are scored on the 20/20 zigzag and the -35 turn of that seed against the
 record and the noise-free tank, and the two refined ones on the hold-out -15/-15 zigzag as the
 KCS example scores them (its ``HOLDOUT``, on the smoothed record): the column "picked" marks the
-one that example would keep.
+one that example would keep. The hold-out column also gives the displacement RMSE of one free
+run over the whole hold-out zigzag (k = 1), shown for comparison and not used to pick.
 
 Usage::
 
@@ -54,6 +55,8 @@ def run_seed(ex, saved: ShipModel, seed: int) -> list[dict]:
         res.update(seed=seed, label=label, picked="")
         if m is not model:
             res["holdout_m"] = holdout_score(m, prepared, **ex.HOLDOUT)
+            # shown, not used to pick: the whole hold-out zigzag from its start, as the tests run
+            res["holdout_full_m"] = holdout_score(m, prepared, k=1)
         rows.append(res)
     best = min(rows[1:], key=lambda r: r["holdout_m"])
     best["picked"] = "yes"
@@ -62,11 +65,12 @@ def run_seed(ex, saved: ShipModel, seed: int) -> list[dict]:
 
 def table(ex, rows) -> str:
     lines = ["| seed | model | vectors (+ monomials) | 20/20 MSE meas. | 20/20 MSE truth | -35 turn MSE meas. "
-             "| -35 turn MSE truth | 1st overshoot (tank) | advance | tactical D | hold-out [m] | picked |",
+             "| -35 turn MSE truth | 1st overshoot (tank) | advance | tactical D "
+             "| hold-out 4 x 12 s / full run [m] | picked |",
              "|" + "---|" * 12]
     fmt, num, pct, paper = ex.fmt, ex.num, ex.pct, ex.PAPER["rvm"]
     for r in rows:
-        holdout = f"{r['holdout_m']:.4g}" if "holdout_m" in r else "-"
+        holdout = f"{r['holdout_m']:.4g} / {r['holdout_full_m']:.3g}" if "holdout_m" in r else "-"
         lines.append(
             f"| {r['seed']} | {r['label']} | {fmt(r['vectors'], '{:d}')} (+ {fmt(r['monomials'], '{:d}')}) | "
             f"{fmt(r['zigzag_mse_measured'])} | {fmt(r['zigzag_mse_truth'])} | {fmt(r['turn_mse_measured'])} | "
