@@ -9,8 +9,10 @@ re-selected (:func:`shipid.refine.reselect_and_refine`, ``RESELECTIONS`` rounds 
 example). All three are scored on the 20/20 zigzag and the -35 turn of that seed against the
 record and the noise-free tank, and the two refined ones on the hold-out -15/-15 zigzag as the
 KCS example scores them (its ``HOLDOUT``, on the smoothed record): the column "picked" marks the
-one that example would keep. The hold-out column also gives the displacement RMSE of one free
-run over the whole hold-out zigzag (k = 1), shown for comparison and not used to pick.
+one that example would keep. The hold-out column also gives the output-error misfit of the
+whole hold-out zigzag with its start fitted (:func:`shipid.refine.holdout_misfit`, mean square
+in noise units on the refinement's channels; about 1 for a model that explains the record to
+its noise), shown for comparison and not used to pick.
 
 Usage::
 
@@ -25,7 +27,7 @@ from pathlib import Path
 
 from shipid.identify import identify_like, prepare_record
 from shipid.model import ShipModel
-from shipid.refine import refine_like, refinement_options, reselect_and_refine
+from shipid.refine import holdout_misfit, refine_like, refinement_options, reselect_and_refine
 from shipid.tuning import holdout_score
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -44,8 +46,8 @@ def run_seed(ex, saved: ShipModel, seed: int) -> list[dict]:
     by_name = {rec.meta.maneuver: rec for rec in train}
     model = identify_like(saved, by_name, refine=False)
     refined = refine_like(saved, model, train)
-    reselected = reselect_and_refine(model, train, reselections=ex.RESELECTIONS,
-                                     **refinement_options(saved))
+    options = refinement_options(saved)
+    reselected = reselect_and_refine(model, train, reselections=ex.RESELECTIONS, **options)
     prepared, _ = prepare_record(holdout, cutoff_period=saved.provenance["protocol"]["cutoff_period_s"])
     rows = []
     for label, m in (("RVR", model), ("RVR + output-error", refined),
@@ -55,8 +57,10 @@ def run_seed(ex, saved: ShipModel, seed: int) -> list[dict]:
         res.update(seed=seed, label=label, picked="")
         if m is not model:
             res["holdout_m"] = holdout_score(m, prepared, **ex.HOLDOUT)
-            # shown, not used to pick: the whole hold-out zigzag from its start, as the tests run
-            res["holdout_full_m"] = holdout_score(m, prepared, k=1)
+            # shown, not used to pick: the output-error misfit of the whole hold-out zigzag,
+            # its start fitted, in noise units on the refinement's channels
+            res["holdout_misfit"] = holdout_misfit(m, holdout, channels=options["channels"],
+                                                   cutoff_period=options["cutoff_period"])["misfit"]
         rows.append(res)
     best = min(rows[1:], key=lambda r: r["holdout_m"])
     best["picked"] = "yes"
@@ -66,11 +70,11 @@ def run_seed(ex, saved: ShipModel, seed: int) -> list[dict]:
 def table(ex, rows) -> str:
     lines = ["| seed | model | vectors (+ monomials) | 20/20 MSE meas. | 20/20 MSE truth | -35 turn MSE meas. "
              "| -35 turn MSE truth | 1st overshoot (tank) | advance | tactical D "
-             "| hold-out 4 x 12 s / full run [m] | picked |",
+             "| hold-out 4 x 12 s [m] / OE misfit | picked |",
              "|" + "---|" * 12]
     fmt, num, pct, paper = ex.fmt, ex.num, ex.pct, ex.PAPER["rvm"]
     for r in rows:
-        holdout = f"{r['holdout_m']:.4g} / {r['holdout_full_m']:.3g}" if "holdout_m" in r else "-"
+        holdout = f"{r['holdout_m']:.4g} / {r['holdout_misfit']:.3g}" if "holdout_m" in r else "-"
         lines.append(
             f"| {r['seed']} | {r['label']} | {fmt(r['vectors'], '{:d}')} (+ {fmt(r['monomials'], '{:d}')}) | "
             f"{fmt(r['zigzag_mse_measured'])} | {fmt(r['zigzag_mse_truth'])} | {fmt(r['turn_mse_measured'])} | "

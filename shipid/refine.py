@@ -320,6 +320,50 @@ def refine_output_error(model: ShipModel, records, *, window=None, every=1,
     return replace(model, expansions=expansions, provenance=prov)
 
 
+def holdout_misfit(model: ShipModel, record, *, channels=("u", "v", "r", "psi"), window=None,
+                   every: int = 1, noise_sd=None, cutoff_period: float | None = None,
+                   max_nfev: int = 20) -> dict:
+    """The output-error misfit of a record the model was not fitted on, its start estimated.
+
+    The record is simulated from its first selected sample with its own rudder, as
+    :func:`refine_output_error` simulates a training record; only the start (u, v, r, psi, and
+    x, y with the track among the channels) is fitted, the weights stay. The result is the mean
+    squared misfit in units of the record's noise (estimated as in :func:`refine_output_error`
+    unless ``noise_sd`` gives it): about 1 for a model that explains the record to its noise.
+    Unlike a replay from the first measured sample, the score is not at the mercy of that
+    sample's noise.
+
+    Returns
+    -------
+    dict
+        ``"misfit"`` (all channels), ``"per_channel"`` and ``"start"`` (the fitted start).
+    """
+    unknown = set(channels) - set(CHANNELS)
+    if unknown or not channels:
+        raise ModelError(f"channels {sorted(unknown) or list(channels)}; expected some of {list(CHANNELS)}")
+    records, windows, steps = _training_records(model, [record], window, every)
+    scales = [_channel_scales(records[0], channels, noise_sd, cutoff_period)]
+    problem = _Problem(model, records, windows, steps, list(channels), scales, prior=0.0)
+    head, start = problem.theta0[:problem.n_weights], problem.theta0[problem.n_weights:]
+
+    def residuals(s0):
+        return problem._misfit(np.concatenate([head, s0])[None, :])[0]
+
+    def jacobian(s0):
+        steps = 1e-6 * np.maximum(1.0, np.abs(s0))
+        S = np.vstack([s0, s0 + np.diag(steps)])
+        rows = problem._misfit(np.hstack([np.tile(head, (S.shape[0], 1)), S]))
+        return ((rows[1:] - rows[0]) / steps[:, None]).T
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        fit = least_squares(residuals, start, jac=jacobian, method="trf", x_scale="jac",
+                            max_nfev=max_nfev)
+    per = np.mean(fit.fun.reshape(-1, len(channels)) ** 2, axis=0)
+    return {"misfit": float(np.mean(per)), "per_channel": dict(zip(channels, per.tolist())),
+            "start": fit.x.tolist()}
+
+
 def _weights(model: ShipModel) -> dict:
     """The model's own ``[bias, monomial_weights, weights]`` per output, as one weight set."""
     return {name: np.concatenate([[e.bias], e.monomial_weights, e.weights])[None, :]

@@ -153,6 +153,29 @@ def test_reselect_and_refine_bookkeeping(truth_model):
         reselect_and_refine(bare, records, noise_sd=SD)
 
 
+def test_holdout_misfit_known_answers(truth_model):
+    """A record the model made: misfit 0; with white noise of known level added: about 1 per
+    channel, however far off its first sample is (the start is fitted, not replayed)."""
+    from shipid.refine import holdout_misfit
+
+    record = _record(truth_model, "zigzag 15 15", 30.0)
+    assert holdout_misfit(truth_model, record, noise_sd=SD)["misfit"] < 1e-12
+    rng = np.random.default_rng(7)
+    noisy = replace(record, **{c: getattr(record, c) + SD[c] * rng.standard_normal(len(record))
+                               for c in ("u", "v", "r", "psi")})
+    # the first sample 10 noise levels off in u and r: a replay from it starts that far off
+    bumped = replace(noisy, u=noisy.u + np.where(np.arange(len(record)) == 0, 10 * SD["u"], 0.0),
+                     r=noisy.r + np.where(np.arange(len(record)) == 0, 10 * SD["r"], 0.0))
+    out = holdout_misfit(truth_model, bumped, noise_sd=SD)
+    # 301 samples per channel: the mean square of unit noise has a standard error of
+    # sqrt(2 / 301) = 8 %; fitting the 4 start values removes about 4 / 1204 of it
+    for c, value in out["per_channel"].items():
+        assert 0.75 < value < 1.3, c
+    assert abs(out["start"][0] - record.u[0]) < 3 * SD["u"] and len(out["start"]) == 4
+    with pytest.raises(ModelError, match="channels"):
+        holdout_misfit(truth_model, record, channels=("u", "yaw"), noise_sd=SD)
+
+
 def test_prior_holds_the_weights(truth_model):
     """With a strong prior the weights stay near the regression's; with none they move."""
     records = [_record(truth_model, "zigzag 10 10", 20.0)]
