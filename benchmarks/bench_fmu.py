@@ -297,7 +297,7 @@ def run(ctx) -> list:
             r = ctx.run("bench_fmu.py:job_c_host", {
                 "host": str(host), "binary": str(obin), "guid": omd.guid, "step": ostep,
                 "steps": steps["c-host"] // 4, "rate": orate, "initial": oinit,
-                "repeats": 1 if ctx.quick else 3}, repeats=1)
+                "repeats": 1 if ctx.quick else 3}, repeats=repeats)
             sizes.append((other.name, other_data, ostep, r, ""))
     return [_main_section(title, model_json, used_json, data, dt, vectors, rate, steps, results,
                           monomials),
@@ -397,7 +397,9 @@ def _sizes_section(sizes):
                      _us(r.get("cpu_us_per_step")), _us(r.get("wall_us_per_step"))])
     return Section("C FMU step time from the C host, every saved model", level=3,
                    text="Each model in `models/` as a C FMU stepped by `fmu_step_host` at H = "
-                        "its dt (one sub-step), the same zigzag: the step cost grows with the "
+                        "its dt (one sub-step), the same zigzag, median over child processes "
+                        "(3 in full runs; a single process had outliers of up to 2x on this shared "
+                        "machine): the step cost grows with the "
                         "vectors kept and the polynomial terms (and RK4 costs four evaluations of the expansions per "
                         "sub-step, Euler one).",
                    headers=headers, rows=rows)
