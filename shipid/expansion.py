@@ -31,7 +31,7 @@ JSON format (``to_dict``/``from_dict``; ``SCHEMA`` is its JSON Schema)::
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -197,6 +197,22 @@ class KernelExpansion:
         return 1 + self.n_monomials + self.n_vectors
 
     @property
+    def coefficients(self) -> np.ndarray:
+        """``[bias, monomial_weights, weights]``: one weight per column of :meth:`design`, the
+        vector that ``sigma`` is the covariance of."""
+        return np.concatenate([[self.bias], self.monomial_weights, self.weights])
+
+    def with_coefficients(self, w, sigma=None) -> "KernelExpansion":
+        """The same expansion with the weights ``w`` (as :attr:`coefficients`) and, given, a new
+        ``sigma``; centres, monomials and settings stay."""
+        w = np.asarray(w, dtype=float)
+        if w.shape != (self.n_basis,):
+            raise ModelError(f"w: wrong shape {w.shape}, expected ({self.n_basis},) = 1 + P + M")
+        p = self.n_monomials
+        return replace(self, bias=float(w[0]), monomial_weights=w[1:1 + p], weights=w[1 + p:],
+                       sigma=self.sigma if sigma is None else sigma)
+
+    @property
     def has_variance(self) -> bool:
         """True when the expansion can give a predictive variance (an RVR)."""
         return self.sigma is not None and self.noise_variance is not None
@@ -230,7 +246,7 @@ class KernelExpansion:
         With ``return_std=True`` also returns the predictive standard deviation (RVR only).
         """
         Phi = self.design(X)
-        f = Phi @ np.concatenate([[self.bias], self.monomial_weights, self.weights])
+        f = Phi @ self.coefficients
         y = self.output_mean + self.output_scale * f
         if not return_std:
             return y

@@ -457,7 +457,7 @@ class ShipModel:
             if not e.has_variance:
                 raise ModelError(f"output {name!r} is a {e.estimator} expansion without a posterior; "
                                  "an uncertainty band needs an RVR model")
-            mean = np.concatenate([[e.bias], e.monomial_weights, e.weights])
+            mean = e.coefficients
             cov = 0.5 * (e.sigma + e.sigma.T)
             vals, vecs = np.linalg.eigh(cov)
             root = vecs * np.sqrt(np.maximum(vals, 0.0))

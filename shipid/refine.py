@@ -117,8 +117,7 @@ class _Problem:
         self.blocks = []
         start = 0
         for name in OUTPUTS:
-            e = model.expansions[name]
-            w0 = np.concatenate([[e.bias], e.monomial_weights, e.weights])
+            w0 = model.expansions[name].coefficients
             self.blocks.append((name, slice(start, start + w0.size), w0))
             start += w0.size
         self.n_weights = start
@@ -292,15 +291,11 @@ def refine_output_error(model: ShipModel, records, *, window=None, every=1,
         warnings.warn(f"output-error refinement stopped at max_nfev = {max_nfev} evaluations before "
                       f"reaching tol = {tol:g} (cost {cost0:.6g} -> {fit.cost:.6g}); raise max_nfev",
                       ConvergenceWarning, stacklevel=2)
-    J = fit.jac
     expansions = {}
     for name, sl, _ in problem.blocks:
         e = model.expansions[name]
-        w = fit.x[sl]
-        p = e.n_monomials
-        cov = _covariance(J[:, sl])
-        expansions[name] = replace(e, bias=float(w[0]), monomial_weights=w[1:1 + p], weights=w[1 + p:],
-                                   sigma=cov if e.sigma is not None else None)
+        expansions[name] = e.with_coefficients(
+            fit.x[sl], sigma=_covariance(fit.jac[:, sl]) if e.sigma is not None else None)
     prov = dict(model.provenance)
     prov["refinement"] = {
         "method": "output-error",
@@ -364,12 +359,6 @@ def holdout_misfit(model: ShipModel, record, *, channels=("u", "v", "r", "psi"),
             "start": fit.x.tolist()}
 
 
-def _weights(model: ShipModel) -> dict:
-    """The model's own ``[bias, monomial_weights, weights]`` per output, as one weight set."""
-    return {name: np.concatenate([[e.bias], e.monomial_weights, e.weights])[None, :]
-            for name, e in model.expansions.items()}
-
-
 def residual_training_set(model: ShipModel, records, *, window=None, every=1,
                           cutoff_period: float | None = None):
     """A training set whose targets are a refined model's simulation plus the smoothed residual.
@@ -393,7 +382,7 @@ def residual_training_set(model: ShipModel, records, *, window=None, every=1,
     template = training_set(records, window=windows, every=steps, pairing=model.pairing,
                             cutoff_period=cutoff_period)
     next_rudder = model.pairing == "next"
-    W = _weights(model)
+    W = {name: e.coefficients[None, :] for name, e in model.expansions.items()}   # one weight set
     X, Y = [], []
     for rec, win, step in zip(records, windows, steps):
         if rec.label not in starts:

@@ -70,6 +70,23 @@ def test_json_round_trip_is_exact(tmp_path):
     assert back.hyperparameters["gamma"] == 0.3
 
 
+def test_coefficients_are_the_design_columns_weights():
+    """``coefficients`` orders the weights as the columns of ``design``; ``with_coefficients``
+    puts such a vector back (the linear part that output-error refinement moves)."""
+    X, y, xm, xs, ym, ys = data()
+    exp = RVR(gamma=0.3, polynomial_degree=2).fit((X - xm) / xs, (y - ym) / ys).to_expansion(xm, xs, ym, ys)
+    assert exp.n_monomials and exp.n_vectors and exp.coefficients.shape == (exp.n_basis,)
+    close(exp.predict(X), ym + ys * (exp.design(X) @ exp.coefficients))
+    w = 2.0 * exp.coefficients
+    doubled = exp.with_coefficients(w)
+    close(doubled.predict(X) - ym, 2.0 * (exp.predict(X) - ym))
+    assert np.array_equal(doubled.coefficients, w) and doubled.sigma is exp.sigma
+    assert np.array_equal(doubled.centres, exp.centres) and np.array_equal(doubled.monomials, exp.monomials)
+    assert exp.with_coefficients(w, sigma=np.eye(exp.n_basis)).sigma.shape == (exp.n_basis, exp.n_basis)
+    with pytest.raises(ModelError, match="wrong shape"):
+        exp.with_coefficients(w[:-1])
+
+
 def test_loading_refuses_wrong_version_format_and_shapes(tmp_path):
     X, y, xm, xs, ym, ys = data()
     good = RVR(gamma=0.3).fit((X - xm) / xs, (y - ym) / ys).to_expansion(xm, xs, ym, ys).to_dict()
