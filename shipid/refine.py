@@ -77,6 +77,12 @@ def _noise_sd(record, cutoff_period):
     return sd
 
 
+def _check_channels(channels) -> None:
+    unknown = set(channels) - set(CHANNELS)
+    if unknown or not channels:
+        raise ModelError(f"channels {sorted(unknown) or list(channels)}; expected some of {list(CHANNELS)}")
+
+
 def _training_records(model, records, window, every):
     """The records at the model's scale (refused if of another ship), with one window and one
     sub-sampling step each."""
@@ -186,13 +192,20 @@ class _Problem:
         return np.concatenate([data, self.prior_rows @ (theta - self.theta0)])
 
     def jacobian(self, theta):
-        steps = 1e-6 * np.maximum(1.0, np.abs(theta))
-        Theta = np.vstack([theta, theta + np.diag(steps)])
-        rows = self._misfit(Theta)
-        J = ((rows[1:] - rows[0]) / steps[:, None]).T
+        J = self.misfit_jacobian(theta)
         if self.prior_rows is None:
             return J
         return np.vstack([J, self.prior_rows])
+
+    def misfit_jacobian(self, theta, free=None):
+        """Forward-difference Jacobian of the data term in the parameters ``free`` (indices into
+        ``theta``; default all), every perturbed trajectory in one batched simulation."""
+        free = np.arange(theta.size) if free is None else np.asarray(free)
+        steps = 1e-6 * np.maximum(1.0, np.abs(theta[free]))
+        Theta = np.tile(theta, (free.size + 1, 1))
+        Theta[1 + np.arange(free.size), free] += steps
+        rows = self._misfit(Theta)
+        return ((rows[1:] - rows[0]) / steps[:, None]).T
 
 
 def _simulate_batch(model: ShipModel, t, delta, S0, W, next_rudder):
@@ -266,9 +279,7 @@ def refine_output_error(model: ShipModel, records, *, window=None, every=1,
         ``provenance["refinement"]`` holds the records, channels, noise levels, costs before and
         after, evaluations and time.
     """
-    unknown = set(channels) - set(CHANNELS)
-    if unknown or not channels:
-        raise ModelError(f"channels {sorted(unknown) or list(channels)}; expected some of {list(CHANNELS)}")
+    _check_channels(channels)
     if not (prior >= 0 and math.isfinite(prior)):
         raise ModelError(f"prior must be a finite weight >= 0, got {prior!r}")
     records, windows, steps = _training_records(model, records, window, every)
@@ -333,27 +344,22 @@ def holdout_misfit(model: ShipModel, record, *, channels=("u", "v", "r", "psi"),
     dict
         ``"misfit"`` (all channels), ``"per_channel"`` and ``"start"`` (the fitted start).
     """
-    unknown = set(channels) - set(CHANNELS)
-    if unknown or not channels:
-        raise ModelError(f"channels {sorted(unknown) or list(channels)}; expected some of {list(CHANNELS)}")
+    _check_channels(channels)
     records, windows, steps = _training_records(model, [record], window, every)
     scales = [_channel_scales(records[0], channels, noise_sd, cutoff_period)]
     problem = _Problem(model, records, windows, steps, list(channels), scales, prior=0.0)
-    head, start = problem.theta0[:problem.n_weights], problem.theta0[problem.n_weights:]
+    start = np.arange(problem.n_weights, problem.theta0.size)       # the weights stay
 
-    def residuals(s0):
-        return problem._misfit(np.concatenate([head, s0])[None, :])[0]
-
-    def jacobian(s0):
-        steps = 1e-6 * np.maximum(1.0, np.abs(s0))
-        S = np.vstack([s0, s0 + np.diag(steps)])
-        rows = problem._misfit(np.hstack([np.tile(head, (S.shape[0], 1)), S]))
-        return ((rows[1:] - rows[0]) / steps[:, None]).T
+    def theta(s0):
+        out = problem.theta0.copy()
+        out[start] = s0
+        return out
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
-        fit = least_squares(residuals, start, jac=jacobian, method="trf", x_scale="jac",
-                            max_nfev=max_nfev)
+        fit = least_squares(lambda s0: problem._misfit(theta(s0)[None, :])[0], problem.theta0[start],
+                            jac=lambda s0: problem.misfit_jacobian(theta(s0), start),
+                            method="trf", x_scale="jac", max_nfev=max_nfev)
     per = np.mean(fit.fun.reshape(-1, len(channels)) ** 2, axis=0)
     return {"misfit": float(np.mean(per)), "per_channel": dict(zip(channels, per.tolist())),
             "start": fit.x.tolist()}
