@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from pathlib import Path
 
 import pytest
 from sklearn.exceptions import ConvergenceWarning
@@ -120,8 +121,8 @@ RESULTS = {
                            "HSVA 20/10 S": (0.101186, 0.142918, 0.033335)},
                   "overshoots_deg": (11.776, 15.530)},
 }
-#: Output-error refinement of the example (examples/kvlcc2_nusvr_paper.py REFINE_*).
-REFINE = {"every": 3, "channels": ("u", "v", "r", "psi"), "noise_sd": "misfit"}
+#: The example's saved refined RVR DS model: its provenance records the refinement options.
+REFINED_MODEL = Path(__file__).resolve().parents[1] / "models" / "kvlcc2_rvr_ds_oe.json"
 POLY = ("rvr poly", "rvr poly+rbf")
 
 
@@ -157,12 +158,14 @@ def model(train, name, records=None):
     """Fit (once per module) one of the recorded settings; ``"<name> oe"``: refined by output
     error on the training records as the example does."""
     if name.endswith(" oe") and name not in _MODELS:
-        from shipid.refine import refine_output_error
+        from shipid.model import ShipModel
+        from shipid.refine import refine_output_error, refinement_options
 
+        options = refinement_options(ShipModel.load(REFINED_MODEL))
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ConvergenceWarning)
             _MODELS[name] = refine_output_error(model(train, name[:-3]),
-                                                [records["HSVA 10/5"], records["HSVA 30/5"]], **REFINE)
+                                                [records["HSVA 10/5"], records["HSVA 30/5"]], **options)
     if name not in _MODELS:
         method, table = TUNED[name]
         with warnings.catch_warnings():
@@ -244,6 +247,8 @@ def test_output_error_refinement_reproduces_example(records, train, holdout):
     10/10 S u 0.045 -> 0.024 m/s, 20/10 S v 0.116 -> 0.143 m/s; Table 2 still not reached)."""
     m = model(train, "rvm ds oe", records)
     info = m.provenance["refinement"]
+    # the options of the example's saved model (examples/kvlcc2_nusvr_paper.py REFINE_*)
+    assert info["channels"] == ["u", "v", "r", "psi"] and info["every"] == 3
     assert info["noise"] == "misfit" and info["cost_after"] < 0.3 * info["cost_before"]
     # 2 %: the RVR fit's 1 % (above) carried through a Gauss-Newton fit stopped at xtol 1e-6
     assert holdout_score(m, holdout, k=K) == pytest.approx(RESULTS["rvm ds oe"]["holdout_m"], rel=0.02)
