@@ -318,7 +318,7 @@ def test_identify_like_reproduces_the_saved_kcs_model():
         assert np.array_equal(a.centres, b.centres) and np.array_equal(a.monomials, b.monomials)
         # the refinement stops at xtol 1e-6 relative: weights agree to far better than that
         # between runs of the same arithmetic; 1e-6 of the largest leaves room for BLAS order
-        w, w0 = np.concatenate([a.monomial_weights, a.weights]), np.concatenate([b.monomial_weights, b.weights])
+        w, w0 = a.coefficients, b.coefficients
         assert np.allclose(w, w0, rtol=0, atol=1e-6 * np.max(np.abs(w0)))
     with pytest.raises(RecordError, match=r"no record of \['zigzag -20 -20'\]"):
         identify_like(saved, {"zigzag -10 -10": train[0]})
@@ -383,9 +383,13 @@ def test_kcs_reselected_basis(kcs_rvr_poly, kcs_rvr_refined, kcs_rvr_reselected)
     ex = _kcs_example()
     train, _, _, _ = ex.make_data(0)
     repeated = refine_like(again, kcs_rvr_poly[0], train)
+    assert repeated.provenance["refinement"]["reselections"] == info
     for k in "uvr":
         a, b = repeated.expansions[k], again.expansions[k]
         assert np.array_equal(a.monomials, b.monomials) and np.array_equal(a.centres, b.centres)
+        # the same arithmetic twice: weights to 1e-6 of the largest (room for BLAS order)
+        w, w0 = a.coefficients, b.coefficients
+        assert np.allclose(w, w0, rtol=0, atol=1e-6 * np.max(np.abs(w0)))
 
 
 @pytest.mark.slow
