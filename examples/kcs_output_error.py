@@ -27,7 +27,7 @@ from pathlib import Path
 
 from shipid.identify import identify_like, prepare_record
 from shipid.model import ShipModel
-from shipid.refine import holdout_misfit, refine_like, refinement_options, reselect_and_refine
+from shipid.refine import holdout_misfit, refine_output_error, refinement_options, reselect_and_refine
 from shipid.tuning import holdout_score
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -40,13 +40,16 @@ def _paper_example():
     return module
 
 
-def run_seed(ex, saved: ShipModel, seed: int) -> list[dict]:
-    """Scores of the unrefined, the refined and the re-selected model of one noise seed."""
+def run_seed(ex, saved: ShipModel, seed: int, channels=None) -> list[dict]:
+    """Scores of the unrefined, the refined and the re-selected model of one noise seed
+    (refined on ``channels`` instead of the saved model's, if given)."""
     train, holdout, tests, truth = ex.make_data(seed)
     by_name = {rec.meta.maneuver: rec for rec in train}
     model = identify_like(saved, by_name, refine=False)
-    refined = refine_like(saved, model, train)
     options = refinement_options(saved)
+    if channels:
+        options["channels"] = list(channels)
+    refined = refine_output_error(model, train, **options)
     reselected = reselect_and_refine(model, train, reselections=ex.RESELECTIONS, **options)
     prepared, _ = prepare_record(holdout, cutoff_period=saved.provenance["protocol"]["cutoff_period_s"])
     rows = []
@@ -91,16 +94,21 @@ def main(argv=None) -> int:
     parser.add_argument("--model", default=str(ROOT / "models" / "kcs_rvr.json"),
                         help="saved model whose settings and refinement options are repeated")
     parser.add_argument("--out", default="reports/kcs_output_error")
+    parser.add_argument("--channels", default=None,
+                        help="refine on these channels (comma-separated) instead of the saved "
+                             "model's, e.g. u,v,r,psi to leave the track out")
     args = parser.parse_args(argv)
     saved = ShipModel.load(args.model)
     if "refinement" not in saved.provenance:
         parser.error(f"{args.model}: no output-error refinement in its provenance")
     ex = _paper_example()
-    rows = [row for seed in args.seeds for row in run_seed(ex, saved, seed)]
+    channels = [c.strip() for c in args.channels.split(",") if c.strip()] if args.channels else None
+    rows = [row for seed in args.seeds for row in run_seed(ex, saved, seed, channels)]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     text = ("# KCS RVR before and after output-error refinement, per noise seed\n\n"
-            f"Settings of `{Path(args.model).name}` (not re-tuned per seed). MSE units: u, v (m/s)^2, "
+            f"Settings of `{Path(args.model).name}` (not re-tuned per seed), refined on "
+            f"{', '.join(channels or refinement_options(saved)['channels'])}. MSE units: u, v (m/s)^2, "
             "r (deg/s)^2; 'meas.' against the noisy record, 'truth' against the noise-free tank.\n\n"
             + table(ex, rows) + "\n")
     (out / "README.md").write_text(text, encoding="utf-8")

@@ -76,7 +76,8 @@ HOLDOUT = {"k": 4, "horizon_s": 12.0}
 #: Channels of the output-error refinement: the speeds, heading and the track. The track (tank
 #: position noise about 1 cm) carries the integrated surge speed; with it the 20/20 u MSE
 #: against the tank drops from 6.3e-6 to 4.2e-6 (noise seed 0; 2.7e-6 / 4.8e-6 -> 2.85e-6 /
-#: 2.76e-6 on seeds 1 and 2), measured with examples/kcs_output_error.py.
+#: 2.76e-6 on seeds 1 and 2): examples/kcs_output_error.py with and without
+#: ``--channels u,v,r,psi``.
 REFINE_CHANNELS = ("u", "v", "r", "psi", "x", "y")
 DEG = 180.0 / math.pi
 

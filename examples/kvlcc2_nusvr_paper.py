@@ -118,8 +118,9 @@ QUICK_GAMMA = (0.02, 0.05, 0.2, 1.0)
 #: Starting points in the hold-out record (each segment: the record's duration / K).
 K_STARTS = 5
 #: Output-error refinement of the RVR rows: channels of the misfit and its sub-sampling. The
-#: track (x, y), which helps the KCS on the virtual tank, is left out: with it the refined DS RVR
-#: scored 0.089 m on the hold-out against 0.079 m without (measured 2026-12-15).
+#: track (x, y), which helps the KCS on the virtual tank, is left out: refining
+#: models/kvlcc2_rvr_ds.json with these options plus ("x", "y") scored 0.089 m on the hold-out
+#: (score_holdout) against 0.079 m without (2026-12-15; no flag of this example runs it).
 REFINE_CHANNELS = ("u", "v", "r", "psi")
 REFINE_EVERY = 3
 #: Fixed settings of the searches: nu fixed at 0.5 as in the paper; epsilon of eps-SVR.
