@@ -50,7 +50,7 @@ def run_seed(ex, saved: ShipModel, seed: int, channels=None) -> list[dict]:
     if channels:
         options["channels"] = list(channels)
     refined = refine_output_error(model, train, **options)
-    reselected = reselect_and_refine(model, train, reselections=ex.RESELECTIONS, **options)
+    reselected = reselect_and_refine(refined, train, reselections=ex.RESELECTIONS, **options)
     prepared, _ = prepare_record(holdout, cutoff_period=saved.provenance["protocol"]["cutoff_period_s"])
     rows = []
     for label, m in (("RVR", model), ("RVR + output-error", refined),

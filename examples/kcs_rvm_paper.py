@@ -234,8 +234,9 @@ def main(argv=None) -> int:
         refined = refine_output_error(model, train, **options)
         refined_s = time.perf_counter() - start
         start = time.perf_counter()
-        reselected = reselect_and_refine(model, train, reselections=RESELECTIONS, **options)
-        reselected_s = time.perf_counter() - start
+        # the refinement above is the first round of the re-selection
+        reselected = reselect_and_refine(refined, train, reselections=RESELECTIONS, **options)
+        reselected_s = refined_s + time.perf_counter() - start
         at = [r["label"] for r in rows].index(label)
         # scored as the search scored: segments of the smoothed hold-out
         holdout_prepared, _ = prepare_record(holdout, cutoff_period=cutoff)

@@ -39,6 +39,8 @@ noise, which equation-error least squares lacks).
 """
 from __future__ import annotations
 
+import inspect
+import json
 import math
 import time
 import warnings
@@ -420,7 +422,8 @@ def reselect_and_refine(model: ShipModel, records, *, reselections: int = 2, win
                         **options) -> ShipModel:
     """Output-error refinement alternated with a new selection of the basis functions.
 
-    ``model`` is refined (:func:`refine_output_error` with ``options``); then ``reselections``
+    ``model`` is refined (:func:`refine_output_error` with ``options``; a model already refined
+    with these options is taken as it is, its refinement the first round); then ``reselections``
     times the regression is fitted again with the model's method and hyperparameters on
     :func:`residual_training_set` of the refined model, and that fit is refined. The regression
     so chooses its relevance vectors and monomials from targets the smoothing no longer
@@ -440,7 +443,15 @@ def reselect_and_refine(model: ShipModel, records, *, reselections: int = 2, win
     # refinement and scores of the model it replaces
     base = {k: v for k, v in prov.items() if k not in _FIT_FACTS}
     refine = dict(window=window, every=every, cutoff_period=cutoff_period, **options)
-    refined = refine_output_error(model, records, **refine)
+    if prov.get("refinement"):
+        done, asked = refinement_options(model), _with_defaults(refine)
+        differ = sorted(k for k in done if _as_json(done[k]) != _as_json(asked[k]))
+        if differ:
+            raise ModelError(f"the model was refined with other {differ} than asked; pass the "
+                             "unrefined model, or the options of its refinement")
+        refined = model
+    else:
+        refined = refine_output_error(model, records, **refine)
     rounds = [_basis_sizes(refined)]
     for _ in range(int(reselections)):
         ts = residual_training_set(refined, records, window=window, every=every,
@@ -450,8 +461,22 @@ def reselect_and_refine(model: ShipModel, records, *, reselections: int = 2, win
                                          rvr_options=rvr_options, provenance=base)
         refined = refine_output_error(fitted, records, **refine)
         rounds.append(_basis_sizes(refined))
-    refined.provenance["refinement"]["reselections"] = {"count": int(reselections), "bases": rounds}
-    return refined
+    # a new provenance: the model passed in (when it is the first round) stays as it was
+    refinement = {**refined.provenance["refinement"],
+                  "reselections": {"count": int(reselections), "bases": rounds}}
+    return replace(refined, provenance={**refined.provenance, "refinement": refinement})
+
+
+def _with_defaults(options: dict) -> dict:
+    """``options`` of :func:`refine_output_error` with its defaults for what is not given."""
+    defaults = {k: p.default for k, p in inspect.signature(refine_output_error).parameters.items()
+                if p.default is not inspect.Parameter.empty}
+    return {**defaults, **options}
+
+
+def _as_json(value):
+    """``value`` as it reads back from a model's JSON (tuples become lists)."""
+    return json.loads(json.dumps(value))
 
 
 #: Provenance entries that a fit writes itself, or that describe a fitted model only.

@@ -344,16 +344,16 @@ def test_kcs_refined_band_covers_the_tank(kcs_rvr_refined):
 
 
 @pytest.fixture(scope="module")
-def kcs_rvr_reselected(kcs_rvr_poly):
-    """The polynomial-dictionary RVR refined with its basis re-selected (the example's row
-    "+ output-error + re-selected x2")."""
+def kcs_rvr_reselected(kcs_rvr_refined):
+    """The refined polynomial-dictionary RVR with its basis re-selected (the example's row
+    "+ output-error + re-selected x2"; the refinement is its first round)."""
     from shipid.refine import reselect_and_refine
 
     ex = _kcs_example()
-    model, _, paper = kcs_rvr_poly
+    refined, _, paper = kcs_rvr_refined
     train, _, tests, truth = ex.make_data(0)
     cutoff = 0.7 * train[0].meta.lpp / float(np.median(train[0].u[:10]))
-    again = reselect_and_refine(model, train, reselections=ex.RESELECTIONS, window=ex.WINDOWS,
+    again = reselect_and_refine(refined, train, reselections=ex.RESELECTIONS, window=ex.WINDOWS,
                                 every=ex.EVERY, prior=1.0, channels=ex.REFINE_CHANNELS,
                                 cutoff_period=cutoff)
     return again, ex.score_model(again, tests, truth), paper

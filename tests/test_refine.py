@@ -146,6 +146,18 @@ def test_reselect_and_refine_bookkeeping(truth_model):
     assert info["bases"][1] == {k: {"vectors": again.expansions[k].n_vectors, "monomials": 0} for k in "uvr"}
     assert again.provenance["n_vectors"] == {k: again.expansions[k].n_vectors for k in "uvr"}
     assert again.provenance["hyperparameters"] == start.provenance["hyperparameters"]
+    # a model refined with the same options is the first round as it is: zero rounds return
+    # its weights, and the model passed in is left unchanged
+    with pytest.warns(ConvergenceWarning):
+        refined = refine_output_error(start, records, noise_sd="misfit", prior=0.0, every=2, max_nfev=3)
+    same = reselect_and_refine(refined, records, reselections=0, noise_sd="misfit", prior=0.0,
+                               every=2, max_nfev=3)
+    assert all(np.array_equal(same.expansions[k].coefficients, refined.expansions[k].coefficients)
+               for k in "uvr")
+    assert same.provenance["refinement"]["reselections"]["count"] == 0
+    assert "reselections" not in refined.provenance["refinement"]
+    with pytest.raises(ModelError, match=r"other \['every'\] than asked"):
+        reselect_and_refine(refined, records, noise_sd="misfit", prior=0.0, every=3)
     with pytest.raises(ModelError, match="reselections"):
         reselect_and_refine(start, records, reselections=-1, noise_sd=SD)
     bare = replace(start, provenance={k: v for k, v in start.provenance.items() if k != "hyperparameters"})
