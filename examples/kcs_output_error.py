@@ -3,8 +3,9 @@
 For every noise seed the RVM paper's KCS protocol (``examples/kcs_rvm_paper.py``: 465 samples of
 the noisy -10/-10 and -20/-20 zigzags, state n with rudder n+1, RK4 0.05 s) is identified with the
 settings and spline cutoff of the saved KCS model (``models/kcs_rvr.json``, found by its
-hold-out search on seed 0; not re-tuned per seed, :func:`shipid.identify.identify_like`), then refined by output error (:mod:`shipid.refine`) on the same
-training samples with the saved model's refinement options, and refined with its basis
+hold-out search on seed 0; not re-tuned per seed, :func:`shipid.identify.identify_like`), then
+refined by output error (:mod:`shipid.refine`) on the same training samples with the saved
+model's refinement options (``--channels`` replaces its channels), and then its basis is
 re-selected (:func:`shipid.refine.reselect_and_refine`, ``RESELECTIONS`` rounds of the KCS
 example). All three are scored on the 20/20 zigzag and the -35 turn of that seed against the
 record and the noise-free tank, and the two refined ones on the hold-out -15/-15 zigzag as the
@@ -17,6 +18,7 @@ its noise), shown for comparison and not used to pick.
 Usage::
 
     .venv/bin/python examples/kcs_output_error.py --seeds 0 1 2 3 4 --out reports/kcs_output_error
+    .venv/bin/python examples/kcs_output_error.py --seeds 0 1 2 --channels u,v,r,psi   # no track
 """
 from __future__ import annotations
 
