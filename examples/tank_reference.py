@@ -3,7 +3,10 @@
 Simulates the 35 deg turns (both sides) and the 10/10 and 20/20 zigzags (both sides first) of
 both ships of the tank, measures them with :mod:`shipid.metrics`, checks them against the IMO
 MSC.137(76) criteria (at full scale, where the L/V bands apply) and writes a markdown table with
-SPEC.md's independent values beside ours.
+SPEC.md's independent values beside ours. Then the sensor noise: the tank's default
+:class:`~shipid.tank.SensorNoise` beside what :func:`~shipid.tank.estimate_noise` finds in the
+tank's own noisy records and in the real SIMMAN 2008 HSVA records (when ``../shared/data`` is
+there).
 
 Usage::
 
@@ -15,8 +18,13 @@ import sys
 import time
 from pathlib import Path
 
+from shipid.io import read_record
 from shipid.metrics import imo_check, turning_metrics, zigzag_metrics
-from shipid.tank import SHIPS, run_maneuver, self_propulsion_n
+from shipid.tank import SHIPS, SensorNoise, estimate_noise, run_maneuver, self_propulsion_n
+
+#: The real records whose noise is measured (model scale; SIMMAN 2008, see its DATA.md).
+HSVA_DIR = Path(__file__).resolve().parents[2] / "shared" / "data" / "simman2008_kvlcc2" / "hsva"
+NOISE_CHANNELS = ("u", "v", "r", "psi", "x", "y")
 
 #: SPEC.md section 3, an independent implementation (RK4, 0.01 s): turning (advance, transfer,
 #: tactical diameter) in L, zigzag (first, second overshoot) in deg.
@@ -90,7 +98,30 @@ def reference_table() -> str:
                            f"{spec_text} | {_imo(imo)} |")
     lines += zig
     lines += ["", "Times are at the tank's scale (model scale); distances in ship lengths.", ""]
+    lines += noise_table()
     return "\n".join(lines)
+
+
+def noise_table(hsva_dir: Path = HSVA_DIR) -> list:
+    """Markdown lines: the default sensor noise against what ``estimate_noise`` measures."""
+    default = SensorNoise()
+    lines = ["## Sensor noise", "",
+             "Standard deviation per channel (m/s, rad/s, rad, m): the tank's default `SensorNoise`, "
+             "and `estimate_noise` (content above 0.5 Hz, zero-phase 4th-order Butterworth) on the "
+             "tank's own noisy KCS -20/-20 (seed 1; below the default because the 0.2 s sensor filter "
+             "puts part of the noise under the cutoff) and on the real HSVA records.", "",
+             "| source | " + " | ".join(NOISE_CHANNELS) + " |", "|---|" + "---|" * len(NOISE_CHANNELS),
+             "| SensorNoise() default | " + " | ".join(f"{getattr(default, c):.1e}" for c in NOISE_CHANNELS) + " |"]
+    rows = {"tank KCS -20/-20, default noise": run_maneuver("kcs", "zigzag -20 -20", noise=True, seed=1)}
+    for path in sorted(Path(hsva_dir).glob("HSVA_*.dat")):
+        rows[path.stem] = read_record(path)
+    for name, rec in rows.items():
+        est = estimate_noise(rec)
+        lines.append(f"| {name} | " + " | ".join(f"{est[c]:.1e}" for c in NOISE_CHANNELS) + " |")
+    if len(rows) == 1:
+        lines += ["", f"(no HSVA records at {hsva_dir}: the real rows are left out)"]
+    lines.append("")
+    return lines
 
 
 def main(argv=None) -> int:

@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 
 from shipid.cli import main as shipid_main
+from shipid.errors import RecordError
 from shipid.metrics import imo_check, turning_metrics, zigzag_metrics
 from shipid.programs import Constant, Turning, Zigzag
 from shipid.records import Record
-from shipid.tank import (KCS, SHIPS, SensorNoise, default_duration, run_maneuver,
+from shipid.tank import (KCS, SHIPS, SensorNoise, default_duration, estimate_noise, run_maneuver,
                          self_propulsion_n, simulate)
 from shipid.tank.mmg import forces, make_derivative, mass_matrix
 
@@ -341,3 +342,42 @@ def test_bad_arguments_say_what_was_expected():
         simulate("kcs", Constant(0.0), 10.0, state0=(2.0, 0.0, 0.0))
     with pytest.raises(ValueError, match="SensorNoise.u must be a non-negative number"):
         SensorNoise(u=-1.0)
+
+
+def test_estimate_noise_recovers_white_noise_and_bounds_filtered_noise():
+    noise = SensorNoise(u=0.004, v=0.002, r=0.001, psi=0.003, x=0.02, y=0.05, tau_s=0.0)
+    clean = simulate("kcs", Turning(math.radians(20)), 400.0, output_dt=0.1)
+    noisy = simulate("kcs", Turning(math.radians(20)), 400.0, output_dt=0.1, noise=noise, seed=11)
+    est, own = estimate_noise(noisy), estimate_noise(clean)
+    assert set(est) == {"u", "v", "r", "psi", "x", "y"}  # the rudder's ramp corners are not noise
+    for ch in est:
+        sigma = getattr(noise, ch)
+        # the motion itself holds almost nothing above 0.5 Hz (under 5 % of these sigmas)
+        assert own[ch] < 0.05 * sigma, ch
+        # white noise: sampling error of a std from ~3800 samples is 1.2 %; 4 of those
+        assert est[ch] == pytest.approx(sigma, rel=0.05), ch
+    # noise through the 0.2 s sensor filter is partly below the cutoff: a lower bound
+    filtered = simulate("kcs", Turning(math.radians(20)), 400.0, output_dt=0.1,
+                        noise=replace(noise, tau_s=0.2), seed=11)
+    for ch, value in estimate_noise(filtered).items():
+        assert 0.5 * getattr(noise, ch) < value < getattr(noise, ch), ch
+
+
+def test_estimate_noise_refuses_a_cutoff_above_nyquist_and_a_short_record():
+    rec = run_maneuver("kcs", "zigzag 20 20", duration_s=100.0, noise=True, seed=1)
+    with pytest.raises(RecordError, match="Nyquist"):
+        estimate_noise(rec, cutoff_hz=5.0)  # 0.1 s step: Nyquist 5 Hz
+    with pytest.raises(RecordError, match="expected at least"):
+        estimate_noise(run_maneuver("kcs", "zigzag 20 20", duration_s=20.0, noise=True, seed=1))
+
+
+def test_estimate_noise_on_the_hsva_records(simman_dir):
+    # Golden values (examples/tank_reference.py prints them for every HSVA record): the real
+    # tank's filtered channels hold 5-130 times less noise than SensorNoise's defaults.
+    from shipid.io import read_record
+
+    est = estimate_noise(read_record(simman_dir / "hsva" / "HSVA_CPMC_KVLCC2_Z_10_05.dat"))
+    golden = {"u": 6.74e-4, "v": 3.52e-4, "r": 1.86e-5, "psi": 5.71e-5, "x": 1.01e-4, "y": 5.44e-5}
+    for ch, value in golden.items():
+        assert est[ch] == pytest.approx(value, rel=0.01), ch  # printed to 3 digits
+        assert est[ch] < getattr(SensorNoise(), ch) / 4, ch

@@ -15,11 +15,12 @@ from __future__ import annotations
 
 from shipid.maneuvers import Maneuver
 from shipid.programs import program_from_maneuver
-from shipid.tank.noise import SensorNoise, add_noise
+from shipid.tank.noise import HSVA_NOISE, SensorNoise, add_noise, estimate_noise
 from shipid.tank.ships import KCS, KVLCC2L7, MMGParameters
 from shipid.tank.simulator import SHIPS, SOURCE, get_ship, self_propulsion_n, simulate
 
 __all__ = [
+    "HSVA_NOISE",
     "SHIPS",
     "SOURCE",
     "KCS",
@@ -27,6 +28,7 @@ __all__ = [
     "MMGParameters",
     "SensorNoise",
     "add_noise",
+    "estimate_noise",
     "default_duration",
     "get_ship",
     "run_maneuver",

@@ -16,7 +16,7 @@ from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.signal import lfilter
+from scipy.signal import butter, filtfilt, lfilter
 
 if TYPE_CHECKING:
     from shipid.records import Record
@@ -29,7 +29,11 @@ MEASURED = ("u", "v", "r", "psi", "x", "y", "delta")
 class SensorNoise:
     """Standard deviations of the sensor noise per channel, and its correlation time.
 
-    Defaults suit a free-running model of 6-7 m (SIMMAN-like tracking and gyro accuracy).
+    The defaults are a harsh test for a free-running model of 6-7 m: several times the noise
+    that the SIMMAN 2008 HSVA KVLCC2 records show through :func:`estimate_noise` (speeds about
+    0.5 mm/s, yaw rate 2e-5 rad/s, heading 5e-5 rad, positions 0.1 mm after the tank's own
+    filtering; ``examples/tank_reference.py`` measures them). :func:`estimate_noise` on a user's
+    own records gives the numbers of their tank.
 
     Attributes
     ----------
@@ -99,6 +103,12 @@ class SensorNoise:
         return out
 
 
+#: The noise that :func:`estimate_noise` finds in the SIMMAN 2008 HSVA KVLCC2 records (model
+#: scale, 7 m; the largest of the six records per channel, rounded up): a real tank's motion
+#: channels after its own filtering (``examples/tank_reference.py`` prints the table).
+HSVA_NOISE = SensorNoise(u=7e-4, v=5e-4, r=2e-5, psi=6e-5, x=1.1e-4, y=7e-5)
+
+
 def add_noise(record: "Record", noise: SensorNoise, seed) -> "Record":
     """A copy of ``record`` with seeded sensor noise on the measured channels.
 
@@ -112,3 +122,62 @@ def add_noise(record: "Record", noise: SensorNoise, seed) -> "Record":
     rng = np.random.default_rng(seed)
     e = noise.sample(len(record), record.dt, rng)
     return record.with_channels(**{c: getattr(record, c) + e[c] for c in MEASURED})
+
+
+def estimate_noise(record: "Record", cutoff_hz: float = 0.5, trim_s: float = 10.0) -> dict:
+    """Standard deviation of each measured channel's content above ``cutoff_hz``, taken as noise.
+
+    A free-running ship moves at periods of many seconds at model scale; what a channel holds
+    above ``cutoff_hz`` is sensor noise. Each channel minus its zero-phase low-pass (4th-order
+    Butterworth at ``cutoff_hz``) is the residual; its standard deviation, the first and last
+    ``trim_s`` left out (the filter's edges), is divided by ``sqrt(1 - cutoff_hz / f_Nyquist)``
+    so that white noise of standard deviation ``s`` gives ``s``. Noise slower than the cutoff
+    cannot be told from motion, so for noise filtered by the sensor the numbers are lower bounds.
+    The rudder angle is left out: the corners of its rate-limited ramps hold content above any
+    useful cutoff that is not noise.
+
+    Parameters
+    ----------
+    record : Record
+        A uniformly sampled record (its own units: m/s, rad/s, rad, m).
+    cutoff_hz : float, default 0.5
+        Below the sensor noise's band and above the maneuvering band (model scale).
+    trim_s : float, default 10.0
+        Seconds left out at each end.
+
+    Returns
+    -------
+    dict
+        ``{channel: standard deviation}`` for u, v, r, psi, x and y, in the units of
+        :class:`SensorNoise` (so ``SensorNoise(**estimate_noise(rec))`` mimics that tank's
+        motion sensors).
+
+    Raises
+    ------
+    RecordError
+        If the cutoff is not below the record's Nyquist frequency or the record is too short.
+    """
+    from shipid.errors import RecordError
+
+    dt = record.dt
+    nyquist = 0.5 / dt
+    if not (0 < cutoff_hz < nyquist):
+        raise RecordError(f"{record.label}: cutoff_hz {cutoff_hz!r}; expected a frequency between 0 and "
+                          f"the record's Nyquist frequency {nyquist:g} Hz (step {dt:g} s)")
+    trim = int(round(trim_s / dt))
+    # the residual's standard deviation needs a few filter lengths between the trimmed edges
+    if len(record) - 2 * trim < max(50, int(10.0 / (cutoff_hz * dt))):
+        raise RecordError(f"{record.label}: {len(record)} samples of {dt:g} s; expected at least "
+                          f"{2 * trim_s + 10.0 / cutoff_hz:g} s to estimate the noise above {cutoff_hz:g} Hz")
+    b, a = butter(4, cutoff_hz / nyquist)
+    white_fraction = math.sqrt(1.0 - cutoff_hz / nyquist)
+    out = {}
+    for channel in MEASURED:
+        if channel == "delta":
+            continue
+        values = getattr(record, channel)
+        if channel == "psi":
+            values = np.unwrap(values)
+        residual = (values - filtfilt(b, a, values))[trim:len(values) - trim]
+        out[channel] = float(np.std(residual) / white_fraction)
+    return out
