@@ -7,6 +7,15 @@ APT_STAMP := $(VENV)/.apt
 
 .PHONY: demo test bench bench-quick venv clean kcs kvlcc2 sinc tank
 
+# The same BLAS kernels and SIMD paths on every x86-64 machine, so that the RVR's fits (and the
+# tests' golden values) are bit-reproducible: shipid/numerics.py says why. The benchmarks unset
+# them and measure the machine's own.
+ifeq ($(shell uname -m),x86_64)
+export OPENBLAS_CORETYPE := Haswell
+export NPY_DISABLE_CPU_FEATURES := X86_V4 AVX512_ICL AVX512_SPR
+endif
+NATIVE := env -u OPENBLAS_CORETYPE -u NPY_DISABLE_CPU_FEATURES
+
 $(VENV)/bin/python:
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
@@ -34,10 +43,10 @@ test: $(STAMP)
 	$(PY) -m pytest -q -p no:cacheprovider
 
 bench: $(STAMP)
-	$(PY) benchmarks/run_all.py --shipid-rev HEAD --out BENCHMARKS.md
+	$(NATIVE) $(PY) benchmarks/run_all.py --shipid-rev HEAD --out BENCHMARKS.md
 
 bench-quick: $(STAMP)
-	$(PY) benchmarks/run_all.py --quick --out reports/BENCHMARKS-quick.md
+	$(NATIVE) $(PY) benchmarks/run_all.py --quick --out reports/BENCHMARKS-quick.md
 
 # The papers' experiments (reports/ is not committed).
 kcs: $(STAMP)

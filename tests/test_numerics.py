@@ -1,0 +1,23 @@
+"""shipid.numerics: whether this process computes with the pinned kernels of the golden values."""
+import platform
+
+import pytest
+
+from shipid.numerics import PINNED_ENV, blas_architectures, pinned
+
+
+def test_unpinned_process_is_told_what_to_set(monkeypatch):
+    if platform.machine().lower() not in ("x86_64", "amd64"):
+        pytest.skip("the pinned kernels are x86-64 ones")
+    monkeypatch.delenv("OPENBLAS_CORETYPE", raising=False)
+    message = pinned()
+    assert message is not None and "OPENBLAS_CORETYPE" in message and "make test" in message
+    for name, value in PINNED_ENV.items():
+        monkeypatch.setenv(name, value)
+    # with the variables set, only the kernels actually loaded can still differ
+    assert pinned() is None or "OpenBLAS kernels" in pinned()
+
+
+def test_blas_architectures_names_the_loaded_openblas():
+    arch = blas_architectures()
+    assert isinstance(arch, list) and all(isinstance(a, str) for a in arch)
