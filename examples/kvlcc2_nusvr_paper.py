@@ -120,7 +120,8 @@ K_STARTS = 5
 #: Output-error refinement of the RVR rows: channels of the misfit and its sub-sampling. The
 #: track (x, y), which helps the KCS on the virtual tank, is left out: refining
 #: models/kvlcc2_rvr_ds.json with these options plus ("x", "y") scored 0.089 m on the hold-out
-#: (score_holdout) against 0.079 m without (2026-12-15; no flag of this example runs it).
+#: (score_holdout) against 0.079 m without (2026-12-15, on that run's models, fitted with another
+#: machine's BLAS kernels; no flag of this example runs it).
 REFINE_CHANNELS = ("u", "v", "r", "psi")
 REFINE_EVERY = 3
 #: Fixed settings of the searches: nu fixed at 0.5 as in the paper; epsilon of eps-SVR.

@@ -18,6 +18,12 @@ are refitted here the same way.
 Targets that the protocol does not reach on these records are kept exactly as stated and marked
 ``xfail(strict=True)`` with the measured numbers in the reason, so the gap stays visible and a
 fix that closes it makes the suite say so.
+
+The RVR's fits on these records follow the last bits of round-off (shipid/numerics.py): its
+golden values hold with the pinned BLAS kernels that ``make test`` sets, and those tests skip,
+saying so, in a process without them. The values below are of the example's run of 2026-12-17
+00:31 UTC with those kernels (an AMD EPYC; the earlier values, of an Intel Xeon with its own
+kernels, had RVR DS 0.0690 m and the refined RVR's MARIN 20/20 11.8 / 15.5 deg).
 """
 from __future__ import annotations
 
@@ -28,10 +34,11 @@ from pathlib import Path
 import pytest
 from sklearn.exceptions import ConvergenceWarning
 
-from shipid.errors import ExtrapolationWarning, ModelError
+from shipid.errors import ExtrapolationWarning
 from shipid.identify import model_from_training_set, prepare_record, training_set
 from shipid.io import read_record
 from shipid.metrics import channel_errors, zigzag_metrics
+from shipid.numerics import pinned
 from shipid.tuning import holdout_score
 
 FILES = {
@@ -45,6 +52,9 @@ FILES = {
 }
 STEP = 0.15
 K = 5
+#: Tests of RVR fits: their golden values need the pinned numerics (see the module docstring).
+_UNPINNED = pinned()
+needs_pinned = pytest.mark.skipif(_UNPINNED is not None, reason=f"RVR golden values: {_UNPINNED}")
 
 #: The nu-SVR paper's Table 2 (u, v m/s; r deg/s; full scale as SPEC.md reads it).
 PAPER_TABLE2 = {
@@ -60,14 +70,11 @@ OVERSHOOT_TOL_DEG = 2.0
 #: {0.5, 1, 2, 3, 4, 5}, gamma in {0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1}, nu = 0.5, mode
 #: "coordinate" for dynamic simulation; per-output 10-fold CV on the same grid); the same values
 #: are in models/kvlcc2_nusvr_ds.json and models/kvlcc2_nusvr_cv.json. Hold-out scores of the
-#: dynamic-simulation picks: nu-SVR 0.0734 m, eps-SVR 0.0787 m, RVR 0.0690 m (re-run with the
-#: RVR of 8937a41, see below), polynomial RVR 0.1126 m without and 0.0996 m with RBF columns
-#: (re-searched 2026-12-15, below).
-#: The nu-SVR stays "the tuned model" ("best ds") of these tests: the RVR's 6 % lower hold-out
-#: score is within the spread of k = 5 segments, while the RVR DS model is worse on every
-#: component of the three Table 2 zigzags (10/10 S u, v, r 0.045 / 0.035 / 0.010 against the
-#: nu-SVR's 0.031 / 0.016 / 0.0094; 20/10 S u 0.11 against 0.034), its MARIN 20/20 second
-#: overshoot is 13.7 deg (16.0 measured), and it diverges on the MARIN 35 deg turn at 140 s.
+#: dynamic-simulation picks (run of 2026-12-17, pinned kernels): nu-SVR 0.0735 m, eps-SVR
+#: 0.0787 m, RVR 0.0587 m, polynomial RVR 0.1126 m without and 0.1153 m with RBF columns.
+#: The nu-SVR stays "the tuned model" ("best ds") of these tests: the RVR DS model, whose
+#: hold-out score is lower, is worse on most components of the three Table 2 zigzags (10/10 S
+#: v 0.036 against the nu-SVR's 0.016; 20/10 S u, v 0.097 / 0.114 against 0.034 / 0.055).
 TUNED = {
     "nu-svr ds": ("nu-svr", {"u": {"gamma": 0.01, "C": 5.0}, "v": {"gamma": 0.2, "C": 1.0},
                              "r": {"gamma": 0.05, "C": 2.0}}),
@@ -86,44 +93,50 @@ TUNED["rvr poly"] = ("rvm", {"u": {"gamma": 0.0, "polynomial_degree": 3},
 #: with the converged RVR of 8937a41: the pick moved from r gamma 0.01 (hold-out 0.1131 m, MARIN
 #: 20/20 overshoots 11.4 / 16.3 deg) to r gamma 0.05 (0.0996 m), whose model diverges on the
 #: MARIN 20/20 at 39 s; the poly row's pick is unchanged.
-TUNED["rvr poly+rbf"] = ("rvm", {"u": {"gamma": 0.2, "polynomial_degree": 3},
-                                 "v": {"gamma": 1.0, "polynomial_degree": 2},
-                                 "r": {"gamma": 0.05, "polynomial_degree": 3}})
+#: With the pinned kernels (run of 2026-12-17) the pick is gamma 0.05 / 0.05 / 0.02, degree 3.
+TUNED["rvr poly+rbf"] = ("rvm", {"u": {"gamma": 0.05, "polynomial_degree": 3},
+                                 "v": {"gamma": 0.05, "polynomial_degree": 3},
+                                 "r": {"gamma": 0.02, "polynomial_degree": 3}})
 #: RVR rows: `examples/kvlcc2_nusvr_paper.py --methods rvm`, run of 2026-12-15 18:20 UTC with the
 #: RVR of 8937a41 (which judges convergence on fresh S, Q and after its last noise update);
 #: models/kvlcc2_rvr_ds.json and models/kvlcc2_rvr_cv.json. The run of 2026-12-14 had picked
 #: gamma 0.01/0.02/0.05 (ds) and 0.05/0.1/0.1 (cv) with the RVR that stopped early.
 TUNED["rvm ds"] = ("rvm", {"u": {"gamma": 0.05}, "v": {"gamma": 0.01}, "r": {"gamma": 0.05}})
-TUNED["rvm cv"] = ("rvm", {"u": {"gamma": 0.2}, "v": {"gamma": 0.1}, "r": {"gamma": 0.1}})
+#: (2026-12-17, pinned kernels: the CV pick moved from 0.2 / 0.1 / 0.1; the DS pick is the same.)
+TUNED["rvm cv"] = ("rvm", {"u": {"gamma": 0.05}, "v": {"gamma": 0.1}, "r": {"gamma": 0.05}})
 TUNED["best ds"] = TUNED["nu-svr ds"]
 #: What the example measured with those settings (hold-out m at model scale; RMSE full scale).
 RESULTS = {
-    "nu-svr ds": {"holdout_m": 0.07342448595101016},
-    "nu-svr cv": {"holdout_m": 0.10430872170458139},
-    "rvm ds": {"holdout_m": 0.06896504682930857},
-    "rvm cv": {"holdout_m": 0.12055159282994787},
-    "best ds": {"rmse": {"HSVA 10/10 S": (0.030552, 0.015979, 0.009425),
-                         "HSVA 15/5": (0.019467, 0.020388, 0.008227),
-                         "HSVA 20/10 S": (0.033505, 0.054125, 0.014868)}},
-    "rvr poly": {"holdout_m": 0.11258789083526992,
+    "nu-svr ds": {"holdout_m": 0.0734939548049865},
+    "nu-svr cv": {"holdout_m": 0.10427312098983813},
+    "rvm ds": {"holdout_m": 0.05874570047539003, "overshoots_deg": (11.773, 14.864)},
+    "rvm cv": {"holdout_m": 0.08062182017203597},
+    "best ds": {"rmse": {"HSVA 10/10 S": (0.030341, 0.015900, 0.009477),
+                         "HSVA 15/5": (0.019412, 0.020381, 0.008217),
+                         "HSVA 20/10 S": (0.033657, 0.054550, 0.014930)}},
+    "rvr poly": {"holdout_m": 0.11258789083289714,
                  "rmse": {"HSVA 10/10 S": (0.036849, 0.033137, 0.012788),
                           "HSVA 15/5": (0.028284, 0.024145, 0.012234),
                           "HSVA 20/10 S": (0.077179, 0.092996, 0.033136)},
                  "overshoots_deg": (15.167, 16.334)},
-    "rvr poly+rbf": {"holdout_m": 0.09962950695547726,
-                     "rmse": {"HSVA 10/10 S": (0.041521, 0.060226, 0.022895),
-                              "HSVA 15/5": (0.028869, 0.032640, 0.011208),
-                              "HSVA 20/10 S": (0.074819, 0.083574, 0.030577)}},
+    "rvr poly+rbf": {"holdout_m": 0.11531700119512693,
+                     "rmse": {"HSVA 10/10 S": (0.012417, 0.019420, 0.007927),
+                              "HSVA 15/5": (0.030847, 0.021999, 0.008539),
+                              "HSVA 20/10 S": (0.082044, 0.084712, 0.023327)},
+                     "overshoots_deg": (11.343, 15.760)},
     # the RVR DS row refined by output error (example row "RVR, dynamic simulation + output-error")
-    "rvm ds oe": {"holdout_m": 0.07930068553049582,
-                  "rmse": {"HSVA 10/10 S": (0.023671, 0.031814, 0.009238),
-                           "HSVA 15/5": (0.021501, 0.032172, 0.013115),
-                           "HSVA 20/10 S": (0.101186, 0.142918, 0.033335)},
-                  "overshoots_deg": (11.776, 15.530)},
+    "rvm ds oe": {"holdout_m": 0.05160655125830228,
+                  "rmse": {"HSVA 10/10 S": (0.037895, 0.047873, 0.010781),
+                           "HSVA 15/5": (0.033656, 0.046049, 0.015952),
+                           "HSVA 20/10 S": (0.107814, 0.153208, 0.037067)},
+                  "overshoots_deg": (11.929, 18.041)},
 }
 #: The example's saved refined RVR DS model: its provenance records the refinement options.
 REFINED_MODEL = Path(__file__).resolve().parents[1] / "models" / "kvlcc2_rvr_ds_oe.json"
 POLY = ("rvr poly", "rvr poly+rbf")
+#: The polynomial rows as test parameters: without RBF columns the fit is the same with any
+#: kernels (hold-out 0.112587890833 m here, ...835 on the earlier machine); with them it is not.
+POLY_PARAMS = ("rvr poly", pytest.param("rvr poly+rbf", marks=needs_pinned))
 
 
 def _settings(method, table):
@@ -188,7 +201,7 @@ def full_scale_rmse(model_, record):
 
 
 # ---------------------------------------------------------------------------- DS vs CV
-@pytest.mark.parametrize("method", ["nu-svr", "rvm"])
+@pytest.mark.parametrize("method", ["nu-svr", pytest.param("rvm", marks=needs_pinned)])
 def test_dynamic_simulation_tuning_beats_cv_on_holdout(train, holdout, method):
     """The dynamic-simulation pick scores a lower hold-out displacement RMSE than the CV pick."""
     ds = holdout_score(model(train, f"{method} ds"), holdout, k=K)
@@ -227,7 +240,7 @@ def test_tuned_speed_rmse_at_or_below_paper_table2(records, train, maneuver):
 
 
 # ---------------------------------------------------------------------------- polynomial RVR
-@pytest.mark.parametrize("name", POLY)
+@pytest.mark.parametrize("name", POLY_PARAMS)
 def test_polynomial_rvr_reproduces_example(records, train, holdout, name):
     """The refitted polynomial RVR rows give the example's hold-out score and full-scale RMSE."""
     m = model(train, name)
@@ -241,10 +254,11 @@ def test_polynomial_rvr_reproduces_example(records, train, holdout, name):
         assert got == pytest.approx(expected, rel=0.01), maneuver
 
 
+@needs_pinned
 def test_output_error_refinement_reproduces_example(records, train, holdout):
     """The RVR DS row refined by output error on the two training records: the example's
-    hold-out score and full-scale RMSE (the refinement moves them: hold-out 0.0690 -> 0.0793 m,
-    10/10 S u 0.045 -> 0.024 m/s, 20/10 S v 0.116 -> 0.143 m/s; Table 2 still not reached)."""
+    hold-out score and full-scale RMSE (the refinement moves them: hold-out 0.0587 -> 0.0516 m,
+    10/10 S u 0.028 -> 0.038 m/s, 20/10 S v 0.114 -> 0.153 m/s; Table 2 still not reached)."""
     m = model(train, "rvm ds oe", records)
     info = m.provenance["refinement"]
     # the options of the example's saved model (examples/kvlcc2_nusvr_paper.py REFINE_*)
@@ -261,7 +275,7 @@ def test_output_error_refinement_reproduces_example(records, train, holdout):
 #: Table 2 gap of the polynomial rows (example run, full scale; every one of these maneuvers has
 #: at least one component above the paper): RVR poly 10/10 S 0.0368/0.0331/0.0128, 15/5
 #: 0.0283/0.0241/0.0122, 20/10 S 0.0772/0.0930/0.0331; RVR poly+RBF 10/10 S
-#: 0.0415/0.0602/0.0229, 15/5 0.0289/0.0326/0.0112, 20/10 S 0.0748/0.0836/0.0306 (u, v m/s;
+#: 0.0124/0.0194/0.0079, 15/5 0.0308/0.0220/0.0085, 20/10 S 0.0820/0.0847/0.0233 (u, v m/s;
 #: r deg/s) against the paper's 0.0107/0.00758/0.00258, 0.0115/0.0376/0.0119,
 #: 0.0132/0.0398/0.0133.
 _POLY_TABLE2_GAP = ("the DS-tuned polynomial RVR rows do not reach Table 2 on these records "
@@ -270,7 +284,7 @@ _POLY_TABLE2_GAP = ("the DS-tuned polynomial RVR rows do not reach Table 2 on th
 
 @pytest.mark.xfail(strict=True, reason=_POLY_TABLE2_GAP)
 @pytest.mark.parametrize("maneuver", list(PAPER_TABLE2))
-@pytest.mark.parametrize("name", POLY)
+@pytest.mark.parametrize("name", POLY_PARAMS)
 def test_polynomial_rvr_speed_rmse_at_or_below_paper_table2(records, train, name, maneuver):
     _, got = full_scale_rmse(model(train, name), records[maneuver])
     paper = PAPER_TABLE2[maneuver]
@@ -296,8 +310,8 @@ _NUSVR_SECOND = ("the DS nu-SVR's 20/20 overshoots are 12.7 / 11.3 deg (example 
                  "12.6 / 16.0 measured; the paper's own nu-SVR gives 15.0 / 11.0")
 _POLY_FIRST = ("the DS-tuned polynomial RVR without RBF columns (degrees 3/3/2) gives 20/20 "
                "overshoots 15.2 / 16.3 deg (example run): the first is 2.6 deg above 12.6")
-_POLY_RBF_DIVERGES = ("the re-searched polynomial + RBF RVR diverges on the MARIN 20/20 at 39 s "
-                      "(example run of 2026-12-15)")
+_OE_SECOND = ("the RVR DS refined by output error gives 20/20 overshoots 11.9 / 18.0 deg (example "
+              "run of 2026-12-17, pinned kernels) against 12.6 / 16.0 measured: 2.04 deg on the second")
 
 
 @pytest.mark.parametrize("name, which", [
@@ -305,16 +319,19 @@ _POLY_RBF_DIVERGES = ("the re-searched polynomial + RBF RVR diverges on the MARI
     pytest.param("best ds", 1, marks=pytest.mark.xfail(strict=True, reason=_NUSVR_SECOND)),
     pytest.param("rvr poly", 0, marks=pytest.mark.xfail(strict=True, reason=_POLY_FIRST)),
     ("rvr poly", 1),
-    pytest.param("rvr poly+rbf", 0, marks=pytest.mark.xfail(strict=True, raises=ModelError,
-                                                            reason=_POLY_RBF_DIVERGES)),
-    ("rvm ds oe", 0),
-    ("rvm ds oe", 1),
+    pytest.param("rvr poly+rbf", 0, marks=needs_pinned),
+    pytest.param("rvr poly+rbf", 1, marks=needs_pinned),
+    pytest.param("rvm ds", 0, marks=needs_pinned),
+    pytest.param("rvm ds", 1, marks=needs_pinned),
+    pytest.param("rvm ds oe", 0, marks=needs_pinned),
+    pytest.param("rvm ds oe", 1, marks=[needs_pinned, pytest.mark.xfail(strict=True, reason=_OE_SECOND)]),
 ])
 def test_marin_2020_overshoot_within_2_deg(records, train, name, which):
     """Must-show: the model-scale model replays the full-scale MARIN 20/20 (Froude); first and
-    second overshoots within 2 deg of the measured ones. Met by the RVR DS refined by output
-    error (11.8 / 15.5 deg; before the refinement 12.5 / 13.7); the nu-SVR meets only the first,
-    the polynomial-only RVR only the second, and the polynomial + RBF RVR diverges."""
+    second overshoots within 2 deg of the measured ones. Met by the RVR DS (11.8 / 14.9 deg), the
+    experiment's tuned model (lowest hold-out score), and by the polynomial + RBF RVR (11.3 /
+    15.8); the nu-SVR meets only the first, the polynomial-only RVR only the second, and the RVR
+    DS refined by output error only the first (11.9 / 18.0)."""
     got = _marin_2020_overshoots(records, train, name)
     if name in RESULTS and "overshoots_deg" in RESULTS[name]:
         # Regression guard on the example's value (0.2 deg: the RMSE guard's 1 % scaled to a
