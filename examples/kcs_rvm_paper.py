@@ -9,7 +9,8 @@ with settings tuned by dynamic simulation on a hold-out -15/-15 zigzag (not a te
 The paper's "MSE" is of the predicted speeds along the whole simulation against the measured ones
 (u, v in m/s, r in deg/s); with the tank's sensor noise (u, v 0.003 m/s) an MSE against the
 noisy record cannot fall below about 9e-6 for u and v, so the MSE against the noise-free tank is
-given too.
+given too. ``--noise hsva`` records with the noise that the real HSVA KVLCC2 records show
+(:data:`shipid.tank.HSVA_NOISE`, 4-140 times less) and saves its models under ``<out>/models``.
 
 Choices: the targets are differentiated from smoothing splines of cutoff period 0.7 L/U (2.1 s;
 ``--cutoff-lu``), which keeps the maneuvering band and removes more of the sensor noise than the
@@ -51,7 +52,7 @@ from shipid.identify import hyperparameters, model_from_training_set, prepare_re
 from shipid.metrics import channel_errors, turning_metrics, zigzag_metrics
 from shipid.refine import refine_output_error, reselect_and_refine
 from shipid.tuning import holdout_score
-from shipid.tank import run_maneuver
+from shipid.tank import HSVA_NOISE, SensorNoise, run_maneuver
 
 PAPER_SETTINGS = {
     "rvm": {"gamma": (0.09, 0.08, 0.01)},
@@ -82,13 +83,18 @@ REFINE_CHANNELS = ("u", "v", "r", "psi", "x", "y")
 DEG = 180.0 / math.pi
 
 
-def make_data(seed: int = 0):
+#: Sensor noise of the records (``--noise``): the tank's harsh default, or what the real HSVA
+#: KVLCC2 records show (5-150 times less; shipid.tank.HSVA_NOISE).
+NOISES = {"default": SensorNoise(), "hsva": HSVA_NOISE}
+
+
+def make_data(seed: int = 0, noise: SensorNoise = NOISES["default"]):
     """Training records, hold-out record, test records (noisy) and their noise-free truths."""
-    train = [run_maneuver("kcs", "zigzag -10 -10", noise=True, seed=seed + 1),
-             run_maneuver("kcs", "zigzag -20 -20", noise=True, seed=seed + 2)]
-    holdout = run_maneuver("kcs", "zigzag -15 -15", 60.0, noise=True, seed=seed + 3)
-    tests = {"zigzag": run_maneuver("kcs", "zigzag 20 20", 61.7, noise=True, seed=seed + 5),
-             "turn": run_maneuver("kcs", "turning -35", 69.9, noise=True, seed=seed + 6)}
+    train = [run_maneuver("kcs", "zigzag -10 -10", noise=noise, seed=seed + 1),
+             run_maneuver("kcs", "zigzag -20 -20", noise=noise, seed=seed + 2)]
+    holdout = run_maneuver("kcs", "zigzag -15 -15", 60.0, noise=noise, seed=seed + 3)
+    tests = {"zigzag": run_maneuver("kcs", "zigzag 20 20", 61.7, noise=noise, seed=seed + 5),
+             "turn": run_maneuver("kcs", "turning -35", 69.9, noise=noise, seed=seed + 6)}
     truth = {k: run_maneuver("kcs", r.meta.maneuver, r.t[-1]) for k, r in tests.items()}
     return train, holdout, tests, truth
 
@@ -151,19 +157,25 @@ def pct(a, b):
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--out", default="reports/kcs")
-    parser.add_argument("--models", default="models", help="where the identified models are saved")
+    parser.add_argument("--models", default=None,
+                        help="where the identified models are saved (default models/, or <out>/models "
+                             "with a --noise other than the default, so that models/ keeps the protocol's)")
     parser.add_argument("--no-tune", action="store_true", help="paper settings only")
     parser.add_argument("--pairing", choices=("same", "next"), default="next")
     parser.add_argument("--n-jobs", type=int, default=2)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--cutoff-lu", type=float, default=0.7,
                         help="smoothing-spline cutoff period of the targets, in L/U (default 0.7)")
+    parser.add_argument("--noise", choices=sorted(NOISES), default="default",
+                        help="sensor noise of the records (default: the tank's SensorNoise())")
     args = parser.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    if args.models is None:
+        args.models = "models" if args.noise == "default" else str(out / "models")
     Path(args.models).mkdir(parents=True, exist_ok=True)
 
-    train, holdout, tests, truth = make_data(args.seed)
+    train, holdout, tests, truth = make_data(args.seed, NOISES[args.noise])
     cutoff = args.cutoff_lu * train[0].meta.lpp / float(np.median(train[0].u[:10]))
     ts = training_set(train, window=WINDOWS, every=EVERY, pairing=args.pairing, cutoff_period=cutoff)
     protocol = {"train": [r.meta.maneuver for r in train], "samples": len(ts),
@@ -291,9 +303,9 @@ def main(argv=None) -> int:
               "u down to 0.97 m/s vs 1.46 m/s): every model extrapolates there. The polynomial "
               "(Abkowitz-like) part of the RVR dictionary is what carries the turn; 'vectors' counts "
               "relevance vectors (kernel centres), the monomials kept are in brackets.", "",
-              "Noise floor: with the tank's sensor noise (u, v std 0.003 m/s) an MSE against the "
-              "noisy record cannot fall below ~9e-6 for u and v; the paper's 20/20 u MSE of 3.27e-6 "
-              "lies below that floor.", ""]
+              (f"Sensor noise: {args.noise} (u, v std {NOISES[args.noise].u:g} / {NOISES[args.noise].v:g} m/s); "
+               f"an MSE against the noisy record cannot fall below ~{NOISES[args.noise].u ** 2:.1e} "
+               "for u (the paper's 20/20 u MSE is 3.27e-6)."), ""]
     figures = plot(rows, tests, truth, out)
     lines += [f"![{f.stem}]({f.name})" for f in figures]
     (out / "kcs_rvm_paper.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
