@@ -181,7 +181,7 @@ def main(argv=None) -> int:
         provenance = (f"_Measured {begin:%Y-%m-%d %H:%M} UTC in {minutes:.0f} min by `{command}`, "
                       f"{where}; "
                       f"load average median {_harness.median(own):.1f}, max {max(own):.1f} on "
-                      f"{os.cpu_count()} cores._")
+                      f"{os.cpu_count()} cores of an {_harness.cpu_model()}._")
         blocks[name] = "\n".join([s.markdown() for s in sections] + [provenance, ""])
         write(args, ctx, blocks, found, started, command, loads)
     ctx.log(f"wrote {args.out}")
