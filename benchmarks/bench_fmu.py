@@ -361,12 +361,15 @@ def _main_section(title, model_json, used_json, data, dt, vectors, rate, steps, 
         if py_fmu.ok and results["python", step].ok:
             same = _max_relative(py_fmu.get("state_at_record"),
                                  results["python", step].get("state_at_record")) == 0.0
+            extra = py_fmu.get('cpu_us_per_step') - results['python', step].get('cpu_us_per_step')
+            # a negative difference is the machine's run-to-run spread, not a saving: said so
+            cost = (f"{extra:.3g} us CPU more per step." if extra > 0 else
+                    f"here {-extra:.3g} us CPU *less* per step, which is this run's spread between "
+                    "child processes, not a saving (the crossings cannot cost less than nothing).")
             notes.append(f"H = {step:g} s: the pythonfmu FMU evaluates numpy expressions like the "
                          "Python model's"
                          + (f" (its state after {RECORD_AT} steps is bit-identical)" if same else "")
-                         + ", plus the crossings fmpy -> C++ -> Python: "
-                         f"{py_fmu.get('cpu_us_per_step') - results['python', step].get('cpu_us_per_step'):.3g}"
-                         " us CPU more per step.")
+                         + ", plus the crossings fmpy -> C++ -> Python: " + cost)
     host = results.get(("c-host", dt))
     if host is not None and host.ok and host.get("warnings"):
         notes.append("The FMU logged an envelope warning during the C host's run: the zigzag "
