@@ -29,6 +29,7 @@ import numpy as np
 from shipid.errors import RecordError
 from shipid.expansion import KernelExpansion
 from shipid.model import INPUTS, OUTPUTS, ShipModel
+from shipid.numerics import numerics_provenance
 from shipid.records import Record
 
 #: Regression methods and the estimator each one fits.
@@ -411,6 +412,8 @@ def model_from_training_set(ts: TrainingSet, method: str = "rvm", *, settings=No
         "n_vectors": {k: expansions[k].n_vectors for k in OUTPUTS},
         "n_monomials": {k: expansions[k].n_monomials for k in OUTPUTS},
         "fit_time_s": fit_time,
+        # how the fit computed: an RVR fit on finely sampled records follows its BLAS kernels
+        "numerics": numerics_provenance(),
     }
     prov.update(provenance or {})
     return ShipModel(

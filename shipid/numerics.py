@@ -12,6 +12,7 @@ variables) the fits are as valid but can differ from the saved models and golden
 """
 from __future__ import annotations
 
+import functools
 import os
 import platform
 
@@ -43,3 +44,17 @@ def pinned() -> str | None:
         return ("numerics not pinned: " + "; ".join(wrong) + ". Run through make (make test), or "
                 "export " + " ".join(f"{k}='{v}'" for k, v in PINNED_ENV.items()))
     return None
+
+
+def numerics_provenance() -> dict:
+    """What a saved model records of how it was computed: the machine, the OpenBLAS kernels and
+    whether they are the pinned ones (``pinned``), so that a re-fit can be matched to it."""
+    machine, blas, is_pinned = _numerics_provenance()
+    return {"machine": machine, "blas": list(blas), "pinned": is_pinned}
+
+
+@functools.lru_cache(maxsize=1)
+def _numerics_provenance() -> tuple:
+    # once per process: the kernels are chosen when the libraries load (a tuning grid fits
+    # hundreds of models; threadpoolctl's scan of the loaded libraries takes milliseconds)
+    return platform.machine(), tuple(blas_architectures()), pinned() is None

@@ -21,3 +21,13 @@ def test_unpinned_process_is_told_what_to_set(monkeypatch):
 def test_blas_architectures_names_the_loaded_openblas():
     arch = blas_architectures()
     assert isinstance(arch, list) and all(isinstance(a, str) for a in arch)
+
+
+def test_a_fitted_model_records_its_numerics():
+    from shipid.identify import model_from_training_set, training_set
+    from shipid.tank import run_maneuver
+
+    ts = training_set([run_maneuver("kcs", "zigzag -10 -10", 30.0)])
+    prov = model_from_training_set(ts, "rvm").provenance["numerics"]
+    assert prov["machine"] == platform.machine() and prov["blas"] == blas_architectures()
+    assert prov["pinned"] == (pinned() is None)
