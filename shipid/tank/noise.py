@@ -134,7 +134,9 @@ def estimate_noise(record: "Record", cutoff_hz: float = 0.5, trim_s: float = 10.
     so that white noise of standard deviation ``s`` gives ``s``. Noise slower than the cutoff
     cannot be told from motion, so for noise filtered by the sensor the numbers are lower bounds.
     The rudder angle is left out: the corners of its rate-limited ramps hold content above any
-    useful cutoff that is not noise.
+    useful cutoff that is not noise. (The output-error refinement weighs its misfit by its own
+    per-record estimate, the deviation from the training spline, which depends on that spline's
+    cutoff; this one characterises a tank.)
 
     Parameters
     ----------
