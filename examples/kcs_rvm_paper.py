@@ -84,7 +84,7 @@ DEG = 180.0 / math.pi
 
 
 #: Sensor noise of the records (``--noise``): the tank's harsh default, or what the real HSVA
-#: KVLCC2 records show (5-150 times less; shipid.tank.HSVA_NOISE).
+#: KVLCC2 records show (4-140 times less per channel; shipid.tank.HSVA_NOISE).
 NOISES = {"default": SensorNoise(), "hsva": HSVA_NOISE}
 
 

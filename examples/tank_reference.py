@@ -21,10 +21,10 @@ from pathlib import Path
 from shipid.io import read_record
 from shipid.metrics import imo_check, turning_metrics, zigzag_metrics
 from shipid.tank import SHIPS, SensorNoise, estimate_noise, run_maneuver, self_propulsion_n
+from shipid.tank.noise import MOTION
 
 #: The real records whose noise is measured (model scale; SIMMAN 2008, see its DATA.md).
 HSVA_DIR = Path(__file__).resolve().parents[2] / "shared" / "data" / "simman2008_kvlcc2" / "hsva"
-NOISE_CHANNELS = ("u", "v", "r", "psi", "x", "y")
 
 #: SPEC.md section 3, an independent implementation (RK4, 0.01 s): turning (advance, transfer,
 #: tactical diameter) in L, zigzag (first, second overshoot) in deg.
@@ -110,14 +110,14 @@ def noise_table(hsva_dir: Path = HSVA_DIR) -> list:
              "and `estimate_noise` (content above 0.5 Hz, zero-phase 4th-order Butterworth) on the "
              "tank's own noisy KCS -20/-20 (seed 1; below the default because the 0.2 s sensor filter "
              "puts part of the noise under the cutoff) and on the real HSVA records.", "",
-             "| source | " + " | ".join(NOISE_CHANNELS) + " |", "|---|" + "---|" * len(NOISE_CHANNELS),
-             "| SensorNoise() default | " + " | ".join(f"{getattr(default, c):.1e}" for c in NOISE_CHANNELS) + " |"]
+             "| source | " + " | ".join(MOTION) + " |", "|---|" + "---|" * len(MOTION),
+             "| SensorNoise() default | " + " | ".join(f"{getattr(default, c):.1e}" for c in MOTION) + " |"]
     rows = {"tank KCS -20/-20, default noise": run_maneuver("kcs", "zigzag -20 -20", noise=True, seed=1)}
     for path in sorted(Path(hsva_dir).glob("HSVA_*.dat")):
         rows[path.stem] = read_record(path)
     for name, rec in rows.items():
         est = estimate_noise(rec)
-        lines.append(f"| {name} | " + " | ".join(f"{est[c]:.1e}" for c in NOISE_CHANNELS) + " |")
+        lines.append(f"| {name} | " + " | ".join(f"{est[c]:.1e}" for c in MOTION) + " |")
     if len(rows) == 1:
         lines += ["", f"(no HSVA records at {hsva_dir}: the real rows are left out)"]
     lines.append("")

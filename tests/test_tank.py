@@ -373,7 +373,7 @@ def test_estimate_noise_refuses_a_cutoff_above_nyquist_and_a_short_record():
 
 def test_estimate_noise_on_the_hsva_records(simman_dir):
     # Golden values (examples/tank_reference.py prints them for every HSVA record): the real
-    # tank's filtered channels hold 5-130 times less noise than SensorNoise's defaults.
+    # tank's filtered channels hold 4.5-220 times less noise than SensorNoise's defaults.
     from shipid.io import read_record
 
     est = estimate_noise(read_record(simman_dir / "hsva" / "HSVA_CPMC_KVLCC2_Z_10_05.dat"))
@@ -381,3 +381,16 @@ def test_estimate_noise_on_the_hsva_records(simman_dir):
     for ch, value in golden.items():
         assert est[ch] == pytest.approx(value, rel=0.01), ch  # printed to 3 digits
         assert est[ch] < getattr(SensorNoise(), ch) / 4, ch
+
+
+def test_hsva_noise_is_the_largest_hsva_estimate_rounded_up(simman_dir):
+    """shipid.tank.HSVA_NOISE is what its docstring says: per channel the largest estimate over
+    the six HSVA records, rounded up (to at most 25 % above it: one or two significant digits)."""
+    from shipid.io import read_record
+    from shipid.tank import HSVA_NOISE
+
+    estimates = [estimate_noise(read_record(path)) for path in sorted((simman_dir / "hsva").glob("HSVA_*.dat"))]
+    assert len(estimates) == 6
+    for ch in estimates[0]:
+        largest = max(e[ch] for e in estimates)
+        assert largest <= getattr(HSVA_NOISE, ch) <= 1.25 * largest, ch

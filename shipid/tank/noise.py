@@ -18,11 +18,15 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy.signal import butter, filtfilt, lfilter
 
+from shipid.errors import RecordError
+
 if TYPE_CHECKING:
     from shipid.records import Record
 
 #: Channels that sensors measure, in the order the generator draws them.
 MEASURED = ("u", "v", "r", "psi", "x", "y", "delta")
+#: The motion channels among them: what :func:`estimate_noise` measures (not the rudder).
+MOTION = MEASURED[:-1]
 
 
 @dataclass(frozen=True)
@@ -159,8 +163,6 @@ def estimate_noise(record: "Record", cutoff_hz: float = 0.5, trim_s: float = 10.
     RecordError
         If the cutoff is not below the record's Nyquist frequency or the record is too short.
     """
-    from shipid.errors import RecordError
-
     dt = record.dt
     nyquist = 0.5 / dt
     if not (0 < cutoff_hz < nyquist):
@@ -174,9 +176,7 @@ def estimate_noise(record: "Record", cutoff_hz: float = 0.5, trim_s: float = 10.
     b, a = butter(4, cutoff_hz / nyquist)
     white_fraction = math.sqrt(1.0 - cutoff_hz / nyquist)
     out = {}
-    for channel in MEASURED:
-        if channel == "delta":
-            continue
+    for channel in MOTION:
         values = getattr(record, channel)
         if channel == "psi":
             values = np.unwrap(values)
