@@ -4,7 +4,7 @@ The RVR's fast sequential fit takes thousands of greedy steps. On finely sampled
 KVLCC2 tank tests at 0.15 s: neighbouring kernel columns nearly equal) the evidence has many
 local optima, and which one a fit reaches follows the last bits of round-off: the same fit of
 the u regressor (gamma 0.1) keeps 133 relevance vectors with OpenBLAS's Haswell kernels and 22
-with its Sandybridge ones. A fit is reproducible only with the same kernels, so ``make``
+with its Sandybridge ones (``examples/blas_sensitivity.py`` repeats it). A fit is reproducible only with the same kernels, so ``make``
 runs every test and example with OpenBLAS's Haswell kernels (any x86-64 CPU with AVX2) and
 numpy's AVX2 code paths (its AVX-512 ones switched off): :data:`PINNED_ENV`. Benchmarks run with
 the machine's own. Elsewhere (another architecture, or a process started without these

@@ -31,3 +31,12 @@ def test_a_fitted_model_records_its_numerics():
     prov = model_from_training_set(ts, "rvm").provenance["numerics"]
     assert prov["machine"] == platform.machine() and prov["blas"] == blas_architectures()
     assert prov["pinned"] == (pinned() is None)
+
+
+def test_the_makefile_exports_the_pinned_environment():
+    """make sets what shipid.numerics.pinned() checks: one list of values, not two that drift."""
+    from pathlib import Path
+
+    makefile = (Path(__file__).resolve().parents[1] / "Makefile").read_text(encoding="utf-8")
+    for name, value in PINNED_ENV.items():
+        assert f"export {name} := {value}\n" in makefile, name

@@ -1,0 +1,84 @@
+"""Why ``make`` pins the BLAS kernels: one RVR fit under two of OpenBLAS's kernel sets.
+
+Fits the u regressor of the KVLCC2 training set (HSVA 10/5 + 30/5 at 0.15 s, standardised,
+gamma 0.1, every candidate in the working set) in child processes that differ only in
+``OPENBLAS_CORETYPE``, and prints the relevance vectors and log evidence of each; then, with the
+pinned kernels, re-identifies ``models/kcs_rvr.json`` from its provenance and prints how far its
+weights land from the saved ones (shipid/numerics.py, README "Reproducible numerics").
+
+Usage::
+
+    python examples/blas_sensitivity.py [--cores Haswell,Sandybridge]   # about 30 s
+
+Data: ``../shared/data/simman2008_kvlcc2`` (SIMMAN 2008; see its DATA.md).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+_FIT = """
+import json, sys
+sys.path.insert(0, {examples!r})
+import numpy as np
+import kvlcc2_nusvr_paper as K
+from shipid.identify import training_set
+from shipid.numerics import blas_architectures
+from shipid.preprocess import PAPER_STEP_S
+from shipid.rvr import RVR
+recs = K.load_records(K.DEFAULT_DATA)
+ts = training_set([recs[k] for k in K.TRAIN], resample_dt=PAPER_STEP_S)
+X = (ts.X - ts.X.mean(0)) / ts.X.std(0)
+y = (ts.Y[:, 0] - ts.Y[:, 0].mean()) / ts.Y[:, 0].std()
+m = RVR(gamma=0.1, working_set_size=len(X) + 1).fit(X, y)
+print(json.dumps({{"blas": blas_architectures(), "vectors": len(m.relevance_vectors_),
+                  "log_evidence": m.log_marginal_likelihood_}}))
+"""
+
+_KCS = """
+import json, sys
+sys.path.insert(0, {examples!r})
+import numpy as np
+import kcs_rvm_paper as ex
+from shipid.identify import identify_like
+from shipid.model import ShipModel
+saved = ShipModel.load({model!r})
+train = ex.make_data(0)[0]
+again = identify_like(saved, {{r.meta.maneuver: r for r in train}})
+worst = max(float(np.max(np.abs(again.expansions[k].coefficients - saved.expansions[k].coefficients))
+                  / np.max(np.abs(saved.expansions[k].coefficients))) for k in "uvr")
+print(json.dumps({{"relative_weight_difference": worst}}))
+"""
+
+
+def child(code: str, env: dict) -> dict:
+    out = subprocess.run([sys.executable, "-c", code], env={**os.environ, **env}, check=True,
+                         capture_output=True, text=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def main(argv=None) -> int:
+    from shipid.numerics import PINNED_ENV
+
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--cores", default="Haswell,Sandybridge", help="OPENBLAS_CORETYPE values")
+    args = parser.parse_args(argv)
+    examples = str(ROOT / "examples")
+    for core in args.cores.split(","):
+        got = child(_FIT.format(examples=examples), {"OPENBLAS_CORETYPE": core})
+        print(f"OPENBLAS_CORETYPE={core} (loaded {got['blas']}): KVLCC2 u at gamma 0.1 keeps "
+              f"{got['vectors']} relevance vectors, log evidence {got['log_evidence']:.2f}")
+    got = child(_KCS.format(examples=examples, model=str(ROOT / "models" / "kcs_rvr.json")), PINNED_ENV)
+    print(f"pinned: models/kcs_rvr.json re-identified, weights within "
+          f"{got['relative_weight_difference']:.2g} of the largest")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
