@@ -14,8 +14,12 @@ def test_unpinned_process_is_told_what_to_set(monkeypatch):
     assert message is not None and "OPENBLAS_CORETYPE" in message and "make test" in message
     for name, value in PINNED_ENV.items():
         monkeypatch.setenv(name, value)
-    # with the variables set, only the kernels actually loaded can still differ
-    assert pinned() is None or "OpenBLAS kernels" in pinned()
+    # with the variables set, only the kernels loaded at start-up can still differ (a process
+    # started without them on a machine whose own kernels are not Haswell's)
+    if blas_architectures() == ["Haswell"]:
+        assert pinned() is None
+    else:
+        assert "OpenBLAS kernels" in pinned() and "OPENBLAS_CORETYPE=" not in pinned()
 
 
 def test_blas_architectures_names_the_loaded_openblas():
