@@ -319,12 +319,12 @@ def test_identify_like_reproduces_the_saved_kcs_model():
         # to the round-off of another machine's SIMD paths in the spline and the scaling
         assert np.array_equal(a.monomials, b.monomials)
         assert a.centres.shape == b.centres.shape and np.allclose(a.centres, b.centres, rtol=0, atol=1e-12)
-        # the refinement stops at xtol 1e-6 relative: on the same machine the weights agree to
-        # far better than that, on another one its round-off moves the stopping point by about
-        # that much (1.1e-6 of the largest: the model saved on an Intel Xeon, re-identified on
-        # an AMD EPYC); 1e-5 of the largest
+        # the refinement stops at xtol 1e-6 relative: with the pinned kernels the saved model was
+        # made with (shipid/numerics.py) the weights agree to far better than that; 1e-6 of the
+        # largest leaves room for BLAS order (a model made with another machine's own kernels
+        # lands 1.1e-6 away: examples/blas_sensitivity.py on the previous models/kcs_rvr.json)
         w, w0 = a.coefficients, b.coefficients
-        assert np.allclose(w, w0, rtol=0, atol=1e-5 * np.max(np.abs(w0)))
+        assert np.allclose(w, w0, rtol=0, atol=1e-6 * np.max(np.abs(w0)))
     with pytest.raises(RecordError, match=r"no record of \['zigzag -20 -20'\]"):
         identify_like(saved, {"zigzag -10 -10": train[0]})
     plain = identify_like(saved, records, refine=False)
