@@ -39,10 +39,11 @@ from pathlib import Path
 
 import numpy as np
 
+from shipid.io.simman import simman2008_dir
 from shipid.scenarios import SCENARIOS, run_comparison
 
 ROOT = Path(__file__).resolve().parent.parent
-DATA = ROOT.parent / "shared" / "data" / "simman2008_kvlcc2"
+DATA = simman2008_dir()
 METRICS = ("overshoot_deg", "settling_time_s", "rms_heading_error_deg", "max_heading_error_deg",
            "rms_rudder_deg", "rudder_travel_deg", "rms_cross_track_m", "max_cross_track_m")
 

@@ -65,6 +65,7 @@ from sklearn.exceptions import ConvergenceWarning
 from shipid.errors import ExtrapolationWarning, ModelError, RecordError
 from shipid.identify import OUTPUTS, hyperparameters, model_from_training_set, prepare_record, training_set
 from shipid.io import read_record
+from shipid.io.simman import simman2008_dir
 from shipid.metrics import channel_errors, turning_metrics, zigzag_metrics
 from shipid.model import ShipModel
 from shipid.preprocess import PAPER_STEP_S
@@ -72,7 +73,7 @@ from shipid.refine import refine_output_error
 from shipid.tuning import cross_validation_search, dynamic_simulation_search, holdout_score
 
 ROOT = Path(__file__).resolve().parents[1]
-DEFAULT_DATA = ROOT.parent / "shared" / "data" / "simman2008_kvlcc2"
+DEFAULT_DATA = simman2008_dir()
 
 #: Records of the protocol: key -> (folder, file).
 RECORDS = {

@@ -19,12 +19,13 @@ import time
 from pathlib import Path
 
 from shipid.io import read_record
+from shipid.io.simman import simman2008_dir
 from shipid.metrics import imo_check, turning_metrics, zigzag_metrics
 from shipid.tank import SHIPS, SensorNoise, estimate_noise, run_maneuver, self_propulsion_n
 from shipid.tank.noise import MOTION
 
 #: The real records whose noise is measured (model scale; SIMMAN 2008, see its DATA.md).
-HSVA_DIR = Path(__file__).resolve().parents[2] / "shared" / "data" / "simman2008_kvlcc2" / "hsva"
+HSVA_DIR = simman2008_dir() / "hsva"
 
 #: SPEC.md section 3, an independent implementation (RK4, 0.01 s): turning (advance, transfer,
 #: tactical diameter) in L, zigzag (first, second overshoot) in deg.

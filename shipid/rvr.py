@@ -76,8 +76,9 @@ class RVR(RegressorMixin, BaseEstimator):
     working_set_size : int or None, default=None
         Number of candidates whose Gram matrix is held for the sequential updates (memory
         ``8 * working_set_size**2`` bytes); candidates outside it are scanned in blocked sweeps.
-        None: all candidates when there are at most 2,047 of them, else 1,024 (on the 4-input
-        benchmark at N = 20,000 this fitted in 31 s of one core against 44 s with 2,048).
+        None: all candidates when there are at most 2,047 of them, else 1,024. (On the 4-input
+        benchmark at N = 20,000, 2,048 was not faster over repeated fits: the fit time varies
+        more with the random order of the sweeps, ``random_state``, than with this size.)
     block_size : int, default=256
         Kernel columns computed at once in a sweep (memory ``8 * N * block_size`` bytes).
     warm_start : bool, default=False

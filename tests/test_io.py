@@ -1,5 +1,6 @@
 """SIMMAN 2008 loaders and read_record: metadata, conversions, round trip, refusals of bad input."""
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -271,3 +272,14 @@ def test_degrees_where_radians_expected(tmp_path, channel, factor, expected):
     message = str(err.value)
     # The record's own name is "synthetic run": the loader still names the file.
     assert str(path) in message and f"channel {channel!r}" in message and expected in message
+
+
+def test_data_folder_from_environment(monkeypatch, tmp_path):
+    from shipid.io.simman import DATA_ENV, simman2008_dir
+
+    monkeypatch.setenv(DATA_ENV, str(tmp_path))
+    assert simman2008_dir() == tmp_path
+    monkeypatch.delenv(DATA_ENV)
+    # the checkout's layout: the repository beside ../shared
+    root = Path(__file__).resolve().parents[1]
+    assert simman2008_dir() == root.parent / "shared" / "data" / "simman2008_kvlcc2"

@@ -20,6 +20,7 @@ unwrap the heading, and flip the rudder sign into the MMG convention (positive t
 from __future__ import annotations
 
 import math
+import os
 import re
 from pathlib import Path
 
@@ -43,8 +44,22 @@ MARIN_COLUMNS = ("t", "x", "y", "roll", "psi", "xdot", "ydot", "p", "r", "delta"
 MARIN_UNITS = ("s", "m", "m", "deg", "deg", "m/s", "m/s", "deg/s", "deg/s", "deg", "rpm")
 HSVA_HEADER_LINES = 4
 
+#: Environment variable naming the folder of the SIMMAN 2008 KVLCC2 data (holding ``hsva/`` and
+#: ``marin/``), for an installation outside the repository's checkout.
+DATA_ENV = "SHIPID_SIMMAN2008"
+
 _HSVA_NAME = re.compile(r"_Z_(\d+(?:\.\d+)?)_(\d+(?:\.\d+)?)(?:_([SP]))?(?:\.dat)?$", re.IGNORECASE)
 _MARIN_NAME = re.compile(r"_(tc|zz)_(-?\d+(?:\.\d+)?)(?:_m)?(?:\.dat)?$", re.IGNORECASE)
+
+
+def simman2008_dir() -> Path:
+    """The folder of the SIMMAN 2008 KVLCC2 data: ``$SHIPID_SIMMAN2008`` when set, else
+    ``../shared/data/simman2008_kvlcc2`` beside the repository's checkout (where the examples and
+    tests look for it; see its DATA.md). The folder may not exist: callers say what is missing."""
+    given = os.environ.get(DATA_ENV)
+    if given:
+        return Path(given).expanduser()
+    return Path(__file__).resolve().parents[3] / "shared" / "data" / "simman2008_kvlcc2"
 
 
 def looks_like_hsva(path: Path, head: list[str]) -> bool:
