@@ -110,6 +110,8 @@ class RunResult:
         Number of runs the medians are taken over.
     message : str
         Why the run did not finish or was not run; empty when ``status == "ok"``.
+    ranges : dict
+        For a median of repeats, ``metric -> (smallest, largest)`` of each numeric metric.
     """
 
     status: str
@@ -118,6 +120,7 @@ class RunResult:
     wall_s: float | None = None
     repeats: int = 1
     message: str = ""
+    ranges: dict = dataclasses.field(default_factory=dict)
 
     @property
     def ok(self) -> bool:
@@ -255,7 +258,8 @@ def combine(runs: Sequence[RunResult]) -> RunResult:
 
     All runs must be ok; otherwise the first run that is not ok is returned (a peer that cannot
     finish once is reported as not finishing). Numeric metrics, ``peak_rss`` and ``wall_s`` are
-    medians; other metrics are taken from the first run.
+    medians, with the smallest and largest value of each metric in ``ranges``; other metrics
+    are taken from the first run.
     """
     if not runs:
         raise ValueError("combine: expected at least one run, got none")
@@ -263,13 +267,16 @@ def combine(runs: Sequence[RunResult]) -> RunResult:
         if not run.ok:
             return run
     metrics: dict = {}
+    ranges: dict = {}
     for key, value in runs[0].metrics.items():
         if isinstance(value, (int, float)) and not isinstance(value, bool):
-            metrics[key] = median(r.metrics[key] for r in runs)
+            values = [r.metrics[key] for r in runs]
+            metrics[key] = median(values)
+            ranges[key] = (min(values), max(values))
         else:
             metrics[key] = value
     return RunResult(OK, metrics=metrics, peak_rss=int(median(r.peak_rss for r in runs)),
-                     wall_s=median(r.wall_s for r in runs), repeats=len(runs))
+                     wall_s=median(r.wall_s for r in runs), repeats=len(runs), ranges=ranges)
 
 
 def repeat_job(target: str, kwargs: dict | None = None, repeats: int = 3,
@@ -403,6 +410,16 @@ def fmt_seconds(seconds: float | None) -> str:
     if seconds < 100:
         return f"{seconds:.1f} s"
     return f"{seconds:.0f} s"
+
+
+def fmt_seconds_range(result: "RunResult", key: str) -> str:
+    """A median time with its repeats' range, ``39.5 s (25.3-67.3)``; the median alone for one
+    run."""
+    text = fmt_seconds(result.get(key))
+    if result.repeats > 1 and key in result.ranges:
+        lo, hi = result.ranges[key]
+        text += f" ({fmt_seconds(lo).removesuffix(' s')}-{fmt_seconds(hi).removesuffix(' s')})"
+    return text
 
 
 def fmt_bytes(nbytes: float | None) -> str:

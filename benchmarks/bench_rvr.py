@@ -18,7 +18,7 @@ import time
 import numpy as np
 
 from _harness import (NOT_RUN, RunResult, Section, fmt_bytes, fmt_float, fmt_ratio, fmt_seconds,
-                      median, peak_rss_bytes, ratio, timed)
+                      fmt_seconds_range, median, peak_rss_bytes, ratio, timed)
 
 TITLE = "RVR: fit and predict against fastrvm, sklearn-rvm, SVR and NuSVR"
 GAMMA = 0.5
@@ -291,7 +291,7 @@ def _int(value) -> str:
 
 
 def results_section(done: dict, sizes, ctx) -> Section:
-    headers = ["N", "estimator", "runs", "fit (median)", "fit / RVR fit", "predict 2,000",
+    headers = ["N", "estimator", "runs", "fit (median, range)", "fit / RVR fit", "predict 2,000",
                "peak RSS", "peak / RVR peak", "RSS before fit", "vectors", "test MSE",
                "reference (others, 1 thread)"]
     rows, notes = [], []
@@ -313,7 +313,7 @@ def results_section(done: dict, sizes, ctx) -> Section:
             fit_ratio = ratio(result.get("fit_s"), rvr.get("fit_s")) if name != "rvr" else None
             mem_ratio = ratio(result.get("peak_rss"), rvr.get("peak_rss")) if name != "rvr" \
                 else None
-            rows.append([f"{n:,}", label, result.repeats, fmt_seconds(result.get("fit_s")),
+            rows.append([f"{n:,}", label, result.repeats, fmt_seconds_range(result, "fit_s"),
                          fmt_ratio(fit_ratio), fmt_seconds(result.get("predict_s")),
                          fmt_bytes(result.peak_rss), fmt_ratio(mem_ratio),
                          fmt_bytes(result.get("rss_before_fit")), _int(result.get("n_vectors")),
@@ -381,7 +381,7 @@ def targets_section(done: dict, sizes) -> Section:
                 continue
             r = res(name, n)
             if r.ok:
-                measured = (f"{fmt_seconds(fit(r))}, {fmt_bytes(r.peak_rss)}, "
+                measured = (f"{fmt_seconds_range(r, 'fit_s')}, {fmt_bytes(r.peak_rss)}, "
                             f"MSE {fmt_float(r.get('mse'))}")
                 if name == "rvr-pool" and full.ok:
                     measured += (f" (accuracy cost of the pool: MSE "
@@ -407,7 +407,9 @@ def targets_section(done: dict, sizes) -> Section:
                      _check(None if q is None else q >= 5.0)])
     return Section("Targets of issue 3", headers=["target", "criterion", "measured", "verdict"],
                    rows=rows, level=3,
-                   text="Each criterion as the issue states it, with this run's numbers.")
+                   text="Each criterion as the issue states it, with this run's numbers; a fit "
+                        "time is judged on the median of the runs (their range in brackets: a "
+                        "large RVR fit's time follows the random order of its sweeps).")
 
 
 def _prediction_pairs(done: dict, sizes):

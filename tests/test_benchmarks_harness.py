@@ -44,6 +44,9 @@ def test_combine_takes_medians_and_keeps_failures():
     assert combined.peak_rss == 250
     assert combined.get("n_vectors") == 150
     assert combined.get("class") == "x.RVR"
+    assert combined.ranges["fit_s"] == (1.0, 3.0)
+    assert h.fmt_seconds_range(combined, "fit_s") == "2.000 s (1.000-3.000)"
+    assert h.fmt_seconds_range(runs[0], "fit_s") == "3.000 s"     # one run: no range
     failed = h.RunResult(h.TIME, message="killed after 600 s")
     assert h.combine(runs[:1] + [failed]).describe() == "did not finish (time)"
 
