@@ -149,7 +149,8 @@ class RVR(RegressorMixin, BaseEstimator):
     set; the fit stops only when a sweep over all candidates nominates nothing (nothing gaining
     over ``tol / 2`` in single precision), so the result is a fixed point of the algorithm over
     all candidates. With ``random_state=None`` such large fits differ from run to run by a few
-    relevance vectors; fix it for reproducible models. Memory: ``8 * N * (M + block_size)``
+    relevance vectors, and in time by the number of sweeps the order needs (``make bench`` gives
+    the range over its repeats); fix it for reproducible models. Memory: ``8 * N * (M + block_size)``
     bytes for kernel columns plus ``8 * working_set_size**2`` for the working-set Gram matrix.
 
     References
