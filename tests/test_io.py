@@ -283,3 +283,20 @@ def test_data_folder_from_environment(monkeypatch, tmp_path):
     # the checkout's layout: the repository beside ../shared
     root = Path(__file__).resolve().parents[1]
     assert simman2008_dir() == root.parent / "shared" / "data" / "simman2008_kvlcc2"
+
+
+def test_data_folder_beside_the_current_directory(monkeypatch, tmp_path):
+    # a regular install (the package outside any checkout), run from a checkout: ../shared
+    import shipid.io.simman as simman
+
+    installed = tmp_path / "site" / "lib" / "shipid" / "io" / "simman.py"
+    monkeypatch.setattr(simman, "__file__", str(installed))
+    monkeypatch.delenv(simman.DATA_ENV, raising=False)
+    data = tmp_path / "shared" / "data" / "simman2008_kvlcc2"
+    checkout = tmp_path / "checkout"
+    checkout.mkdir()
+    monkeypatch.chdir(checkout)
+    # neither exists: the package's place is named
+    assert simman.simman2008_dir() == tmp_path / "site" / data.relative_to(tmp_path)
+    data.mkdir(parents=True)
+    assert simman.simman2008_dir() == data

@@ -53,13 +53,20 @@ _MARIN_NAME = re.compile(r"_(tc|zz)_(-?\d+(?:\.\d+)?)(?:_m)?(?:\.dat)?$", re.IGN
 
 
 def simman2008_dir() -> Path:
-    """The folder of the SIMMAN 2008 KVLCC2 data: ``$SHIPID_SIMMAN2008`` when set, else
-    ``../shared/data/simman2008_kvlcc2`` beside the repository's checkout (where the examples and
-    tests look for it; see its DATA.md). The folder may not exist: callers say what is missing."""
+    """The folder of the SIMMAN 2008 KVLCC2 data (see its DATA.md).
+
+    ``$SHIPID_SIMMAN2008`` when set; else ``../shared/data/simman2008_kvlcc2`` beside the checkout
+    this package was imported from (an editable install, as ``make`` does), or beside the current
+    directory (a checkout run with a regular install), the first that exists. The folder may not
+    exist: callers say what is missing, and the path returned then is the checkout's.
+    """
     given = os.environ.get(DATA_ENV)
     if given:
         return Path(given).expanduser()
-    return Path(__file__).resolve().parents[3] / "shared" / "data" / "simman2008_kvlcc2"
+    tail = Path("shared") / "data" / "simman2008_kvlcc2"
+    beside_package = Path(__file__).resolve().parents[3] / tail
+    beside_cwd = Path.cwd().resolve().parent / tail
+    return next((p for p in (beside_package, beside_cwd) if p.is_dir()), beside_package)
 
 
 def looks_like_hsva(path: Path, head: list[str]) -> bool:
