@@ -413,7 +413,7 @@ def fmt_seconds(seconds: float | None) -> str:
 
 
 def fmt_seconds_range(result: "RunResult", key: str) -> str:
-    """A median time with its repeats' range, ``39.5 s (25.3-67.3)``; the median alone for one
+    """A median time with its repeats' range, ``44.6 s (41.9-44.9)``; the median alone for one
     run."""
     text = fmt_seconds(result.get(key))
     if result.repeats > 1 and key in result.ranges:

@@ -3,14 +3,20 @@
 Fits the u regressor of the KVLCC2 training set (HSVA 10/5 + 30/5 at 0.15 s, standardised,
 gamma 0.1, every candidate in the working set) in child processes that differ only in
 ``OPENBLAS_CORETYPE``, and prints the relevance vectors and log evidence of each; then, with the
-pinned kernels, re-identifies ``models/kcs_rvr.json`` from its provenance and prints how far its
-weights land from the saved ones (shipid/numerics.py, README "Reproducible numerics").
+pinned kernels, re-identifies a saved KCS model (``models/kcs_rvr.json``, or ``--model``) from its
+provenance and prints how far its weights land from the saved ones (shipid/numerics.py, README
+"Reproducible numerics").
 
 Usage::
 
-    python examples/blas_sensitivity.py [--cores Haswell,Sandybridge]   # about 30 s
+    python examples/blas_sensitivity.py [--cores Haswell,Sandybridge] [--model PATH]   # about 20 s
 
-Data: ``../shared/data/simman2008_kvlcc2`` (SIMMAN 2008; see its DATA.md).
+The KCS model made on an Intel Xeon with its own kernels, before ``make`` pinned them::
+
+    git show 0318532:models/kcs_rvr.json > /tmp/kcs_rvr_xeon.json
+    python examples/blas_sensitivity.py --model /tmp/kcs_rvr_xeon.json
+
+Data: the SIMMAN 2008 KVLCC2 records (``shipid.io.simman.simman2008_dir``; see their DATA.md).
 """
 from __future__ import annotations
 
@@ -68,14 +74,16 @@ def main(argv=None) -> int:
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--cores", default="Haswell,Sandybridge", help="OPENBLAS_CORETYPE values")
+    parser.add_argument("--model", default=str(ROOT / "models" / "kcs_rvr.json"),
+                        help="saved KCS model to re-identify with the pinned kernels")
     args = parser.parse_args(argv)
     examples = str(ROOT / "examples")
     for core in args.cores.split(","):
         got = child(_FIT.format(examples=examples), {"OPENBLAS_CORETYPE": core})
         print(f"OPENBLAS_CORETYPE={core} (loaded {got['blas']}): KVLCC2 u at gamma 0.1 keeps "
               f"{got['vectors']} relevance vectors, log evidence {got['log_evidence']:.2f}")
-    got = child(_KCS.format(examples=examples, model=str(ROOT / "models" / "kcs_rvr.json")), PINNED_ENV)
-    print(f"pinned: models/kcs_rvr.json re-identified, weights within "
+    got = child(_KCS.format(examples=examples, model=str(Path(args.model).resolve())), PINNED_ENV)
+    print(f"pinned: {args.model} re-identified, weights within "
           f"{got['relative_weight_difference']:.2g} of the largest")
     return 0
 

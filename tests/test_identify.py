@@ -322,7 +322,7 @@ def test_identify_like_reproduces_the_saved_kcs_model():
         # the refinement stops at xtol 1e-6 relative: with the pinned kernels the saved model was
         # made with (shipid/numerics.py) the weights agree to far better than that; 1e-6 of the
         # largest leaves room for BLAS order (a model made with another machine's own kernels
-        # lands 1.1e-6 away: examples/blas_sensitivity.py on the previous models/kcs_rvr.json)
+        # lands 1.1e-6 away: examples/blas_sensitivity.py --model on 0318532's models/kcs_rvr.json)
         w, w0 = a.coefficients, b.coefficients
         assert np.allclose(w, w0, rtol=0, atol=1e-6 * np.max(np.abs(w0)))
     with pytest.raises(RecordError, match=r"no record of \['zigzag -20 -20'\]"):
