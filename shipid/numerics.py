@@ -33,11 +33,15 @@ def blas_architectures() -> list:
 def pinned() -> str | None:
     """None when this process computes as the saved models and golden values were computed;
     otherwise what differs, naming the variables to set."""
+    return _unpinned_reason(blas_architectures())
+
+
+def _unpinned_reason(arch: list) -> str | None:
+    """:func:`pinned` for the loaded OpenBLAS kernels ``arch``."""
     if platform.machine().lower() not in ("x86_64", "amd64"):
         return f"machine {platform.machine()}: the golden values were computed on x86-64"
     wrong = [f"{k}={os.environ.get(k)!r} (expected {v!r})" for k, v in PINNED_ENV.items()
              if os.environ.get(k) != v]
-    arch = blas_architectures()
     if arch and arch != ["Haswell"]:
         wrong.append(f"OpenBLAS kernels {arch} (expected ['Haswell'])")
     if wrong:
@@ -57,4 +61,5 @@ def numerics_provenance() -> dict:
 def _numerics_provenance() -> tuple:
     # once per process: the kernels are chosen when the libraries load (a tuning grid fits
     # hundreds of models; threadpoolctl's scan of the loaded libraries takes milliseconds)
-    return platform.machine(), tuple(blas_architectures()), pinned() is None
+    arch = blas_architectures()
+    return platform.machine(), tuple(arch), _unpinned_reason(arch) is None
