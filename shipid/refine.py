@@ -12,7 +12,8 @@ the measurement noise is additive and its variance known.
 :func:`refine_output_error` starts from an identified model and keeps everything the regression
 chose (relevance vectors or support vectors, monomials, kernel width, standardisation); it moves
 only the linear weights ``[bias, monomial_weights, weights]`` of every output and, per record, the
-initial (u, v, r, psi), and the initial (x, y) too when the track is among the channels.
+initial (u, v, r, psi), and the initial (x, y) too when the track is among the channels (or it
+holds every record's start at its first selected sample: ``fit_start=False``).
 Objective (a maximum a posteriori estimate)::
 
     sum over records, selected samples n, channels c of ((s_c(t_n) - m_c(t_n)) / sd_c)^2
@@ -116,11 +117,12 @@ def _channel_scales(record, channels, noise_sd, cutoff_period) -> np.ndarray:
 class _Problem:
     """The stacked parameter vector, the batched simulation and the residuals."""
 
-    def __init__(self, model, records, windows, steps, channels, scales, prior):
+    def __init__(self, model, records, windows, steps, channels, scales, prior, fit_start=True):
         self.model = model
         self.channels = [CHANNELS[c] for c in channels]
-        # initial states fitted per record: (u, v, r, psi), and (x, y) when the track is measured
-        self.n_initial = 6 if {"x", "y"} & set(channels) else 4
+        # initial states fitted per record: (u, v, r, psi), and (x, y) when the track is measured;
+        # none when every record starts from its first selected sample as measured
+        self.n_initial = (6 if {"x", "y"} & set(channels) else 4) if fit_start else 0
         self.next_rudder = model.pairing == "next"
         self.blocks = []
         start = 0
@@ -240,7 +242,7 @@ def _covariance(J):
 def refine_output_error(model: ShipModel, records, *, window=None, every=1,
                         channels=("u", "v", "r", "psi"), noise_sd=None, prior: float = 1.0,
                         cutoff_period: float | None = None, max_nfev: int = 30,
-                        tol: float = 1e-6) -> ShipModel:
+                        tol: float = 1e-6, fit_start: bool = True) -> ShipModel:
     """Refit a model's weights so that its free-running simulations match the records.
 
     Parameters
@@ -273,6 +275,12 @@ def refine_output_error(model: ShipModel, records, *, window=None, every=1,
         Most evaluations of the trajectories' misfit.
     tol : float
         Relative tolerance on the cost and the step (``ftol``, ``xtol`` of least_squares).
+    fit_start : bool
+        Fit every record's initial state with the weights (default), or hold it at the record's
+        first selected sample, the state a replay of the record starts from. Fitting it keeps a
+        noisy first sample from pulling the weights; holding it suits smooth records validated
+        by replays from their first sample, where a fitted start can absorb what the weights
+        should explain (the HSVA KVLCC2 10/5 zigzag: a start 0.007 m/s off in v).
 
     Returns
     -------
@@ -290,7 +298,7 @@ def refine_output_error(model: ShipModel, records, *, window=None, every=1,
         raise ModelError(f"noise_sd {noise_sd!r}; expected a dict, None or 'misfit'")
     scales = [np.ones(len(channels)) if misfit_scaled  # replaced by the misfit scales below
               else _channel_scales(rec, channels, noise_sd, cutoff_period) for rec in records]
-    problem = _Problem(model, records, windows, steps, list(channels), scales, prior)
+    problem = _Problem(model, records, windows, steps, list(channels), scales, prior, fit_start)
     if misfit_scaled:
         problem.scale_by_misfit()
     start = time.perf_counter()
@@ -321,9 +329,11 @@ def refine_output_error(model: ShipModel, records, *, window=None, every=1,
         "cost_before": cost0, "cost_after": float(fit.cost),
         "n_residuals": int(fit.fun.size), "nfev": int(fit.nfev), "status": int(fit.status),
         "time_s": elapsed,
-        "initial_states": {rec.label: fit.x[problem.n_weights + problem.n_initial * k:
-                                            problem.n_weights + problem.n_initial * (k + 1)].tolist()
-                           for k, rec in enumerate(records)},
+        "fit_start": bool(fit_start),
+        "initial_states": {run["label"]: (fit.x[problem.n_weights + problem.n_initial * k:
+                                                problem.n_weights + problem.n_initial * (k + 1)]
+                                          if fit_start else run["s0"][:4]).tolist()
+                           for k, run in enumerate(problem.runs)},
     }
     return replace(model, expansions=expansions, provenance=prov)
 
@@ -492,13 +502,15 @@ def _basis_sizes(model: ShipModel) -> dict:
 
 def refinement_options(saved: ShipModel) -> dict:
     """The keyword arguments of :func:`refine_output_error` that made ``saved``'s refinement
-    (window, every, channels, noise weighting, spline cutoff, prior)."""
+    (window, every, channels, noise weighting, spline cutoff, prior, fitted or measured start)."""
     options = saved.provenance.get("refinement")
     if not options:
         raise ModelError("the saved model records no output-error refinement to repeat")
     return dict(window=options["window"], every=options["every"], channels=options["channels"],
                 prior=options["prior"], noise_sd="misfit" if options.get("noise") == "misfit" else None,
-                cutoff_period=options.get("cutoff_period_s"))
+                cutoff_period=options.get("cutoff_period_s"),
+                # models refined before the option existed had their starts fitted
+                fit_start=options.get("fit_start", True))
 
 
 def refine_like(saved: ShipModel, model: ShipModel, records) -> ShipModel:

@@ -272,6 +272,44 @@ def test_output_error_refinement_reproduces_example(records, train, holdout):
         assert any(g > p for g, p in zip(got, PAPER_TABLE2[maneuver]))  # the Table 2 gap stays
 
 
+#: The paper's Table 2 rows of the two training zigzags (u, v m/s; r deg/s; full scale).
+PAPER_TABLE2_TRAINING = {"HSVA 10/5": (0.0157, 0.0366, 0.00996), "HSVA 30/5": (0.0264, 0.0897, 0.0342)}
+
+
+@needs_pinned
+def test_output_error_from_the_measured_start(records, train, holdout):
+    """The poly+RBF RVR refined by output error with every training record started from its
+    first measured sample (``fit_start=False``), as the validation replays start.
+
+    The example's refinement fits the starts, and the 10/5 start it fits is 0.007 m/s off in v:
+    replayed from the measured start, the refined RVR DS then misses its own training record
+    worse than before the refinement (10/5 u 0.034 -> 0.056 m/s). Held at the measured start,
+    the refinement brings both training zigzags below the paper's Table 2 rows on every speed:
+    the surge gap on the training records came from the fit, not from the records. The zigzags
+    of 10 deg heading (10/10 S, 20/10 S) are predicted worse than by the unrefined model, so
+    Table 2's three validation rows stay out of reach; the hold-out improves (0.115 -> 0.077 m).
+    """
+    from shipid.refine import refine_output_error
+
+    base = model(train, "rvr poly+rbf")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        refined = refine_output_error(base, [records["HSVA 10/5"], records["HSVA 30/5"]], every=3,
+                                      channels=("u", "v", "r", "psi"), noise_sd="misfit",
+                                      fit_start=False)
+    # golden value of this refinement (2026-12-17, pinned kernels); 2 % as for the example's
+    # refined row above
+    assert holdout_score(refined, holdout, k=K) == pytest.approx(0.0774, rel=0.02)
+    assert holdout_score(refined, holdout, k=K) < RESULTS["rvr poly+rbf"]["holdout_m"]
+    for maneuver, paper in PAPER_TABLE2_TRAINING.items():
+        _, got = full_scale_rmse(refined, records[maneuver])
+        _, before = full_scale_rmse(base, records[maneuver])
+        assert all(g <= p for g, p in zip(got, paper)), f"{maneuver}: {got} vs paper {paper}"
+        assert all(g < b for g, b in zip(got, before)), f"{maneuver}: {got} vs unrefined {before}"
+    _, got = full_scale_rmse(refined, records["HSVA 10/10 S"])
+    assert got[0] > RESULTS["rvr poly+rbf"]["rmse"]["HSVA 10/10 S"][0]  # worse where it extrapolates
+
+
 #: Table 2 gap of the polynomial rows (example run, full scale; every one of these maneuvers has
 #: at least one component above the paper): RVR poly 10/10 S 0.0368/0.0331/0.0128, 15/5
 #: 0.0283/0.0241/0.0122, 20/10 S 0.0772/0.0930/0.0331; RVR poly+RBF 10/10 S

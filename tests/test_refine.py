@@ -106,6 +106,44 @@ def test_track_channels_fit_the_start_of_the_track(truth_model):
     assert 0.004 < sd["x"] < 0.008 and 0.004 < sd["y"] < 0.008
 
 
+def test_measured_start_is_held(truth_model):
+    """``fit_start=False``: only the weights move, every record starts from its first selected
+    sample as a replay does. On exact records the weights are refined back to the truth's; on
+    records whose first v sample is 0.01 m/s off, the start stays there and the weights, which
+    must now explain a kicked start, move away from the truth's, while a fitted start finds the
+    true one."""
+    records = [_record(truth_model, "zigzag 10 10", 30.0), _record(truth_model, "zigzag -20 -20", 30.0)]
+    start = _perturbed(truth_model, 1.05)
+    held = refine_output_error(start, records, noise_sd=SD, prior=0.0, every=2, fit_start=False)
+    info = held.provenance["refinement"]
+    assert info["fit_start"] is False and info["cost_after"] < 1e-6 * info["cost_before"]
+    for rec in records:
+        assert info["initial_states"][rec.label] == rec.state()[0][:4].tolist()
+    for k in "uvr":
+        a, b = held.expansions[k], truth_model.expansions[k]
+        # as in the test above (the same optimum, fewer parameters)
+        assert np.allclose(a.weights, b.weights, rtol=0, atol=1e-4 * np.max(np.abs(b.weights)))
+    # a kicked first sample: held, it stays (exactly); fitted, it returns to the true v0 = 0
+    first = np.arange(records[0].t.size) == 0
+    kicked = [replace(rec, v=np.where(first, rec.v + 0.01, rec.v)) for rec in records]
+    held = refine_output_error(truth_model, kicked, noise_sd=SD, prior=0.0, every=2, fit_start=False)
+    fitted = refine_output_error(truth_model, kicked, noise_sd=SD, prior=0.0, every=2)
+    for rec in kicked:
+        assert held.provenance["refinement"]["initial_states"][rec.label][1] == rec.v[0]
+        # one bumped residual among 151 that agree on v0 = 0 (10 noise sd off): measured 4e-4
+        # and 7e-4 m/s, against the kick's 0.01
+        assert abs(fitted.provenance["refinement"]["initial_states"][rec.label][1]) < 2e-3
+    moved = [np.max(np.abs(m.expansions["v"].weights - truth_model.expansions["v"].weights))
+             for m in (held, fitted)]
+    # measured 2.8 against 0.14 (largest v weight 10.3)
+    assert moved[0] > 10 * moved[1]
+    # the option is part of what refine_like repeats
+    from shipid.refine import refinement_options
+
+    assert refinement_options(held)["fit_start"] is False
+    assert refinement_options(fitted)["fit_start"] is True
+
+
 def test_residual_training_set_of_the_models_own_records(truth_model):
     """Records made by a model, the model refined on them (it stays the truth): the residual is
     zero, so the inputs are the records' states and the targets the model's own accelerations."""
