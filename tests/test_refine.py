@@ -295,6 +295,14 @@ def test_cli_identify_refine(tmp_path, capsys):
     # room for the RVR's and the solver's round-off)
     assert info["cost_after"] < 0.6 * info["cost_before"]
     assert ShipModel.load(out).provenance["refinement"]["cost_after"] == info["cost_after"]
+    assert info["fit_start"] is True
+    # --refine-start measured: every record starts from its first selected sample as measured
+    held = str(tmp_path / "oe_held.json")
+    assert main(["identify", *paths, "--method", "rvm", "--gamma", "0.1", "--every", "3",
+                 "--integrator", "rk4", "--dt", "0.05", "--refine", "--refine-channels", "u,v,r",
+                 "--refine-start", "measured", "-o", held, "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)["refinement"]
+    assert info["fit_start"] is False and info["cost_after"] < info["cost_before"]
     # --refine-reselect: the same refinement with one round of re-selection, counted in the JSON
     again = str(tmp_path / "oe_reselected.json")
     assert main(["identify", *paths, "--method", "rvm", "--gamma", "0.1", "--every", "3",

@@ -70,6 +70,9 @@ def register(subparsers):
     p.add_argument("--refine-noise", choices=("spline", "misfit"), default="spline",
                    help="channel weights: noise estimated from each record's smoothing spline, or "
                         "the unrefined model's RMS misfit (smooth records far from the model class)")
+    p.add_argument("--refine-start", choices=("fitted", "measured"), default="fitted",
+                   help="each record's start: fitted with the weights (noisy records), or held at "
+                        "its first selected sample as a replay starts (smooth records)")
     p.add_argument("--refine-reselect", type=int, default=0, metavar="N",
                    help="after the refinement, N rounds of fitting the regression again on the "
                         "refined simulation plus the smoothed residual and refining that (implies "
@@ -120,7 +123,8 @@ def run(args) -> int:
         kwargs = dict(window=options["window"], every=args.every,
                       channels=[c.strip() for c in args.refine_channels.split(",") if c.strip()],
                       prior=args.refine_prior,
-                      noise_sd="misfit" if args.refine_noise == "misfit" else None)
+                      noise_sd="misfit" if args.refine_noise == "misfit" else None,
+                      fit_start=args.refine_start == "fitted")
         if args.refine_reselect:
             model = reselect_and_refine(model, records, reselections=args.refine_reselect, **kwargs)
         else:
