@@ -53,6 +53,9 @@ STATE = ("u", "v", "r", "psi", "x", "y")
 INITIAL = ("u0", "v0", "r0", "psi0", "x0", "y0")
 #: Most internal steps one doStep may take (a guard against a step of hours at dt = 1 ms).
 MAX_SUBSTEPS = 1e6
+#: A yaw rate beyond this (rad/s) means the simulation diverged (shipid.records.MAX_YAW_RATE_RAD,
+#: where the Python model stops; the slave runs without shipid, so the value is repeated here).
+MAX_YAW_RATE_RAD = 2.0
 
 #: FMI 2 unit definitions: name -> exponents of the SI base units (kg, m, s, A, K, mol, cd, rad).
 UNITS = {
@@ -406,6 +409,12 @@ class ShipModelSlave(Fmi2Slave):
         if not np.all(np.isfinite(new)):
             self.log(f"doStep at t = {current_time:g} s: the state became non-finite {new.tolist()}",
                      Fmi2Status.error)
+            return False
+        if abs(new[2]) > MAX_YAW_RATE_RAD:
+            self.log(f"doStep: the model diverged over [{current_time:g}, {current_time + step_size:g}] s: "
+                     f"r = {new[2]:g} rad/s, expected |r| <= {MAX_YAW_RATE_RAD:g} rad/s (no ship turns faster); "
+                     f"(u, v, r, delta) = {self._point().tolist()} at {current_time:g} s are far outside the "
+                     f"training envelope. The state stays at t = {current_time:g} s", Fmi2Status.error)
             return False
         self._state = new
         self._time = current_time + step_size

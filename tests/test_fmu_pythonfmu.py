@@ -126,8 +126,10 @@ def test_guid_is_derived_from_the_model(built, tmp_path):
 
 
 @pytest.mark.parametrize("name", ["rvr_rk4", "svr_euler", "poly_rk4"])
-@pytest.mark.parametrize("series", [lambda: zigzag_series(step=0.5), lambda: turn_series(step=0.25, angle_deg=-35.0)],
-                         ids=["zigzag20", "turn-35"])
+# A port turn of 25 deg: at 35 deg the RVR-like synthetic model spins up (|r| 2.96 rad/s, psi
+# -78 rad at 60 s), which the FMU now refuses as a divergence, as the Python model does.
+@pytest.mark.parametrize("series", [lambda: zigzag_series(step=0.5), lambda: turn_series(step=0.25, angle_deg=-25.0)],
+                         ids=["zigzag20", "turn-25"])
 def test_outputs_equal_python_model(built, unzipped, name, series):
     model_json, fmu = built[name]
     model = ShipModel.load(model_json)
@@ -261,6 +263,33 @@ def test_bad_calls_are_logged_refused_and_survived(built, unzipped):
         assert fresh.fmu.getInteger([vr["integrator"]]) == [1] and fresh.get("dt", "x0").tolist() == [0.1, 0.0]
     finally:
         fresh.close()
+
+
+def test_diverging_model_is_stopped_where_the_python_model_stops(tmp_path):
+    """As the C FMU (tests/test_fmu_robustness.py): the step whose yaw rate crosses
+    shipid.records.MAX_YAW_RATE_RAD is refused (fmi2Discard, the reason logged as an error)
+    and the outputs stay at the last good state."""
+    from fmu_builder.pythonfmu_slave import MAX_YAW_RATE_RAD as SLAVE_LIMIT
+    from fmu_models import diverging_model
+    from shipid.records import MAX_YAW_RATE_RAD
+
+    assert SLAVE_LIMIT == MAX_YAW_RATE_RAD  # the slave runs without shipid: the value is repeated
+    path = diverging_model(tmp_path / "diverging.json")
+    t = np.arange(0.0, 6.01, 0.5)
+    ref = ShipModel.load(path).simulate_rudder(t, np.zeros_like(t))
+    bad = int(np.flatnonzero(np.abs(ref[:, 2]) > MAX_YAW_RATE_RAD)[0])
+    fmu = pythonfmu_backend.build(path, tmp_path / "diverging.fmu")
+    inst = Instance(fmu, fmpy.extract(str(fmu), unzipdir=str(tmp_path / "unzipped"))).start()
+    try:
+        for k in range(bad - 1):
+            inst.fmu.doStep(float(t[k]), 0.5)
+        inst.log.clear()
+        with pytest.raises(FMICallException, match="status 2"):
+            inst.fmu.doStep(float(t[bad - 1]), 0.5)
+        assert inst.log[0][0] == 3 and "the model diverged over" in inst.log[0][2]
+        assert_close(inst.get(*STATES)[None, :], ref[bad - 1:bad], STATES)
+    finally:
+        inst.close()
 
 
 def test_build_refuses_bad_arguments(built, tmp_path):

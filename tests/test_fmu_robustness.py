@@ -23,7 +23,7 @@ import pytest
 fmpy = pytest.importorskip("fmpy")
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from fmu_models import STATES, Slave, rvr_like_model, svr_model  # noqa: E402
+from fmu_models import STATES, Slave, diverging_model, rvr_like_model, svr_model  # noqa: E402
 
 from fmu_builder import build  # noqa: E402
 from shipid.model import ShipModel  # noqa: E402
@@ -159,6 +159,42 @@ def test_wrong_communication_point_and_bad_parameters(built, version):
         s.start()
         assert do_step(s, 5.0, 1.0) == ERROR
         assert "currentCommunicationPoint = 5; expected the instance's time 0" in last_error(s)
+    finally:
+        s.fmu.freeInstance()
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_diverging_model_is_stopped_where_the_python_model_stops(tmp_path, version):
+    """A model far outside its envelope spins up (here |r| > 2 rad/s after about 2 s): the step
+    that crosses shipid.records.MAX_YAW_RATE_RAD is refused with a message, as the Python model
+    refuses that sample, and the outputs stay at the last good state instead of the host
+    receiving a ship that turns at several rad/s."""
+    from shipid.errors import ModelError
+    from shipid.records import MAX_YAW_RATE_RAD
+
+    header = (Path(build.__code__.co_filename).parent / "csrc" / "shipmodel.h").read_text()
+    assert f"#define SM_MAX_YAW_RATE {MAX_YAW_RATE_RAD!r}" in header  # one limit for both
+    path = diverging_model(tmp_path / "diverging.json")
+    model = ShipModel.load(path)
+    t = np.arange(0.0, 6.01, 0.5)
+    ref = model.simulate_rudder(t, np.zeros_like(t))
+    bad = int(np.flatnonzero(np.abs(ref[:, 2]) > MAX_YAW_RATE_RAD)[0])
+    with pytest.raises(ModelError, match=f"at t = {t[bad]:g} s"):
+        model.simulate((t, np.zeros_like(t)), warn=False)
+    fmu = build(path, tmp_path / f"DIV{version}.fmu", fmi_version=version)
+    unzip = tmp_path / f"div{version}"
+    with zipfile.ZipFile(fmu) as zf:
+        zf.extractall(unzip)
+    s = Slave(fmu, unzip).start()
+    try:
+        for k in range(bad - 1):
+            assert do_step(s, t[k], 0.5) == 0
+        assert do_step(s, t[bad - 1], 0.5) == ERROR
+        msg = last_error(s)
+        assert "the model diverged over" in msg and f"expected |r| <= {MAX_YAW_RATE_RAD:g} rad/s" in msg
+        # the last good state, as the Python model computed it (round-off only)
+        np.testing.assert_allclose(s.get_real(STATES), ref[bad - 1], rtol=1e-12, atol=1e-15)
+        assert do_step(s, t[bad - 1], 0.5) == ERROR  # in the error state until restored or freed
     finally:
         s.fmu.freeInstance()
 

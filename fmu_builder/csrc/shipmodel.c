@@ -534,6 +534,15 @@ int sm_do_step(sm_instance *inst, double t, double H, const char *fname)
             return sm_fail(inst, SM_ERROR);
         }
     }
+    if (fabs(next[2]) > SM_MAX_YAW_RATE) {
+        sm_logf(inst, SM_ERROR, "logStatusError",
+                "%s: the model diverged over [%g, %g] s: r = %g rad/s, expected |r| <= %g rad/s (no ship "
+                "turns faster); the inputs (u, v, r, delta) = (%g, %g, %g, %g) at %g s are far outside "
+                "the training envelope. The state stays at t = %g s",
+                fname, t, t + H, next[2], SM_MAX_YAW_RATE, inst->s.state[0], inst->s.state[1],
+                inst->s.state[2], inst->s.delta, t, t);
+        return sm_fail(inst, SM_ERROR);
+    }
     for (i = 0; i < SM_N_STATES; i++) inst->s.state[i] = next[i];
     inst->s.time = t + H;
     return SM_OK;

@@ -32,6 +32,9 @@
 /* Powers z_j^0 .. z_j^(SM_POW_TABLE - 1) are tabulated once per evaluation point by repeated
  * multiplication; an expansion with a larger exponent multiplies on in a loop (no pow()). */
 #define SM_POW_TABLE 9
+/* A yaw rate beyond this (rad/s) means the simulation diverged: no ship or model turns at
+ * 2 rad/s. The same limit as shipid.records.MAX_YAW_RATE_RAD, where the Python model stops. */
+#define SM_MAX_YAW_RATE 2.0
 
 /* Value references (shared by the FMI 2 and FMI 3 descriptions). */
 enum {
