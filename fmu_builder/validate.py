@@ -92,7 +92,9 @@ def validate(fmu_path, model_json=None, tolerance: float = 1e-9, *, t=None, delt
     tolerance : float
         Largest relative difference allowed between the FMU's outputs and the Python model's, per
         output, relative to the largest magnitude of that output over the series (1 m/s, rad/s,
-        rad or m when it stays 0).
+        rad or m when it stays 0). The predictive standard deviations may also differ by the
+        round-off of their quadratic form (:func:`_std_roundoff`), which an ill-conditioned
+        posterior makes larger than this.
     t, delta : array of float, optional
         Communication points (s) and the rudder (rad) held over ``[t[k], t[k+1]]``; default
         :func:`default_rudder_series` of the model's ``dt``.
@@ -225,18 +227,22 @@ def _compare_outputs(series: dict, model, t: np.ndarray, delta: np.ndarray, tole
     # Row k holds the outputs after the step over [t[k-1], t[k]]: the input still holds delta[k-1]
     # (delta[0] at t[0], set before initialization).
     point = np.column_stack([states[:, :3], np.concatenate([delta[:1], delta[:-1]])])
+    roundoff = {}
     if all(n in names for n in STD_OUTPUTS):
         for k, (name, key) in enumerate(zip(STD_OUTPUTS, ("u", "v", "r"))):
             expansion = model.expansions[key]
-            reference[name] = (expansion.predict(point, return_std=True)[1] if expansion.has_variance
-                               else np.zeros(t.size))
+            if expansion.has_variance:
+                reference[name] = expansion.predict(point, return_std=True)[1]
+                roundoff[name] = _std_roundoff(expansion, point, reference[name])
+            else:
+                reference[name] = np.zeros(t.size)
     if FLAG_OUTPUT in names:
         reference[FLAG_OUTPUT] = np.array([float(model.outside_envelope(p[:3], p[3])) for p in point])
     for name, ref in reference.items():
         got = values[:, names.index(name)]
         scale = float(np.max(np.abs(ref))) or 1.0
         err = np.abs(got - ref)
-        bad = np.flatnonzero(~(err <= tolerance * scale))
+        bad = np.flatnonzero(~(err <= np.maximum(tolerance * scale, roundoff.get(name, 0.0))))
         if bad.size:
             k = int(bad[0])
             problems.append(Problem(
@@ -244,6 +250,21 @@ def _compare_outputs(series: dict, model, t: np.ndarray, delta: np.ndarray, tole
                 f"FMU gives {float(got[k])!r}, the Python model {float(ref[k])!r} (relative difference "
                 f"{err[k] / scale:.3g} > {tolerance:g}; {bad.size} of {t.size} points differ)"))
     return problems
+
+
+def _std_roundoff(expansion, X, std) -> np.ndarray:
+    """How far two correct evaluations of the predictive standard deviation may differ.
+
+    The variance's quadratic form ``phi^T sigma phi`` of an ill-conditioned posterior sums terms
+    far larger than the result (weights that cancel: ``|phi|^T |sigma| |phi|`` up to 1e10 times
+    ``phi^T sigma phi`` for models/kcs_rvm_paper.json), so any other order of summation, as the
+    C engine's loops against numpy's, differs by up to ``m eps |phi|^T |sigma| |phi|`` for ``m``
+    basis functions on each side. The bound is four times that, carried through the square root.
+    """
+    Phi = expansion.design(X)
+    spread = np.einsum("ij,jk,ik->i", np.abs(Phi), np.abs(expansion.sigma), np.abs(Phi))
+    var_bound = 4.0 * Phi.shape[1] * np.finfo(float).eps * expansion.output_scale ** 2 * spread
+    return var_bound / (2.0 * np.maximum(std, np.finfo(float).tiny))
 
 
 # ---------------------------------------------------------------------------- (c) and (d) run

@@ -165,6 +165,38 @@ def test_monomial_weight_that_differs_from_the_binary(fmus, tmp_path):
     assert any(p.where.startswith("outputs: v at") for p in problems)
 
 
+MODELS = Path(__file__).resolve().parents[1] / "models"
+
+
+@needs_cc
+def test_ill_conditioned_posterior_validates_to_its_roundoff(tmp_path):
+    """The paper-settings KCS RVR: its yaw posterior sums terms up to 3.5e10 times its predictive
+    variance, so the C loops and numpy's einsum agree on std_dr only to 1.1e-8 of its largest
+    value, which the flat 1e-9 used to report as a problem. The bound that validate() now allows
+    (4 m eps |phi|^T |sigma| |phi|) still catches a 0.1 % change of one posterior entry."""
+    from fmu_builder.validate import _std_roundoff
+    from shipid.model import ShipModel
+
+    good = build(MODELS / "kcs_rvm_paper.json", tmp_path / "PAPER.fmu", backend="c", fmi_version=2)
+    assert validate(good) == []
+    model = ShipModel.load(MODELS / "kcs_rvm_paper.json")
+    t, delta = default_rudder_series(model.dt)
+    states = model.simulate_rudder(t, delta)
+    point = np.column_stack([states[:, :3], np.concatenate([delta[:1], delta[:-1]])])
+    e = model.expansions["r"]
+    std = e.predict(point, return_std=True)[1]
+    bound = _std_roundoff(e, point, std) / std.max()
+    # measured 1.12e-5 at the worst point, against the 1.12e-8 the two evaluations differ by
+    assert 1e-6 < bound.max() < 1e-4
+
+    def change(data):
+        m = json.loads(data)
+        m["outputs"]["r"]["sigma"][0][0] *= 1.001  # 0.1 % on the bias variance of dr/dt
+        return json.dumps(m).encode()
+    problems = validate(rewrite(good, tmp_path / "B.fmu", "resources/model.json", change))
+    assert wheres(problems) and all(p.where.startswith("outputs: std_dr at") for p in problems), problems
+
+
 def test_pythonfmu_against_another_model(fmus):
     # the pythonfmu FMU runs its packed JSON; compared with the SVR model everything differs
     problems = validate(fmus["py2"], model_json=fmus["svr_json"])
