@@ -223,7 +223,7 @@ def test_text_where_a_number_is_expected(simman_dir, tmp_path):
     lines[3] = "abc " + " ".join(lines[3].split()[1:])
     path = tmp_path / "HSVA_CPMC_KVLCC2_Z_10_05.dat"
     path.write_text("\n".join(header + lines) + "\n", encoding="cp1252")
-    with pytest.raises(RecordError, match=r"line 8: a field is not a number, expected 12 numbers"):
+    with pytest.raises(RecordError, match=r"line 8: field 1 \(t\) is 'abc', expected a number"):
         read_record(path)
 
 

@@ -12,6 +12,10 @@ Formats
     SIMMAN 2008 HSVA CPMC KVLCC2 free-running tests (model scale 1:45.714).
 ``"marin"``
     SIMMAN 2008 MARIN free-running KVLCC2 tests (full scale).
+
+A plain table of one's own measurements (any column names and units) needs the facts a record
+carries besides its numbers (ship, Lpp, scale, rudder sign): :func:`~shipid.io.table.read_table`
+takes them as arguments, and ``shipid convert`` writes the table as a shipid CSV.
 """
 from __future__ import annotations
 
@@ -19,9 +23,10 @@ from pathlib import Path
 
 from shipid.errors import RecordError
 from shipid.io.simman import looks_like_hsva, looks_like_marin, read_hsva, read_marin
+from shipid.io.table import read_table
 from shipid.records import CSV_MAGIC, Record
 
-__all__ = ["FORMATS", "detect_format", "read_record", "read_hsva", "read_marin"]
+__all__ = ["FORMATS", "detect_format", "read_record", "read_hsva", "read_marin", "read_table"]
 
 #: Names of the supported formats, in the order they are tried by :func:`detect_format`.
 FORMATS = ["shipid-csv", "hsva", "marin"]
@@ -74,7 +79,8 @@ def detect_format(path: str | Path) -> str:
     first = head[0].strip()[:60] if head else "an empty file"
     raise RecordError(
         f"{path}: unknown format (line 1 is {first!r}); known formats: {', '.join(FORMATS)} "
-        f"(a shipid CSV starts with {CSV_MAGIC!r}, an HSVA file with 'HSVA', a MARIN file with 'MARIN')"
+        f"(a shipid CSV starts with {CSV_MAGIC!r}, an HSVA file with 'HSVA', a MARIN file with 'MARIN'); "
+        "a table of your own measurements: shipid convert TABLE --ship NAME --lpp M ... -o record.csv"
     )
 
 

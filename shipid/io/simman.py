@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from shipid.errors import RecordError
+from shipid.io._text import body_speeds, check_time, parse_table
 from shipid.maneuvers import Maneuver
 from shipid.records import Record, RecordMeta
 
@@ -137,78 +138,9 @@ def _read_lines(path: Path) -> list[str]:
         raise RecordError(f"{path}: not a cp1252 text file ({err})") from None
 
 
-def _parse_table(path: Path, lines: list[str], first: int, columns, units, sep=None) -> tuple[np.ndarray, np.ndarray]:
-    """Numbers of the data lines from index ``first`` on; returns (table, 1-based line numbers).
-
-    Blank lines (MARIN pads its files with lines of TABs) are skipped; every other line must
-    hold ``len(columns)`` numbers, all finite.
-    """
-    expected = len(columns)
-    rows, numbers = [], []
-    for index in range(first, len(lines)):
-        line = lines[index]
-        if not line.strip():
-            continue
-        if sep is None:
-            fields = line.split()
-        else:
-            # Trailing empty fields are padding; an interior empty field is a missing value.
-            fields = [f.strip() for f in line.rstrip().split(sep)]
-        if len(fields) != expected:
-            raise RecordError(
-                f"{path}: line {index + 1}: {len(fields)} columns, expected {expected} "
-                f"({', '.join(columns)}); is the file truncated?"
-            )
-        try:
-            row = [float(v) for v in fields]
-        except ValueError:
-            raise RecordError(
-                f"{path}: line {index + 1}: a field is not a number, expected {expected} numbers: "
-                f"{line.strip()[:80]!r}"
-            ) from None
-        rows.append(row)
-        numbers.append(index + 1)
-    if not rows:
-        raise RecordError(
-            f"{path}: no data lines after the {first} header lines; expected lines of "
-            f"{expected} numbers ({', '.join(columns)})"
-        )
-    table = np.array(rows)
-    bad = ~np.isfinite(table)
-    if bad.any():
-        row, col = np.argwhere(bad)[0]
-        raise RecordError(
-            f"{path}: line {numbers[row]}: channel {columns[col]!r} is {_value_repr(table[row, col])}; "
-            f"expected a finite number in {units[col]}"
-        )
-    return table, np.array(numbers)
-
-
-def _value_repr(value: float) -> str:
-    """How a non-finite value reads in a message."""
-    return "NaN" if math.isnan(value) else repr(float(value))
-
-
-def _check_time(path: Path, t: np.ndarray, lines: np.ndarray, strict: bool) -> None:
-    steps = np.diff(t)
-    bad = np.flatnonzero(steps <= 0 if strict else steps < 0)
-    if bad.size:
-        i = int(bad[0])
-        expected = "strictly increasing" if strict else "non-decreasing (it is printed with 3 digits)"
-        raise RecordError(
-            f"{path}: line {lines[i + 1]}: time goes from {t[i]:g} s to {t[i + 1]:g} s; "
-            f"expected the time column to be {expected}"
-        )
-
-
-def _body_speeds(psi: np.ndarray, xdot: np.ndarray, ydot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    c, s = np.cos(psi), np.sin(psi)
-    return xdot * c + ydot * s, -xdot * s + ydot * c
-
-
 def _record(path: Path, t, x, y, psi_deg, xdot, ydot, r_degs, delta_deg, n_rps, meta: RecordMeta) -> Record:
     psi = np.unwrap(np.radians(psi_deg))
-    u, v = _body_speeds(psi, xdot, ydot)
+    u, v = body_speeds(psi, xdot, ydot)
     try:
         return Record(
             t=t, u=u, v=v, r=np.radians(r_degs), psi=psi, x=x, y=y,
@@ -241,9 +173,9 @@ def read_hsva(path: str | Path) -> Record:
     path = Path(path)
     lines = _read_lines(path)
     header = lines[:HSVA_HEADER_LINES]
-    table, numbers = _parse_table(path, lines, HSVA_HEADER_LINES, HSVA_COLUMNS, HSVA_UNITS)
+    table, numbers = parse_table(path, lines, HSVA_HEADER_LINES, HSVA_COLUMNS, HSVA_UNITS)
     col = {name: table[:, k] for k, name in enumerate(HSVA_COLUMNS)}
-    _check_time(path, col["t"], numbers, strict=True)
+    check_time(path, col["t"], numbers, strict=True)
     maneuver = hsva_maneuver(path, header)
     meta = RecordMeta(
         ship="KVLCC2", lpp=HSVA_LPP, scale=KVLCC2_SCALE, source=path.name, maneuver=maneuver.name,
@@ -285,10 +217,10 @@ def read_marin(path: str | Path) -> Record:
     header = lines[:first]
     if first >= len(lines):
         first = len(lines)
-    table, numbers = _parse_table(path, lines, first, MARIN_COLUMNS, MARIN_UNITS, sep="\t")
+    table, numbers = parse_table(path, lines, first, MARIN_COLUMNS, MARIN_UNITS, sep="\t")
     col = {name: table[:, k] for k, name in enumerate(MARIN_COLUMNS)}
     printed = col["t"]
-    _check_time(path, printed, numbers, strict=False)
+    check_time(path, printed, numbers, strict=False)
     dt = MARIN_MODEL_DT * math.sqrt(KVLCC2_SCALE)
     t = np.arange(printed.size) * dt
     # %.2E keeps 3 significant digits (a unit of the last digit is at most 1 % of the value) and

@@ -1,0 +1,247 @@
+"""A user's own measurements as a plain table: a header row, then rows of numbers.
+
+Trials logs, tank exports and spreadsheets carry the channels under their own names and units,
+and none of the facts a :class:`~shipid.records.Record` needs (ship, Lpp, scale, rudder sign).
+:func:`read_table` takes those facts as arguments, finds the channels by name (or by the
+``columns`` mapping), converts the units that the header or ``units`` declares, and returns a
+record in SI units and the MMG convention; ``shipid convert`` writes it as a shipid CSV, which
+every command reads.
+
+The table
+    Lines starting with ``#`` and blank lines before the header are skipped. The header names
+    the columns as ``name``, ``name[unit]`` or ``name (unit)``; names are matched to
+    :data:`ALIASES` ignoring case, spaces, ``_`` and ``-``. Fields are separated by commas,
+    semicolons or TABs (whichever the header uses), else by white space. Columns that are no
+    channel (roll, thrust, a comment column of numbers) are read and left out.
+Channels
+    Required: time ``t``; heading ``psi``; rudder ``delta``; the speeds as body-frame ``u``,
+    ``v`` or as earth-fixed ``xdot``, ``ydot`` (x north, y east; rotated by the heading as for
+    the SIMMAN files). Optional: yaw rate ``r`` (else the derivative of the unwrapped heading),
+    position ``x``, ``y`` (else the integrated earth-fixed velocity, from 0), propeller
+    revolutions ``n`` (else the ``n`` argument, else 0). What was derived is said in the
+    record's ``meta.extra["derived"]``.
+Units
+    :data:`UNITS` lists what each kind of channel accepts. Time, speeds and lengths default to
+    s, m/s and m; an angle or a yaw rate without a declared unit is refused, since degrees
+    read as radians pass every range check of a heading.
+Signs
+    Heading and yaw rate clockwise (to starboard) positive, as a compass; ``rudder_convention``
+    says which way a positive rudder angle of the table turns the ship: ``"mmg"`` to
+    starboard, ``"simman"`` to port (flipped into the record's MMG sign).
+
+Examples
+--------
+>>> rec = read_table("trial.csv", ship="KCS", lpp=230.0, units={"psi": "deg", "delta": "deg",
+...                  "r": "deg/s"}, rudder_convention="simman")           # doctest: +SKIP
+"""
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+
+from shipid.errors import RecordError
+from shipid.io._text import body_speeds, check_time, parse_table
+from shipid.records import Record, RecordMeta
+
+#: Accepted header names of each channel (compared without case, spaces, "_" and "-").
+ALIASES = {
+    "t": ("t", "time"),
+    "u": ("u", "surge", "surgespeed", "surgevelocity"),
+    "v": ("v", "sway", "swayspeed", "swayvelocity"),
+    "r": ("r", "yawrate", "rateofturn", "rot"),
+    "psi": ("psi", "heading", "hdg", "yaw"),
+    "delta": ("delta", "rudder", "rudderangle"),
+    "x": ("x", "north", "xe"),
+    "y": ("y", "east", "ye"),
+    "xdot": ("xdot", "dx/dt", "vnorth", "northvelocity"),
+    "ydot": ("ydot", "dy/dt", "veast", "eastvelocity"),
+    "n": ("n", "rps", "rpm", "revolutions", "propellerspeed", "shaftspeed"),
+}
+#: Kind of each channel, for its units.
+KINDS = {"t": "time", "u": "speed", "v": "speed", "xdot": "speed", "ydot": "speed", "r": "rate",
+         "psi": "angle", "delta": "angle", "x": "length", "y": "length", "n": "revolutions"}
+#: Units accepted per kind, with the factor to SI (s, m/s, rad/s, rad, m, 1/s).
+UNITS = {
+    "time": {"s": 1.0, "ms": 1e-3, "min": 60.0},
+    "speed": {"m/s": 1.0, "kn": 1852.0 / 3600.0, "knots": 1852.0 / 3600.0, "km/h": 1.0 / 3.6},
+    "rate": {"rad/s": 1.0, "deg/s": math.pi / 180.0, "deg/min": math.pi / 180.0 / 60.0},
+    "angle": {"rad": 1.0, "deg": math.pi / 180.0},
+    "length": {"m": 1.0, "km": 1000.0},
+    "revolutions": {"1/s": 1.0, "rps": 1.0, "hz": 1.0, "rpm": 1.0 / 60.0},
+}
+#: Unit of a kind when the table and ``units`` declare none (angles and rates must be declared).
+DEFAULT_UNITS = {"time": "s", "speed": "m/s", "length": "m", "revolutions": "1/s"}
+#: A header name with its unit: ``name[unit]`` or ``name (unit)``.
+_NAMED_UNIT = re.compile(r"^(.*?)\s*(?:\[([^\]]*)\]|\(([^)]*)\))\s*$")
+
+
+def _key(name: str) -> str:
+    return re.sub(r"[\s_\-]", "", name.strip().lower())
+
+
+def _split(line: str) -> tuple[list[str], str | None]:
+    """The header's fields and the separator the table uses (None: white space)."""
+    for sep in (",", ";", "\t"):
+        if sep in line:
+            return [f.strip() for f in line.rstrip().split(sep)], sep
+    return line.split(), None
+
+
+def _header(path: Path, lines: list[str]) -> int:
+    """Index of the header line: the first that is neither blank nor a ``#`` comment."""
+    for index, line in enumerate(lines):
+        if line.strip() and not line.lstrip().startswith("#"):
+            return index
+    raise RecordError(f"{path}: no header line; expected a row of column names, then rows of numbers")
+
+
+def _channels(path: Path, names: list[str], columns: dict | None, units: dict | None) -> dict:
+    """``{channel: (column index, unit)}`` of the channels the header holds."""
+    plain, declared = [], []
+    for name in names:
+        match = _NAMED_UNIT.match(name)
+        plain.append(match[1] if match else name)
+        declared.append((match[2] or match[3]).strip() if match else None)
+    found = {}
+    given = dict(columns or {})
+    unknown = sorted(set(given) - set(ALIASES))
+    if unknown:
+        raise RecordError(f"columns: unknown channels {unknown}; expected some of {sorted(ALIASES)}")
+    for channel, column in given.items():
+        hits = [k for k, (p, full) in enumerate(zip(plain, names)) if column in (p, full)]
+        if not hits:
+            raise RecordError(f"{path}: columns maps {channel!r} to {column!r}, but the header is {names}")
+        found[channel] = hits[0]
+    for k, p in enumerate(plain):
+        for channel, aliases in ALIASES.items():
+            if channel in given or _key(p) not in aliases:
+                continue
+            if channel in found and found[channel] != k:
+                raise RecordError(f"{path}: columns {names[found[channel]]!r} and {names[k]!r} are both "
+                                  f"{channel!r}; say which with columns={{{channel!r}: ...}}")
+            found[channel] = k
+    out = {}
+    for channel, k in found.items():
+        kind = KINDS[channel]
+        unit = (units or {}).get(channel) or declared[k]
+        if unit is None and _key(plain[k]) == "rpm":
+            unit = "rpm"
+        if unit is None:
+            unit = DEFAULT_UNITS.get(kind)
+        if unit is None:
+            example = {"angle": "deg", "rate": "deg/s"}.get(kind, next(iter(UNITS[kind])))
+            raise RecordError(f"{path}: column {names[k]!r} ({channel}) has no unit; declare it in the "
+                              f"header ('{plain[k]}[{example}]') or give it (units={{{channel!r}: ...}}, "
+                              f"shipid convert --units {channel}=...), one of {sorted(UNITS[kind])}")
+        if unit.lower() not in UNITS[kind]:
+            raise RecordError(f"{path}: column {names[k]!r} ({channel}) in {unit!r}; expected one of "
+                              f"{sorted(UNITS[kind])}")
+        out[channel] = (k, unit.lower())
+    return out
+
+
+def read_table(path, *, ship: str, lpp: float, scale: float = 1.0, rudder_convention: str = "mmg",
+               maneuver: str = "other", columns: dict | None = None, units: dict | None = None,
+               n: float | None = None, source: str | None = None) -> Record:
+    """Read a table of measurements (see the module docstring) into a Record.
+
+    Parameters
+    ----------
+    path : str or Path
+        The table (UTF-8 text).
+    ship : str
+        Ship name; records of one model must share it.
+    lpp : float
+        Length between perpendiculars at the table's scale, m.
+    scale : float
+        Scale ratio of the table (1 at full scale).
+    rudder_convention : {"mmg", "simman"}
+        Which way a positive rudder of the table turns the ship: to starboard, or to port.
+    maneuver : str
+        SIMMAN-style name (``"zigzag -20 -20"``, ``"turning -35"``), or ``"other"``.
+    columns : dict, optional
+        ``{channel: header name}`` where the names are not in :data:`ALIASES`.
+    units : dict, optional
+        ``{channel: unit}``, over what the header says.
+    n : float, optional
+        Propeller revolutions (1/s) when the table has no ``n`` column.
+    source : str, optional
+        Where the table came from (default its file name).
+
+    Returns
+    -------
+    Record
+
+    Raises
+    ------
+    RecordError
+        A required channel missing, an angle without a unit, an unknown unit or channel, a line
+        with the wrong number of fields or a non-finite field, time not strictly increasing: the
+        message names the file, the line or column, and what was expected.
+    """
+    path = Path(path)
+    if rudder_convention not in ("mmg", "simman"):
+        raise RecordError(f"rudder_convention {rudder_convention!r}; expected 'mmg' (positive to "
+                          "starboard) or 'simman' (positive to port)")
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except UnicodeDecodeError as err:
+        raise RecordError(f"{path}: not a UTF-8 text file ({err})") from None
+    first = _header(path, lines)
+    names, sep = _split(lines[first])
+    found = _channels(path, names, columns, units)
+    missing = [c for c in ("t", "psi", "delta") if c not in found]
+    if not ({"u", "v"} <= set(found) or {"xdot", "ydot"} <= set(found)):
+        missing.append("u and v (or xdot and ydot)")
+    if missing:
+        raise RecordError(f"{path}: no column for {', '.join(missing)}; the header is {names} "
+                          f"(name them as in shipid.io.table.ALIASES or pass columns=)")
+    # only the channels' fields must be numbers: a table may carry a clock time or a comment
+    order = sorted(found, key=lambda c: found[c][0])
+    unit_names = [""] * len(names)
+    for c in order:
+        unit_names[found[c][0]] = found[c][1]
+    table, numbers = parse_table(path, lines, first + 1, names, unit_names, sep=sep,
+                                 keep=[found[c][0] for c in order])
+    col = {c: table[:, j] * UNITS[KINDS[c]][found[c][1]] for j, c in enumerate(order)}
+    check_time(path, col["t"], numbers, strict=True)
+    t = col["t"]
+    psi = np.unwrap(col["psi"])
+    derived = {}
+    if "u" in col and "v" in col:
+        u, v = col["u"], col["v"]
+    else:
+        u, v = body_speeds(psi, col["xdot"], col["ydot"])
+        derived["u, v"] = "earth-fixed xdot, ydot rotated by the heading"
+    if "r" in col:
+        r = col["r"]
+    else:
+        r = np.gradient(psi, t, edge_order=2) if t.size > 2 else np.gradient(psi, t)
+        derived["r"] = "derivative of the unwrapped heading"
+    if "x" in col and "y" in col:
+        x, y = col["x"], col["y"]
+    else:
+        xdot = col.get("xdot", u * np.cos(psi) - v * np.sin(psi))
+        ydot = col.get("ydot", u * np.sin(psi) + v * np.cos(psi))
+        steps = np.diff(t)
+        x = np.concatenate([[0.0], np.cumsum(0.5 * steps * (xdot[1:] + xdot[:-1]))])
+        y = np.concatenate([[0.0], np.cumsum(0.5 * steps * (ydot[1:] + ydot[:-1]))])
+        derived["x, y"] = "earth-fixed velocity integrated (trapezoid) from (0, 0)"
+    if "n" in col:
+        revs = col["n"]
+    else:
+        revs = np.full(t.size, 0.0 if n is None else float(n))
+        derived["n"] = "not in the table: " + ("0" if n is None else f"given, {float(n):g} 1/s")
+    delta = -col["delta"] if rudder_convention == "simman" else col["delta"]
+    meta = RecordMeta(ship=ship, lpp=float(lpp), scale=float(scale), source=source or path.name,
+                      maneuver=maneuver, rudder_convention=rudder_convention,
+                      extra={"format": "table", "columns": {c: names[k] for c, (k, _) in found.items()},
+                             "units": {c: unit for c, (_, unit) in found.items()}, "derived": derived})
+    try:
+        return Record(t=t, u=u, v=v, r=r, psi=psi, x=x, y=y, delta=delta, n=revs, meta=meta,
+                      name=path.name)
+    except RecordError as err:
+        raise RecordError(f"{path}: {err}") from None
