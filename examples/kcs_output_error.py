@@ -17,7 +17,7 @@ its noise), shown for comparison and not used to pick.
 
 Usage::
 
-    .venv/bin/python examples/kcs_output_error.py --seeds 0 1 2 3 4 --out reports/kcs_output_error
+    .venv/bin/python examples/kcs_output_error.py --seeds 0 1 2 3 4 5 6 7 --out reports/kcs_output_error
     .venv/bin/python examples/kcs_output_error.py --seeds 0 1 2 --channels u,v,r,psi   # no track
 """
 from __future__ import annotations
