@@ -56,6 +56,8 @@ MAX_SUBSTEPS = 1e6
 #: A yaw rate beyond this (rad/s) means the simulation diverged (shipid.records.MAX_YAW_RATE_RAD,
 #: where the Python model stops; the slave runs without shipid, so the value is repeated here).
 MAX_YAW_RATE_RAD = 2.0
+#: Surge limits in multiples of the reference speed (shipid.records.SURGE_LIMITS, repeated).
+SURGE_LIMITS = (-0.1, 2.0)
 
 #: FMI 2 unit definitions: name -> exponents of the SI base units (kg, m, s, A, K, mol, cd, rad).
 UNITS = {
@@ -194,6 +196,7 @@ class ShipModelSlave(Fmi2Slave):
         initial = data.get("initial_state") or {}
         self.delta = 0.0
         self.u0, self.v0, self.r0, self.psi0, self.x0, self.y0 = (float(initial.get(k, 0.0)) for k in INITIAL)
+        self._model_u0 = self.u0  # the model's own u0, for the divergence check's reference speed
         self.dt = float(data["integrator"]["dt"])
         self.integrator = INTEGRATORS.index(method)
         self._state = np.array([getattr(self, k) for k in INITIAL])
@@ -410,11 +413,15 @@ class ShipModelSlave(Fmi2Slave):
             self.log(f"doStep at t = {current_time:g} s: the state became non-finite {new.tolist()}",
                      Fmi2Status.error)
             return False
-        if abs(new[2]) > MAX_YAW_RATE_RAD:
+        ref = max(abs(self.u0), abs(self._model_u0), self._high[0] if math.isfinite(self._high[0]) else 0.0)
+        low, high = SURGE_LIMITS
+        if abs(new[2]) > MAX_YAW_RATE_RAD or not low * ref <= new[0] <= high * ref:
             self.log(f"doStep: the model diverged over [{current_time:g}, {current_time + step_size:g}] s: "
-                     f"r = {new[2]:g} rad/s, expected |r| <= {MAX_YAW_RATE_RAD:g} rad/s (no ship turns faster); "
-                     f"(u, v, r, delta) = {self._point().tolist()} at {current_time:g} s are far outside the "
-                     f"training envelope. The state stays at t = {current_time:g} s", Fmi2Status.error)
+                     f"(u, r) = ({new[0]:g} m/s, {new[2]:g} rad/s), expected |r| <= {MAX_YAW_RATE_RAD:g} rad/s "
+                     f"and u within [{low:g}, {high:g}] x {ref:g} m/s (no ship turns faster, goes astern or "
+                     f"runs at twice its fastest record); (u, v, r, delta) = {self._point().tolist()} at "
+                     f"{current_time:g} s are far outside the training envelope. The state stays at "
+                     f"t = {current_time:g} s", Fmi2Status.error)
             return False
         self._state = new
         self._time = current_time + step_size

@@ -45,7 +45,7 @@ import numpy as np
 from shipid._jsonfile import read_json, write_json
 from shipid.errors import ExtrapolationWarning, ModelError
 from shipid.expansion import KernelExpansion
-from shipid.records import MAX_YAW_RATE_RAD
+from shipid.records import MAX_YAW_RATE_RAD, SURGE_LIMITS
 
 FORMAT = "shipid-model"
 SCHEMA_VERSION = 1
@@ -197,6 +197,24 @@ class ShipModel:
                 k4 = f(s + h * k3, *args)
                 s = s + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         return s
+
+    def reference_speed(self, state0=None) -> float:
+        """The speed that the divergence check of a simulation from ``state0`` scales
+        :data:`~shipid.records.SURGE_LIMITS` by, m/s: the largest of the training envelope's u,
+        the model's u0 and the start's u."""
+        high = float(self.envelope_high[0])
+        start = abs(float(self.state_vector(state0)[0])) if state0 is not None else 0.0
+        return max(start, abs(self.initial_state["u0"]), high if math.isfinite(high) else 0.0)
+
+    def diverged(self, S, u_ref: float) -> np.ndarray:
+        """True for the states ``S`` (one, or ``(n, 6)``) of a diverged simulation: non-finite, a
+        yaw rate beyond :data:`~shipid.records.MAX_YAW_RATE_RAD`, or a surge speed outside
+        :data:`~shipid.records.SURGE_LIMITS` times ``u_ref`` (see :meth:`reference_speed`)."""
+        S = np.asarray(S, dtype=float)
+        low, high = SURGE_LIMITS
+        with np.errstate(invalid="ignore"):
+            return (~np.all(np.isfinite(S), axis=-1) | (np.abs(S[..., 2]) > MAX_YAW_RATE_RAD)
+                    | (S[..., 0] < low * u_ref) | (S[..., 0] > high * u_ref))
 
     def outside_envelope(self, state, delta: float) -> bool:
         """True when (u, v, r, delta) leaves the training range."""
@@ -376,6 +394,7 @@ class ShipModel:
         from shipid.records import Record, RecordMeta
 
         next_rudder = self.pairing == "next"
+        u_ref = self.reference_speed(s0)
         steps = np.diff(t)
         if np.any(steps <= 0):
             raise ModelError("t must be strictly increasing")
@@ -412,14 +431,17 @@ class ShipModel:
                     violations |= out
                 s = self.advance(s, held, h)
                 states[k + 1] = s
-                if not (abs(s[2]) <= MAX_YAW_RATE_RAD and math.isfinite(s[3])):
+                if self.diverged(s, u_ref):
                     states[k + 2:] = np.nan  # diverged: reported below with its time
                     break
-        wild = ~np.all(np.isfinite(states), axis=1) | (np.abs(states[:, 2]) > MAX_YAW_RATE_RAD)
+        wild = self.diverged(states, u_ref)
         if wild.any():
             bad = int(np.flatnonzero(wild)[0])
-            raise ModelError(f"the simulation diverged (non-finite state or |r| > {MAX_YAW_RATE_RAD:g} rad/s "
-                             f"at t = {t[bad]:g} s); the model is far outside its training envelope")
+            low, high = SURGE_LIMITS
+            raise ModelError(f"the simulation diverged at t = {t[bad]:g} s (u, v, r = "
+                             f"{', '.join(f'{x:.4g}' for x in states[bad, :3])}; expected finite values, "
+                             f"|r| <= {MAX_YAW_RATE_RAD:g} rad/s and u within [{low:g}, {high:g}] x "
+                             f"{u_ref:.4g} m/s); the model is far outside its training envelope")
         if warn and first is not None:
             names = [INPUTS[j] for j in np.flatnonzero(violations)]
             tk, x = first

@@ -52,6 +52,11 @@ _MAX_RUDDER_RAD = math.pi / 2
 #: Yaw rates beyond this (rad/s) are taken for deg/s put where rad/s was expected (no ship
 #: or model turns at 2 rad/s; a simulation reaching it has diverged).
 MAX_YAW_RATE_RAD = 2.0
+#: A simulated surge speed outside these multiples of the model's reference speed (the largest of
+#: its training envelope's u, its u0 and the start's u) means the simulation diverged: shipid
+#: models hold the propeller revolutions constant, so none goes astern (a little below 0 is
+#: allowed for a start near rest) and none runs at twice its fastest record.
+SURGE_LIMITS = (-0.1, 2.0)
 
 
 @dataclass(frozen=True)

@@ -56,7 +56,6 @@ from shipid.identify import (_per_record, check_records, model_from_training_set
                              selected_samples, training_set)
 from shipid.model import OUTPUTS, ShipModel
 from shipid.preprocess import default_cutoff_period, smoothing_spline
-from shipid.records import MAX_YAW_RATE_RAD
 
 #: Channels of the misfit that may be chosen, as state indices.
 CHANNELS = {"u": 0, "v": 1, "r": 2, "psi": 3, "x": 4, "y": 5}
@@ -218,11 +217,11 @@ def _simulate_batch(model: ShipModel, t, delta, S0, W, next_rudder):
     W = model.pack_weights(W)
     traj = np.empty((t.size,) + S.shape)
     traj[0] = S
+    u_ref = max(model.reference_speed(), float(np.max(np.abs(S[:, 0]))))
     for k in range(t.size - 1):
         held = np.full(S.shape[0], delta[k + 1] if next_rudder else delta[k])
         S = model.advance_batch(S, held, W, t[k + 1] - t[k])
-        with np.errstate(invalid="ignore"):
-            wild = ~np.isfinite(S[:, 2]) | (np.abs(S[:, 2]) > MAX_YAW_RATE_RAD)
+        wild = model.diverged(S, u_ref)
         if wild.any():
             S[wild] = np.nan
         traj[k + 1] = S

@@ -182,15 +182,16 @@ def turn_series(t_end: float = 60.0, step: float = 0.5, angle_deg: float = 35.0,
 STATES = ("u", "v", "r", "psi", "x", "y")
 
 
-def diverging_model(path) -> Path:
-    """:func:`rvr_like_model` with 1 rad/s^2 added to its yaw acceleration: r grows by about
-    1 rad/s per second, past the 2 rad/s at which a simulation counts as diverged
-    (``shipid.records.MAX_YAW_RATE_RAD``)."""
+def diverging_model(path, output: str = "r", offset: float = 1.0) -> Path:
+    """:func:`rvr_like_model` with ``offset`` (SI) added to one acceleration: with the default
+    1 rad/s^2 on the yaw acceleration r grows by about 1 rad/s per second, past the 2 rad/s at
+    which a simulation counts as diverged (``shipid.records.MAX_YAW_RATE_RAD``); with -1 m/s^2
+    on the surge acceleration the ship goes astern (``shipid.records.SURGE_LIMITS``)."""
     from dataclasses import replace
 
     model = ShipModel.load(rvr_like_model(Path(path).with_name(Path(path).stem + "_base.json")))
-    e = model.expansions["r"]
-    return replace(model, expansions={**model.expansions, "r": replace(e, output_mean=e.output_mean + 1.0)}
+    e = model.expansions[output]
+    return replace(model, expansions={**model.expansions, output: replace(e, output_mean=e.output_mean + offset)}
                    ).save(Path(path))
 
 

@@ -266,18 +266,20 @@ def test_bad_calls_are_logged_refused_and_survived(built, unzipped):
 
 
 def test_diverging_model_is_stopped_where_the_python_model_stops(tmp_path):
-    """As the C FMU (tests/test_fmu_robustness.py): the step whose yaw rate crosses
-    shipid.records.MAX_YAW_RATE_RAD is refused (fmi2Discard, the reason logged as an error)
-    and the outputs stay at the last good state."""
-    from fmu_builder.pythonfmu_slave import MAX_YAW_RATE_RAD as SLAVE_LIMIT
+    """As the C FMU (tests/test_fmu_robustness.py): the step whose surge speed leaves
+    shipid.records.SURGE_LIMITS (here: astern) is refused (fmi2Discard, the reason logged as
+    an error) and the outputs stay at the last good state."""
+    from fmu_builder import pythonfmu_slave
     from fmu_models import diverging_model
-    from shipid.records import MAX_YAW_RATE_RAD
+    from shipid.records import MAX_YAW_RATE_RAD, SURGE_LIMITS
 
-    assert SLAVE_LIMIT == MAX_YAW_RATE_RAD  # the slave runs without shipid: the value is repeated
-    path = diverging_model(tmp_path / "diverging.json")
+    # the slave runs without shipid: the values are repeated there
+    assert pythonfmu_slave.MAX_YAW_RATE_RAD == MAX_YAW_RATE_RAD and pythonfmu_slave.SURGE_LIMITS == SURGE_LIMITS
+    path = diverging_model(tmp_path / "diverging.json", "u", -1.0)  # goes astern
+    model = ShipModel.load(path)
     t = np.arange(0.0, 6.01, 0.5)
-    ref = ShipModel.load(path).simulate_rudder(t, np.zeros_like(t))
-    bad = int(np.flatnonzero(np.abs(ref[:, 2]) > MAX_YAW_RATE_RAD)[0])
+    ref = model.simulate_rudder(t, np.zeros_like(t))
+    bad = int(np.flatnonzero(model.diverged(ref, model.reference_speed()))[0])
     fmu = pythonfmu_backend.build(path, tmp_path / "diverging.fmu")
     inst = Instance(fmu, fmpy.extract(str(fmu), unzipdir=str(tmp_path / "unzipped"))).start()
     try:

@@ -164,22 +164,26 @@ def test_wrong_communication_point_and_bad_parameters(built, version):
 
 
 @pytest.mark.parametrize("version", [2, 3])
-def test_diverging_model_is_stopped_where_the_python_model_stops(tmp_path, version):
-    """A model far outside its envelope spins up (here |r| > 2 rad/s after about 2 s): the step
-    that crosses shipid.records.MAX_YAW_RATE_RAD is refused with a message, as the Python model
-    refuses that sample, and the outputs stay at the last good state instead of the host
-    receiving a ship that turns at several rad/s."""
+@pytest.mark.parametrize("output, offset", [("r", 1.0), ("u", -1.0)], ids=["spins", "astern"])
+def test_diverging_model_is_stopped_where_the_python_model_stops(tmp_path, version, output, offset):
+    """A model far outside its envelope spins up (|r| > 2 rad/s after about 2 s) or goes astern:
+    the step that crosses shipid.records.MAX_YAW_RATE_RAD or SURGE_LIMITS is refused with a
+    message, as the Python model refuses that sample, and the outputs stay at the last good
+    state instead of the host receiving a ship that turns at several rad/s or backs at 10 m/s."""
     from shipid.errors import ModelError
-    from shipid.records import MAX_YAW_RATE_RAD
+    from shipid.records import MAX_YAW_RATE_RAD, SURGE_LIMITS
 
     header = (Path(build.__code__.co_filename).parent / "csrc" / "shipmodel.h").read_text()
-    assert f"#define SM_MAX_YAW_RATE {MAX_YAW_RATE_RAD!r}" in header  # one limit for both
-    path = diverging_model(tmp_path / "diverging.json")
+    # one set of limits for the Python model and the C engine
+    assert f"#define SM_MAX_YAW_RATE {MAX_YAW_RATE_RAD!r}" in header
+    assert f"#define SM_SURGE_LOW ({SURGE_LIMITS[0]!r})" in header and f"#define SM_SURGE_HIGH {SURGE_LIMITS[1]!r}" in header
+    path = diverging_model(tmp_path / "diverging.json", output, offset)
     model = ShipModel.load(path)
     t = np.arange(0.0, 6.01, 0.5)
-    ref = model.simulate_rudder(t, np.zeros_like(t))
-    bad = int(np.flatnonzero(np.abs(ref[:, 2]) > MAX_YAW_RATE_RAD)[0])
-    with pytest.raises(ModelError, match=f"at t = {t[bad]:g} s"):
+    ref = model.simulate_rudder(t, np.zeros_like(t))  # the raw arithmetic, unchecked
+    bad = int(np.flatnonzero(model.diverged(ref, model.reference_speed()))[0])
+    assert 1 < bad < t.size - 1
+    with pytest.raises(ModelError, match=f"diverged at t = {t[bad]:g} s"):
         model.simulate((t, np.zeros_like(t)), warn=False)
     fmu = build(path, tmp_path / f"DIV{version}.fmu", fmi_version=version)
     unzip = tmp_path / f"div{version}"

@@ -101,7 +101,7 @@ def test_divergence_is_a_model_error_not_a_bad_record():
     # the simulation must say it diverged, not that the predicted record looks like deg/s.
     model = decay_model(a=0.0, yaw=1.0)
     t = np.arange(0.0, 10.0, 0.1)
-    with pytest.raises(ModelError, match=r"diverged .*\|r\| > 2 rad/s at t = 4.1 s"):
+    with pytest.raises(ModelError, match=r"diverged at t = 4.1 s \(u, v, r = .*; expected finite values, \|r\| <= 2 rad/s"):
         model.simulate((t, np.full_like(t, 0.5)))
 
 
@@ -109,5 +109,5 @@ def test_overflow_inside_an_interval_is_a_model_error():
     # r' = 1e308 delta: r overflows to inf within the 5 s interval (50 sub-steps), and psi after
     # it; the simulation reports a divergence instead of letting math.cos(inf) raise.
     model = decay_model(a=0.0, yaw=1e308)
-    with pytest.raises(ModelError, match=r"diverged .* at t = 5 s"):
+    with pytest.raises(ModelError, match=r"diverged at t = 5 s \(u, v, r = nan, nan, nan"):
         model.simulate((np.array([0.0, 5.0, 10.0]), np.ones(3)), warn=False)

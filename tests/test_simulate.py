@@ -134,3 +134,25 @@ def test_band_covers_the_truth(rvr_model):
     for c in channels:
         # measured 0.965-0.998 over channels; 200 samples give quantiles within ~1.5%
         assert np.mean(band.covers(c, truth.t, getattr(truth, c))) >= 0.93, c
+
+
+def test_divergence_is_an_error_not_a_trajectory():
+    """A committed model that goes astern in a 35 deg turn (models/kcs_rvm_tuned.json, an RBF
+    RVR trained on zigzags of 20 deg: u fell to -18 times its approach speed within 40 L/U,
+    and the turn's metrics were computed from that) now stops with an error naming the state;
+    the polynomial RVR of models/kcs_rvr.json keeps a physical speed (measured minimum 0.38 U)."""
+    from pathlib import Path
+
+    from shipid.records import SURGE_LIMITS
+
+    models = Path(__file__).resolve().parents[1] / "models"
+    rbf = ShipModel.load(models / "kcs_rvm_tuned.json")
+    duration = 40 * rbf.lpp / rbf.initial_state["u0"]
+    with pytest.raises(ModelError, match=r"diverged at t = .* u within \[-0.1, 2\] x 2.0\d* m/s"):
+        rbf.simulate("turning 35", duration, warn=False)
+    raw = rbf.simulate_rudder(np.linspace(0, 20, 3), np.zeros(3))  # the unchecked arithmetic
+    assert np.all(np.isfinite(raw))
+    poly = ShipModel.load(models / "kcs_rvr.json")
+    rec = poly.simulate("turning 35", duration, warn=False)
+    u_ref = poly.reference_speed()
+    assert SURGE_LIMITS[0] * u_ref < 0.3 * u_ref < rec.u.min() < 0.5 * u_ref

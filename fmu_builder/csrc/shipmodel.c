@@ -496,6 +496,23 @@ int sm_exit_init(sm_instance *inst, const char *fname)
     return SM_OK;
 }
 
+/* The speed the surge limits scale: the largest of the envelope's u, the model's u0 and the
+ * instance's start u (shipid.model.ShipModel.reference_speed). */
+static double sm_reference_speed(const sm_instance *inst)
+{
+    double ref = fabs(inst->s.start[0]), high = inst->model->envelope_high[0];
+    if (fabs(inst->model->initial_state[0]) > ref) ref = fabs(inst->model->initial_state[0]);
+    if (isfinite(high) && high > ref) ref = high;
+    return ref;
+}
+
+/* 1 when a state of a simulation means it diverged (shipid.model.ShipModel.diverged). */
+static int sm_diverged(const sm_instance *inst, const double s[SM_N_STATES])
+{
+    double ref = sm_reference_speed(inst);
+    return fabs(s[2]) > SM_MAX_YAW_RATE || s[0] < SM_SURGE_LOW * ref || s[0] > SM_SURGE_HIGH * ref;
+}
+
 int sm_do_step(sm_instance *inst, double t, double H, const char *fname)
 {
     double next[SM_N_STATES];
@@ -534,13 +551,15 @@ int sm_do_step(sm_instance *inst, double t, double H, const char *fname)
             return sm_fail(inst, SM_ERROR);
         }
     }
-    if (fabs(next[2]) > SM_MAX_YAW_RATE) {
+    if (sm_diverged(inst, next)) {
         sm_logf(inst, SM_ERROR, "logStatusError",
-                "%s: the model diverged over [%g, %g] s: r = %g rad/s, expected |r| <= %g rad/s (no ship "
-                "turns faster); the inputs (u, v, r, delta) = (%g, %g, %g, %g) at %g s are far outside "
-                "the training envelope. The state stays at t = %g s",
-                fname, t, t + H, next[2], SM_MAX_YAW_RATE, inst->s.state[0], inst->s.state[1],
-                inst->s.state[2], inst->s.delta, t, t);
+                "%s: the model diverged over [%g, %g] s: (u, r) = (%g m/s, %g rad/s), expected |r| <= %g "
+                "rad/s and u within [%g, %g] x %g m/s (no ship turns faster, goes astern or runs at twice "
+                "its fastest record); the inputs (u, v, r, delta) = (%g, %g, %g, %g) at %g s are far "
+                "outside the training envelope. The state stays at t = %g s",
+                fname, t, t + H, next[0], next[2], SM_MAX_YAW_RATE, SM_SURGE_LOW, SM_SURGE_HIGH,
+                sm_reference_speed(inst), inst->s.state[0], inst->s.state[1], inst->s.state[2],
+                inst->s.delta, t, t);
         return sm_fail(inst, SM_ERROR);
     }
     for (i = 0; i < SM_N_STATES; i++) inst->s.state[i] = next[i];
