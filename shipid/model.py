@@ -395,6 +395,7 @@ class ShipModel:
 
         next_rudder = self.pairing == "next"
         u_ref = self.reference_speed(s0)
+        u_low, u_high = SURGE_LIMITS[0] * u_ref, SURGE_LIMITS[1] * u_ref
         steps = np.diff(t)
         if np.any(steps <= 0):
             raise ModelError("t must be strictly increasing")
@@ -431,7 +432,9 @@ class ShipModel:
                     violations |= out
                 s = self.advance(s, held, h)
                 states[k + 1] = s
-                if self.diverged(s, u_ref):
+                # self.diverged(s, u_ref) in scalar arithmetic (a NaN fails every comparison)
+                if not (abs(s[2]) <= MAX_YAW_RATE_RAD and u_low <= s[0] <= u_high
+                        and all(math.isfinite(x) for x in s[1:])):
                     states[k + 2:] = np.nan  # diverged: reported below with its time
                     break
         wild = self.diverged(states, u_ref)
