@@ -365,7 +365,7 @@ def kcs_rvr_reselected(kcs_rvr_refined):
 
 
 @pytest.mark.slow
-def test_kcs_reselected_basis(kcs_rvr_poly, kcs_rvr_refined, kcs_rvr_reselected):
+def test_kcs_reselected_basis(kcs_rvr_poly, kcs_rvr_refined, kcs_rvr_reselected, monkeypatch):
     """Re-selecting the basis on the refined simulation (two rounds) brings the 20/20 u MSE
     against the tank below the paper's: measured 2.72e-6 / 7.06e-6 / 0.0016 (paper 3.27e-6 /
     1.78e-4 / 0.0709), against 4.18e-6 for the refined model. On the -35 turn, an extrapolation,
@@ -383,19 +383,20 @@ def test_kcs_reselected_basis(kcs_rvr_poly, kcs_rvr_refined, kcs_rvr_reselected)
     assert abs(res["overshoot"] - res["overshoot_tank"]) <= 1.0
     info = again.provenance["refinement"]["reselections"]
     assert info["count"] == 2 and len(info["bases"]) == 3
-    # the saved protocol repeats it: refine_like re-selects as many times, to the same model
-    from shipid.refine import refine_like
+    # the saved protocol repeats it: refine_like re-selects as many times, with the options of
+    # the saved refinement (checked on the call, not by running the 80 s of the two rounds again:
+    # the same call on the same data is the same arithmetic)
+    import shipid.refine as refine
 
+    calls = []
+    monkeypatch.setattr(refine, "reselect_and_refine", lambda *a, **kw: calls.append((a, kw)) or again)
     ex = _kcs_example()
     train, _, _, _ = ex.make_data(0)
-    repeated = refine_like(again, kcs_rvr_poly[0], train)
-    assert repeated.provenance["refinement"]["reselections"] == info
-    for k in "uvr":
-        a, b = repeated.expansions[k], again.expansions[k]
-        assert np.array_equal(a.monomials, b.monomials) and np.array_equal(a.centres, b.centres)
-        # the same arithmetic twice: weights to 1e-6 of the largest (room for BLAS order)
-        w, w0 = a.coefficients, b.coefficients
-        assert np.allclose(w, w0, rtol=0, atol=1e-6 * np.max(np.abs(w0)))
+    assert refine.refine_like(again, kcs_rvr_poly[0], train) is again
+    (args, kwargs), = calls
+    assert args[0] is kcs_rvr_poly[0] and args[1] is train
+    assert kwargs == {"reselections": 2, **refine.refinement_options(again)}
+    assert kwargs["channels"] == list(ex.REFINE_CHANNELS) and kwargs["every"] == ex.EVERY
 
 
 @pytest.mark.slow

@@ -299,8 +299,8 @@ def test_output_error_from_the_measured_start(records, train, holdout):
                                       fit_start=False)
     # golden value of this refinement (2026-12-17, pinned kernels); 2 % as for the example's
     # refined row above
-    assert holdout_score(refined, holdout, k=K) == pytest.approx(0.0774, rel=0.02)
-    assert holdout_score(refined, holdout, k=K) < RESULTS["rvr poly+rbf"]["holdout_m"]
+    score = holdout_score(refined, holdout, k=K)
+    assert score == pytest.approx(0.0774, rel=0.02) and score < RESULTS["rvr poly+rbf"]["holdout_m"]
     for maneuver, paper in PAPER_TABLE2_TRAINING.items():
         _, got = full_scale_rmse(refined, records[maneuver])
         _, before = full_scale_rmse(base, records[maneuver])
