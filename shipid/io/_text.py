@@ -90,3 +90,9 @@ def body_speeds(psi: np.ndarray, xdot: np.ndarray, ydot: np.ndarray) -> tuple[np
     """Body-frame (u, v) of earth-fixed velocities (x north, y east) at headings ``psi`` (rad)."""
     c, s = np.cos(psi), np.sin(psi)
     return xdot * c + ydot * s, -xdot * s + ydot * c
+
+
+def earth_velocities(psi: np.ndarray, u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Earth-fixed (xdot, ydot) of body-frame speeds: the inverse of :func:`body_speeds`."""
+    c, s = np.cos(psi), np.sin(psi)
+    return u * c - v * s, u * s + v * c

@@ -41,9 +41,10 @@ import re
 from pathlib import Path
 
 import numpy as np
+from scipy.integrate import cumulative_trapezoid
 
 from shipid.errors import RecordError
-from shipid.io._text import body_speeds, check_time, parse_table
+from shipid.io._text import body_speeds, check_time, earth_velocities, parse_table
 from shipid.records import Record, RecordMeta
 
 #: Accepted header names of each channel (compared without case, spaces, "_" and "-").
@@ -224,11 +225,11 @@ def read_table(path, *, ship: str, lpp: float, scale: float = 1.0, rudder_conven
     if "x" in col and "y" in col:
         x, y = col["x"], col["y"]
     else:
-        xdot = col.get("xdot", u * np.cos(psi) - v * np.sin(psi))
-        ydot = col.get("ydot", u * np.sin(psi) + v * np.cos(psi))
-        steps = np.diff(t)
-        x = np.concatenate([[0.0], np.cumsum(0.5 * steps * (xdot[1:] + xdot[:-1]))])
-        y = np.concatenate([[0.0], np.cumsum(0.5 * steps * (ydot[1:] + ydot[:-1]))])
+        if "xdot" in col and "ydot" in col:
+            xdot, ydot = col["xdot"], col["ydot"]
+        else:
+            xdot, ydot = earth_velocities(psi, u, v)
+        x, y = (cumulative_trapezoid(w, t, initial=0.0) for w in (xdot, ydot))
         derived["x, y"] = "earth-fixed velocity integrated (trapezoid) from (0, 0)"
     if "n" in col:
         revs = col["n"]
