@@ -138,21 +138,25 @@ def test_band_covers_the_truth(rvr_model):
 
 def test_divergence_is_an_error_not_a_trajectory():
     """A committed model that goes astern in a 35 deg turn (models/kcs_rvm_tuned.json, an RBF
-    RVR trained on zigzags of 20 deg: u fell to -18 times its approach speed within 40 L/U,
-    and the turn's metrics were computed from that) now stops with an error naming the state;
-    the polynomial RVR of models/kcs_rvr.json keeps a physical speed (measured minimum 0.38 U)."""
+    RVR trained on zigzags of 20 deg: its unchecked arithmetic falls to -18 times its approach
+    speed within 40 L/U, with a yaw rate far below the 2 rad/s limit, and the turn's metrics
+    used to be computed from that) now stops with an error naming the state; the polynomial RVR
+    of models/kcs_rvr.json keeps a physical speed (measured minimum 0.38 U)."""
     from pathlib import Path
 
-    from shipid.records import SURGE_LIMITS
+    from shipid.records import MAX_YAW_RATE_RAD
 
     models = Path(__file__).resolve().parents[1] / "models"
     rbf = ShipModel.load(models / "kcs_rvm_tuned.json")
+    poly = ShipModel.load(models / "kcs_rvr.json")
     duration = 40 * rbf.lpp / rbf.initial_state["u0"]
     with pytest.raises(ModelError, match=r"diverged at t = .* u within \[-0.1, 2\] x 2.0\d* m/s"):
         rbf.simulate("turning 35", duration, warn=False)
-    raw = rbf.simulate_rudder(np.linspace(0, 20, 3), np.zeros(3))  # the unchecked arithmetic
-    assert np.all(np.isfinite(raw))
-    poly = ShipModel.load(models / "kcs_rvr.json")
     rec = poly.simulate("turning 35", duration, warn=False)
-    u_ref = poly.reference_speed()
-    assert SURGE_LIMITS[0] * u_ref < 0.3 * u_ref < rec.u.min() < 0.5 * u_ref
+    # the same turn unchecked: the rudder the closed loop held (pairing "next": the next sample's)
+    assert rbf.pairing == "next"
+    raw = rbf.simulate_rudder(rec.t, np.concatenate([rec.delta[1:], rec.delta[-1:]]))
+    u_ref = rbf.reference_speed()
+    assert raw[:, 0].min() == pytest.approx(-18.3 * u_ref, rel=0.01)  # measured -18.31 U
+    assert np.abs(raw[:, 2]).max() < 0.1 * MAX_YAW_RATE_RAD  # the yaw-rate check alone passed it
+    assert 0.3 * poly.reference_speed() < rec.u.min() < 0.5 * poly.reference_speed()
