@@ -274,6 +274,10 @@ def test_output_error_refinement_reproduces_example(records, train, holdout):
 
 #: The paper's Table 2 rows of the two training zigzags (u, v m/s; r deg/s; full scale).
 PAPER_TABLE2_TRAINING = {"HSVA 10/5": (0.0157, 0.0366, 0.00996), "HSVA 30/5": (0.0264, 0.0897, 0.0342)}
+#: Full-scale RMSE (u, v m/s; r deg/s) of the poly+RBF RVR refined from the measured starts
+#: (2026-12-17, pinned kernels; the refinement of the test below).
+MEASURED_START_RMSE = {"HSVA 10/5": (0.01232, 0.01275, 0.005759), "HSVA 30/5": (0.01071, 0.007537, 0.005206),
+                       "HSVA 10/10 S": (0.04542,)}
 
 
 @needs_pinned
@@ -304,10 +308,14 @@ def test_output_error_from_the_measured_start(records, train, holdout):
     for maneuver, paper in PAPER_TABLE2_TRAINING.items():
         _, got = full_scale_rmse(refined, records[maneuver])
         _, before = full_scale_rmse(base, records[maneuver])
+        # golden values (README: 10/5 0.012 / 0.013 / 0.0058), 2 % as above
+        assert got == pytest.approx(MEASURED_START_RMSE[maneuver], rel=0.02), maneuver
         assert all(g <= p for g, p in zip(got, paper)), f"{maneuver}: {got} vs paper {paper}"
         assert all(g < b for g, b in zip(got, before)), f"{maneuver}: {got} vs unrefined {before}"
     _, got = full_scale_rmse(refined, records["HSVA 10/10 S"])
-    assert got[0] > RESULTS["rvr poly+rbf"]["rmse"]["HSVA 10/10 S"][0]  # worse where it extrapolates
+    # worse where it extrapolates: README's 10/10 S surge 0.012 -> 0.045 m/s
+    assert got[0] == pytest.approx(MEASURED_START_RMSE["HSVA 10/10 S"][0], rel=0.02)
+    assert got[0] > RESULTS["rvr poly+rbf"]["rmse"]["HSVA 10/10 S"][0]
 
 
 #: Table 2 gap of the polynomial rows (example run, full scale; every one of these maneuvers has
