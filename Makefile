@@ -39,8 +39,11 @@ venv: $(STAMP)
 demo: $(STAMP)
 	$(VENV)/bin/shipid demo --out reports/demo
 
+# The suite runs on TEST_WORKERS processes (pytest-xdist), one test file per process so that a
+# file's module fixtures are built once; TEST_WORKERS=0 runs it in this process.
+TEST_WORKERS ?= 2
 test: $(STAMP)
-	$(PY) -m pytest -q -p no:cacheprovider
+	$(PY) -m pytest -q -p no:cacheprovider -n $(TEST_WORKERS) --dist loadfile
 
 bench: $(STAMP)
 	$(NATIVE) $(PY) benchmarks/run_all.py --shipid-rev HEAD --out BENCHMARKS.md
