@@ -83,6 +83,34 @@ def test_earth_fixed_speeds_and_derived_channels(tank, tmp_path):
     np.testing.assert_allclose(noisy.u, tank.u, rtol=1e-12)
 
 
+def test_an_east_north_up_log(tank, tmp_path):
+    """A robot's log (ROS REP 103): x east, y north, yaw counterclockwise from east, v to port,
+    r counterclockwise, in degrees; read with frame="enu" it is the tank's record again."""
+    header = ["t", "x", "y", "yaw[deg]", "u", "v", "r[deg/s]", "delta[deg]", "n"]
+    rows = [[repr(float(v)) for v in row] for row in zip(
+        tank.t, tank.y, tank.x, np.degrees(0.5 * np.pi - tank.psi), tank.u, -tank.v,
+        -np.degrees(tank.r), np.degrees(tank.delta), tank.n)]
+    path = write(tmp_path / "enu.csv", header, rows)
+    got = read_table(path, ship="KCS", lpp=tank.meta.lpp, frame="enu")
+    for c in STATE:
+        # degrees and back, and pi/2 - (pi/2 - psi): a few ulp of the largest value
+        np.testing.assert_allclose(getattr(got, c), getattr(tank, c), rtol=1e-13,
+                                   atol=1e-14 * np.max(np.abs(getattr(tank, c))), err_msg=c)
+    assert got.meta.extra["frame"] == "enu" and got.meta.extra["derived"] == {}
+    # read as north-east-down, the same log is another ship's: mirrored and turned
+    assert not np.allclose(read_table(path, ship="KCS", lpp=1.0).psi, tank.psi)
+    # a column named for a direction means it in either frame; earth-fixed speeds as well
+    c, s = np.cos(tank.psi), np.sin(tank.psi)
+    header = ["t", "East", "North", "yaw[deg]", "veast", "vnorth", "delta[deg]"]
+    rows = [[repr(float(v)) for v in row] for row in zip(
+        tank.t, tank.y, tank.x, np.degrees(0.5 * np.pi - tank.psi), tank.u * s + tank.v * c,
+        tank.u * c - tank.v * s, np.degrees(tank.delta))]
+    named = read_table(write(tmp_path / "enu2.csv", header, rows), ship="KCS", lpp=1.0, frame="enu")
+    for c in ("x", "y", "u", "v"):
+        np.testing.assert_allclose(getattr(named, c), getattr(tank, c), rtol=1e-12, atol=1e-14, err_msg=c)
+    assert named.meta.extra["columns"]["y"] == "North"  # the table's y axis, the record's x
+
+
 def _bad(tmp_path, header, rows, **kw):
     path = write(tmp_path / "bad.csv", header, rows)
     return read_table(path, **{"ship": "KCS", "lpp": 6.07, **kw})
@@ -110,6 +138,7 @@ HEADER = ["t", "u", "v", "psi[deg]", "delta[deg]", "r[deg/s]"]
     (HEADER, [GOOD_ROW, [1, 2, 0, 0, 10, 0]], {"units": {"delta": "rad"}}, r"'delta' reaches 10 rad; expected radians"),
     (HEADER, [GOOD_ROW, [1, 2, 0, 0, 0, 0]], {"rudder_convention": "port"}, r"expected 'mmg' \(positive to starboard\)"),
     (["time"], [], {}, r"no column for psi, delta, u and v"),
+    (HEADER, [GOOD_ROW, [1, 2, 0, 0, 0, 0]], {"frame": "nwu"}, r"frame 'nwu'; expected 'ned' \(x north"),
 ])
 def test_refusals_say_what_was_expected(tmp_path, header, rows, kw, message):
     with pytest.raises(RecordError, match=message):
@@ -133,6 +162,7 @@ def test_cli_convert_then_every_command_reads_it(tank, tmp_path, capsys):
                  "-o", str(out), "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["samples"] == len(tank) and summary["units"]["psi"] == "deg"
+    assert summary["frame"] == "ned"
     back = read_record(out)
     np.testing.assert_allclose(back.delta, tank.delta, rtol=1e-13, atol=1e-16)
     assert main(["metrics", str(out), "--json"]) == 0

@@ -39,6 +39,9 @@ def register(subparsers) -> None:
     parser.add_argument("--scale", type=float, default=1.0, help="scale ratio (1 = full scale)")
     parser.add_argument("--rudder-convention", choices=("mmg", "simman"), default="mmg",
                         help="a positive rudder of the table turns to starboard (mmg) or to port (simman)")
+    parser.add_argument("--frame", choices=("ned", "enu"), default="ned",
+                        help="the table's axes: ned = x north, y east, heading clockwise from north "
+                        "(ships); enu = x east, y north, heading counterclockwise from east, v to port (ROS)")
     parser.add_argument("--maneuver", nargs="+", default=["other"], metavar="WORD",
                         help="SIMMAN-style name, e.g. zigzag -20 -20 or turning -35")
     parser.add_argument("--columns", default=None, metavar="CH=NAME,...",
@@ -59,12 +62,12 @@ def run(args) -> int:
     record = read_table(args.table, ship=args.ship, lpp=args.lpp, scale=args.scale,
                         rudder_convention=args.rudder_convention, maneuver=" ".join(args.maneuver),
                         columns=_pairs(args.columns, "columns"), units=_pairs(args.units, "units"),
-                        n=args.n)
+                        n=args.n, frame=args.frame)
     path = record.to_csv(args.output)
     extra = record.meta.extra
     summary = {"record": str(path), "ship": record.meta.ship, "scale": record.meta.scale,
                "samples": len(record), "duration_s": float(record.t[-1] - record.t[0]),
-               "columns": extra["columns"], "units": extra["units"], "derived": extra["derived"]}
+               "frame": extra["frame"], "columns": extra["columns"], "units": extra["units"], "derived": extra["derived"]}
     if args.json:
         sys.stdout.write(json.dumps(summary) + "\n")
     else:

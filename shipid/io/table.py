@@ -24,10 +24,15 @@ Units
     :data:`UNITS` lists what each kind of channel accepts. Time, speeds and lengths default to
     s, m/s and m; an angle or a yaw rate without a declared unit is refused, since degrees
     read as radians pass every range check of a heading.
-Signs
-    Heading and yaw rate clockwise (to starboard) positive, as a compass; ``rudder_convention``
-    says which way a positive rudder angle of the table turns the ship: ``"mmg"`` to
-    starboard, ``"simman"`` to port (flipped into the record's MMG sign).
+Axes and signs
+    ``frame`` says the table's axes. ``"ned"`` (default; ships, MMG, SIMMAN): x north, y east,
+    heading clockwise from north as a compass, v positive to starboard, r clockwise. ``"enu"``
+    (ROS REP 103 and many robot and GNSS logs): x east, y north, heading (yaw) counterclockwise
+    from east, v positive to port, r counterclockwise; they are turned into the record's
+    north-east-down axes. Columns named for a direction (``north``, ``east``, ``vnorth``,
+    ``veast``) mean that direction in either frame. ``rudder_convention`` says which way a
+    positive rudder angle of the table turns the ship: ``"mmg"`` to starboard, ``"simman"`` to
+    port (flipped into the record's MMG sign).
 
 Examples
 --------
@@ -61,6 +66,11 @@ ALIASES = {
     "ydot": ("ydot", "dy/dt", "veast", "eastvelocity"),
     "n": ("n", "rps", "rpm", "revolutions", "propellerspeed", "shaftspeed"),
 }
+#: The aliases of :data:`ALIASES` that name a direction, not an axis: the same in either frame.
+DIRECTIONS = {"x": ("north",), "y": ("east",), "xdot": ("vnorth", "northvelocity"),
+              "ydot": ("veast", "eastvelocity")}
+#: Axes a table may use (see the module docstring).
+FRAMES = ("ned", "enu")
 #: Kind of each channel, for its units.
 KINDS = {"t": "time", "u": "speed", "v": "speed", "xdot": "speed", "ydot": "speed", "r": "rate",
          "psi": "angle", "delta": "angle", "x": "length", "y": "length", "n": "revolutions"}
@@ -99,8 +109,38 @@ def _header(path: Path, lines: list[str]) -> int:
     raise RecordError(f"{path}: no header line; expected a row of column names, then rows of numbers")
 
 
-def _channels(path: Path, names: list[str], columns: dict | None, units: dict | None) -> dict:
+def aliases(frame: str = "ned") -> dict:
+    """The header names of each channel of a table in ``frame``: :data:`ALIASES` for ``"ned"``;
+    for ``"enu"`` the names of :data:`DIRECTIONS` change axis (a ``north`` column is y there)."""
+    if frame == "ned":
+        return ALIASES
+    other = {"x": "y", "y": "x", "xdot": "ydot", "ydot": "xdot"}
+    return {c: tuple(a for a in names if a not in DIRECTIONS.get(c, ())) + DIRECTIONS.get(other.get(c), ())
+            for c, names in ALIASES.items()}
+
+
+def _enu_to_ned(col: dict) -> dict:
+    """The channels of an east-north-up table (heading counterclockwise from east, v to port) in
+    the record's north-east-down axes (heading clockwise from north, v to starboard)."""
+    out = dict(col)
+    for a, b in (("x", "y"), ("xdot", "ydot")):
+        if a in col:
+            out[b] = col[a]
+        if b in col:
+            out[a] = col[b]
+        if (a in col) != (b in col):
+            out.pop(a if a in col else b)
+    out["psi"] = 0.5 * math.pi - col["psi"]
+    for c in ("v", "r"):
+        if c in col:
+            out[c] = -col[c]
+    return out
+
+
+def _channels(path: Path, names: list[str], columns: dict | None, units: dict | None,
+              frame: str = "ned") -> dict:
     """``{channel: (column index, unit)}`` of the channels the header holds."""
+    table_aliases = aliases(frame)
     plain, declared = [], []
     for name in names:
         match = _NAMED_UNIT.match(name)
@@ -117,8 +157,8 @@ def _channels(path: Path, names: list[str], columns: dict | None, units: dict | 
             raise RecordError(f"{path}: columns maps {channel!r} to {column!r}, but the header is {names}")
         found[channel] = hits[0]
     for k, p in enumerate(plain):
-        for channel, aliases in ALIASES.items():
-            if channel in given or _key(p) not in aliases:
+        for channel, names_of in table_aliases.items():
+            if channel in given or _key(p) not in names_of:
                 continue
             if channel in found and found[channel] != k:
                 raise RecordError(f"{path}: columns {names[found[channel]]!r} and {names[k]!r} are both "
@@ -146,7 +186,7 @@ def _channels(path: Path, names: list[str], columns: dict | None, units: dict | 
 
 def read_table(path, *, ship: str, lpp: float, scale: float = 1.0, rudder_convention: str = "mmg",
                maneuver: str = "other", columns: dict | None = None, units: dict | None = None,
-               n: float | None = None, source: str | None = None) -> Record:
+               n: float | None = None, source: str | None = None, frame: str = "ned") -> Record:
     """Read a table of measurements (see the module docstring) into a Record.
 
     Parameters
@@ -171,6 +211,8 @@ def read_table(path, *, ship: str, lpp: float, scale: float = 1.0, rudder_conven
         Propeller revolutions (1/s) when the table has no ``n`` column.
     source : str, optional
         Where the table came from (default its file name).
+    frame : {"ned", "enu"}
+        The table's axes and signs (module docstring); the record is always north-east-down.
 
     Returns
     -------
@@ -187,13 +229,16 @@ def read_table(path, *, ship: str, lpp: float, scale: float = 1.0, rudder_conven
     if rudder_convention not in ("mmg", "simman"):
         raise RecordError(f"rudder_convention {rudder_convention!r}; expected 'mmg' (positive to "
                           "starboard) or 'simman' (positive to port)")
+    if frame not in FRAMES:
+        raise RecordError(f"frame {frame!r}; expected 'ned' (x north, y east, heading clockwise from "
+                          "north) or 'enu' (x east, y north, heading counterclockwise from east)")
     try:
         lines = path.read_text(encoding="utf-8").splitlines()
     except UnicodeDecodeError as err:
         raise RecordError(f"{path}: not a UTF-8 text file ({err})") from None
     first = _header(path, lines)
     names, sep = _split(lines[first])
-    found = _channels(path, names, columns, units)
+    found = _channels(path, names, columns, units, frame)
     missing = [c for c in ("t", "psi", "delta") if c not in found]
     if not ({"u", "v"} <= set(found) or {"xdot", "ydot"} <= set(found)):
         missing.append("u and v (or xdot and ydot)")
@@ -209,6 +254,8 @@ def read_table(path, *, ship: str, lpp: float, scale: float = 1.0, rudder_conven
                                  keep=[found[c][0] for c in order])
     col = {c: table[:, j] * UNITS[KINDS[c]][found[c][1]] for j, c in enumerate(order)}
     check_time(path, col["t"], numbers, strict=True)
+    if frame == "enu":
+        col = _enu_to_ned(col)
     t = col["t"]
     psi = np.unwrap(col["psi"])
     derived = {}
@@ -239,7 +286,7 @@ def read_table(path, *, ship: str, lpp: float, scale: float = 1.0, rudder_conven
     delta = -col["delta"] if rudder_convention == "simman" else col["delta"]
     meta = RecordMeta(ship=ship, lpp=float(lpp), scale=float(scale), source=source or path.name,
                       maneuver=maneuver, rudder_convention=rudder_convention,
-                      extra={"format": "table", "columns": {c: names[k] for c, (k, _) in found.items()},
+                      extra={"format": "table", "frame": frame, "columns": {c: names[k] for c, (k, _) in found.items()},
                              "units": {c: unit for c, (_, unit) in found.items()}, "derived": derived})
     try:
         return Record(t=t, u=u, v=v, r=r, psi=psi, x=x, y=y, delta=delta, n=revs, meta=meta,
