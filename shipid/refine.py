@@ -323,7 +323,10 @@ def refine_output_error(model: ShipModel, records, *, window=None, every=1,
         "window": window, "every": every, "channels": list(channels),
         "noise": "misfit" if misfit_scaled else ("given" if noise_sd is not None else "spline"),
         "noise_sd": {run["label"]: dict(zip(channels, run["scale"].tolist())) for run in problem.runs},
+        **({"noise_sd_given": {c: float(noise_sd[c]) for c in channels}}
+           if noise_sd is not None and not misfit_scaled else {}),
         "cutoff_period_s": cutoff_period,
+        "max_nfev": int(max_nfev), "tol": float(tol),
         "prior": float(prior),
         "cost_before": cost0, "cost_after": float(fit.cost),
         "n_residuals": int(fit.fun.size), "nfev": int(fit.nfev), "status": int(fit.status),
@@ -501,15 +504,21 @@ def _basis_sizes(model: ShipModel) -> dict:
 
 def refinement_options(saved: ShipModel) -> dict:
     """The keyword arguments of :func:`refine_output_error` that made ``saved``'s refinement
-    (window, every, channels, noise weighting, spline cutoff, prior, fitted or measured start)."""
+    (window, every, channels, noise weighting or given noise levels, spline cutoff, prior,
+    fitted or measured start, the solver's limits)."""
     options = saved.provenance.get("refinement")
     if not options:
         raise ModelError("the saved model records no output-error refinement to repeat")
+    noise = {"misfit": "misfit", "given": options.get("noise_sd_given")}.get(options.get("noise"))
+    if options.get("noise") == "given" and noise is None:
+        raise ModelError("the saved model was refined with given noise levels that its provenance "
+                         "does not record (refined before shipid stored them); refine it again")
+    # models refined before these options were recorded had their starts fitted and the defaults
+    defaults = _with_defaults({})
     return dict(window=options["window"], every=options["every"], channels=options["channels"],
-                prior=options["prior"], noise_sd="misfit" if options.get("noise") == "misfit" else None,
-                cutoff_period=options.get("cutoff_period_s"),
-                # models refined before the option existed had their starts fitted
-                fit_start=options.get("fit_start", True))
+                prior=options["prior"], noise_sd=noise, cutoff_period=options.get("cutoff_period_s"),
+                fit_start=options.get("fit_start", True),
+                max_nfev=options.get("max_nfev", defaults["max_nfev"]), tol=options.get("tol", defaults["tol"]))
 
 
 def refine_like(saved: ShipModel, model: ShipModel, records) -> ShipModel:

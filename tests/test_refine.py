@@ -184,6 +184,19 @@ def test_reselect_and_refine_bookkeeping(truth_model):
     assert info["bases"][1] == {k: {"vectors": again.expansions[k].n_vectors, "monomials": 0} for k in "uvr"}
     assert again.provenance["n_vectors"] == {k: again.expansions[k].n_vectors for k in "uvr"}
     assert again.provenance["hyperparameters"] == start.provenance["hyperparameters"]
+    # the saved protocol repeats it, arithmetic and all: refine_like re-selects as many times with
+    # the saved options (the given noise levels and the solver's limits included)
+    from shipid.refine import refine_like
+
+    with pytest.warns(ConvergenceWarning):
+        like = refine_like(again, start, records)
+    for k in "uvr":
+        a, b = like.expansions[k], again.expansions[k]
+        assert np.array_equal(a.centres, b.centres) and np.array_equal(a.coefficients, b.coefficients)
+    # a model refined with given noise levels before they were recorded cannot be repeated
+    old = {k: v for k, v in again.provenance["refinement"].items() if k != "noise_sd_given"}
+    with pytest.raises(ModelError, match="given noise levels that its provenance does not record"):
+        refine_like(replace(again, provenance={**again.provenance, "refinement": old}), start, records)
     # a model refined with the same options is the first round as it is: zero rounds return
     # its weights, and the model passed in is left unchanged
     with pytest.warns(ConvergenceWarning):
@@ -194,8 +207,8 @@ def test_reselect_and_refine_bookkeeping(truth_model):
                for k in "uvr")
     assert same.provenance["refinement"]["reselections"]["count"] == 0
     assert "reselections" not in refined.provenance["refinement"]
-    with pytest.raises(ModelError, match=r"other \['every'\] than asked"):
-        reselect_and_refine(refined, records, noise_sd="misfit", prior=0.0, every=3)
+    with pytest.raises(ModelError, match=r"other \['every'\] than asked"):  # max_nfev as saved
+        reselect_and_refine(refined, records, noise_sd="misfit", prior=0.0, every=3, max_nfev=3)
     with pytest.raises(ModelError, match="reselections"):
         reselect_and_refine(start, records, reselections=-1, noise_sd=SD)
     bare = replace(start, provenance={k: v for k, v in start.provenance.items() if k != "hyperparameters"})
