@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from shipid.autopilot import HeadingAutopilot
+from shipid.errors import ModelError
 
 STATES = ("u", "v", "r", "psi", "x", "y")
 
@@ -141,7 +142,15 @@ class FMUShip:
         self.path = Path(path)
         if not self.path.is_file():
             raise FileNotFoundError(f"no FMU at {self.path}")
-        self.md = fmpy.read_model_description(str(self.path))
+        self.fmu = None
+        try:
+            self.md = fmpy.read_model_description(str(self.path))
+        except Exception as err:  # noqa: BLE001 - fmpy raises zipfile, XML and its own errors
+            raise ModelError(f"{self.path}: not an FMU ({type(err).__name__}: {err}); expected an FMI 2 "
+                             "or 3 co-simulation FMU built by fmu-builder") from None
+        if self.md.coSimulation is None:
+            raise ModelError(f"{self.path}: the FMU has no co-simulation interface; expected one built "
+                             "by fmu-builder")
         self.version = 3 if self.md.fmiVersion.startswith("3") else 2
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
         missing = [n for n in ("delta",) + STATES if n not in self.vr]
@@ -178,7 +187,7 @@ class FMUShip:
                 (status, cat.decode(), msg.decode())))
             self._set, self._get = self.fmu.setFloat64, self.fmu.getFloat64
             self._set_int = self.fmu.setInt32
-        self._initialised = False
+        self._initialised = self._failed = False
         self._delta_ref = [self.vr["delta"]]
         self._out_refs = [self.vr[n] for n in STATES]
         self.state = None
@@ -192,6 +201,9 @@ class FMUShip:
         if self._initialised:
             self.fmu.terminate()
             self.fmu.reset()
+        elif self._failed:  # a refused step left the instance in its error state
+            self.fmu.reset()
+            self._failed = False
         s0 = self.default_state() if state0 is None else _state6(state0, "state0")
         if self.version == 2:
             self.fmu.setupExperiment(startTime=0.0)
@@ -213,8 +225,17 @@ class FMUShip:
     def step(self, t: float, delta: float, H: float) -> np.ndarray:
         if not self._initialised:
             raise RuntimeError(f"{self.label}: step before reset; call reset(state0) first")
+        from fmpy.fmi1 import FMICallException
+
         self._set(self._delta_ref, [float(delta)])
-        self.fmu.doStep(t, H)  # fmpy raises FMICallException on an error status
+        seen = len(self.log)
+        try:
+            self.fmu.doStep(t, H)
+        except FMICallException as err:
+            # the instance is in its error state: only reset or freeInstance may follow
+            self._initialised, self._failed = False, True
+            said = "; ".join(msg for _, _, msg in self.log[seen:]) or str(err)
+            raise ModelError(f"{self.label} refused the step at t = {t:g} s: {said}") from None
         self.state = np.array(self._get(self._out_refs))
         return self.state.copy()
 

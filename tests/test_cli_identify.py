@@ -73,3 +73,32 @@ def test_report_and_errors(files, capsys, tmp_path):
     capsys.readouterr()
     assert main(["identify", files["zz10"], kvlcc2, "-o", str(tmp_path / "x.json")]) == 2
     assert "ship 'KVLCC2', expected 'KCS'" in capsys.readouterr().err
+
+
+def test_rvr_report_and_bad_values_are_one_line(files, capsys, tmp_path):
+    """An RVR whose noise variance the fit estimated (stored as null) is reported as such; bad
+    values of shipid's own arguments give one line and status 2, while a ValueError that is no
+    message of shipid's (a bug) keeps its traceback."""
+    model_path = str(tmp_path / "rvm.json")
+    assert main(["identify", files["zz10"], "--method", "rvm", "--gamma", "0.1", "--every", "3",
+                 "-o", model_path]) == 0
+    report = tmp_path / "r.md"
+    assert main(["report", model_path, files["zz15"], "-o", str(report)]) == 0
+    assert "| dv/dt | RVR | " in report.read_text() and "noise_variance estimated" in report.read_text()
+    capsys.readouterr()
+    for argv, said in (
+            (["identify", files["zz10"], "--gamma", "0.1,0.2", "-o", model_path], "gamma: 2 values, expected 1 or 3"),
+            (["identify", files["zz10"], "--gamma", "abc", "-o", model_path], "gamma: cannot read 'abc'"),
+            (["simulate", model_path, "--maneuver", "zigzag", "20"], "zigzag needs two angles"),
+            (["autopilot", files["zz10"]], "zz10.csv: not an FMU")):
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and said in err, err
+    from shipid.cli import _raised_by_shipid
+    from shipid.maneuvers import Maneuver
+
+    with pytest.raises(ValueError) as ours:
+        Maneuver.parse("zigzag 20")
+    with pytest.raises(ValueError) as theirs:
+        int("not a number")
+    assert _raised_by_shipid(ours.value) and not _raised_by_shipid(theirs.value)

@@ -203,6 +203,33 @@ def test_diverging_model_is_stopped_where_the_python_model_stops(tmp_path, versi
         s.fmu.freeInstance()
 
 
+def test_a_refused_step_reaches_the_user_as_the_fmus_message(tmp_path, capsys):
+    """Stepped by shipid's own fmpy adapter (FMUShip: fmu-maneuver, autopilot), a refused step
+    is a ModelError carrying the FMU's message, not fmpy's bare status; the instance is reset
+    from its error state and steps again; the CLI prints one line and exits with status 2. A
+    file that is no FMU is refused by name."""
+    from shipid.cli import main
+    from shipid.cosim import FMUShip
+    from shipid.errors import ModelError
+
+    fmu = build(diverging_model(tmp_path / "diverging.json", "r", 1.0), tmp_path / "DIV.fmu")
+    ship = FMUShip(fmu)
+    s0 = ship.reset()
+    with pytest.raises(ModelError, match=r"refused the step at t = [0-9.]+ s: fmi2DoStep: the model diverged over"):
+        for k in range(200):
+            ship.step(0.1 * k, 0.0, 0.1)
+    np.testing.assert_array_equal(ship.reset(), s0)  # from the error state back to the start
+    assert np.all(np.isfinite(ship.step(0.0, 0.0, 0.1)))
+    ship.close()
+    assert main(["fmu-maneuver", str(fmu), "--turn", "-35", "--duration", "20", "--rudder-rate", "14"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "refused the step" in err and "the model diverged" in err
+    not_fmu = tmp_path / "record.csv"
+    not_fmu.write_text("t,u\n0,1\n", encoding="utf-8")
+    assert main(["fmu-maneuver", str(not_fmu), "--turn", "-35"]) == 2
+    assert "record.csv: not an FMU (BadZipFile" in capsys.readouterr().err
+
+
 # ---------------------------------------------------------------------- call order
 @pytest.mark.parametrize("version", [2, 3])
 def test_calls_out_of_order(built, version):

@@ -10,8 +10,11 @@ import argparse
 import importlib
 import pkgutil
 import sys
+from pathlib import Path
 
 from shipid.errors import ModelError, RecordError
+
+_PACKAGE = Path(__file__).resolve().parents[1]
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -37,6 +40,20 @@ def main(argv=None) -> int:
     except (RecordError, ModelError, FileNotFoundError) as err:
         print(f"shipid {args.command}: error: {err}", file=sys.stderr)
         return 2
+    except ValueError as err:
+        if not _raised_by_shipid(err):  # a library's ValueError is a bug to see whole
+            raise
+        print(f"shipid {args.command}: error: {err}", file=sys.stderr)
+        return 2
+
+
+def _raised_by_shipid(err: BaseException) -> bool:
+    """True when shipid's own code raised ``err``: its ValueErrors all say what was expected
+    (a maneuver name, a hyperparameter list, a time step), so the user gets the one line."""
+    tb = err.__traceback__
+    while tb.tb_next is not None:
+        tb = tb.tb_next
+    return Path(tb.tb_frame.f_code.co_filename).resolve().is_relative_to(_PACKAGE)
 
 
 if __name__ == "__main__":

@@ -93,7 +93,8 @@ def fmu_maneuver(fmu_path, maneuver, duration: float | None = None, *, dt: float
         rudder = provenance.get("rudder", {}) if isinstance(provenance, dict) else {}
         rate = rudder_rate if rudder_rate is not None else rudder.get("rate_rad_s")
         if rate is None or not rate > 0:
-            raise ModelError("rudder_rate: the FMU's model stores no rudder rate; pass rudder_rate in rad/s")
+            raise ModelError("rudder_rate: the FMU's model stores no rudder rate; pass rudder_rate in rad/s "
+                             "(shipid fmu-maneuver --rudder-rate, in deg/s)")
         limit = rudder_limit if rudder_limit is not None else rudder.get("limit_rad", math.radians(35.0))
         limit = max(float(limit), math.radians(35.0))
         next_rudder = str(provenance.get("pairing", "same")) == "next"

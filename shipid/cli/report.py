@@ -26,8 +26,9 @@ def model_section(model) -> list[str]:
              f"- training samples: {prov.get('samples', '?')}, fit time {prov.get('fit_time_s', float('nan')):.3f} s",
              "", "| output | estimator | vectors | hyperparameters |", "|---|---|---|---|"]
     for name, e in model.expansions.items():
-        hyper = ", ".join(f"{k} {v:g}" for k, v in prov.get("hyperparameters", {}).get(name, {}).items())
-        lines.append(f"| d{name}/dt | {e.estimator} | {e.n_vectors} | {hyper} |")
+        hyper = ", ".join(_setting(k, v) for k, v in prov.get("hyperparameters", {}).get(name, {}).items())
+        vectors = f"{e.n_vectors} + {e.n_monomials} monomials" if e.n_monomials else f"{e.n_vectors}"
+        lines.append(f"| d{name}/dt | {e.estimator} | {vectors} | {hyper} |")
     records = prov.get("records", [])
     if records:
         lines += ["", "Training records:", ""]
@@ -36,7 +37,21 @@ def model_section(model) -> list[str]:
                   for r in records]
     if "tuning" in prov:
         lines += ["", f"Tuning: `{json.dumps(prov['tuning'])}`"]
+    refinement = prov.get("refinement")
+    if refinement:
+        rounds = (refinement.get("reselections") or {}).get("count", 0)
+        lines += ["", f"Refined by output error on {', '.join(refinement.get('records', []))}: channels "
+                      f"{', '.join(refinement.get('channels', []))}, cost {refinement.get('cost_before', float('nan')):.4g} "
+                      f"-> {refinement.get('cost_after', float('nan')):.4g} in {refinement.get('nfev', '?')} "
+                      f"evaluations" + (f", basis re-selected {rounds} times" if rounds else "") + "."]
     return lines
+
+
+def _setting(name: str, value) -> str:
+    """One hyperparameter as the report shows it (None: estimated by the fit, or unset)."""
+    if value is None:
+        return f"{name} {'estimated' if name == 'noise_variance' else 'unset'}"
+    return f"{name} {value:g}" if isinstance(value, (int, float)) else f"{name} {value}"
 
 
 def run(args) -> int:
