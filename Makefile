@@ -40,10 +40,12 @@ demo: $(STAMP)
 	$(VENV)/bin/shipid demo --out reports/demo
 
 # The suite runs on TEST_WORKERS processes (pytest-xdist), one test file per process so that a
-# file's module fixtures are built once; TEST_WORKERS=0 runs it in this process.
+# file's module fixtures are built once; TEST_WORKERS=0 runs it in this process. Each process
+# computes with two OpenBLAS threads, as the golden values were computed (a refined KCS model
+# lands 1.5e-6 of its largest weight away with one thread): the same on a machine of any size.
 TEST_WORKERS ?= 2
 test: $(STAMP)
-	$(PY) -m pytest -q -p no:cacheprovider -n $(TEST_WORKERS) --dist loadfile
+	OPENBLAS_NUM_THREADS=2 $(PY) -m pytest -q -p no:cacheprovider -n $(TEST_WORKERS) --dist loadfile
 
 bench: $(STAMP)
 	$(NATIVE) $(PY) benchmarks/run_all.py --shipid-rev HEAD --out BENCHMARKS.md

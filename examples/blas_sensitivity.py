@@ -5,7 +5,8 @@ gamma 0.1, every candidate in the working set) in child processes that differ on
 ``OPENBLAS_CORETYPE``, and prints the relevance vectors and log evidence of each; then, with the
 pinned kernels, re-identifies a saved KCS model (``models/kcs_rvr.json``, or ``--model``) from its
 provenance and prints how far its weights land from the saved ones (shipid/numerics.py, README
-"Reproducible numerics").
+"Reproducible numerics"); the saved models were made with two OpenBLAS threads, and one thread
+(``OPENBLAS_NUM_THREADS=1``) lands 1.5e-6 of the largest weight away.
 
 Usage::
 
@@ -59,7 +60,9 @@ train = ex.make_data(0)[0]
 again = identify_like(saved, {{r.meta.maneuver: r for r in train}})
 worst = max(float(np.max(np.abs(again.expansions[k].coefficients - saved.expansions[k].coefficients))
                   / np.max(np.abs(saved.expansions[k].coefficients))) for k in "uvr")
-print(json.dumps({{"relative_weight_difference": worst}}))
+from threadpoolctl import threadpool_info
+threads = sorted({{lib["num_threads"] for lib in threadpool_info() if lib.get("internal_api") == "openblas"}})
+print(json.dumps({{"relative_weight_difference": worst, "threads": threads}}))
 """
 
 
@@ -83,8 +86,8 @@ def main(argv=None) -> int:
         print(f"OPENBLAS_CORETYPE={core} (loaded {got['blas']}): KVLCC2 u at gamma 0.1 keeps "
               f"{got['vectors']} relevance vectors, log evidence {got['log_evidence']:.2f}")
     got = child(_KCS.format(examples=examples, model=str(Path(args.model).resolve())), PINNED_ENV)
-    print(f"pinned: {args.model} re-identified, weights within "
-          f"{got['relative_weight_difference']:.2g} of the largest")
+    print(f"pinned: {args.model} re-identified with {got['threads']} OpenBLAS threads, weights within "
+          f"{got['relative_weight_difference']:.2g} of the largest (the saved models: 2 threads)")
     return 0
 
 

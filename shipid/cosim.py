@@ -161,6 +161,7 @@ class FMUShip:
         self.label = f"{self.md.modelName} FMU (FMI {self.version})"
         self.log = []
         self._unzip = fmpy.extract(str(self.path))
+        self.model_info = _model_info(Path(self._unzip))
         ident = self.md.coSimulation.modelIdentifier
         if self.version == 2:
             from fmpy import calloc, free
@@ -253,6 +254,16 @@ class FMUShip:
             self.close()
         except Exception:  # noqa: BLE001 - interpreter shutdown: nothing left to report to
             pass
+
+
+def _model_info(unzip: Path) -> dict:
+    """The model JSON that fmu-builder ships in ``resources/`` (empty for another tool's FMU)."""
+    import json
+
+    try:
+        return json.loads((unzip / "resources" / "model.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
 
 
 # ------------------------------------------------------------------------------ master loop

@@ -437,6 +437,21 @@ def _tank_units(tank: str):
     return p, p.lpp, p.u0
 
 
+def _check_same_ship(fmu, particulars) -> None:
+    """Refuse an FMU of another ship or scale than the tank ship it is to be compared with (an
+    FMU of another tool, without shipid's model JSON, cannot be checked and is taken as it is)."""
+    from shipid.errors import ModelError
+
+    info = fmu.model_info
+    if not info:
+        return
+    ship, lpp = str(info.get("ship", "")), float(info.get("lpp_m", float("nan")))
+    if ship.lower() != particulars.name.lower() or not abs(lpp / particulars.lpp - 1.0) < 1e-6:
+        raise ModelError(f"{fmu.path.name}: a model of the {ship} at Lpp {lpp:g} m, but the tank ship "
+                         f"is the {particulars.name} at Lpp {particulars.lpp:g} m; expected the same "
+                         f"ship at the same scale (--tank {ship.lower() or '...'})")
+
+
 def run_comparison(fmu_path, tank: str = "kcs", scenarios=("course-change-20",), *, step: float = 0.1,
                    rudder_limit_deg: float = RUDDER_LIMIT_DEG, out_dir=None, delay: int = 0) -> dict:
     """The identified FMU and the tank ship under one autopilot, over a list of scenarios.
@@ -464,7 +479,9 @@ def run_comparison(fmu_path, tank: str = "kcs", scenarios=("course-change-20",),
     -------
     dict
         ``{"fmu": {scenario: metrics}, "tank": {scenario: metrics}, "gains": {...},
-        "margins": {...}, "step_s": float, "design_source": str, "figures": [paths]}`` (numbers in
+        "margins": {...}, "step_s": float, "design_source": str, "figures": [paths],
+        "bode_figure": path}`` (the figures, and the Bode plot of the loop with its margins, only
+        with ``out_dir``) (numbers in
         SI units and degrees).
     """
     from shipid.cosim import FMUShip, TankShip
@@ -472,6 +489,7 @@ def run_comparison(fmu_path, tank: str = "kcs", scenarios=("course-change-20",),
     p, lpp, u0 = _tank_units(tank)
     fmu = FMUShip(fmu_path)
     try:
+        _check_same_ship(fmu, p)
         tank_ship = TankShip(tank)
         design, _ = design_from_ship(fmu, step=step, lpp=lpp, u0=u0, rudder_rate=p.rudder_rate,
                                      rudder_limit_deg=rudder_limit_deg)
@@ -479,8 +497,11 @@ def run_comparison(fmu_path, tank: str = "kcs", scenarios=("course-change-20",),
                             delay=delay)
     finally:
         fmu.close()
-    figures = []
+    figures, bode = [], None
     if out_dir is not None:
+        Path(out_dir).mkdir(parents=True, exist_ok=True)
+        bode = Path(out_dir) / "autopilot_bode.png"
+        design.bode_plot(bode)
         for name in out["runs"]["fmu"]:
             runs = {f"identified FMU ({Path(fmu_path).name})": out["runs"]["fmu"][name],
                     f"tank ship ({p.name} MMG)": out["runs"]["tank"][name]}
@@ -489,7 +510,7 @@ def run_comparison(fmu_path, tank: str = "kcs", scenarios=("course-change-20",),
     return {"fmu": out["metrics"]["fmu"], "tank": out["metrics"]["tank"], "gains": design.gains(),
             "margins": design.margins(), "step_s": float(step),
             "design_source": "Nomoto fit of a 20/20 zigzag of the identified FMU",
-            "figures": figures, "runs": out["runs"]}
+            "figures": figures, "bode_figure": None if bode is None else str(bode), "runs": out["runs"]}
 
 
 def run_course_change_comparison(fmu_path, tank: str = "kcs", course_change_deg: float = 20.0,

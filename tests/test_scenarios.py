@@ -3,6 +3,7 @@ import json
 import math
 import shutil
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -165,6 +166,8 @@ def test_waypoint_following_reaches_the_last_leg():
 def test_course_change_comparison_and_cli_json(kcs_fmu, tmp_path, capsys):
     out = run_course_change_comparison(kcs_fmu, "kcs", 20, step=0.25, out_dir=tmp_path)
     assert (tmp_path / "autopilot_course-change-20.png").stat().st_size > 10_000  # a real figure
+    assert out["figure"].endswith("autopilot_course-change-20.png")
+    assert Path(out["bode_figure"]).stat().st_size > 10_000  # the loop's Bode plot with its margins
     assert abs(out["fmu"]["overshoot_deg"] - out["tank"]["overshoot_deg"]) < 1.0  # as at H = 0.1 s
     assert shipid_main([ "autopilot", str(kcs_fmu), "--course-change", "20", "--tank", "kcs",
                         "--step", "0.25", "--json"]) == 0
@@ -176,3 +179,6 @@ def test_course_change_comparison_and_cli_json(kcs_fmu, tmp_path, capsys):
     assert doc["gains"]["Kp"] == out["gains"]["Kp"] and doc["gains"]["dt"] == 0.25
     assert shipid_main(["autopilot", str(kcs_fmu), "--scenario", "nonsense"]) == 2
     assert "unknown scenario 'nonsense'" in capsys.readouterr().err
+    # a KCS FMU is not compared with the KVLCC2 tank ship
+    assert shipid_main(["autopilot", str(kcs_fmu), "--tank", "kvlcc2", "--step", "0.25"]) == 2
+    assert "a model of the KCS at Lpp 6.0702 m, but the tank ship is the KVLCC2" in capsys.readouterr().err

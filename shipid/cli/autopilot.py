@@ -35,7 +35,7 @@ def register(subparsers) -> None:
                         help="communication step of the master, s (default 0.1)")
     parser.add_argument("--rudder-limit", type=float, default=RUDDER_LIMIT_DEG, metavar="DEG",
                         help=f"autopilot rudder limit, deg (default {RUDDER_LIMIT_DEG:g})")
-    parser.add_argument("--figures", metavar="DIR", default=None, help="write one figure per scenario")
+    parser.add_argument("--figures", metavar="DIR", default=None, help="write one figure per scenario and the Bode plot of the autopilot loop")
     parser.add_argument("--json", action="store_true",
                         help='print {"fmu": {metrics}, "tank": {metrics}, "gains": {...}} (SI units, deg)')
     parser.set_defaults(func=run)
@@ -74,7 +74,7 @@ def run(args) -> int:
     if args.json:
         doc = {"fmu": fmu, "tank": tank, "gains": out["gains"], "margins": out["margins"],
                "step_s": out["step_s"], "design_source": out["design_source"],
-               "scenarios": names, "figures": out["figures"]}
+               "scenarios": names, "figures": out["figures"], "bode_figure": out["bode_figure"]}
         print(json.dumps(_jsonable(doc), indent=2))
         return 0
     g = out["gains"]

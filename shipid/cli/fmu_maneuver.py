@@ -15,19 +15,9 @@ from __future__ import annotations
 
 import json
 import math
-import zipfile
 from pathlib import Path
 
 STATES = ("u", "v", "r", "psi", "x", "y")
-
-
-def _model_info(fmu_path: Path) -> dict:
-    """The model JSON shipped in the FMU's resources (empty if there is none)."""
-    try:
-        with zipfile.ZipFile(fmu_path) as zf:
-            return json.loads(zf.read("resources/model.json").decode("utf-8"))
-    except (KeyError, ValueError, OSError):
-        return {}
 
 
 def fmu_maneuver(fmu_path, maneuver, duration: float | None = None, *, dt: float | None = None,
@@ -75,7 +65,7 @@ def fmu_maneuver(fmu_path, maneuver, duration: float | None = None, *, dt: float
         raise ModelError(f"{fmu_path}: {err}") from None
     try:
         md = ship.md
-        info = _model_info(fmu_path)
+        info = ship.model_info
         provenance = info.get("provenance") or {}
         program, name = _program(maneuver)
         lpp = float(info.get("lpp_m", 1.0))
