@@ -131,6 +131,7 @@ HEADER = ["t", "u", "v", "psi[deg]", "delta[deg]", "r[deg/s]"]
      r"'psi\[deg\]' and 'heading\[deg\]' are both 'psi'"),
     (HEADER, [GOOD_ROW, [1, 2, 0, 0, 0, 0]], {"columns": {"psi": "HDG"}}, r"maps 'psi' to 'HDG', but the header"),
     (HEADER, [GOOD_ROW, [1, 2, 0, 0, 0, 0]], {"columns": {"roll": "x"}}, r"unknown channels \['roll'\]"),
+    (HEADER, [GOOD_ROW, [1, 2, 0, 0, 0, 0]], {"units": {"vv": "kn"}}, r"units: unknown channels \['vv'\]"),
     (HEADER, [GOOD_ROW, [1, 2, 0, "n/a", 0, 0]], {}, r"line 5: field 4 \(psi\[deg\]\) is 'n/a', expected a number"),
     (HEADER, [GOOD_ROW, [1, 2, 0, "nan", 0, 0]], {}, r"line 5: channel 'psi\[deg\]' is NaN; expected a finite number in deg"),
     (HEADER, [GOOD_ROW, [1, 2, 0, 0, 0]], {}, r"line 5: 5 columns, expected 6"),

@@ -38,7 +38,7 @@ def register(subparsers) -> None:
                         help="length between perpendiculars at the table's scale, m")
     parser.add_argument("--scale", type=float, default=1.0, help="scale ratio (1 = full scale)")
     parser.add_argument("--rudder-convention", choices=("mmg", "simman"), default="mmg",
-                        help="a positive rudder of the table turns to starboard (mmg) or to port (simman)")
+                        help="a positive rudder of the table turns to starboard (mmg, the default) or to port (simman)")
     parser.add_argument("--frame", choices=("ned", "enu"), default="ned",
                         help="the table's axes: ned = x north, y east, heading clockwise from north "
                         "(ships); enu = x east, y north, heading counterclockwise from east, v to port (ROS)")

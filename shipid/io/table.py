@@ -148,9 +148,10 @@ def _channels(path: Path, names: list[str], columns: dict | None, units: dict | 
         declared.append((match[2] or match[3]).strip() if match else None)
     found = {}
     given = dict(columns or {})
-    unknown = sorted(set(given) - set(ALIASES))
-    if unknown:
-        raise RecordError(f"columns: unknown channels {unknown}; expected some of {sorted(ALIASES)}")
+    for what, mapping in (("columns", given), ("units", units or {})):
+        unknown = sorted(set(mapping) - set(ALIASES))
+        if unknown:
+            raise RecordError(f"{what}: unknown channels {unknown}; expected some of {sorted(ALIASES)}")
     for channel, column in given.items():
         hits = [k for k, (p, full) in enumerate(zip(plain, names)) if column in (p, full)]
         if not hits:
