@@ -638,7 +638,7 @@ def maneuver_metrics(record: Record) -> dict:
     """The metrics of a record as the JSON object of ``shipid metrics --json``.
 
     Keys: ``file`` (the record's label), ``ship``, ``maneuver`` (``"zigzag"``, ``"turning"`` or
-    the record's kind), ``scale``, ``overshoots_deg``, ``initial_turning_time_s``,
+    the record's kind), ``maneuver_name`` (SIMMAN-style, ``"zigzag -20 -20"``), ``scale``, ``overshoots_deg``, ``initial_turning_time_s``,
     ``time_to_check_yaw_s``, ``advance_L``, ``transfer_L``, ``tactical_diameter_L``,
     ``steady_diameter_L``, ``T90_s``, ``T180_s``, ``T360_s``, ``imo``. Keys that do not apply
     are None. ``imo`` is ``{"L_over_V_s": full-scale L/V (s) with V the approach speed, "criteria": {name:
@@ -650,6 +650,7 @@ def maneuver_metrics(record: Record) -> dict:
         "file": record.label,
         "ship": record.meta.ship,
         "maneuver": kind,
+        "maneuver_name": record.maneuver.name,
         "scale": float(record.meta.scale),
         "overshoots_deg": None,
         "initial_turning_time_s": None,

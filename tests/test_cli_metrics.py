@@ -6,7 +6,7 @@ import pytest
 
 from shipid.cli import main
 
-KEYS = {"file", "ship", "maneuver", "scale", "overshoots_deg", "initial_turning_time_s", "time_to_check_yaw_s",
+KEYS = {"file", "ship", "maneuver", "maneuver_name", "scale", "overshoots_deg", "initial_turning_time_s", "time_to_check_yaw_s",
         "advance_L", "transfer_L", "tactical_diameter_L", "steady_diameter_L", "T90_s", "T180_s", "T360_s", "imo"}
 
 
@@ -28,6 +28,7 @@ def test_metrics_json_one_object_per_file(simman_dir, capsys):
     # IMO: advance 3.1 L <= 4.5 L, tactical diameter 3.3 L <= 5 L.
     assert tc["imo"]["criteria"]["advance"]["limit"] == 4.5 and tc["imo"]["passed"] is True
     assert zz["maneuver"] == "zigzag" and zz["advance_L"] is None and zz["T90_s"] is None
+    assert (tc["maneuver_name"], zz["maneuver_name"]) == ("turning -35", "zigzag -20 -20")
     assert zz["overshoots_deg"] == pytest.approx([12.6, 16.0, 10.5], abs=0.2)
     # 20/20: first overshoot <= 25 deg.
     assert zz["imo"]["criteria"]["first_overshoot"]["limit"] == 25.0
@@ -40,10 +41,10 @@ def test_metrics_table_and_named_format(simman_dir, capsys):
     out = capsys.readouterr().out.splitlines()
     assert out[0].split()[:3] == ["file", "maneuver", "overshoots"]
     row = out[2].split()
-    assert row[:2] == ["HSVA_CPMC_KVLCC2_Z_10_10_S.dat", "zigzag"]
+    assert row[:4] == ["HSVA_CPMC_KVLCC2_Z_10_10_S.dat", "zigzag", "-10", "-10"]  # first rudder to starboard
     # Overshoots to 0.1 deg: DATA.md's 9.7 / 20.5; initial turning time 9.9 s; 10/10 limits met.
-    assert row[2:5] == ["9.7", "/", "20.5"]
-    assert float(row[5]) == pytest.approx(9.9, abs=0.05)
+    assert row[4:7] == ["9.7", "/", "20.5"]
+    assert float(row[7]) == pytest.approx(9.9, abs=0.05)
     assert row[-1] == "pass"
 
 

@@ -258,7 +258,7 @@ def test_imo_of_real_records(simman_dir):
 
 
 # ------------------------------------------------------------------------------------ summaries
-KEYS = {"file", "ship", "maneuver", "scale", "overshoots_deg", "initial_turning_time_s", "time_to_check_yaw_s",
+KEYS = {"file", "ship", "maneuver", "maneuver_name", "scale", "overshoots_deg", "initial_turning_time_s", "time_to_check_yaw_s",
         "advance_L", "transfer_L", "tactical_diameter_L", "steady_diameter_L", "T90_s", "T180_s", "T360_s", "imo"}
 
 

@@ -313,9 +313,12 @@ def test_cli_identify_refine(tmp_path, capsys):
     held = str(tmp_path / "oe_held.json")
     assert main(["identify", *paths, "--method", "rvm", "--gamma", "0.1", "--every", "3",
                  "--integrator", "rk4", "--dt", "0.05", "--refine", "--refine-channels", "u,v,r",
-                 "--refine-start", "measured", "-o", held, "--json"]) == 0
-    info = json.loads(capsys.readouterr().out)["refinement"]
+                 "--refine-start", "measured", "-o", held]) == 0
+    said = capsys.readouterr().out  # the text summary says what the refinement did
+    info = ShipModel.load(held).provenance["refinement"]
     assert info["fit_start"] is False and info["cost_after"] < info["cost_before"]
+    assert (f"refined by output error on u, v, r: cost {info['cost_before']:.4g} -> "
+            f"{info['cost_after']:.4g} in {info['nfev']} evaluations") in said
     # --refine-reselect: the same refinement with one round of re-selection, counted in the JSON
     again = str(tmp_path / "oe_reselected.json")
     assert main(["identify", *paths, "--method", "rvm", "--gamma", "0.1", "--every", "3",

@@ -141,6 +141,14 @@ def run(args) -> int:
         print(json.dumps(summary))
     else:
         vec = ", ".join(f"{k} {v}" for k, v in prov["n_vectors"].items())
-        print(f"{args.output}: {model.ship} at scale {model.scale:g}, {args.method}, "
-              f"{prov['samples']} samples, vectors {vec}, fit {prov['fit_time_s']:.3f} s")
+        line = (f"{args.output}: {model.ship} at scale {model.scale:g}, {args.method}, "
+                f"{prov['samples']} samples, vectors {vec}, fit {prov['fit_time_s']:.3f} s")
+        refinement = prov.get("refinement")
+        if refinement:
+            rounds = (refinement.get("reselections") or {}).get("count", 0)
+            line += (f"; refined by output error on {', '.join(refinement['channels'])}: cost "
+                     f"{refinement['cost_before']:.4g} -> {refinement['cost_after']:.4g} in "
+                     f"{refinement['nfev']} evaluations, {refinement['time_s']:.1f} s"
+                     + (f" (last of {rounds + 1} rounds, basis re-selected {rounds} times)" if rounds else ""))
+        print(line)
     return 0

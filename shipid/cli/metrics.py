@@ -48,7 +48,7 @@ def format_table(rows) -> str:
         imo = row["imo"] or {}
         verdict = {True: "pass", False: "FAIL", None: "-"}[imo.get("passed")]
         lines.append((
-            row["file"], row["maneuver"],
+            row["file"], row["maneuver_name"],
             "-" if not over else " / ".join(f"{v:.1f}" for v in over),
             _num(row["initial_turning_time_s"], 1),
             _num(row["advance_L"]), _num(row["transfer_L"]), _num(row["tactical_diameter_L"]),
