@@ -25,6 +25,7 @@ One communication step of the master, at ``t_k = k H``:
 """
 from __future__ import annotations
 
+import contextlib
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -56,7 +57,7 @@ class ModelShip:
     def __init__(self, model):
         self.model = model
         self.label = f"{model.ship} model (Python)"
-        self.state = model.state_vector()
+        self.reset()
 
     def default_state(self) -> np.ndarray:
         """The model's initial state (straight running at its ``u0``)."""
@@ -64,10 +65,22 @@ class ModelShip:
 
     def reset(self, state0=None) -> np.ndarray:
         self.state = self.default_state() if state0 is None else _state6(state0, "state0")
+        self._u_ref = self.model.reference_speed(self.state)
         return self.state.copy()
 
     def step(self, t: float, delta: float, H: float) -> np.ndarray:
-        self.state = self.model.advance(self.state, delta, H)
+        """The state after ``H`` s with the rudder held at ``delta``; a step into a diverged state
+        (as the FMU refuses it: :meth:`ShipModel.diverged`) raises ModelError and keeps the last
+        good state."""
+        if not (math.isfinite(delta) and math.isfinite(H) and H > 0):
+            raise ModelError(f"{self.label}: step(t = {t!r}, delta = {delta!r}, H = {H!r}); expected a "
+                             "finite rudder angle in rad and a positive step in s")
+        nxt = self.model.advance(self.state, delta, H)
+        if self.model.diverged(nxt, self._u_ref):
+            raise ModelError(f"{self.label}: the model diverged over [{t:g}, {t + H:g}] s (u, v, r = "
+                             f"{', '.join(f'{x:.4g}' for x in nxt[:3])}); the model is far outside its "
+                             f"training envelope. The state stays at t = {t:g} s")
+        self.state = nxt
         return self.state.copy()
 
 
@@ -199,45 +212,66 @@ class FMUShip:
         return np.array([float(start[n + "0"]) for n in STATES])
 
     def reset(self, state0=None) -> np.ndarray:
-        if self._initialised:
-            self.fmu.terminate()
-            self.fmu.reset()
-        elif self._failed:  # a refused step left the instance in its error state
-            self.fmu.reset()
-            self._failed = False
+        # everything is checked before the instance is touched, so a bad argument leaves it usable
         s0 = self.default_state() if state0 is None else _state6(state0, "state0")
-        if self.version == 2:
-            self.fmu.setupExperiment(startTime=0.0)
-        self._set([self.vr[n + "0"] for n in STATES], [float(x) for x in s0])
-        for name, value in self.parameters.items():
-            if name == "integrator":
-                self._set_int([self.vr[name]], [int(value)])
+        parameters = self._checked_parameters()
+        with self._refusals("reset"):
+            if self._initialised:
+                self.fmu.terminate()
+                self.fmu.reset()
+            elif self._failed:  # a refused call left the instance in its error state
+                self.fmu.reset()
+            self._initialised = self._failed = False
+            if self.version == 2:
+                self.fmu.setupExperiment(startTime=0.0)
+            self._set([self.vr[n + "0"] for n in STATES], [float(x) for x in s0])
+            for name, value in parameters.items():
+                (self._set_int if name == "integrator" else self._set)([self.vr[name]], [value])
+            if self.version == 2:
+                self.fmu.enterInitializationMode()
             else:
-                self._set([self.vr[name]], [float(value)])
-        if self.version == 2:
-            self.fmu.enterInitializationMode()
-        else:
-            self.fmu.enterInitializationMode(startTime=0.0)
-        self.fmu.exitInitializationMode()
-        self._initialised = True
-        self.state = np.array(self._get(self._out_refs))
+                self.fmu.enterInitializationMode(startTime=0.0)
+            self.fmu.exitInitializationMode()
+            self._initialised = True
+            self.state = np.array(self._get(self._out_refs))
         return self.state.copy()
+
+    def _checked_parameters(self) -> dict:
+        """``parameters`` as the FMU takes them; unknown names and non-numbers refused."""
+        names = [v.name for v in self.md.modelVariables if v.causality == "parameter"]
+        out = {}
+        for name, value in self.parameters.items():
+            if name not in names:
+                raise ModelError(f"{self.label}: parameter {name!r} unknown; expected one of {names}")
+            try:
+                out[name] = int(value) if name == "integrator" else float(value)
+            except (TypeError, ValueError):
+                kind = "an integer (0 Euler, 1 RK4)" if name == "integrator" else "a number"
+                raise ModelError(f"{self.label}: parameter {name} = {value!r}; expected {kind}") from None
+        return out
+
+    @contextlib.contextmanager
+    def _refusals(self, where: str):
+        """A call the FMU refuses becomes a ModelError with the FMU's own message; the instance
+        is then in its error state, from which only reset or freeInstance may follow."""
+        from fmpy.fmi1 import FMICallException
+
+        seen = len(self.log)
+        try:
+            yield
+        except FMICallException as err:
+            self._initialised, self._failed = False, True
+            said = "; ".join(msg for _, _, msg in self.log[seen:]) or str(err)
+            raise ModelError(f"{self.label} refused {where}: {said}") from None
 
     def step(self, t: float, delta: float, H: float) -> np.ndarray:
         if not self._initialised:
-            raise RuntimeError(f"{self.label}: step before reset; call reset(state0) first")
-        from fmpy.fmi1 import FMICallException
-
-        self._set(self._delta_ref, [float(delta)])
-        seen = len(self.log)
-        try:
+            raise ModelError(f"{self.label}: step before reset (or after a refused call); call "
+                             "reset(state0) first")
+        with self._refusals(f"the step at t = {t:g} s"):
+            self._set(self._delta_ref, [float(delta)])
             self.fmu.doStep(t, H)
-        except FMICallException as err:
-            # the instance is in its error state: only reset or freeInstance may follow
-            self._initialised, self._failed = False, True
-            said = "; ".join(msg for _, _, msg in self.log[seen:]) or str(err)
-            raise ModelError(f"{self.label} refused the step at t = {t:g} s: {said}") from None
-        self.state = np.array(self._get(self._out_refs))
+            self.state = np.array(self._get(self._out_refs))
         return self.state.copy()
 
     def close(self) -> None:

@@ -709,10 +709,16 @@ def channel_errors(measured: Record, predicted: Record, channels=("u", "v", "r",
     Raises
     ------
     RecordError
-        If the records do not overlap in time (fewer than 2 common samples) or a channel is unknown.
+        If the records are of different ships or scales (convert one with ``froude_scaled``),
+        do not overlap in time (fewer than 2 common samples), or a channel is unknown.
     """
     from shipid.records import CHANNELS
 
+    a, b = measured.meta, predicted.meta
+    if a.ship.lower() != b.ship.lower() or not math.isclose(a.scale, b.scale, rel_tol=1e-9):
+        raise RecordError(f"{predicted.label} ({b.ship} at scale {b.scale:g}) against {measured.label} "
+                          f"({a.ship} at scale {a.scale:g}); expected the same ship at the same scale "
+                          "(Record.froude_scaled converts a scale)")
     unknown = [c for c in channels if c not in CHANNELS or c == "t"]
     if unknown:
         raise RecordError(f"unknown channel(s) {unknown}; expected some of {[c for c in CHANNELS if c != 't']}")

@@ -78,6 +78,25 @@ def substeps(interval: float, h: float) -> int:
     return max(1, math.ceil(interval / h - 1e-9))
 
 
+def steering_gear(provenance, rate=None, limit=None) -> tuple[float, float]:
+    """Rudder rate (rad/s) and limit (rad) of a closed-loop simulation: as given, else the
+    training records' (``provenance["rudder"]``); a stored limit is raised to 35 deg, so that a
+    model trained on 20 deg zigzags still turns at 35 deg. A given limit is used as it is."""
+    info = provenance.get("rudder", {}) if isinstance(provenance, dict) else {}
+    if rate is None:
+        rate = info.get("rate_rad_s")
+        if rate is None or not rate > 0:
+            raise ModelError("rudder_rate: this model stores no rudder rate (provenance['rudder']); "
+                             "pass rudder_rate in rad/s")
+    elif not (math.isfinite(rate) and rate > 0):
+        raise ModelError(f"rudder_rate {rate!r}; expected a positive rudder rate in rad/s")
+    if limit is None:
+        limit = max(float(info.get("limit_rad", math.radians(35.0))), math.radians(35.0))
+    elif not (math.isfinite(limit) and 0 < limit <= math.pi / 2):
+        raise ModelError(f"rudder_limit {limit!r}; expected a rudder limit in rad, in (0, pi/2] "
+                         "(35 deg = 0.611)")
+    return float(rate), float(limit)
+
 @dataclass(eq=False)
 class ShipModel:
     """A 3-DOF maneuvering model made of three kernel expansions.
@@ -180,7 +199,12 @@ class ShipModel:
 
     def advance(self, state, delta: float, interval: float) -> np.ndarray:
         """The state after ``interval`` seconds with the rudder held at ``delta``."""
-        return self._integrate(self.derivatives, np.asarray(state, dtype=float), interval, delta)
+        s = np.asarray(state, dtype=float)
+        if s.shape != (6,):
+            raise ModelError(f"state: shape {s.shape}, expected 6 values (u, v, r, psi, x, y)")
+        if not interval > 0:  # NaN too
+            raise ModelError(f"interval {interval!r}; expected a positive time in s")
+        return self._integrate(self.derivatives, s, interval, delta)
 
     def _integrate(self, f, s, interval: float, *args):
         """``s`` after ``interval`` seconds of ``ds/dt = f(s, *args)`` by the model's integrator
@@ -245,6 +269,9 @@ class ShipModel:
         if state0 is None:
             state0 = self.initial_state
         if isinstance(state0, dict):
+            unknown = sorted(set(state0) - set(INITIAL_STATE))
+            if unknown:
+                raise ModelError(f"state0: unknown keys {unknown}; expected some of {list(INITIAL_STATE)}")
             merged = dict(self.initial_state)
             merged.update(state0)
             return np.array([float(merged[k]) for k in INITIAL_STATE])
@@ -338,8 +365,9 @@ class ShipModel:
         if isinstance(rudder, tuple) and len(rudder) == 2:
             t = np.asarray(rudder[0], dtype=float)
             delta = np.asarray(rudder[1], dtype=float)
-            if t.ndim != 1 or delta.shape != t.shape:
-                raise ModelError(f"rudder (t, delta): wrong shape {delta.shape}, expected {t.shape} like t")
+            if t.ndim != 1 or t.size < 2 or delta.shape != t.shape:
+                raise ModelError(f"rudder (t, delta): shapes {t.shape} and {delta.shape}; expected two 1-D "
+                                 "arrays of the same length, at least 2 samples")
             if duration is not None:
                 keep = t <= t[0] + duration + 1e-9
                 t, delta = t[keep], delta[keep]
@@ -351,6 +379,8 @@ class ShipModel:
         if duration is None or not duration > 0:
             raise ModelError(f"duration: a closed-loop simulation needs a positive duration in s, got {duration!r}")
         step = float(dt if dt is not None else self.dt)
+        if not (math.isfinite(step) and step > 0):
+            raise ModelError(f"dt {dt!r}; expected a positive output step in s")
         n = max(1, int(round(duration / step)))
         t = t0 + step * np.arange(n + 1)
         rate, limit = self._actuator(rudder_rate, rudder_limit)
@@ -360,13 +390,7 @@ class ShipModel:
                          out_scale=scale, warn=warn, margin=envelope_margin, n_channel=None)
 
     def _actuator(self, rate, limit):
-        info = self.provenance.get("rudder", {}) if isinstance(self.provenance, dict) else {}
-        rate = rate if rate is not None else info.get("rate_rad_s")
-        limit = limit if limit is not None else info.get("limit_rad", math.radians(35.0))
-        if rate is None or not rate > 0:
-            raise ModelError("rudder_rate: this model stores no rudder rate (provenance['rudder']); "
-                             "pass rudder_rate in rad/s")
-        return float(rate), max(float(limit), math.radians(35.0))
+        return steering_gear(self.provenance, rate, limit)
 
     def _simulate_record(self, record, duration, *, state0, uncertainty, level, n_samples, seed,
                          scale, warn, envelope_margin, tau=None):
@@ -562,6 +586,8 @@ class ShipModel:
     def _band(self, t, s0, replay, program, actuator, *, level, n_samples, seed, correlation_time=None):
         if not 0 < level < 1:
             raise ModelError(f"level must be a probability in (0, 1), got {level!r}")
+        if int(n_samples) != n_samples or n_samples < 2:
+            raise ModelError(f"n_samples {n_samples!r}; expected a whole number of sampled models, at least 2")
         W = self.pack_weights(self.posterior_samples(n_samples, seed))
         n_s = int(n_samples)
         rng = np.random.default_rng(None if seed is None else seed + 1)

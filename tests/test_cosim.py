@@ -188,3 +188,38 @@ def test_fmi3_fmu_steers_like_the_fmi2_fmu(kcs_model, kcs_fmu, design, tmp_path)
     a = run_closed_loop(ship3, HeadingAutopilot(design), math.radians(20.0), 30.0, H)
     b = run_closed_loop(FMUShip(kcs_fmu), HeadingAutopilot(design), math.radians(20.0), 30.0, H)
     assert np.array_equal(a.state, b.state)  # the same engine behind both FMI versions
+
+
+def test_bad_arguments_leave_the_ships_usable(kcs_model, kcs_fmu):
+    """What a script can get wrong, found by an audit of the API: each is a ModelError (or the
+    state's ValueError) naming what was expected, and the ship steps on afterwards."""
+    from shipid.errors import ModelError
+
+    ship = FMUShip(kcs_fmu)
+    s0 = ship.reset()
+    with pytest.raises(ValueError, match="expected 6 finite numbers"):
+        ship.reset([2.0, 0.0, 0.0])  # checked before the instance is touched
+    np.testing.assert_array_equal(ship.reset(), s0)
+    with pytest.raises(ModelError, match="refused the step at t = 0 s: fmi2SetReal: 'delta' .* is not finite"):
+        ship.step(0.0, float("nan"), 0.1)
+    with pytest.raises(ModelError, match="step before reset"):
+        ship.step(0.0, 0.0, 0.1)  # the instance is in its error state
+    np.testing.assert_array_equal(ship.reset(), s0)  # and resets from it
+    assert np.all(np.isfinite(ship.step(0.0, 0.0, 0.1)))
+    ship.close()
+    for parameters, said in (({"dtt": 0.1}, "parameter 'dtt' unknown; expected one of"),
+                             ({"integrator": "rk4"}, r"expected an integer \(0 Euler, 1 RK4\)"),
+                             ({"dt": -0.05}, "refused reset: fmi2SetReal: 'dt' = -0.05; expected a positive")):
+        bad = FMUShip(kcs_fmu, parameters=parameters)
+        with pytest.raises(ModelError, match=said):
+            bad.reset()
+        bad.close()
+    # the Python ship refuses what the FMU refuses: a bad step, and a step into divergence
+    py = ModelShip(kcs_model)
+    with pytest.raises(ModelError, match="expected a finite rudder angle in rad and a positive step"):
+        py.step(0.0, 0.0, -0.1)
+    py.reset([2.0, 0.0, 3.0, 0.0, 0.0, 0.0])  # yaw rate above shipid.records.MAX_YAW_RATE_RAD
+    before = py.state.copy()
+    with pytest.raises(ModelError, match=r"diverged over \[0, 0.1\] s"):
+        py.step(0.0, 0.0, 0.1)
+    np.testing.assert_array_equal(py.state, before)

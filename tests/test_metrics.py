@@ -1,5 +1,6 @@
 """IMO maneuver metrics: the SIMMAN 2008 measured references, synthetic known answers, IMO bands."""
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -308,6 +309,13 @@ def test_channel_errors_refuse_disjoint_records_and_unknown_channels():
         channel_errors(a, b)
     with pytest.raises(RecordError, match=r"unknown channel\(s\) \['speed'\]"):
         channel_errors(a, a, channels=("speed",))
+    # a full-scale record against a model-scale prediction (or another ship) is refused, not
+    # compared number for number
+    full = a.froude_scaled(1.0) if a.meta.scale != 1.0 else replace(a, meta=replace(a.meta, scale=45.714))
+    with pytest.raises(RecordError, match="expected the same ship at the same scale"):
+        channel_errors(full, a)
+    with pytest.raises(RecordError, match="expected the same ship at the same scale"):
+        channel_errors(a, replace(a, meta=replace(a.meta, ship="KCS" if a.meta.ship != "KCS" else "KVLCC2")))
 
 
 def test_zigzag_with_heading_noise_and_an_approach():

@@ -160,3 +160,26 @@ def test_divergence_is_an_error_not_a_trajectory():
     assert raw[:, 0].min() == pytest.approx(-18.3 * u_ref, rel=0.01)  # measured -18.31 U
     assert np.abs(raw[:, 2]).max() < 0.1 * MAX_YAW_RATE_RAD  # the yaw-rate check alone passed it
     assert 0.3 * poly.reference_speed() < rec.u.min() < 0.5 * poly.reference_speed()
+
+
+def test_bad_simulation_arguments_say_what_was_expected(rvr_model):
+    """Found by an audit of the API: a given rudder limit is used (it was raised to 35 deg
+    silently), a limit in degrees, a zero or NaN step, an empty rudder series, a misspelt
+    initial-state key and a wrong state length are refused by name."""
+    zz = rvr_model.simulate("zigzag 20 20", 20.0, rudder_limit=0.1, warn=False)
+    assert np.max(np.abs(zz.delta)) == pytest.approx(0.1, abs=1e-12)
+    for kwargs, said in (({"rudder_limit": 35.0}, r"rudder_limit 35.0; expected a rudder limit in rad"),
+                         ({"rudder_rate": -0.1}, "rudder_rate -0.1; expected a positive rudder rate"),
+                         ({"dt": 0.0}, "dt 0.0; expected a positive output step"),
+                         ({"dt": float("nan")}, "dt nan; expected a positive output step"),
+                         ({"state0": {"u": 1.6}}, r"state0: unknown keys \['u'\]; expected some of \['u0'")):
+        with pytest.raises(ModelError, match=said):
+            rvr_model.simulate("zigzag 20 20", 20.0, warn=False, **kwargs)
+    with pytest.raises(ModelError, match="at least 2 samples"):
+        rvr_model.simulate((np.array([]), np.array([])))
+    with pytest.raises(ModelError, match=r"state: shape \(4,\), expected 6 values"):
+        rvr_model.advance(np.zeros(4), 0.0, 0.1)
+    with pytest.raises(ModelError, match="interval -1.0; expected a positive time"):
+        rvr_model.advance(rvr_model.state_vector(), 0.0, -1.0)
+    with pytest.raises(ModelError, match="n_samples 0; expected a whole number of sampled models"):
+        rvr_model.simulate("zigzag 20 20", 20.0, uncertainty=True, n_samples=0, warn=False)

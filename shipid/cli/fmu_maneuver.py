@@ -53,7 +53,7 @@ def fmu_maneuver(fmu_path, maneuver, duration: float | None = None, *, dt: float
 
     from shipid.cosim import FMUShip
     from shipid.errors import ModelError
-    from shipid.model import _program, _rate_limit
+    from shipid.model import _program, _rate_limit, steering_gear
     from shipid.records import Record, RecordMeta
 
     fmu_path = Path(fmu_path)
@@ -80,13 +80,10 @@ def fmu_maneuver(fmu_path, maneuver, duration: float | None = None, *, dt: float
         if not duration > 0:
             raise ModelError(f"duration: expected a positive time in s, got {duration!r}")
         step = float(dt if dt is not None else (md.defaultExperiment.stepSize or 0.1))
-        rudder = provenance.get("rudder", {}) if isinstance(provenance, dict) else {}
-        rate = rudder_rate if rudder_rate is not None else rudder.get("rate_rad_s")
-        if rate is None or not rate > 0:
-            raise ModelError("rudder_rate: the FMU's model stores no rudder rate; pass rudder_rate in rad/s "
-                             "(shipid fmu-maneuver --rudder-rate, in deg/s)")
-        limit = rudder_limit if rudder_limit is not None else rudder.get("limit_rad", math.radians(35.0))
-        limit = max(float(limit), math.radians(35.0))
+        try:
+            rate, limit = steering_gear(provenance, rudder_rate, rudder_limit)
+        except ModelError as err:
+            raise ModelError(f"{err} (shipid fmu-maneuver --rudder-rate, in deg/s)") from None
         next_rudder = str(provenance.get("pairing", "same")) == "next"
 
         n = max(1, int(round(duration / step)))
