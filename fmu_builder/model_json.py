@@ -237,6 +237,8 @@ def _expansion(data, where: str) -> Expansion:
         noise = _number(noise, f"{where}.noise_variance")
         if noise < 0:
             raise ModelJSONError(f"{where}.noise_variance: {noise!r}, expected >= 0")
+    if _number(data["gamma"], f"{where}.gamma") < 0:
+        raise ModelJSONError(f"{where}.gamma: {data['gamma']!r}, expected a kernel width >= 0")
     return Expansion(
         centres=centres, weights=weights, bias=_number(data["bias"], f"{where}.bias"),
         kernel=kernel, gamma=_number(data["gamma"], f"{where}.gamma"),
@@ -287,24 +289,34 @@ def parse_model(data: dict, text: str | None = None, path: Path | None = None) -
     dt = _number(integrator.get("dt"), f"{where}: integrator.dt")
     if dt <= 0:
         raise ModelJSONError(f"{where}: integrator.dt {dt!r}, expected a positive step in s")
-    envelope = data.get("envelope") or {}
-    initial = data.get("initial_state") or {}
-    unknown = sorted(set(initial) - set(INITIAL_STATE))
-    if unknown:
-        raise ModelJSONError(f"{where}: initial_state has unknown keys {unknown}, expected {INITIAL_STATE}")
-    state = {k: _number(initial.get(k, 0.0), f"{where}: initial_state.{k}") for k in INITIAL_STATE}
+    # as shipid.model.ShipModel.from_dict: a key deleted by hand is refused, not defaulted
+    missing = [k for k in ("ship", "lpp_m", "scale", "envelope", "initial_state") if k not in data]
+    if missing:
+        raise ModelJSONError(f"{where}: missing keys {missing}; a saved model states each of them")
+    envelope = data["envelope"] if isinstance(data["envelope"], dict) else {}
+    initial = data["initial_state"] if isinstance(data["initial_state"], dict) else {}
+    if set(initial) != set(INITIAL_STATE):
+        raise ModelJSONError(f"{where}: initial_state keys {sorted(initial)}, expected {list(INITIAL_STATE)}")
+    state = {k: _number(initial[k], f"{where}: initial_state.{k}") for k in INITIAL_STATE}
+    for name in ("scale", "lpp_m"):
+        if not _number(data[name], f"{where}: {name}") > 0:
+            raise ModelJSONError(f"{where}: {name} {data[name]!r}, expected a positive number")
+    low = _envelope(envelope.get("low"), -math.inf, f"{where}: envelope.low")
+    high = _envelope(envelope.get("high"), math.inf, f"{where}: envelope.high")
+    if any(a > b for a, b in zip(low, high)):
+        raise ModelJSONError(f"{where}: envelope low {low} above high {high}; expected low <= high")
     canonical = json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)
     return ModelData(
         path=path,
         text=text if text is not None else json.dumps(data, indent=1),
         ship=str(data["ship"]),
         lpp=_number(data["lpp_m"], f"{where}: lpp_m"),
-        scale=_number(data.get("scale", 1.0), f"{where}: scale"),
+        scale=_number(data["scale"], f"{where}: scale"),
         expansions={k: _expansion(outputs[k], f"{where}: outputs.{k}") for k in OUTPUTS},
         method=integrator["method"],
         dt=dt,
-        envelope_low=_envelope(envelope.get("low"), -math.inf, f"{where}: envelope.low"),
-        envelope_high=_envelope(envelope.get("high"), math.inf, f"{where}: envelope.high"),
+        envelope_low=low,
+        envelope_high=high,
         initial_state=state,
         provenance=data.get("provenance") or {},
         sha256=hashlib.sha256(canonical.encode("utf-8")).hexdigest(),

@@ -147,6 +147,8 @@ class KernelExpansion:
             raise ModelError(f"estimator {self.estimator!r}; expected one of {ESTIMATORS}")
         if not self.output_scale > 0:
             raise ModelError(f"output_scale must be positive, got {self.output_scale!r}")
+        if not (math.isfinite(self.gamma) and self.gamma >= 0):
+            raise ModelError(f"gamma {self.gamma!r}; expected a kernel width >= 0")
         monomials = np.zeros((0, d), dtype=np.int64) if self.monomials is None or len(self.monomials) == 0 \
             else np.asarray(self.monomials)
         if monomials.ndim != 2 or monomials.shape[1] != d:

@@ -150,12 +150,20 @@ class ShipModel:
         high = np.full(4, np.inf) if self.envelope_high is None else np.asarray(self.envelope_high, float)
         if low.shape != (4,) or high.shape != (4,):
             raise ModelError("envelope_low/high: expected 4 values each (u, v, r, delta)")
+        if np.any(np.isnan(low)) or np.any(np.isnan(high)) or np.any(low > high):
+            raise ModelError(f"envelope: low {low.tolist()} and high {high.tolist()}; expected numbers "
+                             "with low <= high for each of u, v, r, delta")
         self.envelope_low, self.envelope_high = low, high
         state = {k: 0.0 for k in INITIAL_STATE}
         state.update({k: float(v) for k, v in self.initial_state.items()})
         unknown = set(state) - set(INITIAL_STATE)
         if unknown:
             raise ModelError(f"initial_state: unknown keys {sorted(unknown)}; expected {INITIAL_STATE}")
+        if not all(math.isfinite(v) for v in state.values()):
+            raise ModelError(f"initial_state {state}; expected finite numbers (SI units)")
+        if not (self.scale > 0 and math.isfinite(self.scale) and self.lpp > 0 and math.isfinite(self.lpp)):
+            raise ModelError(f"scale {self.scale!r} and lpp {self.lpp!r}; expected a positive scale ratio "
+                             "and a positive length in m")
         self.initial_state = state
         self._pack()
 
@@ -662,20 +670,29 @@ class ShipModel:
         outputs = data.get("outputs")
         if not isinstance(outputs, dict) or set(outputs) != set(OUTPUTS):
             raise ModelError(f"{where}: outputs must be an object with keys {list(OUTPUTS)}")
+        # a saved model states its scale, start and envelope: a key deleted by hand would
+        # otherwise turn into full scale, a ship at rest or no extrapolation warning
+        missing = [k for k in ("ship", "lpp_m", "scale", "integrator", "envelope", "initial_state")
+                   if k not in data]
+        if missing:
+            raise ModelError(f"{where}: missing keys {missing}; a saved model states each of them")
+        if not isinstance(data["initial_state"], dict) or set(data["initial_state"]) != set(INITIAL_STATE):
+            raise ModelError(f"{where}: initial_state {data['initial_state']!r}; expected the keys "
+                             f"{list(INITIAL_STATE)}")
         try:
             integrator = data["integrator"]
-            envelope = data.get("envelope", {})
+            envelope = data["envelope"]
             return cls(
                 expansions={k: KernelExpansion.from_dict(outputs[k], where=f"{where}: outputs.{k}")
                             for k in OUTPUTS},
                 ship=data["ship"],
                 lpp=float(data["lpp_m"]),
-                scale=float(data.get("scale", 1.0)),
+                scale=float(data["scale"]),
                 method=integrator["method"],
                 dt=float(integrator["dt"]),
                 envelope_low=_none_to_inf(envelope.get("low"), -np.inf),
                 envelope_high=_none_to_inf(envelope.get("high"), np.inf),
-                initial_state=data.get("initial_state", {}),
+                initial_state=data["initial_state"],
                 provenance=data.get("provenance", {}),
             )
         except KeyError as err:

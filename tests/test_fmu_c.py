@@ -485,6 +485,10 @@ def test_model_json_errors_name_the_key(built, tmp_path):
         (("integrator", "dt"), -0.1, "integrator.dt"),
         (("integrator", "method"), "rk45", "integrator.method"),
         (("schema_version",), 2, "schema_version"),
+        (("outputs", "u", "gamma"), -0.1, "outputs.u.gamma"),
+        (("scale",), 0.0, "scale 0.0, expected a positive number"),
+        (("initial_state",), {"u0": 1.0}, "initial_state keys"),
+        (("envelope", "low"), [9.0, -1.0, -1.0, -1.0], "envelope low"),
     ]
     for keys, value, where in cases:
         bad = json.loads(json.dumps(data))
@@ -496,6 +500,10 @@ def test_model_json_errors_name_the_key(built, tmp_path):
         path.write_text(json.dumps(bad))
         with pytest.raises(ModelJSONError, match=where.replace(".", r"\.")):
             build(path, tmp_path / "BAD.fmu")
+    for key in ("scale", "envelope", "initial_state"):  # deleted by hand: refused, not defaulted
+        (tmp_path / "bad.json").write_text(json.dumps({k: v for k, v in data.items() if k != key}))
+        with pytest.raises(ModelJSONError, match=rf"missing keys \['{key}'\]"):
+            build(tmp_path / "bad.json", tmp_path / "BAD.fmu")
     bad = json.loads(json.dumps(data))
     bad["outputs"]["r"]["weights"] = bad["outputs"]["r"]["weights"][:-1]
     (tmp_path / "bad.json").write_text(json.dumps(bad))

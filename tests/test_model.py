@@ -86,6 +86,25 @@ def test_bad_model_files(tmp_path):
     path.write_text("{not json")
     with pytest.raises(ModelError, match="cannot read a model JSON"):
         ShipModel.load(path)
+    # a file edited by hand: a deleted key is refused, not read as full scale, a ship at rest
+    # or an envelope without bounds; impossible values are refused too
+    for key in ("scale", "initial_state", "envelope"):
+        path.write_text(json.dumps({k: v for k, v in data.items() if k != key}))
+        with pytest.raises(ModelError, match=rf"missing keys \['{key}'\]"):
+            ShipModel.load(path)
+    for edit, said in (({"initial_state": {**data["initial_state"], "u0": float("nan")}}, "expected finite numbers"),
+                       ({"initial_state": {"u0": 1.0}}, "expected the keys"),
+                       ({"envelope": {"low": [3.0, -1, -1, -0.6], "high": data["envelope"]["high"]}},
+                        "expected numbers with low <= high"),
+                       ({"scale": 0.0}, "expected a positive scale ratio")):
+        path.write_text(json.dumps(dict(data, **edit)))
+        with pytest.raises(ModelError, match=said):
+            ShipModel.load(path)
+    negative = json.loads(json.dumps(data))
+    negative["outputs"]["v"]["gamma"] = -0.1
+    path.write_text(json.dumps(negative))
+    with pytest.raises(ModelError, match=r"outputs.v: gamma -0.1; expected a kernel width >= 0"):
+        ShipModel.load(path)
 
 
 def test_bad_rudder_series():
