@@ -95,6 +95,13 @@ def holdout_score(model, holdout: Record, *, k: int = 5, horizon_s: float | None
     samples); the RMSE of x and of y over the segment are averaged, then over the segments. A
     simulation that diverges scores ``inf``.
     """
+    if int(k) != k or k < 1:
+        raise ValueError(f"k must be a positive number of starting points, got {k!r}")
+    if horizon_s is not None and not (math.isfinite(horizon_s) and horizon_s > 0):
+        raise ValueError(f"horizon_s {horizon_s!r}; expected a positive time in s")
+    if holdout.meta.ship.lower() != model.ship.lower():
+        # not scored as a divergence: the model cannot replay another ship's record at all
+        raise ModelError(f"{holdout.label}: ship {holdout.meta.ship!r}, but the model is of {model.ship!r}")
     t = holdout.t
     if horizon_s is None:
         horizon_s = (t[-1] - t[0]) / k
@@ -233,12 +240,16 @@ def _as_training_set(train, options) -> TrainingSet:
 def _grid(method, C_grid, gamma_grid, grid=None):
     if grid is not None:
         names = list(grid)
-        return [dict(zip(names, map(float, values))) for values in itertools.product(*grid.values())]
-    gammas = tuple(DEFAULT_GAMMA_GRID if gamma_grid is None else gamma_grid)
-    if method == "rvm":
-        return [{"gamma": float(g)} for g in gammas]
-    Cs = tuple(DEFAULT_C_GRID if C_grid is None else C_grid)
-    return [{"C": float(c), "gamma": float(g)} for c, g in itertools.product(Cs, gammas)]
+        out = [dict(zip(names, map(float, values))) for values in itertools.product(*grid.values())]
+    else:
+        gammas = tuple(DEFAULT_GAMMA_GRID if gamma_grid is None else gamma_grid)
+        Cs = (None,) if method == "rvm" else tuple(DEFAULT_C_GRID if C_grid is None else C_grid)
+        out = [({} if c is None else {"C": float(c)}) | {"gamma": float(g)}
+               for c, g in itertools.product(Cs, gammas)]
+    if not out:
+        raise ValueError("the tuning grid is empty; expected at least one value of each setting "
+                         "(C_grid, gamma_grid or grid)")
+    return out
 
 
 def dynamic_simulation_search(train, holdout: Record, method: str = "nu-svr", *, C_grid=None,
@@ -293,6 +304,9 @@ def dynamic_simulation_search(train, holdout: Record, method: str = "nu-svr", *,
     start = time.perf_counter()
     options = dict(training_options or {})
     ts = _as_training_set(train, options)
+    if holdout.meta.ship.lower() != ts.ship.lower():
+        raise ModelError(f"{holdout.label}: a hold-out of the {holdout.meta.ship}, but the training "
+                         f"records are of the {ts.ship}; expected the same ship")
     prepared, _ = prepare_record(holdout, smoothing=options.get("smoothing"),
                                  resample_dt=options.get("resample_dt"),
                                  cutoff_period=options.get("cutoff_period"))

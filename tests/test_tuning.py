@@ -38,6 +38,21 @@ def test_holdout_score_is_zero_for_the_truth_and_positive_otherwise(data):
     # later ones drift: a positive RMSE, below the ship length (6.07 m) over 10 s segments.
     score = holdout_score(model, holdout, k=5, horizon_s=10.0)
     assert 0.0 < score < 6.07
+    # bad arguments are refused by name (k = 0 overflowed, a KVLCC2 hold-out scored as a
+    # divergence, an empty grid failed inside numpy)
+    from shipid.errors import ModelError
+
+    with pytest.raises(ValueError, match="k must be a positive number of starting points, got 0"):
+        holdout_score(model, holdout, k=0)
+    with pytest.raises(ValueError, match="horizon_s -5; expected a positive time"):
+        holdout_score(model, holdout, horizon_s=-5)
+    other = run_maneuver("kvlcc2", "zigzag -15 -15", 20.0)
+    with pytest.raises(ModelError, match="ship 'KVLCC2', but the model is of 'KCS'"):
+        holdout_score(model, other)
+    with pytest.raises(ModelError, match="a hold-out of the KVLCC2, but the training records are of the KCS"):
+        dynamic_simulation_search(ts, other, "nu-svr", gamma_grid=(0.1,), C_grid=(1.0,))
+    with pytest.raises(ValueError, match="the tuning grid is empty"):
+        dynamic_simulation_search(ts, holdout, "nu-svr", C_grid=[])
 
 
 @pytest.mark.slow
