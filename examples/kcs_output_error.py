@@ -7,10 +7,12 @@ hold-out search on seed 0; not re-tuned per seed, :func:`shipid.identify.identif
 refined by output error (:mod:`shipid.refine`) on the same training samples with the saved
 model's refinement options (``--channels`` replaces its channels), and then its basis is
 re-selected (:func:`shipid.refine.reselect_and_refine`, ``RESELECTIONS`` rounds of the KCS
-example). All three are scored on the 20/20 zigzag and the -35 turn of that seed against the
+example), and averaged with ``AVERAGED_RESELECTIONS`` re-selection (``average=True``: the
+project's KCS model). All four are scored on the 20/20 zigzag and the -35 turn of that seed against the
 record and the noise-free tank, and the two refined ones on the hold-out -15/-15 zigzag as the
 KCS example scores them (its ``HOLDOUT``, on the smoothed record): the column "picked" marks the
-one that example would keep. The hold-out column also gives the output-error misfit of the
+better of the plain refinement and the re-selection on it. A last table gives each model's
+medians over the seeds and the seeds on which it meets every KCS number of issue 4. The hold-out column also gives the output-error misfit of the
 whole hold-out zigzag with its start fitted (:func:`shipid.refine.holdout_misfit`, mean square
 in noise units on the refinement's channels; about 1 for a model that explains the record to
 its noise), shown for comparison and not used to pick.
@@ -53,13 +55,16 @@ def run_seed(ex, saved: ShipModel, seed: int, channels=None) -> list[dict]:
         options["channels"] = list(channels)
     refined = refine_output_error(model, train, **options)
     reselected = reselect_and_refine(refined, train, reselections=ex.RESELECTIONS, **options)
+    averaged = reselect_and_refine(refined, train, reselections=ex.AVERAGED_RESELECTIONS,
+                                   average=True, **options)
     prepared, _ = prepare_record(holdout, cutoff_period=saved.provenance["protocol"]["cutoff_period_s"])
     rows = []
     for label, m in (("RVR", model), ("RVR + output-error", refined),
-                     (f"RVR + output-error + re-selected x{ex.RESELECTIONS}", reselected)):
+                     (f"RVR + output-error + re-selected x{ex.RESELECTIONS}", reselected),
+                     (f"RVR + output-error averaged with {ex.AVERAGED_RESELECTIONS} re-selection", averaged)):
         res = ex.score_model(m, tests, truth)
         res.pop("preds")
-        res.update(seed=seed, label=label, picked="")
+        res.update(seed=seed, label=label, picked="", meets=ex.meets_every_number(res))
         if m is not model:
             res["holdout_m"] = holdout_score(m, prepared, **ex.HOLDOUT)
             # shown, not used to pick: the output-error misfit of the whole hold-out zigzag,
@@ -67,9 +72,26 @@ def run_seed(ex, saved: ShipModel, seed: int, channels=None) -> list[dict]:
             res["holdout_misfit"] = holdout_misfit(m, holdout, channels=options["channels"],
                                                    cutoff_period=options["cutoff_period"])["misfit"]
         rows.append(res)
-    best = min(rows[1:], key=lambda r: r["holdout_m"])
+    best = min(rows[1:3], key=lambda r: r["holdout_m"])
     best["picked"] = "yes"
     return rows
+
+
+def summary(rows) -> str:
+    """Per model: the medians over the seeds of the 20/20 u MSE against the tank and the turn's u
+    MSE against the record, and the seeds on which it meets every KCS number of issue 4."""
+    import numpy as np
+
+    lines = ["| model | median 20/20 u MSE truth | median -35 turn u MSE meas. | seeds meeting every number |",
+             "|---|---|---|---|"]
+    for label in dict.fromkeys(r["label"] for r in rows):
+        mine = [r for r in rows if r["label"] == label]
+        zz = np.median([r["zigzag_mse_truth"][0] for r in mine])
+        turn = np.median([r["turn_mse_measured"][0] if r["turn_mse_measured"] else np.inf for r in mine])
+        seeds = [str(r["seed"]) for r in mine if r["meets"]]
+        lines.append(f"| {label} | {zz:.3g} | {turn:.3g} | {len(seeds)} of {len(mine)} "
+                     f"({', '.join(seeds) or 'none'}) |")
+    return "\n".join(lines)
 
 
 def table(ex, rows) -> str:
@@ -92,7 +114,7 @@ def table(ex, rows) -> str:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4, 5, 6, 7])
     parser.add_argument("--model", default=str(ROOT / "models" / "kcs_rvr.json"),
                         help="saved model whose settings and refinement options are repeated")
     parser.add_argument("--out", default="reports/kcs_output_error")
@@ -112,7 +134,7 @@ def main(argv=None) -> int:
             f"Settings of `{Path(args.model).name}` (not re-tuned per seed), refined on "
             f"{', '.join(channels or refinement_options(saved)['channels'])}. MSE units: u, v (m/s)^2, "
             "r (deg/s)^2; 'meas.' against the noisy record, 'truth' against the noise-free tank.\n\n"
-            + table(ex, rows) + "\n")
+            + table(ex, rows) + "\n\n" + summary(rows) + "\n")
     (out / "README.md").write_text(text, encoding="utf-8")
     (out / "results.json").write_text(json.dumps(rows, indent=1, default=float), encoding="utf-8")
     print(text)

@@ -233,6 +233,8 @@ def training_set(records, *, window=None, every=1, pairing="same", smoothing=Non
     """
     if pairing not in PAIRINGS:
         raise RecordError(f"pairing {pairing!r}; expected one of {PAIRINGS}")
+    if isinstance(records, Record):  # one record is a list of one, not an iterable of channels
+        records = [records]
     originals = list(records)
     records, scale = check_records(originals)
     windows = _per_record(window, len(records), "window")
@@ -357,10 +359,15 @@ def _standardisation(values):
 
 
 def fit_expansion(ts: TrainingSet, output: str, method: str, params: dict, *,
-                  rvr_options=None) -> KernelExpansion:
-    """Fit the regressor of one acceleration and reduce it to a kernel expansion."""
+                  rvr_options=None, standardisation=None) -> KernelExpansion:
+    """Fit the regressor of one acceleration and reduce it to a kernel expansion.
+
+    ``standardisation`` = ``(mean, scale)`` of the inputs (before ``u_scale``) replaces the
+    training set's own, so that fits on different sets share one input space (and can be
+    averaged: :func:`shipid.expansion.average`)."""
     j = OUTPUTS.index(output)
-    x_mean, x_scale = _standardisation(ts.X)
+    x_mean, x_scale = _standardisation(ts.X) if standardisation is None else \
+        (np.asarray(standardisation[0], float), np.asarray(standardisation[1], float))
     u_scale = float(params.get("u_scale", 1.0) or 1.0)
     if not u_scale > 0:
         raise ValueError(f"u_scale must be positive, got {u_scale!r}")
@@ -391,11 +398,13 @@ def _fields(expansion: KernelExpansion) -> dict:
 
 def model_from_training_set(ts: TrainingSet, method: str = "rvm", *, settings=None,
                             integrator: str = "euler", dt: float | None = None,
-                            rvr_options=None, provenance=None) -> ShipModel:
-    """Fit the three expansions of a training set into a :class:`ShipModel`."""
+                            rvr_options=None, provenance=None, standardisation=None) -> ShipModel:
+    """Fit the three expansions of a training set into a :class:`ShipModel` (``standardisation``:
+    see :func:`fit_expansion`)."""
     settings = settings if settings is not None else hyperparameters(method)
     start = time.perf_counter()
-    expansions = {k: fit_expansion(ts, k, method, settings[k], rvr_options=rvr_options)
+    expansions = {k: fit_expansion(ts, k, method, settings[k], rvr_options=rvr_options,
+                                   standardisation=standardisation)
                   for k in OUTPUTS}
     fit_time = time.perf_counter() - start
     low, high = ts.envelope

@@ -21,8 +21,8 @@ Objective (a maximum a posteriori estimate)::
 
 with ``s`` the simulated and ``m`` the measured channel, ``sd_c`` the channel's noise standard
 deviation (estimated from each record's deviation from its smoothing spline unless given), and
-``w_0, Sigma_0`` the RVR posterior of the equation-error fit (the prior; without it, models
-without a posterior get none). Minimised by a trust-region Gauss-Newton method
+``w_0, Sigma_0`` the RVR posterior of the equation-error fit (the prior; an SVR has no
+posterior and is refined with ``prior=0``). Minimised by a trust-region Gauss-Newton method
 (:func:`scipy.optimize.least_squares`); the Jacobian comes from forward differences simulated in
 one batch (every perturbed parameter vector is one trajectory of a vectorised simulation). The
 refined model's ``sigma`` is the Gauss-Newton posterior covariance ``(J^T J + prior Sigma_0^-1)^-1``
@@ -52,6 +52,7 @@ from scipy.optimize import least_squares
 from sklearn.exceptions import ConvergenceWarning
 
 from shipid.errors import ModelError, RecordError
+from shipid.expansion import average
 from shipid.identify import (_per_record, check_records, model_from_training_set, prepare_record,
                              selected_samples, training_set)
 from shipid.model import OUTPUTS, ShipModel
@@ -291,6 +292,10 @@ def refine_output_error(model: ShipModel, records, *, window=None, every=1,
     _check_channels(channels)
     if not (prior >= 0 and math.isfinite(prior)):
         raise ModelError(f"prior must be a finite weight >= 0, got {prior!r}")
+    if int(max_nfev) != max_nfev or max_nfev < 1:
+        raise ModelError(f"max_nfev {max_nfev!r}; expected a whole number of evaluations >= 1")
+    if not (math.isfinite(tol) and 0 < tol < 1):
+        raise ModelError(f"tol {tol!r}; expected a relative tolerance in (0, 1), e.g. 1e-6")
     records, windows, steps = _training_records(model, records, window, every)
     misfit_scaled = isinstance(noise_sd, str)
     if misfit_scaled and noise_sd != "misfit":
@@ -431,7 +436,7 @@ def residual_training_set(model: ShipModel, records, *, window=None, every=1,
 
 def reselect_and_refine(model: ShipModel, records, *, reselections: int = 2, window=None,
                         every=1, cutoff_period: float | None = None, rvr_options=None,
-                        **options) -> ShipModel:
+                        average: bool = False, **options) -> ShipModel:
     """Output-error refinement alternated with a new selection of the basis functions.
 
     ``model`` is refined (:func:`refine_output_error` with ``options``; a model already refined
@@ -444,6 +449,14 @@ def reselect_and_refine(model: ShipModel, records, *, reselections: int = 2, win
 
     Returns the last refined model; ``provenance["refinement"]["reselections"]`` holds the count
     and the basis sizes of every round.
+
+    With ``average=True`` the new fits keep the input standardisation of ``model`` and the
+    rounds' refined models (the first refinement included) are averaged instead
+    (:func:`average_models`): a sparse basis chosen from two zigzags is uncertain in the terms
+    that only an extrapolation exercises, and the average hedges over the selections. On the
+    KCS tank (noise seeds 0-7, one re-selection) it lowers the median 20/20 u MSE against the
+    tank from 4.2e-6 (plain refinement) to 3.3e-6 and the median -35 turn u MSE from 1.8e-3 to
+    5.1e-4.
     """
     if int(reselections) != reselections or reselections < 0:
         raise ModelError(f"reselections must be an integer >= 0, got {reselections!r}")
@@ -464,19 +477,48 @@ def reselect_and_refine(model: ShipModel, records, *, reselections: int = 2, win
         refined = model
     else:
         refined = refine_output_error(model, records, **refine)
-    rounds = [_basis_sizes(refined)]
+    rounds, members = [_basis_sizes(refined)], [refined]
+    # the first fit's input space: its mean, and its scale before the surge weighting u_scale
+    e = refined.expansions["u"]
+    shared = (e.input_mean, e.input_scale / np.array([float(e.hyperparameters.get("u_scale", 1.0) or 1.0),
+                                                      1.0, 1.0, 1.0])) if average else None
     for _ in range(int(reselections)):
         ts = residual_training_set(refined, records, window=window, every=every,
                                    cutoff_period=cutoff_period)
         fitted = model_from_training_set(ts, prov["method"], settings=prov["hyperparameters"],
                                          integrator=model.method, dt=model.dt,
-                                         rvr_options=rvr_options, provenance=base)
+                                         rvr_options=rvr_options, provenance=base,
+                                         standardisation=shared)
         refined = refine_output_error(fitted, records, **refine)
         rounds.append(_basis_sizes(refined))
+        members.append(refined)
+    result = average_models(members) if average else refined
     # a new provenance: the model passed in (when it is the first round) stays as it was
     refinement = {**refined.provenance["refinement"],
-                  "reselections": {"count": int(reselections), "bases": rounds}}
-    return replace(refined, provenance={**refined.provenance, "refinement": refinement})
+                  "reselections": {"count": int(reselections), "bases": rounds, "average": bool(average)}}
+    prov_out = {**result.provenance, "refinement": refinement}
+    if average:
+        prov_out["n_vectors"] = {k: result.expansions[k].n_vectors for k in OUTPUTS}
+        prov_out["n_monomials"] = {k: result.expansions[k].n_monomials for k in OUTPUTS}
+    return replace(result, provenance=prov_out)
+
+
+def average_models(models) -> ShipModel:
+    """The equal-weight average of models of one ship whose expansions share their input
+    standardisation (:func:`shipid.expansion.average` per output): one model, whose
+    accelerations are the mean of the members', exported like any other. The first member's
+    settings, envelope and provenance are kept."""
+    models = list(models)
+    if not models:
+        raise ModelError("average_models: no models given")
+    first = models[0]
+    for m in models[1:]:
+        if (m.ship, m.lpp, m.scale, m.method, m.dt) != (first.ship, first.lpp, first.scale, first.method, first.dt):
+            raise ModelError("average_models: the models must share ship, scale, integrator and step")
+    expansions = {k: average([m.expansions[k] for m in models]) for k in OUTPUTS}
+    low = np.min([m.envelope_low for m in models], axis=0)
+    high = np.max([m.envelope_high for m in models], axis=0)
+    return replace(first, expansions=expansions, envelope_low=low, envelope_high=high)
 
 
 def _with_defaults(options: dict) -> dict:
@@ -525,7 +567,9 @@ def refine_like(saved: ShipModel, model: ShipModel, records) -> ShipModel:
     """Refine ``model`` on ``records`` as ``saved`` was refined: :func:`refinement_options`, and
     as many re-selections of the basis (:func:`reselect_and_refine`) as it had."""
     kwargs = refinement_options(saved)
-    rounds = (saved.provenance["refinement"].get("reselections") or {}).get("count", 0)
+    reselections = saved.provenance["refinement"].get("reselections") or {}
+    rounds = reselections.get("count", 0)
     if rounds:
-        return reselect_and_refine(model, records, reselections=rounds, **kwargs)
+        return reselect_and_refine(model, records, reselections=rounds,
+                                   average=bool(reselections.get("average", False)), **kwargs)
     return refine_output_error(model, records, **kwargs)

@@ -115,3 +115,43 @@ def test_loading_refuses_wrong_version_format_and_shapes(tmp_path):
     exp = KernelExpansion.from_dict(good)
     with pytest.raises(ModelError, match=r"X: wrong shape \(4, 2\), expected \(n_samples, 3\)"):
         exp.predict(np.zeros((4, 2)))
+
+
+def test_average_is_one_expansion_of_the_mean():
+    """Two RVR expansions in one input standardisation, with other output standardisations, a
+    shared monomial and their own ones: the average is one expansion whose prediction is the
+    mean of theirs, whose variance is that of the mean of independent parts, and which is
+    refused for parts in different input spaces."""
+    from dataclasses import replace
+
+    from shipid.expansion import average
+
+    rng = np.random.default_rng(3)
+
+    def part(monomials, n_centres, output_mean, output_scale):
+        p = len(monomials) + n_centres + 1
+        a = rng.standard_normal((p, p))
+        return KernelExpansion(
+            centres=rng.standard_normal((n_centres, 4)), weights=rng.standard_normal(n_centres),
+            bias=float(rng.standard_normal()), gamma=0.3, input_mean=[1.0, 0.0, 0.0, 0.0],
+            input_scale=[0.5, 0.1, 0.02, 0.2], output_mean=output_mean, output_scale=output_scale,
+            noise_variance=0.01, sigma=a @ a.T / p, monomials=np.array(monomials),
+            monomial_weights=rng.standard_normal(len(monomials)))
+
+    a = part([[1, 0, 0, 0], [0, 1, 1, 0]], 3, 0.2, 1.5)
+    b = part([[0, 1, 1, 0], [0, 0, 0, 3]], 2, -0.1, 0.4)
+    m = average([a, b])
+    assert (m.n_vectors, m.n_monomials) == (5, 3)  # the shared monomial is one column
+    X = rng.normal([1.0, 0.0, 0.0, 0.0], [0.5, 0.1, 0.02, 0.2], size=(50, 4))
+    np.testing.assert_allclose(m.predict(X), 0.5 * (a.predict(X) + b.predict(X)), rtol=0, atol=1e-12)
+    # variance of the mean of independent parts: (var_a + var_b) / 4 without the noise terms
+    _, sa = a.predict(X, return_std=True)
+    _, sb = b.predict(X, return_std=True)
+    _, sm = m.predict(X, return_std=True)
+    model_var = 0.25 * (sa**2 - 0.01 * 1.5**2 + sb**2 - 0.01 * 0.4**2)
+    noise = 1.5**2 * 0.5 * (0.01 + 0.01 * (0.4 / 1.5) ** 2)
+    np.testing.assert_allclose(sm**2, model_var + noise, rtol=1e-10)
+    with pytest.raises(ModelError, match="share the input standardisation"):
+        average([a, replace(b, input_mean=np.zeros(4))])
+    with pytest.raises(ModelError, match="kernel widths"):
+        average([a, replace(b, gamma=0.1)])

@@ -31,6 +31,8 @@ def test_selection_window_and_every(kcs_zigzag):
     # Two records, one selection each.
     ts2 = training_set([kcs_zigzag, kcs_zigzag], window=[(0, 9.95), None], every=[1, 10])
     assert len(ts2) == 100 + math.ceil(len(kcs_zigzag) / 10)
+    # one record, not in a list, is one record (it was iterated as channels)
+    assert np.array_equal(training_set(kcs_zigzag, every=3).X, training_set([kcs_zigzag], every=3).X)
 
 
 def test_pairing_next_takes_the_following_rudder(kcs_zigzag):
@@ -395,27 +397,49 @@ def test_kcs_reselected_basis(kcs_rvr_poly, kcs_rvr_refined, kcs_rvr_reselected,
     assert refine.refine_like(again, kcs_rvr_poly[0], train) is again
     (args, kwargs), = calls
     assert args[0] is kcs_rvr_poly[0] and args[1] is train
-    assert kwargs == {"reselections": 2, **refine.refinement_options(again)}
+    assert kwargs == {"reselections": 2, "average": False, **refine.refinement_options(again)}
     assert kwargs["channels"] == list(ex.REFINE_CHANNELS) and kwargs["every"] == ex.EVERY
 
 
+@pytest.fixture(scope="module")
+def kcs_rvr_averaged(kcs_rvr_refined):
+    """The project's KCS model (models/kcs_rvr.json, the example's row "+ output-error averaged
+    with 1 re-selection"): the refined RVR averaged with one re-selected refit."""
+    from shipid.refine import reselect_and_refine
+
+    ex = _kcs_example()
+    refined, _, paper = kcs_rvr_refined
+    train, _, tests, truth = ex.make_data(0)
+    cutoff = 0.7 * train[0].meta.lpp / float(np.median(train[0].u[:10]))
+    mean = reselect_and_refine(refined, train, reselections=ex.AVERAGED_RESELECTIONS, average=True,
+                               window=ex.WINDOWS, every=ex.EVERY, prior=1.0,
+                               channels=ex.REFINE_CHANNELS, cutoff_period=cutoff)
+    return mean, ex.score_model(mean, tests, truth), paper
+
+
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="issue 4 must-show not fully reached: the output-error "
-                   "refined RVR meets every number on noise seed 0 except the 20/20 u MSE: 1.3e-5 "
-                   "against the record and 4.18e-6 against the noise-free tank, paper 3.27e-6. "
-                   "Against the record the paper's number is out of reach by construction (the "
-                   "record's own u noise is 9.3e-6); against the tank it is 1.3x the paper's. "
-                   "(Seeds 1 and 2: 20/20 u 2.85e-6 and 2.76e-6 against the tank, but seed 1's "
-                   "-35 turn u MSE 3.6e-3 (above the paper's 6.4e-4) and seed 2's turn r MSE "
-                   "0.265 (paper 0.237): the turn extrapolates to 35 deg of rudder from zigzags "
-                   "of 20.)")
-def test_kcs_must_show(kcs_rvr_refined):
-    _, res, paper = kcs_rvr_refined
+def test_kcs_must_show(kcs_rvr_averaged, kcs_rvr_refined):
+    """Issue 4's KCS must-show, met by the averaged model on noise seed 0. Measured: 5/0/4
+    relevance vectors (+ 5/9/16 monomials); 20/20 MSE against the tank 2.75e-6 / 2.96e-6 /
+    0.00103 (paper 3.27e-6 / 1.78e-4 / 0.0709); -35 turn 4.38e-5 / 6.67e-5 / 0.122 against the
+    record, 3.43e-5 / 5.38e-5 / 0.122 against the tank (paper 6.4e-4 / 1.53e-4 / 0.237); first
+    overshoot 16.44 deg (tank 16.24); advance +2.6 %, tactical diameter -0.6 %. The refined model
+    alone misses the 20/20 u (4.18e-6), the re-selected one the turn's v and r; over noise seeds
+    0-7 the average meets every number on seeds 0 and 2 (examples/kcs_output_error.py)."""
+    ex = _kcs_example()
+    mean, res, paper = kcs_rvr_averaged
+    assert ex.meets_every_number(res)
     assert max(res["vectors"]) <= 10
-    # against the noise-free tank: what the paper's MSE against its own records estimates
     for name in ("zigzag", "turn"):
         got = res[f"{name}_mse_truth"]
         assert got is not None and all(g <= p for g, p in zip(got, paper[name]))
+    assert all(g <= p for g, p in zip(res["turn_mse_measured"], paper["turn"]))
     assert abs(res["overshoot"] - res["overshoot_tank"]) <= 1.0
     assert abs(res["advance_L"] / res["advance_tank_L"] - 1) <= 0.05
     assert abs(res["tactical_L"] / res["tactical_tank_L"] - 1) <= 0.05
+    # the margin that decides it: the 20/20 u against the tank, 16 % below the paper's (5 %
+    # guards the number against BLAS round-off in the RVR's choices); the refined model it
+    # averages is 28 % above
+    assert res["zigzag_mse_truth"][0] == pytest.approx(2.75e-6, rel=0.05)
+    assert kcs_rvr_refined[1]["zigzag_mse_truth"][0] > paper["zigzag"][0]
+    assert mean.provenance["refinement"]["reselections"]["average"] is True

@@ -193,6 +193,18 @@ def test_reselect_and_refine_bookkeeping(truth_model):
     for k in "uvr":
         a, b = like.expansions[k], again.expansions[k]
         assert np.array_equal(a.centres, b.centres) and np.array_equal(a.coefficients, b.coefficients)
+    # averaged: the rounds' models in one standardisation, one expansion per output holding both
+    # bases (the KCS model's protocol); refine_like repeats it too
+    with pytest.warns(ConvergenceWarning):
+        mean = reselect_and_refine(start, records, reselections=1, average=True, noise_sd=SD,
+                                   prior=0.0, every=2, max_nfev=3)
+    info = mean.provenance["refinement"]["reselections"]
+    assert info["average"] is True and len(info["bases"]) == 2
+    assert mean.provenance["n_vectors"] == {k: sum(b[k]["vectors"] for b in info["bases"]) for k in "uvr"}
+    assert all(np.array_equal(mean.expansions[k].input_mean, start.expansions[k].input_mean) for k in "uvr")
+    with pytest.warns(ConvergenceWarning):
+        like = refine_like(mean, start, records)
+    assert all(np.array_equal(like.expansions[k].coefficients, mean.expansions[k].coefficients) for k in "uvr")
     # a model refined with given noise levels before they were recorded cannot be repeated
     old = {k: v for k, v in again.provenance["refinement"].items() if k != "noise_sd_given"}
     with pytest.raises(ModelError, match="given noise levels that its provenance does not record"):
@@ -214,6 +226,19 @@ def test_reselect_and_refine_bookkeeping(truth_model):
     bare = replace(start, provenance={k: v for k, v in start.provenance.items() if k != "hyperparameters"})
     with pytest.raises(ModelError, match="hyperparameters"):
         reselect_and_refine(bare, records, noise_sd=SD)
+
+
+def test_solver_settings_are_checked(truth_model):
+    """max_nfev and tol are refused by name before any simulation (scipy's own messages named
+    neither the function nor the units); a model without a posterior needs prior=0."""
+    records = [_record(truth_model, "zigzag 10 10", 10.0)]
+    for kwargs, said in (({"max_nfev": 0}, "max_nfev 0; expected a whole number of evaluations"),
+                         ({"tol": -1.0}, r"tol -1.0; expected a relative tolerance in \(0, 1\)")):
+        with pytest.raises(ModelError, match=said):
+            refine_output_error(truth_model, records, noise_sd=SD, **kwargs)
+    svr = ShipModel.load(MODELS / "kcs_nu-svr_tuned.json")
+    with pytest.raises(ModelError, match="pass prior=0 for a model without one"):
+        refine_output_error(svr, records, noise_sd=SD)
 
 
 def test_holdout_misfit_known_answers(truth_model):
