@@ -11,7 +11,7 @@ example), and averaged with ``AVERAGED_RESELECTIONS`` re-selection (``average=Tr
 project's KCS model). All four are scored on the 20/20 zigzag and the -35 turn of that seed against the
 record and the noise-free tank, and the two refined ones on the hold-out -15/-15 zigzag as the
 KCS example scores them (its ``HOLDOUT``, on the smoothed record): the column "picked" marks the
-better of the plain refinement and the re-selection on it. A last table gives each model's
+one that example would keep. A last table gives each model's
 medians over the seeds and the seeds on which it meets every KCS number of issue 4. The hold-out column also gives the output-error misfit of the
 whole hold-out zigzag with its start fitted (:func:`shipid.refine.holdout_misfit`, mean square
 in noise units on the refinement's channels; about 1 for a model that explains the record to
@@ -72,7 +72,7 @@ def run_seed(ex, saved: ShipModel, seed: int, channels=None) -> list[dict]:
             res["holdout_misfit"] = holdout_misfit(m, holdout, channels=options["channels"],
                                                    cutoff_period=options["cutoff_period"])["misfit"]
         rows.append(res)
-    best = min(rows[1:3], key=lambda r: r["holdout_m"])
+    best = min(rows[1:], key=lambda r: r["holdout_m"])
     best["picked"] = "yes"
     return rows
 
@@ -84,8 +84,9 @@ def summary(rows) -> str:
 
     lines = ["| model | median 20/20 u MSE truth | median -35 turn u MSE meas. | seeds meeting every number |",
              "|---|---|---|---|"]
-    for label in dict.fromkeys(r["label"] for r in rows):
-        mine = [r for r in rows if r["label"] == label]
+    groups = {label: [r for r in rows if r["label"] == label] for label in dict.fromkeys(r["label"] for r in rows)}
+    groups["picked by the hold-out"] = [r for r in rows if r["picked"]]
+    for label, mine in groups.items():
         zz = np.median([r["zigzag_mse_truth"][0] for r in mine])
         turn = np.median([r["turn_mse_measured"][0] if r["turn_mse_measured"] else np.inf for r in mine])
         seeds = [str(r["seed"]) for r in mine if r["meets"]]

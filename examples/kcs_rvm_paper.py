@@ -25,12 +25,13 @@ the simulated trajectories and track of the same training samples, :mod:`shipid.
 (:func:`shipid.refine.reselect_and_refine`: the regression fitted again on targets from the
 refined simulation plus the smoothed residual, then refined again; row "... + re-selected"),
 and the refined model is averaged with one re-selected refit (``average=True``: both bases in
-one expansion per output, the weights halved; row "... averaged ..."), which is saved as
-``models/kcs_rvr.json``: a sparse basis chosen from two zigzags is uncertain in the terms that
-only the 35 deg turn's extrapolation exercises, which the hold-out zigzag cannot judge (each
-refined row gives its hold-out score: mean displacement RMSE of 4 segments of 12 s of the
--15/-15 zigzag). The average was chosen after comparing the three over noise seeds 0-7 on the
-test maneuvers (``examples/kcs_output_error.py``), not by a hold-out. "vectors" counts
+one expansion per output, the weights halved; row "... averaged ..."): a sparse basis chosen
+from two zigzags is uncertain in the terms that only the 35 deg turn's extrapolation
+exercises, and the average hedges over the choices. Of the three, the one with the best
+hold-out score (the search's score: mean displacement RMSE of 4 segments of 12 s of the
+-15/-15 zigzag) is saved as ``models/kcs_rvr.json``. The averaged variant was added after
+comparing variants on the test maneuvers over noise seeds 0-7 (``examples/kcs_output_error.py``
+repeats that comparison). "vectors" counts
 relevance vectors (kernel centres) only; the monomials kept are given next to them. The training parts are every 4th sample of the first 72.8 s of the -10/-10 record and
 every 3rd of the first 84.3 s of the -20/-20 record (183 + 282 samples spread over the whole
 maneuvers rather than two short contiguous windows); inputs paired as in the paper (state n,
@@ -264,10 +265,10 @@ def main(argv=None) -> int:
         # Output-error refinement of the selected model on the same training samples: the
         # relevance vectors and monomials stay, the weights are fitted to the simulated
         # trajectories and tracks (shipid.refine); the same with the basis re-selected on the
-        # refined simulation; and the refined model averaged with one re-selected refit, the
-        # project's model (the hold-out zigzag cannot see the turn's extrapolation, where the
-        # basis choices differ most: the average hedges over them; examples/kcs_output_error.py
-        # compares the three over noise seeds).
+        # refined simulation; and the refined model averaged with one re-selected refit (the
+        # basis choices differ most in the terms that only the turn's extrapolation exercises:
+        # the average hedges over them). The best of the three on the hold-out is the project's
+        # model; examples/kcs_output_error.py compares them over noise seeds.
         options = dict(window=WINDOWS, every=EVERY, prior=1.0, channels=REFINE_CHANNELS,
                        cutoff_period=cutoff)
         start = time.perf_counter()
@@ -296,12 +297,12 @@ def main(argv=None) -> int:
                        fit_s=model.provenance["fit_time_s"] + seconds,
                        holdout_m=m.provenance["holdout_score_m"])
             candidates.append((m.provenance["holdout_score_m"], res, m))
-        kept_model = candidates[-1]
-        kept_model[2].provenance["selected"] = (
-            f"{kept_model[1]['label']}: the model average, hold-out {kept_model[0]:.4g} m ("
-            + ", ".join(f"{c[1]['label']} {c[0]:.4g} m" for c in candidates[:-1]) + ")")
-        kept_model[2].save(Path(args.models) / "kcs_rvr.json")
-        kept = f"`models/kcs_rvr.json` is {kept_model[2].provenance['selected']}."
+        best = min(candidates, key=lambda c: c[0])
+        best[2].provenance["selected"] = (
+            f"{best[1]['label']}: best hold-out score ({best[0]:.4g} m) against "
+            + ", ".join(f"{c[1]['label']} ({c[0]:.4g} m)" for c in candidates if c is not best))
+        best[2].save(Path(args.models) / "kcs_rvr.json")
+        kept = f"`models/kcs_rvr.json` is {best[2].provenance['selected']}."
         rows[at + 1:at + 1] = [c[1] for c in candidates]
     lines = ["# KCS, RVM paper protocol on the virtual tank", "",
              f"Training: {protocol['samples']} samples ({' + '.join(map(str, protocol['samples_per_record']))}) "

@@ -348,8 +348,11 @@ def test_cli_identify_refine(tmp_path, capsys):
     again = str(tmp_path / "oe_reselected.json")
     assert main(["identify", *paths, "--method", "rvm", "--gamma", "0.1", "--every", "3",
                  "--integrator", "rk4", "--dt", "0.05", "--refine-channels", "u,v,r",
-                 "--refine-reselect", "1", "-o", again, "--json"]) == 0
+                 "--refine-reselect", "1", "--refine-average", "-o", again, "--json"]) == 0
     info = json.loads(capsys.readouterr().out)["refinement"]
     assert info["reselections"]["count"] == 1 and len(info["reselections"]["bases"]) == 2
+    assert info["reselections"]["average"] is True  # the two rounds' models in one
     assert main(["identify", *paths, "--method", "rvm", "--refine-reselect", "-1", "-o", again]) == 2
     assert "--refine-reselect -1" in capsys.readouterr().err
+    assert main(["identify", *paths, "--method", "rvm", "--refine-average", "-o", again]) == 2
+    assert "--refine-average averages the rounds of --refine-reselect N" in capsys.readouterr().err

@@ -77,6 +77,9 @@ def register(subparsers):
                    help="after the refinement, N rounds of fitting the regression again on the "
                         "refined simulation plus the smoothed residual and refining that (implies "
                         "--refine; shipid.refine.reselect_and_refine)")
+    p.add_argument("--refine-average", action="store_true",
+                   help="with --refine-reselect: average the refined model and the N refits into one "
+                        "model (each expansion holds every round's basis), as the KCS model is made")
     p.add_argument("-o", "--output", required=True, help="model JSON to write")
     p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
     p.set_defaults(func=run)
@@ -88,6 +91,8 @@ def run(args) -> int:
 
     if args.refine_reselect < 0:  # refused before the records are read and fitted
         raise ModelError(f"--refine-reselect {args.refine_reselect}: expected 0 or more rounds")
+    if args.refine_average and not args.refine_reselect:
+        raise ModelError("--refine-average averages the rounds of --refine-reselect N; give N >= 1")
     records = [read_record(path, format=args.format) for path in args.records]
     options = dict(window=_window(args.window), every=args.every, pairing=args.pairing,
                    smoothing=args.smoothing, resample_dt=args.resample_dt)
@@ -126,7 +131,8 @@ def run(args) -> int:
                       noise_sd="misfit" if args.refine_noise == "misfit" else None,
                       fit_start=args.refine_start == "fitted")
         if args.refine_reselect:
-            model = reselect_and_refine(model, records, reselections=args.refine_reselect, **kwargs)
+            model = reselect_and_refine(model, records, reselections=args.refine_reselect,
+                                        average=args.refine_average, **kwargs)
         else:
             model = refine_output_error(model, records, **kwargs)
     model.save(args.output)
