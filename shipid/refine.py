@@ -454,9 +454,9 @@ def reselect_and_refine(model: ShipModel, records, *, reselections: int = 2, win
     rounds' refined models (the first refinement included) are averaged instead
     (:func:`average_models`): a sparse basis chosen from two zigzags is uncertain in the terms
     that only an extrapolation exercises, and the average hedges over the selections. On the
-    KCS tank (noise seeds 0-7, one re-selection) it lowers the median 20/20 u MSE against the
-    tank from 4.2e-6 (plain refinement) to 3.3e-6 and the median -35 turn u MSE from 1.8e-3 to
-    5.1e-4.
+    KCS tank (noise seeds 0-7, one re-selection; ``examples/kcs_output_error.py``) it lowers the
+    median 20/20 u MSE against the tank from 4.21e-6 (plain refinement) to 3.32e-6 and the
+    median -35 turn u MSE from 1.77e-3 to 4.97e-4.
     """
     if int(reselections) != reselections or reselections < 0:
         raise ModelError(f"reselections must be an integer >= 0, got {reselections!r}")
