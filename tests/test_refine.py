@@ -194,7 +194,7 @@ def test_reselect_and_refine_bookkeeping(truth_model):
         a, b = like.expansions[k], again.expansions[k]
         assert np.array_equal(a.centres, b.centres) and np.array_equal(a.coefficients, b.coefficients)
     # averaged: the rounds' models in one standardisation, one expansion per output holding both
-    # bases (the KCS model's protocol); refine_like repeats it too
+    # bases (the KCS model's protocol; refine_like repeating it is tests/test_saved_kcs_model.py)
     with pytest.warns(ConvergenceWarning):
         mean = reselect_and_refine(start, records, reselections=1, average=True, noise_sd=SD,
                                    prior=0.0, every=2, max_nfev=3)
@@ -202,9 +202,6 @@ def test_reselect_and_refine_bookkeeping(truth_model):
     assert info["average"] is True and len(info["bases"]) == 2
     assert mean.provenance["n_vectors"] == {k: sum(b[k]["vectors"] for b in info["bases"]) for k in "uvr"}
     assert all(np.array_equal(mean.expansions[k].input_mean, start.expansions[k].input_mean) for k in "uvr")
-    with pytest.warns(ConvergenceWarning):
-        like = refine_like(mean, start, records)
-    assert all(np.array_equal(like.expansions[k].coefficients, mean.expansions[k].coefficients) for k in "uvr")
     # a model refined with given noise levels before they were recorded cannot be repeated
     old = {k: v for k, v in again.provenance["refinement"].items() if k != "noise_sd_given"}
     with pytest.raises(ModelError, match="given noise levels that its provenance does not record"):
