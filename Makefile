@@ -41,8 +41,8 @@ demo: $(STAMP)
 
 # The suite runs on TEST_WORKERS processes (pytest-xdist), one test file per process so that a
 # file's module fixtures are built once; TEST_WORKERS=0 runs it in this process. Each process
-# computes with two OpenBLAS threads, as the golden values were computed (a refined KCS model
-# lands 1.5e-6 of its largest weight away with one thread): the same on a machine of any size.
+# computes with two OpenBLAS threads, as the golden values were computed (the KCS model
+# lands 1.4e-6 of its largest weight away with one thread): the same on a machine of any size.
 TEST_WORKERS ?= 2
 test: $(STAMP)
 	OPENBLAS_NUM_THREADS=2 $(PY) -m pytest -q -p no:cacheprovider -n $(TEST_WORKERS) --dist loadfile

@@ -6,7 +6,7 @@ gamma 0.1, every candidate in the working set) in child processes that differ on
 pinned kernels, re-identifies a saved KCS model (``models/kcs_rvr.json``, or ``--model``) from its
 provenance and prints how far its weights land from the saved ones (shipid/numerics.py, README
 "Reproducible numerics"); the saved models were made with two OpenBLAS threads, and one thread
-(``OPENBLAS_NUM_THREADS=1``) lands 1.5e-6 of the largest weight away.
+(``OPENBLAS_NUM_THREADS=1``) lands 1.4e-6 of the largest weight away (the averaged KCS model).
 
 Usage::
 

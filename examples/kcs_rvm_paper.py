@@ -155,7 +155,8 @@ def meets_every_number(res: dict) -> bool:
     tank), at most 10 relevance vectors, the 20/20 first overshoot within 1 deg and the turn's
     advance and tactical diameter within 5 % of the tank's."""
     paper = PAPER["rvm"]
-    if res.get("turn_mse_measured") is None or res.get("overshoot") is None or res.get("advance_L") is None:
+    needed = ("zigzag_mse_truth", "turn_mse_measured", "turn_mse_truth", "overshoot", "advance_L", "tactical_L")
+    if any(res.get(key) is None for key in needed):  # a diverged or unmeasurable prediction
         return False
     return (max(res["vectors"]) <= 10
             and all(g <= p for g, p in zip(res["zigzag_mse_truth"], paper["zigzag"]))

@@ -26,6 +26,7 @@ One communication step of the master, at ``t_k = k H``:
 from __future__ import annotations
 
 import contextlib
+import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from shipid.autopilot import HeadingAutopilot
-from shipid.errors import ModelError
+from shipid.errors import DivergenceError, ModelError
 
 STATES = ("u", "v", "r", "psi", "x", "y")
 
@@ -72,12 +73,12 @@ class ModelShip:
         """The state after ``H`` s with the rudder held at ``delta``; a step into a diverged state
         (as the FMU refuses it: :meth:`ShipModel.diverged`) raises ModelError and keeps the last
         good state."""
-        if not (math.isfinite(delta) and math.isfinite(H) and H > 0):
-            raise ModelError(f"{self.label}: step(t = {t!r}, delta = {delta!r}, H = {H!r}); expected a "
-                             "finite rudder angle in rad and a positive step in s")
+        if not math.isfinite(delta):  # the step H is checked by ShipModel.advance
+            raise ModelError(f"{self.label}: delta = {delta!r} at t = {t!r}; expected a finite rudder "
+                             "angle in rad")
         nxt = self.model.advance(self.state, delta, H)
         if self.model.diverged(nxt, self._u_ref):
-            raise ModelError(f"{self.label}: the model diverged over [{t:g}, {t + H:g}] s (u, v, r = "
+            raise DivergenceError(f"{self.label}: the model diverged over [{t:g}, {t + H:g}] s (u, v, r = "
                              f"{', '.join(f'{x:.4g}' for x in nxt[:3])}); the model is far outside its "
                              f"training envelope. The state stays at t = {t:g} s")
         self.state = nxt
@@ -292,8 +293,6 @@ class FMUShip:
 
 def _model_info(unzip: Path) -> dict:
     """The model JSON that fmu-builder ships in ``resources/`` (empty for another tool's FMU)."""
-    import json
-
     try:
         return json.loads((unzip / "resources" / "model.json").read_text(encoding="utf-8"))
     except (OSError, ValueError):

@@ -9,5 +9,10 @@ class ModelError(ValueError):
     """A model file or a model's inputs are not what was expected."""
 
 
+class DivergenceError(ModelError):
+    """A simulation left the physical states (``ShipModel.diverged``): the model is far outside
+    its training envelope. A search scores such a candidate instead of stopping."""
+
+
 class ExtrapolationWarning(UserWarning):
     """A model was asked to predict outside the envelope of its training data."""

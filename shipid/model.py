@@ -43,7 +43,7 @@ from pathlib import Path
 import numpy as np
 
 from shipid._jsonfile import read_json, write_json
-from shipid.errors import ExtrapolationWarning, ModelError
+from shipid.errors import DivergenceError, ExtrapolationWarning, ModelError
 from shipid.expansion import KernelExpansion
 from shipid.records import MAX_YAW_RATE_RAD, SURGE_LIMITS
 
@@ -96,6 +96,7 @@ def steering_gear(provenance, rate=None, limit=None) -> tuple[float, float]:
         raise ModelError(f"rudder_limit {limit!r}; expected a rudder limit in rad, in (0, pi/2] "
                          "(35 deg = 0.611)")
     return float(rate), float(limit)
+
 
 @dataclass(eq=False)
 class ShipModel:
@@ -473,7 +474,7 @@ class ShipModel:
         if wild.any():
             bad = int(np.flatnonzero(wild)[0])
             low, high = SURGE_LIMITS
-            raise ModelError(f"the simulation diverged at t = {t[bad]:g} s (u, v, r = "
+            raise DivergenceError(f"the simulation diverged at t = {t[bad]:g} s (u, v, r = "
                              f"{', '.join(f'{x:.4g}' for x in states[bad, :3])}; expected finite values, "
                              f"|r| <= {MAX_YAW_RATE_RAD:g} rad/s and u within [{low:g}, {high:g}] x "
                              f"{u_ref:.4g} m/s); the model is far outside its training envelope")

@@ -496,11 +496,7 @@ def reselect_and_refine(model: ShipModel, records, *, reselections: int = 2, win
     # a new provenance: the model passed in (when it is the first round) stays as it was
     refinement = {**refined.provenance["refinement"],
                   "reselections": {"count": int(reselections), "bases": rounds, "average": bool(average)}}
-    prov_out = {**result.provenance, "refinement": refinement}
-    if average:
-        prov_out["n_vectors"] = {k: result.expansions[k].n_vectors for k in OUTPUTS}
-        prov_out["n_monomials"] = {k: result.expansions[k].n_monomials for k in OUTPUTS}
-    return replace(result, provenance=prov_out)
+    return replace(result, provenance={**result.provenance, "refinement": refinement})
 
 
 def average_models(models) -> ShipModel:
@@ -518,7 +514,27 @@ def average_models(models) -> ShipModel:
     expansions = {k: average([m.expansions[k] for m in models]) for k in OUTPUTS}
     low = np.min([m.envelope_low for m in models], axis=0)
     high = np.max([m.envelope_high for m in models], axis=0)
-    return replace(first, expansions=expansions, envelope_low=low, envelope_high=high)
+    provenance = {**first.provenance,
+                  "n_vectors": {k: e.n_vectors for k, e in expansions.items()},
+                  "n_monomials": {k: e.n_monomials for k, e in expansions.items()}}
+    return replace(first, expansions=expansions, envelope_low=low, envelope_high=high,
+                   provenance=provenance)
+
+
+def describe_refinement(refinement: dict) -> str:
+    """One line on what a refinement did (``provenance["refinement"]``), as ``shipid identify``
+    and ``shipid report`` print it."""
+    reselections = refinement.get("reselections") or {}
+    rounds = reselections.get("count", 0)
+    text = (f"refined by output error on {', '.join(refinement.get('records', [])) or 'the records'} "
+            f"(channels {', '.join(refinement.get('channels', []))}): cost "
+            f"{refinement.get('cost_before', float('nan')):.4g} -> {refinement.get('cost_after', float('nan')):.4g} "
+            f"in {refinement.get('nfev', '?')} evaluations, {refinement.get('time_s', float('nan')):.1f} s")
+    if rounds:
+        text += (f"; basis re-selected {rounds} times" +
+                 (f", the {rounds + 1} rounds averaged" if reselections.get("average") else
+                  f", the last of {rounds + 1} rounds kept"))
+    return text
 
 
 def _with_defaults(options: dict) -> dict:

@@ -480,9 +480,8 @@ def run_comparison(fmu_path, tank: str = "kcs", scenarios=("course-change-20",),
     dict
         ``{"fmu": {scenario: metrics}, "tank": {scenario: metrics}, "gains": {...},
         "margins": {...}, "step_s": float, "design_source": str, "figures": [paths],
-        "bode_figure": path}`` (the figures, and the Bode plot of the loop with its margins, only
-        with ``out_dir``) (numbers in
-        SI units and degrees).
+        "bode_figure": path}`` in SI units and degrees; the figures, and the Bode plot of the
+        loop with its margins, only with ``out_dir``.
     """
     from shipid.cosim import FMUShip, TankShip
 

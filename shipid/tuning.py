@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from shipid.errors import ModelError, RecordError
+from shipid.errors import DivergenceError, ModelError, RecordError
 from shipid.identify import (
     OUTPUTS, TrainingSet, fit_expansion, hyperparameters, model_from_training_set,
     prepare_record, training_set,
@@ -77,10 +77,14 @@ class SearchResult:
 
 
 # ---------------------------------------------------------------------------- scoring
+def _check_starting_points(k) -> None:
+    if int(k) != k or k < 1:
+        raise ValueError(f"k must be a positive number of starting points, got {k!r}")
+
+
 def segment_starts(n_samples: int, k: int, length: int) -> np.ndarray:
     """``k`` evenly spaced start indices leaving room for segments of ``length`` samples."""
-    if k < 1:
-        raise ValueError(f"k must be a positive number of starting points, got {k!r}")
+    _check_starting_points(k)
     last = n_samples - length - 1
     if last < 0:
         raise RecordError(f"hold-out record has {n_samples} samples, fewer than one segment of {length + 1}")
@@ -95,13 +99,9 @@ def holdout_score(model, holdout: Record, *, k: int = 5, horizon_s: float | None
     samples); the RMSE of x and of y over the segment are averaged, then over the segments. A
     simulation that diverges scores ``inf``.
     """
-    if int(k) != k or k < 1:
-        raise ValueError(f"k must be a positive number of starting points, got {k!r}")
+    _check_starting_points(k)  # before the horizon divides by it
     if horizon_s is not None and not (math.isfinite(horizon_s) and horizon_s > 0):
         raise ValueError(f"horizon_s {horizon_s!r}; expected a positive time in s")
-    if holdout.meta.ship.lower() != model.ship.lower():
-        # not scored as a divergence: the model cannot replay another ship's record at all
-        raise ModelError(f"{holdout.label}: ship {holdout.meta.ship!r}, but the model is of {model.ship!r}")
     t = holdout.t
     if horizon_s is None:
         horizon_s = (t[-1] - t[0]) / k
@@ -118,7 +118,7 @@ def holdout_score(model, holdout: Record, *, k: int = 5, horizon_s: float | None
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", ExtrapolationWarning)
                 pred = model.simulate(part, warn=False)
-        except ModelError:
+        except DivergenceError:  # scored; any other ModelError (another ship) is the caller's
             return math.inf
         ex = pred.x - part.x
         ey = pred.y - part.y

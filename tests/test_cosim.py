@@ -216,8 +216,10 @@ def test_bad_arguments_leave_the_ships_usable(kcs_model, kcs_fmu):
         bad.close()
     # the Python ship refuses what the FMU refuses: a bad step, and a step into divergence
     py = ModelShip(kcs_model)
-    with pytest.raises(ModelError, match="expected a finite rudder angle in rad and a positive step"):
+    with pytest.raises(ModelError, match="interval -0.1; expected a positive time"):
         py.step(0.0, 0.0, -0.1)
+    with pytest.raises(ModelError, match="delta = nan at t = 0.0; expected a finite rudder angle"):
+        py.step(0.0, float("nan"), 0.1)
     py.reset([2.0, 0.0, 3.0, 0.0, 0.0, 0.0])  # yaw rate above shipid.records.MAX_YAW_RATE_RAD
     before = py.state.copy()
     with pytest.raises(ModelError, match=r"diverged over \[0, 0.1\] s"):

@@ -340,11 +340,13 @@ def test_kcs_reselected_basis(kcs_rvr_poly, kcs_rvr_refined, kcs_rvr_reselected,
     against the tank below the paper's: measured 2.72e-6 / 7.06e-6 / 0.0016 (paper 3.27e-6 /
     1.78e-4 / 0.0709), against 4.18e-6 for the refined model. On the -35 turn, an extrapolation,
     it does worse: MSE 9.7e-4 / 2.6e-4 / 0.16 (paper 6.4e-4 / 1.53e-4 / 0.237), advance +6.3 %,
-    tactical diameter +4.3 %. The example keeps the refined model, which scores better on the
-    hold-out (0.0199 vs 0.0242 m). Over noise seeds 0-7 (examples/kcs_output_error.py) the
-    re-selection gives a median 20/20 u of 3.7e-6 (refined: 4.2e-6; seeds 0-4 alone: 2.7e-6 and
-    4.1e-6) and meets every KCS number on seeds 1 and 2 (refined: on none)."""
+    tactical diameter +4.3 %. The example keeps neither: the average of the refined model and
+    one re-selected refit scores best on the hold-out (0.0144 m; refined 0.0199, this 0.0242 m).
+    Over noise seeds 0-7 (examples/kcs_output_error.py) the re-selection gives a median 20/20 u
+    of 3.69e-6 (refined 4.21e-6, averaged 3.32e-6) and meets every KCS number on seeds 1 and 2
+    (refined: on none)."""
     again, res, paper = kcs_rvr_reselected
+    assert res["turn_mse_measured"][0] > paper["turn"][0]  # the turn it extrapolates worse
     _, refined, _ = kcs_rvr_refined
     assert max(res["vectors"]) <= 10
     zz = res["zigzag_mse_truth"]

@@ -339,7 +339,7 @@ def test_cli_identify_refine(tmp_path, capsys):
     said = capsys.readouterr().out  # the text summary says what the refinement did
     info = ShipModel.load(held).provenance["refinement"]
     assert info["fit_start"] is False and info["cost_after"] < info["cost_before"]
-    assert (f"refined by output error on u, v, r: cost {info['cost_before']:.4g} -> "
+    assert (f"(channels u, v, r): cost {info['cost_before']:.4g} -> "
             f"{info['cost_after']:.4g} in {info['nfev']} evaluations") in said
     # --refine-reselect: the same refinement with one round of re-selection, counted in the JSON
     again = str(tmp_path / "oe_reselected.json")

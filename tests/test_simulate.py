@@ -141,7 +141,7 @@ def test_divergence_is_an_error_not_a_trajectory():
     RVR trained on zigzags of 20 deg: its unchecked arithmetic falls to -18 times its approach
     speed within 40 L/U, with a yaw rate far below the 2 rad/s limit, and the turn's metrics
     used to be computed from that) now stops with an error naming the state; the polynomial RVR
-    of models/kcs_rvr.json keeps a physical speed (measured minimum 0.38 U)."""
+    of models/kcs_rvr.json keeps a physical speed (measured minimum 0.43 U)."""
     from pathlib import Path
 
     from shipid.records import MAX_YAW_RATE_RAD
@@ -150,7 +150,9 @@ def test_divergence_is_an_error_not_a_trajectory():
     rbf = ShipModel.load(models / "kcs_rvm_tuned.json")
     poly = ShipModel.load(models / "kcs_rvr.json")
     duration = 40 * rbf.lpp / rbf.initial_state["u0"]
-    with pytest.raises(ModelError, match=r"diverged at t = .* u within \[-0.1, 2\] x 2.0\d* m/s"):
+    from shipid.errors import DivergenceError  # a ModelError that a search scores instead
+
+    with pytest.raises(DivergenceError, match=r"diverged at t = .* u within \[-0.1, 2\] x 2.0\d* m/s"):
         rbf.simulate("turning 35", duration, warn=False)
     rec = poly.simulate("turning 35", duration, warn=False)
     # the same turn unchecked: the rudder the closed loop held (pairing "next": the next sample's)

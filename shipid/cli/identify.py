@@ -149,12 +149,9 @@ def run(args) -> int:
         vec = ", ".join(f"{k} {v}" for k, v in prov["n_vectors"].items())
         line = (f"{args.output}: {model.ship} at scale {model.scale:g}, {args.method}, "
                 f"{prov['samples']} samples, vectors {vec}, fit {prov['fit_time_s']:.3f} s")
-        refinement = prov.get("refinement")
-        if refinement:
-            rounds = (refinement.get("reselections") or {}).get("count", 0)
-            line += (f"; refined by output error on {', '.join(refinement['channels'])}: cost "
-                     f"{refinement['cost_before']:.4g} -> {refinement['cost_after']:.4g} in "
-                     f"{refinement['nfev']} evaluations, {refinement['time_s']:.1f} s"
-                     + (f" (last of {rounds + 1} rounds, basis re-selected {rounds} times)" if rounds else ""))
+        if prov.get("refinement"):
+            from shipid.refine import describe_refinement
+
+            line += "; " + describe_refinement(prov["refinement"])
         print(line)
     return 0

@@ -37,13 +37,11 @@ def model_section(model) -> list[str]:
                   for r in records]
     if "tuning" in prov:
         lines += ["", f"Tuning: `{json.dumps(prov['tuning'])}`"]
-    refinement = prov.get("refinement")
-    if refinement:
-        rounds = (refinement.get("reselections") or {}).get("count", 0)
-        lines += ["", f"Refined by output error on {', '.join(refinement.get('records', []))}: channels "
-                      f"{', '.join(refinement.get('channels', []))}, cost {refinement.get('cost_before', float('nan')):.4g} "
-                      f"-> {refinement.get('cost_after', float('nan')):.4g} in {refinement.get('nfev', '?')} "
-                      f"evaluations" + (f", basis re-selected {rounds} times" if rounds else "") + "."]
+    if prov.get("refinement"):
+        from shipid.refine import describe_refinement
+
+        text = describe_refinement(prov["refinement"])
+        lines += ["", text[0].upper() + text[1:] + "."]
     return lines
 
 
