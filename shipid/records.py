@@ -57,6 +57,64 @@ MAX_YAW_RATE_RAD = 2.0
 #: models hold the propeller revolutions constant, so none goes astern (a little below 0 is
 #: allowed for a start near rest) and none runs at twice its fastest record.
 SURGE_LIMITS = (-0.1, 2.0)
+#: The heading is judged against the integral of the yaw rate only where that integral reaches
+#: this turn somewhere in the record (rad, 2.9 deg): less than any maneuver metrics are taken of
+#: (a 5/5 zigzag turns 5 deg or more; the SIMMAN 2008 files turn 18-775 deg), and enough that
+#: heading noise cannot fake the ratio (sensor noise of 6e-5 rad in the HSVA files, 1.7e-3 rad in
+#: the tank's default, is 0.1-3 % of it). Straight runs, short windows and records whose r is
+#: zero are not judged.
+MIN_JUDGED_TURN_RAD = 0.05
+#: Ratios of the heading's change to the integral of r within this factor of 180/pi are taken for
+#: a heading in degrees (a yaw rate read 10 % off still gives 52-63); ratios within this factor
+#: of 1 are a heading in radians.
+_RATIO_FACTOR = 2.0
+
+
+def heading_to_yaw_ratio(t: np.ndarray, r: np.ndarray, psi: np.ndarray) -> tuple[float | None, float]:
+    """The ratio of the heading's change to the integral of the yaw rate, when it means degrees.
+
+    ``k`` is the least-squares ratio of ``psi(t) - psi(t0)`` to the trapezoidal integral of
+    ``r dt`` from ``t0``, over the whole record: 1 for a heading in rad and a yaw rate in rad/s
+    (the SIMMAN 2008 files give 0.98-1.05, the virtual tank 0.998-1.0004 with its default noise),
+    180/pi = 57.3 for a heading in degrees. A least-squares ratio over every sample, rather than
+    the change from the first to the last, also judges a zigzag that ends on its initial heading.
+    It is taken for the heading as given and, if it jumps by more than pi between samples, once
+    unwrapped (a heading in rad wrapped to +-pi; a heading in degrees changing by more than
+    pi deg a sample).
+
+    Parameters
+    ----------
+    t : array, s
+    r : array, rad/s
+    psi : array, rad
+
+    Returns
+    -------
+    ratio : float or None
+        ``k`` when the heading looks like degrees: the integral of ``r`` reaches
+        :data:`MIN_JUDGED_TURN_RAD`, some ``k`` lies within a factor 2 of 180/pi and none within a
+        factor 2 of 1; else None.
+    turned : float
+        The largest magnitude of the integral of ``r``, rad.
+    """
+    turn = np.empty(t.size)
+    turn[0] = 0.0
+    np.cumsum(0.5 * (r[1:] + r[:-1]) * np.diff(t), out=turn[1:])
+    turned = float(np.max(np.abs(turn)))
+    if not turned >= MIN_JUDGED_TURN_RAD:
+        return None, turned
+    headings = [psi]
+    if np.max(np.abs(np.diff(psi))) > math.pi:
+        headings.append(np.unwrap(psi))
+    norm = float(turn @ turn)
+    ratios = [float(turn @ (h - h[0])) / norm for h in headings]
+    degrees = 180.0 / math.pi
+    if any(1 / _RATIO_FACTOR <= k <= _RATIO_FACTOR for k in ratios):
+        return None, turned
+    for k in ratios:
+        if degrees / _RATIO_FACTOR <= k <= degrees * _RATIO_FACTOR:
+            return k, turned
+    return None, turned
 
 
 @dataclass(frozen=True)
@@ -127,7 +185,22 @@ class Record:
     ------
     RecordError
         If channels differ in length, hold NaN or infinity, time is not strictly increasing,
-        or angles look like degrees.
+        or angles look like degrees: ``delta`` beyond pi/2, ``r`` beyond
+        :data:`MAX_YAW_RATE_RAD`, or ``psi`` changing 180/pi times the integral of ``r``
+        (:func:`heading_to_yaw_ratio`).
+
+    Notes
+    -----
+    The heading is checked against the yaw rate here, where every record is made (the SIMMAN
+    and table readers, the virtual tank, ``from_csv``, simulations of a model, a Record built by
+    hand), rather than in the consumers that would suffer (the metrics, which read overshoots
+    off ``psi`` in degrees; refinement and tuning, which score trajectories of ``psi``, ``x``,
+    ``y``): a check in each consumer would miss the others, and a record converted by
+    ``shipid convert`` would be written out wrong first. The check is specific to that mistake,
+    so that synthetic records whose ``psi`` and ``r`` are unrelated (or ``r`` zero) stay valid:
+    it judges only a record whose integral of ``r`` turns at least
+    :data:`MIN_JUDGED_TURN_RAD`, and refuses only a heading that follows 180/pi times that
+    integral and not the integral itself.
     """
 
     t: np.ndarray
@@ -183,6 +256,14 @@ class Record:
             raise RecordError(
                 f"{label}: channel 'r' reaches {np.max(np.abs(self.r)):.3g} rad/s; expected rad/s "
                 "(were deg/s given?)"
+            )
+        ratio, turned = heading_to_yaw_ratio(self.t, self.r, self.psi)
+        if ratio is not None:
+            raise RecordError(
+                f"{label}: channel 'psi' changes {ratio:.3g} times the integral of 'r' (which "
+                f"reaches {turned:.3g} rad); expected psi in rad, changing like the integral of "
+                f"r in rad/s (a ratio near 1); psi looks like degrees (180/pi = {180 / math.pi:.1f}; "
+                "numpy.radians converts)"
             )
 
     # ------------------------------------------------------------------ basic facts

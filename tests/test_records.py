@@ -6,7 +6,7 @@ import pytest
 
 from shipid.errors import RecordError
 from shipid.maneuvers import Maneuver
-from shipid.records import Record, RecordMeta
+from shipid.records import MIN_JUDGED_TURN_RAD, Record, RecordMeta, heading_to_yaw_ratio
 from shipid.scaling import FroudeScaling
 
 
@@ -54,6 +54,48 @@ def test_bad_channels_are_named(overrides, words):
     for word in words:
         assert word in str(err.value)
     assert "synthetic" in str(err.value)
+
+
+T50 = np.arange(50) * 0.1  # make_record's time base, s
+ZIGZAG_PERIOD = 4.9  # one whole period over the record: the heading ends where it started
+
+
+@pytest.mark.parametrize(
+    "r, turn",
+    [
+        # a steady turn: trapezoids integrate r exactly, the ratio is 180/pi to round-off
+        (np.full(50, 0.2), 0.2 * T50),
+        # a zigzag-like heading that comes back to its start (a first-to-last ratio would be 0/0)
+        (0.3 * np.cos(2 * np.pi * T50 / ZIGZAG_PERIOD),
+         0.3 * ZIGZAG_PERIOD / (2 * np.pi) * np.sin(2 * np.pi * T50 / ZIGZAG_PERIOD)),
+        # 5.7 deg a sample, more than pi: the heading is judged as given, not only unwrapped
+        (np.full(50, 1.0), T50),
+    ],
+    ids=["turn", "zigzag", "coarse"],
+)
+def test_heading_in_degrees_is_refused(r, turn):
+    with pytest.raises(RecordError) as err:
+        make_record(r=r, psi=np.degrees(turn))
+    message = str(err.value)
+    for word in ("synthetic", "'psi'", "expected psi in rad", "degrees", "57.3"):
+        assert word in message
+    # The ratio printed is 180/pi within the trapezoid's error on the cosine (0.4 % at 49 steps).
+    assert float(message.split("changes ")[1].split(" times")[0]) == pytest.approx(180 / np.pi, rel=0.005)
+    make_record(r=r, psi=turn)  # the same record in radians is accepted
+
+
+def test_heading_check_spares_radians_and_unrelated_records():
+    # A heading in rad wrapped to +-pi follows the integral of r once unwrapped.
+    make_record(r=np.full(50, 1.0), psi=np.angle(np.exp(1j * T50)))
+    # r zero, or too small to judge by (make_record's 0.01 rad/s sine turns 0.03 rad), with any
+    # heading: synthetic records whose channels are unrelated stay valid.
+    make_record(r=np.zeros(50), psi=np.degrees(0.2 * T50))
+    ratio, turned = heading_to_yaw_ratio(T50, 0.01 * np.sin(0.3 * T50), np.degrees(0.1 * T50))
+    # (0.01 / 0.3) (1 - cos(0.3 * 4.9)), trapezoids within 1e-3 of it
+    assert ratio is None and turned == pytest.approx(0.01 / 0.3 * (1 - math.cos(1.47)), rel=1e-3)
+    assert turned < MIN_JUDGED_TURN_RAD
+    # Judged, but a ratio that is neither 1 nor 180/pi (here -1.5) is not taken for degrees.
+    assert heading_to_yaw_ratio(T50, np.full(50, 0.2), -0.3 * T50) == (None, pytest.approx(0.98))
 
 
 def test_bad_csv_lines_are_named(tmp_path):
