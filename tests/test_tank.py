@@ -13,6 +13,7 @@ from shipid.records import Record
 from shipid.tank import (KCS, SHIPS, SensorNoise, default_duration, estimate_noise, run_maneuver,
                          self_propulsion_n, simulate)
 from shipid.tank.mmg import forces, make_derivative, mass_matrix
+from shipid.tank.vessel import Vessel
 
 # SPEC.md section 3 gives the independent implementation's numbers rounded to 0.01 L and
 # 0.1 deg; it differs from this one in details the SPEC does not fix (the KCS displacement from
@@ -342,6 +343,31 @@ def test_bad_arguments_say_what_was_expected():
         simulate("kcs", Constant(0.0), 10.0, state0=(2.0, 0.0, 0.0))
     with pytest.raises(ValueError, match="SensorNoise.u must be a non-negative number"):
         SensorNoise(u=-1.0)
+
+
+def test_revolutions_in_rpm_are_refused():
+    # The KVLCC2 model's self-propulsion n is 11.85 1/s (test_kvlcc2_self_propulsion_n): the
+    # tank accepts 0.2-3 times it, 2.37-35.6 1/s. 614 is HSVA's 10.23 1/s in rpm.
+    rpm = (r"KVLCC2: propeller revolutions n = 614; expected n in 1/s \(revolutions per second\), within "
+           r"0.2-3 times the self-propulsion n of 11.85 1/s at u0 = 1.179 m/s, i.e. 2.37-35.6 1/s; "
+           r"614 looks like rpm \(614 / 60 = 10.23 1/s\)")
+    with pytest.raises(ValueError, match=rpm):
+        simulate("kvlcc2", Constant(0.0), 1.0, n=614.0)
+    with pytest.raises(ValueError, match=rpm):
+        run_maneuver("kvlcc2", "zigzag 20 20", 1.0, n=614.0)
+    with pytest.raises(ValueError, match=rpm):
+        Vessel("kvlcc2", n=614.0)
+    # The ship's full-scale n (1.75 1/s = 11.85 / sqrt(45.714)) given to the model is refused too.
+    with pytest.raises(ValueError, match=r"1.75 looks like the full-scale n of a ship simulated at model scale"):
+        simulate("kvlcc2", Constant(0.0), 1.0, n=1.75)
+    with pytest.raises(ValueError, match=r"n = 100; expected n in 1/s .* i.e. 2.37-35.6 1/s$"):
+        simulate("kvlcc2", Constant(0.0), 1.0, n=100.0)
+    with pytest.raises(ValueError, match=r"must be positive and finite, in 1/s \(revolutions per second\), got nan"):
+        simulate("kvlcc2", Constant(0.0), 1.0, n=float("nan"))
+    # HSVA's measured 10.23 1/s runs, and is what the record says it ran at.
+    rec = run_maneuver("kvlcc2", "straight", 0.5, n=10.23)
+    assert rec.meta.extra["n_rps"] == 10.23 and np.all(rec.n == 10.23)
+    assert Vessel("kvlcc2", n=10.23).n == 10.23
 
 
 def test_estimate_noise_recovers_white_noise_and_bounds_filtered_noise():

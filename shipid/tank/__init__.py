@@ -86,11 +86,17 @@ def run_maneuver(ship_name, maneuver_name, duration_s: float | None = None, nois
         Pull-out time of a turning circle, s.
     state0 : sequence of 6 floats, optional
     n : float, optional
-        Propeller revolutions, 1/s (default: self-propulsion point).
+        Propeller revolutions, 1/s, not rpm (default: self-propulsion point); see
+        :func:`shipid.tank.simulator.check_revolutions`.
 
     Returns
     -------
     Record
+
+    Raises
+    ------
+    ValueError
+        For an unknown maneuver or an implausible ``n`` (e.g. rpm).
     """
     m = maneuver_name if isinstance(maneuver_name, Maneuver) else Maneuver.parse(maneuver_name)
     program = program_from_maneuver(m, pull_out_after_s=pull_out_after_s)

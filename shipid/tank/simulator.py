@@ -79,6 +79,67 @@ def self_propulsion_n(ship, U: float | None = None) -> float:
     return float(brentq(surplus, lo, hi, xtol=1e-12, rtol=1e-14))
 
 
+#: Propeller revolutions a simulation accepts, as multiples of the ship's self-propulsion n at
+#: its approach speed u0. A ship's speed goes roughly with n: a fifth of it is below dead slow
+#: ahead and below the lowest steady speed of a ship's diesel (20-30 % of its rated rpm); three
+#: times it would drive the ship at about three times its service speed, where no engine (rated
+#: 5-10 % above service rpm) and no MMG coefficient set reaches. Revolutions per minute given as
+#: 1/s (60 times the number: 614 for the KVLCC2 model's 10.2 rps) lie far above; a full-scale n
+#: given to a model (1/sqrt(scale) of it: 1/6.8 for the KVLCC2 L7, 1/6.2 for the KCS) below.
+N_RANGE = (0.2, 3.0)
+
+
+def check_revolutions(ship, n: float) -> float:
+    """``n`` (1/s) as a float, refused when it is not plausible for ``ship``.
+
+    Parameters
+    ----------
+    ship : str, ship dataclass or MMGParameters
+    n : float
+        Propeller revolutions, 1/s (revolutions per second).
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ValueError
+        If ``n`` is not finite, or lies outside :data:`N_RANGE` times the self-propulsion n at
+        the ship's ``u0`` (:func:`self_propulsion_n`); the message says when ``n / 60`` (rpm
+        given) or ``n * sqrt(scale)`` (a full-scale n given to a model) would be plausible. A
+        ship without a self-propulsion point at ``u0`` is not judged beyond ``n > 0``.
+
+    Examples
+    --------
+    >>> check_revolutions("kvlcc2", 10.23)
+    10.23
+    """
+    p = get_ship(ship)
+    n = float(n)
+    if not (n > 0 and math.isfinite(n)):
+        raise ValueError(f"propeller revolutions n must be positive and finite, in 1/s (revolutions "
+                         f"per second), got {n!r}")
+    try:
+        reference = self_propulsion_n(p)
+    except ValueError:
+        return n
+    low, high = N_RANGE[0] * reference, N_RANGE[1] * reference
+    if low <= n <= high:
+        return n
+    hint = ""
+    if low <= n / 60.0 <= high:
+        hint = f"; {n:g} looks like rpm ({n:g} / 60 = {n / 60.0:.4g} 1/s)"
+    elif p.scale > 1 and low <= n * math.sqrt(p.scale) <= high:
+        hint = (f"; {n:g} looks like the full-scale n of a ship simulated at model scale 1:{p.scale:g} "
+                f"(times sqrt(scale): {n * math.sqrt(p.scale):.4g} 1/s)")
+    raise ValueError(
+        f"{p.name}: propeller revolutions n = {n:g}; expected n in 1/s (revolutions per second), "
+        f"within {N_RANGE[0]:g}-{N_RANGE[1]:g} times the self-propulsion n of {reference:.4g} 1/s "
+        f"at u0 = {p.u0:.4g} m/s, i.e. {low:.3g}-{high:.3g} 1/s{hint}"
+    )
+
+
 def _resolve_noise(noise):
     if noise is None or noise is False:
         return None
@@ -116,7 +177,9 @@ def simulate(ship, program, duration_s: float, dt: float = 0.01, output_dt: floa
     seed : int, optional
         Seed of the sensor noise.
     n : float, optional
-        Propeller revolutions, 1/s; default :func:`self_propulsion_n` at the initial surge speed.
+        Propeller revolutions, 1/s (revolutions per second, not rpm); default
+        :func:`self_propulsion_n` at the initial surge speed. A given ``n`` must lie within
+        :data:`N_RANGE` times the self-propulsion n at ``u0`` (:func:`check_revolutions`).
     delta0 : float
         Rudder angle at t = 0, rad.
     maneuver : str, optional
@@ -127,6 +190,12 @@ def simulate(ship, program, duration_s: float, dt: float = 0.01, output_dt: floa
     Record
         MMG sign convention, channel ``delta`` the actual (rate-limited) rudder; meta.extra holds
         ``n_rps``, ``dt_s``, ``integrator``, ``noise`` (settings or None) and ``seed``.
+
+    Raises
+    ------
+    ValueError
+        For a non-positive or non-finite time, ``output_dt`` not a multiple of ``dt``, a bad
+        ``state0`` or an implausible ``n`` (e.g. rpm).
     """
     p = get_ship(ship)
     for name, value in (("duration_s", duration_s), ("dt", dt), ("output_dt", output_dt)):
@@ -146,6 +215,8 @@ def simulate(ship, program, duration_s: float, dt: float = 0.01, output_dt: floa
         raise ValueError(f"state0 must be 6 finite numbers (u, v, r, psi, x, y), got {state0!r}")
     if n is None:
         n = self_propulsion_n(p, state0[0])
+    else:
+        n = check_revolutions(p, n)
     noise = _resolve_noise(noise)
     f = make_derivative(p, n)
     gear = RudderActuator(p.rudder_rate, p.rudder_limit)

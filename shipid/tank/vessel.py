@@ -71,7 +71,8 @@ class Vessel:
     ship : str, ship dataclass or MMGParameters
         ``"kvlcc2"``, ``"kcs"`` or a parameter set (see :func:`shipid.tank.get_ship`).
     n : float, optional
-        Propeller revolutions, 1/s; default the self-propulsion point at ``u0``.
+        Propeller revolutions, 1/s (not rpm); default the self-propulsion point at ``u0``. A
+        given ``n`` is checked by :func:`shipid.tank.simulator.check_revolutions`.
     u0 : float, optional
         Approach speed, m/s; default the ship's.
     dt : float
@@ -87,14 +88,14 @@ class Vessel:
     """
 
     def __init__(self, ship, *, n: float | None = None, u0: float | None = None, dt: float = 0.01):
-        from shipid.tank.simulator import get_ship, self_propulsion_n
+        from shipid.tank.simulator import check_revolutions, get_ship, self_propulsion_n
 
         self.ship = get_ship(ship)
         if not (dt > 0 and math.isfinite(dt)):
             raise ValueError(f"dt must be a positive step in s, got {dt!r}")
         self.dt = float(dt)
         self.u0 = self.ship.u0 if u0 is None else float(u0)
-        self.n = self_propulsion_n(self.ship, self.u0) if n is None else float(n)
+        self.n = self_propulsion_n(self.ship, self.u0) if n is None else check_revolutions(self.ship, n)
         self._f = make_derivative(self.ship, self.n)
         self.gear = RudderActuator(self.ship.rudder_rate, self.ship.rudder_limit)
 
