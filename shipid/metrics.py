@@ -589,7 +589,19 @@ def imo_check(record_or_metrics, *, lpp: float | None = None, speed: float | Non
         10/10 zigzag: ``"first_overshoot"`` (<= 10 deg if L/V < 10 s, 5 + 0.5 L/V if
         10 <= L/V < 30 s, 20 deg beyond) and ``"second_overshoot"`` (25, 17.5 + 0.75 L/V, 40).
         20/20 zigzag: ``"first_overshoot"`` (<= 25 deg). Other maneuvers: empty.
+
+    Raises
+    ------
+    ValueError
+        If ``lpp``, ``speed`` or ``scale`` is given but is not a positive finite number (a zero,
+        negative or NaN speed would put L/V in the wrong band), or the approach speed of a 10/10
+        zigzag record is not positive.
     """
+    for name, value, expected in (("lpp", lpp, "a positive length in m"),
+                                  ("speed", speed, "a positive approach speed in m/s"),
+                                  ("scale", scale, "a positive scale ratio (1 = full scale)")):
+        if value is not None and not (math.isfinite(value) and value > 0):
+            raise ValueError(f"imo_check: {name} must be {expected}, got {value!r}")
     if isinstance(record_or_metrics, Record):
         record = record_or_metrics
         lpp = record.meta.lpp if lpp is None else lpp
@@ -622,6 +634,9 @@ def imo_check(record_or_metrics, *, lpp: float | None = None, speed: float | Non
         if (amp, sw) == (10.0, 10.0):
             if lpp is None or speed is None:
                 raise ValueError("imo_check of 10/10 zigzag metrics needs lpp (m) and speed (m/s) for L/V")
+            if not speed > 0:
+                raise ValueError(f"imo_check: the record's approach speed is {speed!r} m/s; expected a "
+                                 "positive speed for the L/V of the 10/10 overshoot limits")
             lim1, lim2 = _overshoot_limits(full_scale_l_over_v(lpp, speed, 1.0 if scale is None else scale))
             return {
                 "first_overshoot": ImoCriterion("first_overshoot", first, lim1, "deg"),
@@ -670,7 +685,8 @@ def maneuver_metrics(record: Record) -> dict:
         out["initial_turning_time_s"] = zz.initial_turning_time_s
         out["time_to_check_yaw_s"] = zz.time_to_check_yaw_s
         speed = approach_speed(record, zz.execute_times_s[0])
-        imo = imo_check(zz, lpp=record.meta.lpp, speed=speed, scale=record.meta.scale, maneuver=record.maneuver)
+        imo = imo_check(zz, lpp=record.meta.lpp, speed=speed if speed > 0 else None, scale=record.meta.scale,
+                        maneuver=record.maneuver)
     elif kind == "turning":
         tm = turning_metrics(record)
         for key in ("advance_L", "transfer_L", "tactical_diameter_L", "steady_diameter_L", "T90_s", "T180_s", "T360_s"):

@@ -238,6 +238,34 @@ def test_imo_uses_full_scale_l_over_v():
     assert imo["first_overshoot"].limit == pytest.approx(5 + 0.5 * 18.626, abs=0.01)
 
 
+@pytest.mark.parametrize(
+    "kwargs, said",
+    [
+        ({"lpp": 6.0702, "speed": 0.0}, r"imo_check: speed must be a positive approach speed in m/s, got 0.0"),
+        ({"lpp": 6.0702, "speed": float("nan")}, r"speed must be a positive approach speed in m/s, got nan"),
+        ({"lpp": 6.0702, "speed": -2.006}, r"speed must be a positive approach speed in m/s, got -2.006"),
+        ({"lpp": 0.0, "speed": 2.006}, r"imo_check: lpp must be a positive length in m, got 0.0"),
+        ({"lpp": -6.0702, "speed": 2.006}, r"lpp must be a positive length in m, got -6.0702"),
+        ({"lpp": 6.0702, "speed": 2.006, "scale": 0.0}, r"scale must be a positive scale ratio \(1 = full scale\)"),
+    ],
+    ids=["speed-zero", "speed-nan", "speed-negative", "lpp-zero", "lpp-negative", "scale-zero"],
+)
+def test_imo_refuses_nonsense_speed_and_length(kwargs, said):
+    # Without the check a negative L/V took the < 10 s band and NaN the > 30 s band.
+    with pytest.raises(ValueError, match=said):
+        imo_check(_zz(12.0, 30.0), **kwargs)
+    # Given for a 20/20 zigzag, where L/V is not needed, they are refused too.
+    with pytest.raises(ValueError, match=said):
+        imo_check(_zz(26.0, 10.0, amplitude=20.0), **kwargs)
+
+
+def test_imo_refuses_a_10_10_record_at_rest():
+    # The approach speed of a record comes from its u and v: at rest there is no L/V to band by.
+    rec, _ = _sine_zigzag()
+    with pytest.raises(ValueError, match=r"the record's approach speed is 0.0 m/s; expected a positive speed"):
+        imo_check(rec.with_channels(u=np.zeros(len(rec))))
+
+
 def test_imo_20_20_and_turning():
     imo = imo_check(_zz(26.0, 10.0, amplitude=20.0))
     assert set(imo) == {"first_overshoot"}
