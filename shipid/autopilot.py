@@ -27,6 +27,26 @@ import numpy as np
 
 from shipid.records import Record
 
+#: Largest rudder limit (rad) and rudder rate (rad/s) a design accepts: 90 deg and 90 deg/s. A
+#: rudder turns at most 35-45 deg either side, and steering gears turn it at 2.3 deg/s at full
+#: scale (SOLAS: 35 deg to 30 deg the other side in 28 s), 14-16 deg/s for the tank's Froude-scaled
+#: models; a limit or a rate in degrees (35, 2.32, 14.28) lies beyond.
+MAX_RUDDER_LIMIT_RAD = math.pi / 2
+MAX_RUDDER_RATE_RAD_S = math.pi / 2
+
+
+def _check_steering(rudder_limit: float, rudder_rate: float) -> None:
+    """Refuse a rudder limit or rate that is not positive, not finite or looks like degrees."""
+    for name, value, high, unit in (("rudder_limit", rudder_limit, MAX_RUDDER_LIMIT_RAD, "rad"),
+                                    ("rudder_rate", rudder_rate, MAX_RUDDER_RATE_RAD_S, "rad/s")):
+        if not (math.isfinite(value) and 0 < value <= high):
+            hint = ""
+            if math.isfinite(value) and value > high:
+                hint = (f"; {value:g} looks like {'degrees' if unit == 'rad' else 'deg/s'} "
+                        f"(math.radians({value:g}) = {math.radians(value):.3g})")
+            raise ValueError(f"{name} {value!r}; expected a {name.replace('_', ' ')} in {unit}, in "
+                             f"(0, {high:.4g}] (pi/2){hint}")
+
 
 @dataclass(frozen=True)
 class Nomoto:
@@ -98,9 +118,10 @@ class AutopilotDesign:
     dt : float
         Controller (co-simulation) step, s.
     rudder_limit : float
-        Rudder saturation, rad.
+        Rudder saturation, rad, in (0, pi/2].
     rudder_rate : float
-        Rudder rate limit, rad/s.
+        Rudder rate limit, rad/s, in (0, pi/2]; either beyond pi/2 is refused (ValueError) as
+        degrees given where radians are expected.
     wn, zeta : float
         Design natural frequency (rad/s) and damping of the dominant closed-loop poles.
     nomoto : Nomoto
@@ -116,6 +137,9 @@ class AutopilotDesign:
     wn: float
     zeta: float
     nomoto: Nomoto
+
+    def __post_init__(self):
+        _check_steering(self.rudder_limit, self.rudder_rate)
 
     def gains(self) -> dict:
         """The gains and design settings as plain numbers (for reports and JSON)."""
@@ -190,17 +214,27 @@ def design_pid(nomoto: Nomoto, *, dt: float, rudder_limit: float, rudder_rate: f
     dt : float
         Controller step, s.
     rudder_limit, rudder_rate : float
-        Rudder saturation (rad) and rate limit (rad/s).
+        Rudder saturation (rad, in (0, pi/2]; ``math.radians(35)`` = 0.611) and rate limit
+        (rad/s, in (0, pi/2]).
     wn : float, optional
         Natural frequency, rad/s; default ``1 / T`` bounded so that the discrete loop keeps
         ``wn dt <= 0.1``.
     zeta : float
         Damping ratio of the dominant poles.
+
+    Raises
+    ------
+    ValueError
+        If the plant has no positive time constant or gain, ``dt`` is not positive, the rudder
+        limit or rate is not positive or is beyond pi/2 (degrees given where radians are
+        expected: :data:`MAX_RUDDER_LIMIT_RAD`, :data:`MAX_RUDDER_RATE_RAD_S`), or ``wn`` is too
+        slow for a positive ``Kd``.
     """
     if not (nomoto.T > 0 and nomoto.K != 0):
         raise ValueError(f"need T > 0 and K != 0, got {nomoto}")
     if not dt > 0:
         raise ValueError(f"dt must be a positive step in s, got {dt!r}")
+    _check_steering(rudder_limit, rudder_rate)
     if wn is None:
         wn = min(1.0 / nomoto.T, 0.1 / dt)
     K, T = nomoto.K, nomoto.T

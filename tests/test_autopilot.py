@@ -1,5 +1,6 @@
 """Autopilot design: pole placement, stated margins, limits, anti-windup, Nomoto fit."""
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -40,6 +41,33 @@ def test_designed_loop_meets_its_stated_margins(K, T, dt):
     m = d.margins()
     assert m["phase_margin_deg"] >= 45.0
     assert m["gain_margin_db"] >= 6.0
+
+
+@pytest.mark.parametrize(
+    "kwargs, said",
+    [
+        ({"rudder_limit": 35.0}, r"rudder_limit 35.0; expected a rudder limit in rad, in \(0, 1.571\] \(pi/2\); "
+                                 r"35 looks like degrees \(math.radians\(35\) = 0.611\)"),
+        ({"rudder_rate": 14.28}, r"rudder_rate 14.28; expected a rudder rate in rad/s, in \(0, 1.571\] \(pi/2\); "
+                                 r"14.28 looks like deg/s \(math.radians\(14.28\) = 0.249\)"),
+        ({"rudder_limit": 0.0}, r"rudder_limit 0.0; expected a rudder limit in rad, in \(0, 1.571\] \(pi/2\)$"),
+        ({"rudder_limit": float("nan")}, r"rudder_limit nan; expected a rudder limit in rad"),
+        ({"rudder_rate": -0.1}, r"rudder_rate -0.1; expected a rudder rate in rad/s"),
+    ],
+    ids=["limit-deg", "rate-deg-s", "limit-zero", "limit-nan", "rate-negative"],
+)
+def test_rudder_limit_and_rate_in_degrees_are_refused(kwargs, said):
+    with pytest.raises(ValueError, match=said):
+        design_pid(PLANT, dt=0.1, **{"rudder_limit": LIMIT, "rudder_rate": RATE, **kwargs})
+    # The design itself refuses them too (a design written by hand).
+    with pytest.raises(ValueError, match=said):
+        replace(design_pid(PLANT, dt=0.1, rudder_limit=LIMIT, rudder_rate=RATE), **kwargs)
+
+
+def test_rudder_limit_of_90_deg_is_accepted():
+    # pi/2 itself is the largest limit: 90 deg of rudder and 90 deg/s of rate are radians still.
+    d = design_pid(PLANT, dt=0.1, rudder_limit=math.pi / 2, rudder_rate=math.pi / 2)
+    assert (d.rudder_limit, d.rudder_rate) == (math.pi / 2, math.pi / 2)
 
 
 def test_rudder_never_exceeds_its_limits():
