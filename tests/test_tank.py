@@ -370,6 +370,27 @@ def test_revolutions_in_rpm_are_refused():
     assert Vessel("kvlcc2", n=10.23).n == 10.23
 
 
+def test_rudder_beyond_the_ship_limit_is_refused(tmp_path, capsys):
+    # Both ships' steering gear stops at 35 deg: "turning 90" would be sailed at 35 deg.
+    limit = r"KCS: maneuver 'turning 90' orders 90 deg of rudder; expected at most the ship's rudder limit of 35 deg"
+    with pytest.raises(ValueError, match=limit):
+        run_maneuver("kcs", "turning 90", 1.0)
+    with pytest.raises(ValueError, match=r"'zigzag -40 -20' orders 40 deg of rudder; expected at most .* 35 deg"):
+        run_maneuver("kcs", "zigzag -40 -20", 1.0)
+    # simulate() judges the program's own name and the name given for the record.
+    with pytest.raises(ValueError, match=r"'turning -50' orders 50 deg of rudder"):
+        simulate("kvlcc2", Turning(math.radians(50.0)), 1.0)
+    with pytest.raises(ValueError, match=r"'turning 90' orders 90 deg"):
+        simulate("kcs", Constant(0.0), 1.0, maneuver="turning 90")
+    with pytest.raises(ValueError, match=r"'zigzag 36 5' orders 36 deg"):
+        simulate("kcs", Zigzag(math.radians(36.0), math.radians(5.0), starboard_first=False), 1.0)
+    status = shipid_main(["tank", "--ship", "kcs", "--maneuver", "turning", "90", "-o", str(tmp_path / "x.csv")])
+    assert status == 2 and "rudder limit of 35 deg" in capsys.readouterr().err
+    assert not (tmp_path / "x.csv").exists()
+    # The limit itself is a maneuver of the ship.
+    assert run_maneuver("kcs", "turning -35", 0.5).meta.maneuver == "turning -35"
+
+
 def test_estimate_noise_recovers_white_noise_and_bounds_filtered_noise():
     noise = SensorNoise(u=0.004, v=0.002, r=0.001, psi=0.003, x=0.02, y=0.05, tau_s=0.0)
     clean = simulate("kcs", Turning(math.radians(20)), 400.0, output_dt=0.1)

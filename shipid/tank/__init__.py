@@ -17,7 +17,7 @@ from shipid.maneuvers import Maneuver
 from shipid.programs import program_from_maneuver
 from shipid.tank.noise import HSVA_NOISE, SensorNoise, add_noise, estimate_noise
 from shipid.tank.ships import KCS, KVLCC2L7, MMGParameters
-from shipid.tank.simulator import SHIPS, SOURCE, get_ship, self_propulsion_n, simulate
+from shipid.tank.simulator import SHIPS, SOURCE, check_rudder_angle, get_ship, self_propulsion_n, simulate
 
 __all__ = [
     "HSVA_NOISE",
@@ -96,9 +96,11 @@ def run_maneuver(ship_name, maneuver_name, duration_s: float | None = None, nois
     Raises
     ------
     ValueError
-        For an unknown maneuver or an implausible ``n`` (e.g. rpm).
+        For an unknown maneuver, a rudder angle beyond the ship's rudder limit
+        (``"turning 90"``; :func:`check_rudder_angle`), or an implausible ``n``.
     """
     m = maneuver_name if isinstance(maneuver_name, Maneuver) else Maneuver.parse(maneuver_name)
+    check_rudder_angle(ship_name, m)
     program = program_from_maneuver(m, pull_out_after_s=pull_out_after_s)
     if duration_s is None:
         duration_s = default_duration(ship_name, m)

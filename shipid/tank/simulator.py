@@ -17,6 +17,7 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
+from shipid.maneuvers import Maneuver
 from shipid.programs import RudderActuator
 from shipid.records import Record, RecordMeta
 from shipid.tank.mmg import forces, make_derivative
@@ -140,6 +141,39 @@ def check_revolutions(ship, n: float) -> float:
     )
 
 
+def check_rudder_angle(ship, maneuver) -> None:
+    """Refuse a zigzag or turning circle whose rudder angle exceeds the ship's rudder limit.
+
+    The steering gear would hold the rudder at the limit, and the record would carry the name of
+    a maneuver that was not sailed ("turning 90" sailed at 35 deg).
+
+    Parameters
+    ----------
+    ship : str, ship dataclass or MMGParameters
+    maneuver : Maneuver or str
+        A name that does not parse as a maneuver, and kinds without a rudder angle in their name
+        (``straight``, ``replay``, ``prbs``, ``other``), pass.
+
+    Raises
+    ------
+    ValueError
+        Naming the maneuver's rudder angle and the ship's limit, deg.
+    """
+    p = get_ship(ship)
+    if not isinstance(maneuver, Maneuver):
+        try:
+            maneuver = Maneuver.parse(maneuver)
+        except ValueError:
+            return
+    limit = math.degrees(p.rudder_limit)
+    angle = abs(maneuver.delta0_deg)
+    if maneuver.kind in ("zigzag", "turning") and angle > limit * (1 + 1e-9):
+        raise ValueError(
+            f"{p.name}: maneuver {maneuver.name!r} orders {angle:g} deg of rudder; expected at most the "
+            f"ship's rudder limit of {limit:g} deg (the steering gear would stop at {limit:g} deg)"
+        )
+
+
 def _resolve_noise(noise):
     if noise is None or noise is False:
         return None
@@ -184,6 +218,8 @@ def simulate(ship, program, duration_s: float, dt: float = 0.01, output_dt: floa
         Rudder angle at t = 0, rad.
     maneuver : str, optional
         Maneuver name for the record; default the program's own (``program.maneuver.name``).
+        Neither it nor the program's own may order more rudder than the ship's rudder limit
+        (:func:`check_rudder_angle`).
 
     Returns
     -------
@@ -195,7 +231,7 @@ def simulate(ship, program, duration_s: float, dt: float = 0.01, output_dt: floa
     ------
     ValueError
         For a non-positive or non-finite time, ``output_dt`` not a multiple of ``dt``, a bad
-        ``state0`` or an implausible ``n`` (e.g. rpm).
+        ``state0``, an implausible ``n`` (e.g. rpm) or a rudder angle beyond the ship's limit.
     """
     p = get_ship(ship)
     for name, value in (("duration_s", duration_s), ("dt", dt), ("output_dt", output_dt)):
@@ -217,6 +253,12 @@ def simulate(ship, program, duration_s: float, dt: float = 0.01, output_dt: floa
         n = self_propulsion_n(p, state0[0])
     else:
         n = check_revolutions(p, n)
+    program_maneuver = getattr(program, "maneuver", None)
+    if maneuver is None:
+        maneuver = program_maneuver.name if program_maneuver is not None else "other"
+    for claimed in (program_maneuver, maneuver):
+        if claimed is not None:
+            check_rudder_angle(p, claimed)
     noise = _resolve_noise(noise)
     f = make_derivative(p, n)
     gear = RudderActuator(p.rudder_rate, p.rudder_limit)
@@ -243,9 +285,6 @@ def simulate(ship, program, duration_s: float, dt: float = 0.01, output_dt: floa
         if not (abs(u) < 1e6 and abs(r) < 1e3):
             raise FloatingPointError(f"{p.name}: the simulation diverged at t = {t:g} s (u = {u!r}, r = {r!r})")
 
-    if maneuver is None:
-        m = getattr(program, "maneuver", None)
-        maneuver = m.name if m is not None else "other"
     meta = RecordMeta(
         ship=p.name,
         lpp=p.lpp,
