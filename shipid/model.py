@@ -393,6 +393,7 @@ class ShipModel:
         n = max(1, int(round(duration / step)))
         t = t0 + step * np.arange(n + 1)
         rate, limit = self._actuator(rudder_rate, rudder_limit)
+        _check_rudder_angle(maneuver, limit)
         return self._run(t, self.state_vector(state0), replay=None, program=program,
                          maneuver=maneuver, actuator=(rate, limit, float(delta0)), tau=correlation_time,
                          uncertainty=uncertainty, level=level, n_samples=n_samples, seed=seed,
@@ -767,6 +768,21 @@ STATE_CHANNELS = ("u", "v", "r", "psi", "x", "y")
 
 def _rate_limit(current: float, command: float, max_step: float) -> float:
     return current + min(max(command - current, -max_step), max_step)
+
+
+def _check_rudder_angle(name: str, limit: float) -> None:
+    """Refuse a zigzag or turn whose rudder angle is beyond the actuator's ``limit`` (rad): it
+    would be sailed at the limit under the name of a maneuver that was not ("turning 50")."""
+    from shipid.maneuvers import Maneuver
+
+    try:
+        maneuver = Maneuver.parse(name)
+    except ValueError:
+        return
+    if maneuver.kind in ("zigzag", "turning") and abs(maneuver.delta0_deg) > math.degrees(limit) * (1 + 1e-9):
+        raise ModelError(f"maneuver {maneuver.name!r} orders {abs(maneuver.delta0_deg):g} deg of rudder; expected "
+                         f"at most the rudder limit of {math.degrees(limit):g} deg (pass rudder_limit in rad "
+                         "for a steering gear that turns further)")
 
 
 def _program(rudder):

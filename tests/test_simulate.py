@@ -8,7 +8,7 @@ import pytest
 from shipid.errors import ExtrapolationWarning, ModelError
 from shipid.identify import identify
 from shipid.model import ShipModel
-from shipid.programs import RudderActuator, Zigzag
+from shipid.programs import PseudoRandom, RudderActuator, Zigzag
 from shipid.tank import run_maneuver
 
 
@@ -57,6 +57,17 @@ def test_closed_loop_equals_a_hand_written_loop(svr_model):
     # Rate limit respected to round-off, first rudder to starboard (positive MMG).
     assert np.max(np.abs(np.diff(out.delta))) <= rate * 0.1 * (1 + 1e-12)
     assert out.delta[5] > 0
+
+
+def test_maneuver_beyond_the_rudder_limit_is_refused(svr_model):
+    # "turning 50" would be sailed at the 35 deg limit under the name of a 50 deg turn.
+    with pytest.raises(ModelError, match=r"'turning 50' orders 50 deg.*rudder limit of 35 deg"):
+        svr_model.simulate("turning 50", 10.0)
+    with pytest.raises(ModelError, match="zigzag 40 10.*35 deg"):
+        svr_model.simulate("zigzag 40 10", 10.0)
+    # With a steering gear that turns further, the same maneuver is sailed as named.
+    out = svr_model.simulate("turning 50", 10.0, rudder_limit=math.radians(50), warn=False)
+    assert math.degrees(np.max(np.abs(out.delta))) > 35.0
 
 
 def test_replay_at_another_scale_uses_froude(svr_model):
@@ -168,8 +179,8 @@ def test_bad_simulation_arguments_say_what_was_expected(rvr_model):
     """Found by an audit of the API: a given rudder limit is used (it was raised to 35 deg
     silently), a limit in degrees, a zero or NaN step, an empty rudder series, a misspelt
     initial-state key and a wrong state length are refused by name."""
-    zz = rvr_model.simulate("zigzag 20 20", 20.0, rudder_limit=0.1, warn=False)
-    assert np.max(np.abs(zz.delta)) == pytest.approx(0.1, abs=1e-12)
+    prbs = rvr_model.simulate(PseudoRandom(math.radians(20), 2.0, 5.0), 20.0, rudder_limit=0.1, warn=False)
+    assert np.max(np.abs(prbs.delta)) == pytest.approx(0.1, abs=1e-12)
     for kwargs, said in (({"rudder_limit": 35.0}, r"rudder_limit 35.0; expected a rudder limit in rad"),
                          ({"rudder_rate": -0.1}, "rudder_rate -0.1; expected a positive rudder rate"),
                          ({"dt": 0.0}, "dt 0.0; expected a positive output step"),
