@@ -51,7 +51,7 @@ import numpy as np
 from scipy.optimize import least_squares
 from sklearn.exceptions import ConvergenceWarning
 
-from shipid.errors import ModelError, RecordError
+from shipid.errors import DivergenceError, ModelError, RecordError
 from shipid.expansion import average
 from shipid.identify import (_per_record, check_records, model_from_training_set, prepare_record,
                              selected_samples, training_set)
@@ -168,26 +168,37 @@ class _Problem:
             rms = np.sqrt(np.mean(res ** 2, axis=0))
             run["scale"] = np.where(np.isfinite(rms) & (rms > 0), rms, 1.0)
 
-    def _misfit(self, Theta, only=None):
-        """Residual rows ``(n_theta_sets, n_residuals)`` of the data term (of run ``only``)."""
+    def _run_misfit(self, k, Theta):
+        """Residual rows ``(n_theta_sets, n_residuals of run k)`` and which of them diverged."""
+        run = self.runs[k]
         n = Theta.shape[0]
         W = {name: Theta[:, sl] for name, sl, _ in self.blocks}
-        out = []
-        model = self.model
-        for k, run in enumerate(self.runs):
-            if only is not None and k != only:
-                continue
-            offset = self.n_weights + self.n_initial * k
-            S0 = np.tile(run["s0"], (n, 1))
-            S0[:, :self.n_initial] = Theta[:, offset:offset + self.n_initial]
-            traj = _simulate_batch(model, run["t"], run["delta"], S0, W, self.next_rudder)
-            sim = traj[run["at"]][:, :, self.channels]                  # (n_at, n, channels)
-            res = (sim - run["measured"][:, None, :]) / run["scale"]
-            res = np.moveaxis(res, 1, 0).reshape(n, -1)
-            bad = ~np.all(np.isfinite(res), axis=1)
-            res[bad] = _DIVERGED
-            out.append(res)
-        return np.hstack(out)
+        offset = self.n_weights + self.n_initial * k
+        S0 = np.tile(run["s0"], (n, 1))
+        S0[:, :self.n_initial] = Theta[:, offset:offset + self.n_initial]
+        traj = _simulate_batch(self.model, run["t"], run["delta"], S0, W, self.next_rudder)
+        sim = traj[run["at"]][:, :, self.channels]                  # (n_at, n, channels)
+        res = (sim - run["measured"][:, None, :]) / run["scale"]
+        res = np.moveaxis(res, 1, 0).reshape(n, -1)
+        bad = ~np.all(np.isfinite(res), axis=1)
+        res[bad] = _DIVERGED
+        return res, bad
+
+    def _misfit(self, Theta, only=None):
+        """Residual rows ``(n_theta_sets, n_residuals)`` of the data term (of run ``only``)."""
+        ks = range(len(self.runs)) if only is None else [only]
+        return np.hstack([self._run_misfit(k, Theta)[0] for k in ks])
+
+    def check_start(self):
+        """Refuse a start whose simulation of some record diverges: every small change of the
+        weights diverges too, so the misfit has no gradient to follow."""
+        diverged = [run["label"] for k, run in enumerate(self.runs)
+                    if self._run_misfit(k, self.theta0[None, :])[1][0]]
+        if diverged:
+            raise DivergenceError(
+                f"the model to refine diverges in its replay of {', '.join(diverged)}; expected a "
+                "model whose simulation of every refinement record stays finite (refine on other "
+                "records, or start from another fit)")
 
     def residuals(self, theta):
         data = self._misfit(theta[None, :])[0]
@@ -288,6 +299,12 @@ def refine_output_error(model: ShipModel, records, *, window=None, every=1,
         Same kernel centres, monomials and settings, refined weights and posterior covariance;
         ``provenance["refinement"]`` holds the records, channels, noise levels, costs before and
         after, evaluations and time.
+
+    Raises
+    ------
+    DivergenceError
+        If the model's own replay of a record diverges: no small change of the weights brings it
+        back, so the misfit gives no direction to follow.
     """
     _check_channels(channels)
     if not (prior >= 0 and math.isfinite(prior)):
@@ -303,6 +320,7 @@ def refine_output_error(model: ShipModel, records, *, window=None, every=1,
     scales = [np.ones(len(channels)) if misfit_scaled  # replaced by the misfit scales below
               else _channel_scales(rec, channels, noise_sd, cutoff_period) for rec in records]
     problem = _Problem(model, records, windows, steps, list(channels), scales, prior, fit_start)
+    problem.check_start()
     if misfit_scaled:
         problem.scale_by_misfit()
     start = time.perf_counter()

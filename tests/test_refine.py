@@ -8,7 +8,7 @@ import pytest
 from sklearn.exceptions import ConvergenceWarning
 
 from shipid.cli import main
-from shipid.errors import ModelError, RecordError
+from shipid.errors import DivergenceError, ModelError, RecordError
 from shipid.model import ShipModel
 from shipid.refine import refine_output_error
 from shipid.tank import run_maneuver
@@ -314,6 +314,17 @@ def test_bad_input(truth_model):
     svr = ShipModel.load(MODELS / "kcs_eps-svr_paper.json")
     with pytest.raises(ModelError, match="no posterior covariance"):
         refine_output_error(svr, [rec], noise_sd=SD, window=(0.0, 1.0))
+
+
+def test_a_start_that_diverges_is_refused(truth_model):
+    """Found by examples/kvlcc2_attainable.py: a fit whose own replay diverges gives a misfit of
+    the same constant for every small change of its weights, so the solver stopped at once with a
+    zero Jacobian, and its covariance overflowed into a "finite numbers only" error (an SVR, with
+    no covariance, came back unrefined). Now the record is named before the solver runs."""
+    rec = _record(truth_model, "zigzag 10 10", 20.0)
+    wild = _perturbed(truth_model, 200.0)
+    with pytest.raises(DivergenceError, match=r"diverges in its replay of .*zigzag 10 10"):
+        refine_output_error(wild, [rec], noise_sd=SD, prior=0.0)
 
 
 def test_cli_identify_refine(tmp_path, capsys):
