@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 APT_STAMP := $(VENV)/.apt
 
-.PHONY: demo test bench bench-quick venv clean kcs kvlcc2 sinc tank
+.PHONY: demo test bench bench-quick venv clean kcs kvlcc2 kvlcc2-attainable sinc tank
 
 # The same BLAS kernels and SIMD paths on every x86-64 machine, so that the RVR's fits (and the
 # tests' golden values) are bit-reproducible: shipid/numerics.py says why. The benchmarks unset
@@ -59,6 +59,10 @@ kcs: $(STAMP)
 
 kvlcc2: $(STAMP)
 	$(PY) examples/kvlcc2_nusvr_paper.py --out reports/kvlcc2
+
+# How close any model of the class comes to the paper's Table 2 given more data (about 25 min).
+kvlcc2-attainable: $(STAMP)
+	$(PY) examples/kvlcc2_attainable.py --out reports/kvlcc2_attainable
 
 sinc: $(STAMP)
 	$(PY) examples/sinc_benchmark.py --out reports/sinc
