@@ -78,5 +78,24 @@ class Maneuver:
         return cls(kind)
 
 
+def rudder_beyond(maneuver, limit_rad: float) -> "Maneuver | None":
+    """The zigzag or turning circle of ``maneuver`` when it orders more rudder than ``limit_rad``.
+
+    A steering gear at its limit would sail another maneuver than the name says ("turning 90"
+    at 35 deg). ``maneuver`` is a :class:`Maneuver` or a name; a name that does not parse, and
+    kinds without a rudder angle (straight, replay, prbs, other), give None.
+    """
+    import math
+
+    if not isinstance(maneuver, Maneuver):
+        try:
+            maneuver = Maneuver.parse(maneuver)
+        except ValueError:
+            return None
+    if maneuver.kind in ("zigzag", "turning") and abs(maneuver.delta0_deg) > math.degrees(limit_rad) * (1 + 1e-9):
+        return maneuver
+    return None
+
+
 def _fmt(value: float) -> str:
     return f"{value:g}"

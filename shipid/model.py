@@ -773,14 +773,11 @@ def _rate_limit(current: float, command: float, max_step: float) -> float:
 def _check_rudder_angle(name: str, limit: float) -> None:
     """Refuse a zigzag or turn whose rudder angle is beyond the actuator's ``limit`` (rad): it
     would be sailed at the limit under the name of a maneuver that was not ("turning 50")."""
-    from shipid.maneuvers import Maneuver
+    from shipid.maneuvers import rudder_beyond
 
-    try:
-        maneuver = Maneuver.parse(name)
-    except ValueError:
-        return
-    if maneuver.kind in ("zigzag", "turning") and abs(maneuver.delta0_deg) > math.degrees(limit) * (1 + 1e-9):
-        raise ModelError(f"maneuver {maneuver.name!r} orders {abs(maneuver.delta0_deg):g} deg of rudder; expected "
+    beyond = rudder_beyond(name, limit)
+    if beyond is not None:
+        raise ModelError(f"maneuver {beyond.name!r} orders {abs(beyond.delta0_deg):g} deg of rudder; expected "
                          f"at most the rudder limit of {math.degrees(limit):g} deg (pass rudder_limit in rad "
                          "for a steering gear that turns further)")
 

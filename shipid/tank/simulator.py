@@ -17,7 +17,7 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
-from shipid.maneuvers import Maneuver
+from shipid.maneuvers import rudder_beyond
 from shipid.programs import RudderActuator
 from shipid.records import Record, RecordMeta
 from shipid.tank.mmg import forces, make_derivative
@@ -160,17 +160,12 @@ def check_rudder_angle(ship, maneuver) -> None:
         Naming the maneuver's rudder angle and the ship's limit, deg.
     """
     p = get_ship(ship)
-    if not isinstance(maneuver, Maneuver):
-        try:
-            maneuver = Maneuver.parse(maneuver)
-        except ValueError:
-            return
-    limit = math.degrees(p.rudder_limit)
-    angle = abs(maneuver.delta0_deg)
-    if maneuver.kind in ("zigzag", "turning") and angle > limit * (1 + 1e-9):
+    beyond = rudder_beyond(maneuver, p.rudder_limit)
+    if beyond is not None:
+        limit = math.degrees(p.rudder_limit)
         raise ValueError(
-            f"{p.name}: maneuver {maneuver.name!r} orders {angle:g} deg of rudder; expected at most the "
-            f"ship's rudder limit of {limit:g} deg (the steering gear would stop at {limit:g} deg)"
+            f"{p.name}: maneuver {beyond.name!r} orders {abs(beyond.delta0_deg):g} deg of rudder; expected at "
+            f"most the ship's rudder limit of {limit:g} deg (the steering gear would stop at {limit:g} deg)"
         )
 
 
