@@ -10,7 +10,7 @@ from shipid.errors import RecordError
 from shipid.metrics import imo_check, turning_metrics, zigzag_metrics
 from shipid.programs import Constant, Turning, Zigzag
 from shipid.records import Record
-from shipid.tank import (KCS, SHIPS, SensorNoise, default_duration, estimate_noise, run_maneuver,
+from shipid.tank import (KCS, SHIPS, SensorNoise, default_duration, estimate_noise, get_ship, run_maneuver,
                          self_propulsion_n, simulate)
 from shipid.tank.mmg import forces, make_derivative, mass_matrix
 from shipid.tank.vessel import Vessel
@@ -349,7 +349,7 @@ def test_revolutions_in_rpm_are_refused():
     # The KVLCC2 model's self-propulsion n is 11.85 1/s (test_kvlcc2_self_propulsion_n): the
     # tank accepts 0.2-3 times it, 2.37-35.6 1/s. 614 is HSVA's 10.23 1/s in rpm.
     rpm = (r"KVLCC2: propeller revolutions n = 614; expected n in 1/s \(revolutions per second\), within "
-           r"0.2-3 times the self-propulsion n of 11.85 1/s at u0 = 1.179 m/s, i.e. 2.37-35.6 1/s; "
+           r"0.2-3 times the self-propulsion n of 11.85 1/s at u = 1.179 m/s, i.e. 2.37-35.6 1/s; "
            r"614 looks like rpm \(614 / 60 = 10.23 1/s\)")
     with pytest.raises(ValueError, match=rpm):
         simulate("kvlcc2", Constant(0.0), 1.0, n=614.0)
@@ -368,6 +368,13 @@ def test_revolutions_in_rpm_are_refused():
     rec = run_maneuver("kvlcc2", "straight", 0.5, n=10.23)
     assert rec.meta.extra["n_rps"] == 10.23 and np.all(rec.n == 10.23)
     assert Vessel("kvlcc2", n=10.23).n == 10.23
+    # A slow start is judged at its own speed: the n the tank picks for it (found by a review) runs.
+    slow = 0.15 * get_ship("kvlcc2").u0
+    n_slow = run_maneuver("kvlcc2", "straight", 0.5, state0=(slow, 0, 0, 0, 0, 0)).meta.extra["n_rps"]
+    assert n_slow < 0.2 * 11.85
+    rec = run_maneuver("kvlcc2", "straight", 0.5, state0=(slow, 0, 0, 0, 0, 0), n=n_slow)
+    assert rec.meta.extra["n_rps"] == n_slow
+    assert Vessel("kvlcc2", u0=slow, n=n_slow).n == n_slow
 
 
 def test_rudder_beyond_the_ship_limit_is_refused(tmp_path, capsys):

@@ -81,7 +81,7 @@ def self_propulsion_n(ship, U: float | None = None) -> float:
 
 
 #: Propeller revolutions a simulation accepts, as multiples of the ship's self-propulsion n at
-#: its approach speed u0. A ship's speed goes roughly with n: a fifth of it is below dead slow
+#: the simulation's approach speed (the ship's u0 unless the start says otherwise). A ship's speed goes roughly with n: a fifth of it is below dead slow
 #: ahead and below the lowest steady speed of a ship's diesel (20-30 % of its rated rpm); three
 #: times it would drive the ship at about three times its service speed, where no engine (rated
 #: 5-10 % above service rpm) and no MMG coefficient set reaches. Revolutions per minute given as
@@ -90,7 +90,7 @@ def self_propulsion_n(ship, U: float | None = None) -> float:
 N_RANGE = (0.2, 3.0)
 
 
-def check_revolutions(ship, n: float) -> float:
+def check_revolutions(ship, n: float, u: float | None = None) -> float:
     """``n`` (1/s) as a float, refused when it is not plausible for ``ship``.
 
     Parameters
@@ -98,6 +98,9 @@ def check_revolutions(ship, n: float) -> float:
     ship : str, ship dataclass or MMGParameters
     n : float
         Propeller revolutions, 1/s (revolutions per second).
+    u : float, optional
+        Approach speed, m/s, whose self-propulsion n is the reference (default the ship's u0): a
+        slow start with its own self-propulsion n is plausible.
 
     Returns
     -------
@@ -107,9 +110,9 @@ def check_revolutions(ship, n: float) -> float:
     ------
     ValueError
         If ``n`` is not finite, or lies outside :data:`N_RANGE` times the self-propulsion n at
-        the ship's ``u0`` (:func:`self_propulsion_n`); the message says when ``n / 60`` (rpm
-        given) or ``n * sqrt(scale)`` (a full-scale n given to a model) would be plausible. A
-        ship without a self-propulsion point at ``u0`` is not judged beyond ``n > 0``.
+        ``u`` (:func:`self_propulsion_n`); the message says when ``n / 60`` (rpm given) or
+        ``n * sqrt(scale)`` (a full-scale n given to a model) would be plausible. A ship without
+        a self-propulsion point at ``u`` (a start at rest) is not judged beyond ``n > 0``.
 
     Examples
     --------
@@ -121,9 +124,12 @@ def check_revolutions(ship, n: float) -> float:
     if not (n > 0 and math.isfinite(n)):
         raise ValueError(f"propeller revolutions n must be positive and finite, in 1/s (revolutions "
                          f"per second), got {n!r}")
+    speed = p.u0 if u is None else float(u)
     try:
-        reference = self_propulsion_n(p)
+        reference = self_propulsion_n(p, speed)
     except ValueError:
+        return n
+    if not reference > 0:
         return n
     low, high = N_RANGE[0] * reference, N_RANGE[1] * reference
     if low <= n <= high:
@@ -137,7 +143,7 @@ def check_revolutions(ship, n: float) -> float:
     raise ValueError(
         f"{p.name}: propeller revolutions n = {n:g}; expected n in 1/s (revolutions per second), "
         f"within {N_RANGE[0]:g}-{N_RANGE[1]:g} times the self-propulsion n of {reference:.4g} 1/s "
-        f"at u0 = {p.u0:.4g} m/s, i.e. {low:.3g}-{high:.3g} 1/s{hint}"
+        f"at u = {speed:.4g} m/s, i.e. {low:.3g}-{high:.3g} 1/s{hint}"
     )
 
 
@@ -247,7 +253,7 @@ def simulate(ship, program, duration_s: float, dt: float = 0.01, output_dt: floa
     if n is None:
         n = self_propulsion_n(p, state0[0])
     else:
-        n = check_revolutions(p, n)
+        n = check_revolutions(p, n, state0[0])
     program_maneuver = getattr(program, "maneuver", None)
     if maneuver is None:
         maneuver = program_maneuver.name if program_maneuver is not None else "other"

@@ -95,7 +95,7 @@ class Vessel:
             raise ValueError(f"dt must be a positive step in s, got {dt!r}")
         self.dt = float(dt)
         self.u0 = self.ship.u0 if u0 is None else float(u0)
-        self.n = self_propulsion_n(self.ship, self.u0) if n is None else check_revolutions(self.ship, n)
+        self.n = self_propulsion_n(self.ship, self.u0) if n is None else check_revolutions(self.ship, n, self.u0)
         self._f = make_derivative(self.ship, self.n)
         self.gear = RudderActuator(self.ship.rudder_rate, self.ship.rudder_limit)
 
