@@ -190,15 +190,22 @@ class _Problem:
         return np.hstack([self._run_misfit(k, Theta)[0] for k in ks])
 
     def check_start(self):
-        """Refuse a start whose simulation of some record diverges: every small change of the
-        weights diverges too, so the misfit has no gradient to follow."""
+        """Refuse a start whose simulation of every record diverges; warn for some.
+
+        A record whose replay diverges gives the same constant misfit for every small change of
+        the weights: it has no gradient, and the refinement follows the other records only."""
         diverged = [run["label"] for k, run in enumerate(self.runs)
                     if self._run_misfit(k, self.theta0[None, :])[1][0]]
-        if diverged:
+        if len(diverged) == len(self.runs):
             raise DivergenceError(
                 f"the model to refine diverges in its replay of {', '.join(diverged)}; expected a "
-                "model whose simulation of every refinement record stays finite (refine on other "
-                "records, or start from another fit)")
+                "model whose simulation of some refinement record stays finite (the misfit of a "
+                "diverged replay does not change with the weights: start from another fit)")
+        if diverged:
+            warnings.warn(
+                f"the model to refine diverges in its replay of {', '.join(diverged)}; those records "
+                "add a constant misfit and no direction: the refinement follows the others "
+                f"({len(self.runs) - len(diverged)} of {len(self.runs)})", ConvergenceWarning, stacklevel=3)
 
     def residuals(self, theta):
         data = self._misfit(theta[None, :])[0]
@@ -303,8 +310,14 @@ def refine_output_error(model: ShipModel, records, *, window=None, every=1,
     Raises
     ------
     DivergenceError
-        If the model's own replay of a record diverges: no small change of the weights brings it
-        back, so the misfit gives no direction to follow.
+        If the model's own replay of every record diverges: no small change of the weights
+        brings one back, so the misfit gives no direction to follow.
+
+    Warns
+    -----
+    ConvergenceWarning
+        If some records' replays diverge at the start (they add a constant to the cost), or the
+        solver stops at ``max_nfev``.
     """
     _check_channels(channels)
     if not (prior >= 0 and math.isfinite(prior)):

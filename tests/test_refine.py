@@ -325,6 +325,12 @@ def test_a_start_that_diverges_is_refused(truth_model):
     wild = _perturbed(truth_model, 200.0)
     with pytest.raises(DivergenceError, match=r"diverges in its replay of .*zigzag 10 10"):
         refine_output_error(wild, [rec], noise_sd=SD, prior=0.0)
+    # One record of two diverging is warned about (found by a review): the other still has a
+    # gradient, and the refinement follows it.
+    hard_over = replace(rec, delta=np.full(len(rec), 1.2))  # 69 deg held: diverges at 13.8 s
+    with pytest.warns(ConvergenceWarning, match=r"diverges in its replay of .*follows the others \(1 of 2\)"):
+        refine_output_error(truth_model, [rec, hard_over], noise_sd=SD, prior=0.0, every=4, max_nfev=2,
+                            channels=("u", "r"))
 
 
 def test_cli_identify_refine(tmp_path, capsys):
