@@ -594,6 +594,9 @@ def test_fmu_maneuver_command_line(built, tmp_path):
     ref = ShipModel.load(built["rvr", 2][0]).simulate("zigzag 20 20", 40.0, rudder_rate=math.radians(5.0),
                                                       warn=False)
     assert relative_error(rec.state(), ref.state()) < RTOL
+    # beyond the 35 deg gear limit: refused as ShipModel.simulate refuses it (found by a review;
+    # it sailed a 35 deg turn named "turning 50")
+    assert main(["fmu-maneuver", str(fmu), "--turn", "50", "--duration", "10", "-o", str(out)]) == 2
 
 
 # ---------------------------------------------------------------------- speed from a C host

@@ -53,7 +53,7 @@ def fmu_maneuver(fmu_path, maneuver, duration: float | None = None, *, dt: float
 
     from shipid.cosim import FMUShip
     from shipid.errors import ModelError
-    from shipid.model import _program, _rate_limit, steering_gear
+    from shipid.model import _check_rudder_angle, _program, _rate_limit, steering_gear
     from shipid.records import Record, RecordMeta
 
     fmu_path = Path(fmu_path)
@@ -84,6 +84,7 @@ def fmu_maneuver(fmu_path, maneuver, duration: float | None = None, *, dt: float
             rate, limit = steering_gear(provenance, rudder_rate, rudder_limit)
         except ModelError as err:
             raise ModelError(f"{err} (shipid fmu-maneuver --rudder-rate, in deg/s)") from None
+        _check_rudder_angle(name, limit)
         next_rudder = str(provenance.get("pairing", "same")) == "next"
 
         n = max(1, int(round(duration / step)))
