@@ -42,8 +42,12 @@ def _check_steering(rudder_limit: float, rudder_rate: float) -> None:
         if not (math.isfinite(value) and 0 < value <= high):
             hint = ""
             if math.isfinite(value) and value > high:
+                # degrees only where the value in radians would be a sensible one
                 hint = (f"; {value:g} looks like {'degrees' if unit == 'rad' else 'deg/s'} "
-                        f"(math.radians({value:g}) = {math.radians(value):.3g})")
+                        f"(math.radians({value:g}) = {math.radians(value):.3g})"
+                        if math.radians(value) <= high and value >= 3 else
+                        f"; {value:g} {unit} is beyond {math.degrees(high):g} "
+                        f"{'deg' if unit == 'rad' else 'deg/s'}")
             raise ValueError(f"{name} {value!r}; expected a {name.replace('_', ' ')} in {unit}, in "
                              f"(0, {high:.4g}] (pi/2){hint}")
 

@@ -182,3 +182,6 @@ def test_course_change_comparison_and_cli_json(kcs_fmu, tmp_path, capsys):
     # a KCS FMU is not compared with the KVLCC2 tank ship
     assert shipid_main(["autopilot", str(kcs_fmu), "--tank", "kvlcc2", "--step", "0.25"]) == 2
     assert "a model of the KCS at Lpp 6.0702 m, but the tank ship is the KVLCC2" in capsys.readouterr().err
+    # --rudder-limit is in degrees: judged in degrees, before it becomes radians
+    assert shipid_main(["autopilot", str(kcs_fmu), "--rudder-limit", "100"]) == 2
+    assert "--rudder-limit must be in (0, 90] deg, got 100.0" in capsys.readouterr().err

@@ -66,6 +66,10 @@ def run(args) -> int:
         print(f"shipid autopilot: error: --step must be a positive time in s, got {args.step!r}",
               file=sys.stderr)
         return 2
+    if not (0 < args.rudder_limit <= 90):
+        print(f"shipid autopilot: error: --rudder-limit must be in (0, 90] deg, got {args.rudder_limit!r}",
+              file=sys.stderr)
+        return 2
     out = run_comparison(args.fmu, args.tank, names, step=args.step,
                          rudder_limit_deg=args.rudder_limit, out_dir=args.figures)
     single = len(names) == 1
