@@ -633,7 +633,8 @@ def imo_check(record_or_metrics, *, lpp: float | None = None, speed: float | Non
             return {"first_overshoot": ImoCriterion("first_overshoot", first, 25.0, "deg")}
         if (amp, sw) == (10.0, 10.0):
             if lpp is None or speed is None:
-                raise ValueError("imo_check of 10/10 zigzag metrics needs lpp (m) and speed (m/s) for L/V")
+                raise ValueError("imo_check of 10/10 zigzag metrics needs lpp (m) and a positive approach "
+                                 "speed (m/s) for L/V (a record at rest has none)")
             if not speed > 0:
                 raise ValueError(f"imo_check: the record's approach speed is {speed!r} m/s; expected a "
                                  "positive speed for the L/V of the 10/10 overshoot limits")

@@ -80,7 +80,8 @@ def heading_to_yaw_ratio(t: np.ndarray, r: np.ndarray, psi: np.ndarray) -> tuple
     the change from the first to the last, also judges a zigzag that ends on its initial heading.
     It is taken for the heading as given and, if it jumps by more than pi between samples, once
     unwrapped (a heading in rad wrapped to +-pi; a heading in degrees changing by more than
-    pi deg a sample).
+    pi deg a sample), and if it jumps by more than 180, unwrapped with a period of 360 (a heading
+    in degrees wrapped to +-180 or [0, 360)).
 
     Parameters
     ----------
@@ -104,8 +105,11 @@ def heading_to_yaw_ratio(t: np.ndarray, r: np.ndarray, psi: np.ndarray) -> tuple
     if not turned >= MIN_JUDGED_TURN_RAD:
         return None, turned
     headings = [psi]
-    if np.max(np.abs(np.diff(psi))) > math.pi:
+    jump = np.max(np.abs(np.diff(psi)))
+    if jump > math.pi:
         headings.append(np.unwrap(psi))
+    if jump > 180.0:  # a heading in degrees wrapped to 360 deg (found by a review)
+        headings.append(np.unwrap(psi, period=360.0))
     norm = float(turn @ turn)
     ratios = [float(turn @ (h - h[0])) / norm for h in headings]
     degrees = 180.0 / math.pi

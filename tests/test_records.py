@@ -84,6 +84,14 @@ def test_heading_in_degrees_is_refused(r, turn):
     make_record(r=r, psi=turn)  # the same record in radians is accepted
 
 
+def test_heading_in_degrees_wrapped_to_180_is_refused():
+    # A turn of 281 deg logged in degrees within +-180 (a review found it accepted): unwrapped
+    # with a period of 360 it is 180/pi times the integral of r.
+    wrapped = (np.degrees(T50) + 180.0) % 360.0 - 180.0
+    with pytest.raises(RecordError, match="psi looks like degrees"):
+        make_record(r=np.full(50, 1.0), psi=wrapped)
+
+
 def test_heading_check_spares_radians_and_unrelated_records():
     # A heading in rad wrapped to +-pi follows the integral of r once unwrapped.
     make_record(r=np.full(50, 1.0), psi=np.angle(np.exp(1j * T50)))
