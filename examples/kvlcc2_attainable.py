@@ -24,7 +24,7 @@ misfit (``noise_sd="misfit"``), with no equation-error prior (``prior=0``: a bes
 regularised one).
 
 Writes ``--out`` (default ``reports/kvlcc2_attainable``): ``README.md`` (the table) and
-``results.json``. About 25 min on 2 cores (the refinement on all six records is most of it).
+``results.json``. About 7 min on 2 cores (the refinement on all six records is most of it).
 
 Run (the pinned BLAS kernels of the README's "Reproducible numerics")::
 
