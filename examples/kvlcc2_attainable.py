@@ -13,7 +13,8 @@ more than the protocol does. Each row below sees more:
 3. ``+ output error, all six``: row 2's RVR refined by output error on all six records.
 4. ``fit + output error, the three``: fitted and refined on the three Table 2 records only,
    the 10/10 S (67 s, a third of the others) weighted by each of ``--weights`` (every sample
-   of it against every n-th of the others), so that it counts.
+   of it against every n-th of the others), so that it counts; and once more with a richer
+   basis (:data:`RICH`: RBF gamma 0.2, monomials to degree 4).
 5. ``in-sample``: fitted and refined on one record, replayed on that same record.
 
 A refinement starts from the one-step fit on its records; where that fit's own replay of one of
@@ -24,7 +25,7 @@ misfit (``noise_sd="misfit"``), with no equation-error prior (``prior=0``: a bes
 regularised one).
 
 Writes ``--out`` (default ``reports/kvlcc2_attainable``): ``README.md`` (the table) and
-``results.json``. About 7 min on 2 cores (the refinement on all six records is most of it).
+``results.json``. About 14 min on 2 cores (the richer basis's fit and refinement is most of it).
 
 Run (the pinned BLAS kernels of the README's "Reproducible numerics")::
 
@@ -64,6 +65,10 @@ PROTOCOL_MODELS = {
     "RVR poly+RBF, dynamic simulation + output-error": "kvlcc2_rvr_poly_rbf_oe.json",
 }
 CHANNELS = ("u", "v", "r")
+#: A richer basis for the three-record fit: wider RBF columns (gamma 0.2 against the tuned
+#: 0.05/0.05/0.02, so more of them are kept) and monomials up to degree 4 (69 candidates against 34).
+RICH = {k: {"gamma": 0.2, "noise_variance": None, "u_scale": 1.0, "polynomial_degree": 4} for k in "uvr"}
+RICH_WEIGHT = 8
 EVERY = 3
 MAX_NFEV = 60
 
@@ -121,13 +126,20 @@ def run(out: Path, *, data_dir: Path, weights, n_jobs: int) -> dict:
     rvr = protocol.fit(ts_all, "rvm", settings, {}, rvr_options=protocol.poly_rvr_options(ts_all))
     rows.append({"name": "one-step, all six: RVR poly+RBF", "fitted_on": HSVA,
                  "rmse": rmse_rows(rvr, records, TABLE2_ROWS)})
-    tasks = [("+ output error, all six: RVR poly+RBF", HSVA, HSVA, EVERY, TABLE2_ROWS)]
+    def every_of(w):
+        return tuple(1 if k == "HSVA 10/10 S" else w for k in TABLE2_ROWS)
+
+    tasks = [("+ output error, all six: RVR poly+RBF", HSVA, HSVA, EVERY, TABLE2_ROWS, settings)]
     tasks += [(f"fit + output error, the three (10/10 S x{w}): RVR poly+RBF", TABLE2_ROWS, TABLE2_ROWS,
-               tuple(1 if k == "HSVA 10/10 S" else w for k in TABLE2_ROWS), TABLE2_ROWS)
-              for w in weights]
-    tasks += [(f"in-sample: RVR poly+RBF fitted and refined on {k} alone", (k,), (k,), EVERY, (k,))
+               every_of(w), TABLE2_ROWS, settings) for w in weights]
+    tasks += [(f"fit + output error, the three (10/10 S x{RICH_WEIGHT}): RVR poly+RBF, richer basis "
+               f"(gamma {RICH['u']['gamma']:g}, degree {RICH['u']['polynomial_degree']})", TABLE2_ROWS,
+               TABLE2_ROWS, every_of(RICH_WEIGHT), TABLE2_ROWS, RICH)]
+    tasks += [(f"in-sample: RVR poly+RBF fitted and refined on {k} alone", (k,), (k,), EVERY, (k,), settings)
               for k in TABLE2_ROWS]
-    rows += Parallel(n_jobs=n_jobs)(delayed(refinement_task)(*task, settings, data_dir) for task in tasks)
+    # the longest task (the richer basis, about 14 min) first, so that two workers share the rest
+    tasks.sort(key=lambda task: task[5] is not RICH)
+    rows += Parallel(n_jobs=n_jobs)(delayed(refinement_task)(*task, data_dir) for task in tasks)
     results = {"created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
                "settings": settings, "channels": CHANNELS, "max_nfev": MAX_NFEV, "weights": list(weights),
                "paper_table2": {k: protocol.PAPER_TABLE2[k] for k in TABLE2_ROWS}, "rows": rows,
