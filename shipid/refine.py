@@ -160,14 +160,6 @@ class _Problem:
             rows[sl, sl] = math.sqrt(prior) * (vecs / np.sqrt(vals)).T
         return rows
 
-    def scale_by_misfit(self):
-        """Scale every record's channels by the RMS misfit of the unrefined model's simulation."""
-        for k, run in enumerate(self.runs):
-            run["scale"] = np.ones_like(run["scale"])
-            res = self._misfit(self.theta0[None, :], only=k)[0].reshape(-1, len(self.channels))
-            rms = np.sqrt(np.mean(res ** 2, axis=0))
-            run["scale"] = np.where(np.isfinite(rms) & (rms > 0), rms, 1.0)
-
     def _run_misfit(self, k, Theta):
         """Residual rows ``(n_theta_sets, n_residuals of run k)`` and which of them diverged."""
         run = self.runs[k]
@@ -184,18 +176,18 @@ class _Problem:
         res[bad] = _DIVERGED
         return res, bad
 
-    def _misfit(self, Theta, only=None):
-        """Residual rows ``(n_theta_sets, n_residuals)`` of the data term (of run ``only``)."""
-        ks = range(len(self.runs)) if only is None else [only]
-        return np.hstack([self._run_misfit(k, Theta)[0] for k in ks])
+    def _misfit(self, Theta):
+        """Residual rows ``(n_theta_sets, n_residuals)`` of the data term."""
+        return np.hstack([self._run_misfit(k, Theta)[0] for k in range(len(self.runs))])
 
-    def check_start(self):
-        """Refuse a start whose simulation of every record diverges; warn for some.
-
-        A record whose replay diverges gives the same constant misfit for every small change of
-        the weights: it has no gradient, and the refinement follows the other records only."""
-        diverged = [run["label"] for k, run in enumerate(self.runs)
-                    if self._run_misfit(k, self.theta0[None, :])[1][0]]
+    def start(self, misfit_scaled: bool) -> float:
+        """Simulate every record once with the unrefined weights: refuse a start whose replay of
+        every record diverges and warn for some (a diverged replay's misfit is the same constant
+        for every small change of the weights: no gradient, the refinement follows the others);
+        with ``misfit_scaled``, scale every record's channels by that simulation's RMS misfit.
+        Returns the cost there (the prior term is 0 at the start)."""
+        start = [self._run_misfit(k, self.theta0[None, :]) for k in range(len(self.runs))]
+        diverged = [run["label"] for run, (_, bad) in zip(self.runs, start) if bad[0]]
         if len(diverged) == len(self.runs):
             raise DivergenceError(
                 f"the model to refine diverges in its replay of {', '.join(diverged)}; expected a "
@@ -206,6 +198,15 @@ class _Problem:
                 f"the model to refine diverges in its replay of {', '.join(diverged)}; those records "
                 "add a constant misfit and no direction: the refinement follows the others "
                 f"({len(self.runs) - len(diverged)} of {len(self.runs)})", ConvergenceWarning, stacklevel=3)
+        data = []
+        for run, (res, bad) in zip(self.runs, start):
+            if misfit_scaled:  # the residuals above are unscaled: every run's scale starts at 1
+                res = res[0].reshape(-1, len(self.channels))
+                rms = np.sqrt(np.mean(res ** 2, axis=0))
+                run["scale"] = np.where(np.isfinite(rms) & (rms > 0), rms, 1.0)
+                res = res if bad[0] else res / run["scale"]  # a diverged replay stays at _DIVERGED
+            data.append(np.ravel(res))
+        return 0.5 * float(np.sum(np.concatenate(data) ** 2))
 
     def residuals(self, theta):
         data = self._misfit(theta[None, :])[0]
@@ -333,11 +334,8 @@ def refine_output_error(model: ShipModel, records, *, window=None, every=1,
     scales = [np.ones(len(channels)) if misfit_scaled  # replaced by the misfit scales below
               else _channel_scales(rec, channels, noise_sd, cutoff_period) for rec in records]
     problem = _Problem(model, records, windows, steps, list(channels), scales, prior, fit_start)
-    problem.check_start()
-    if misfit_scaled:
-        problem.scale_by_misfit()
     start = time.perf_counter()
-    cost0 = 0.5 * float(np.sum(problem.residuals(problem.theta0) ** 2))
+    cost0 = problem.start(misfit_scaled)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         fit = least_squares(problem.residuals, problem.theta0, jac=problem.jacobian, method="trf",

@@ -328,9 +328,14 @@ def test_a_start_that_diverges_is_refused(truth_model):
     # One record of two diverging is warned about (found by a review): the other still has a
     # gradient, and the refinement follows it.
     hard_over = replace(rec, delta=np.full(len(rec), 1.2))  # 69 deg held: diverges at 13.8 s
+    start = _perturbed(truth_model, 1.05)
     with pytest.warns(ConvergenceWarning, match=r"diverges in its replay of .*follows the others \(1 of 2\)"):
-        refine_output_error(truth_model, [rec, hard_over], noise_sd=SD, prior=0.0, every=4, max_nfev=2,
-                            channels=("u", "r"))
+        out = refine_output_error(start, [rec, hard_over], noise_sd=SD, prior=0.0, every=4, max_nfev=3,
+                                  channels=("u", "r"))
+    # it did follow the zigzag: the cost (the diverged record's constant included) went down
+    info = out.provenance["refinement"]
+    assert info["cost_after"] < info["cost_before"]
+    assert not np.array_equal(out.expansions["u"].coefficients, start.expansions["u"].coefficients)
 
 
 def test_cli_identify_refine(tmp_path, capsys):
