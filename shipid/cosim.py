@@ -79,8 +79,8 @@ class ModelShip:
         nxt = self.model.advance(self.state, delta, H)
         if self.model.diverged(nxt, self._u_ref):
             raise DivergenceError(f"{self.label}: the model diverged over [{t:g}, {t + H:g}] s (u, v, r = "
-                             f"{', '.join(f'{x:.4g}' for x in nxt[:3])}); the model is far outside its "
-                             f"training envelope. The state stays at t = {t:g} s")
+                                  f"{', '.join(f'{x:.4g}' for x in nxt[:3])}); the model is far outside its "
+                                  f"training envelope. The state stays at t = {t:g} s")
         self.state = nxt
         return self.state.copy()
 

@@ -7,6 +7,7 @@ the first rudder to starboard, "20/20" to port. Internally shipid uses the MMG c
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 KINDS = ("zigzag", "turning", "replay", "prbs", "straight", "other")
@@ -85,8 +86,6 @@ def rudder_beyond(maneuver, limit_rad: float) -> "Maneuver | None":
     at 35 deg). ``maneuver`` is a :class:`Maneuver` or a name; a name that does not parse, and
     kinds without a rudder angle (straight, replay, prbs, other), give None.
     """
-    import math
-
     if not isinstance(maneuver, Maneuver):
         try:
             maneuver = Maneuver.parse(maneuver)

@@ -67,7 +67,7 @@ def test_maneuver_beyond_the_rudder_limit_is_refused(svr_model):
         svr_model.simulate("zigzag 40 10", 10.0)
     # With a steering gear that turns further, the same maneuver is sailed as named.
     out = svr_model.simulate("turning 50", 10.0, rudder_limit=math.radians(50), warn=False)
-    assert math.degrees(np.max(np.abs(out.delta))) > 35.0
+    assert math.degrees(np.max(np.abs(out.delta))) == pytest.approx(50.0, abs=1e-9)
 
 
 def test_replay_at_another_scale_uses_froude(svr_model):

@@ -255,11 +255,12 @@ def simulate(ship, program, duration_s: float, dt: float = 0.01, output_dt: floa
     else:
         n = check_revolutions(p, n, state0[0])
     program_maneuver = getattr(program, "maneuver", None)
+    if program_maneuver is not None:
+        check_rudder_angle(p, program_maneuver)
     if maneuver is None:
         maneuver = program_maneuver.name if program_maneuver is not None else "other"
-    for claimed in (program_maneuver, maneuver):
-        if claimed is not None:
-            check_rudder_angle(p, claimed)
+    else:
+        check_rudder_angle(p, maneuver)
     noise = _resolve_noise(noise)
     f = make_derivative(p, n)
     gear = RudderActuator(p.rudder_rate, p.rudder_limit)
