@@ -66,6 +66,28 @@ def test_rudder_limit_and_rate_in_degrees_are_refused(kwargs, said):
         replace(design_pid(PLANT, dt=0.1, rudder_limit=LIMIT, rudder_rate=RATE), **kwargs)
 
 
+@pytest.mark.parametrize("delta, said", [
+    (20.0, r"delta 20.0; expected the rudder angle in rad, within \+-1.571 \(pi/2\); 20 looks like degrees "
+           r"\(math.radians\(20\) = 0.349\)"),
+    (-1.7, r"delta -1.7; expected .*; -1.7 rad is beyond 90 deg$"),
+    (float("nan"), r"delta nan; expected the rudder angle in rad, within \+-1.571 \(pi/2\)$"),
+], ids=["degrees", "beyond-90", "nan"])
+def test_reset_refuses_a_rudder_in_degrees(delta, said):
+    pilot = HeadingAutopilot(design_pid(PLANT, dt=0.1, rudder_limit=LIMIT, rudder_rate=RATE))
+    with pytest.raises(ValueError, match=said):
+        pilot.reset(delta)
+
+
+def test_reset_beyond_the_limit_returns_at_the_rate():
+    # A ship handed over with 50 deg of rudder to a pilot limited to 35: the rudder starts where it
+    # is and the rate limit brings it back, one RATE * dt per step.
+    d = design_pid(PLANT, dt=0.1, rudder_limit=LIMIT, rudder_rate=RATE)
+    pilot = HeadingAutopilot(d)
+    pilot.reset(math.radians(50))
+    first = pilot.update(0.0, 0.0, 0.0)
+    assert first == pytest.approx(math.radians(50) - RATE * d.dt, abs=1e-12)
+
+
 def test_rudder_limit_of_90_deg_is_accepted():
     # pi/2 itself is the largest limit: 90 deg of rudder and 90 deg/s of rate are radians still.
     d = design_pid(PLANT, dt=0.1, rudder_limit=math.pi / 2, rudder_rate=math.pi / 2)
