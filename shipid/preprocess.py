@@ -27,7 +27,7 @@ import numpy as np
 from scipy.interpolate import make_interp_spline, make_smoothing_spline
 
 from shipid.errors import RecordError
-from shipid.records import CHANNELS, Record
+from shipid.records import CHANNELS, Record, check_yaw_rate_units
 
 __all__ = [
     "DEFAULT_CUTOFF_LU",
@@ -216,7 +216,14 @@ def prepare(record: Record, *, smoothing=None, cutoff_period: float | None = Non
         Smoothed (and resampled) record.
     acc : ndarray of shape (n_samples, 3)
         du/dt, dv/dt (m/s^2), dr/dt (rad/s^2) at ``record.t``.
+
+    Raises
+    ------
+    RecordError
+        A yaw rate that looks like deg/s by its nondimensional size
+        (:func:`shipid.records.check_yaw_rate_units`).
     """
+    check_yaw_rate_units(record)
     splines = _splines(record, SPEEDS, smoothing, cutoff_period)
     smoothed = replace(record, **{c: s(record.t) for c, s in splines.items()},
                        meta=_note(record, SPEEDS, smoothing, cutoff_period))

@@ -52,6 +52,13 @@ _MAX_RUDDER_RAD = math.pi / 2
 #: Yaw rates beyond this (rad/s) are taken for deg/s put where rad/s was expected (no ship
 #: or model turns at 2 rad/s; a simulation reaching it has diverged).
 MAX_YAW_RATE_RAD = 2.0
+#: A nondimensional yaw rate ``r' = |r| Lpp / U`` beyond this, with U the record's top speed, is
+#: taken for deg/s put where rad/s was expected (:func:`check_yaw_rate_units`). A steady turn has
+#: r' = 2 Lpp / D and ships turn no tighter than D = 1.5 Lpp or so: r' up to 1.3 (the SIMMAN 2008
+#: files reach 0.5); the same turns in deg/s give 20-80.
+MAX_NONDIMENSIONAL_YAW_RATE = 5.0
+#: Records whose top speed (m/s) is below this are not judged by :func:`check_yaw_rate_units`.
+_MIN_JUDGED_SPEED = 1e-3
 #: A simulated surge speed outside these multiples of the model's reference speed (the largest of
 #: its training envelope's u, its u0 and the start's u) means the simulation diverged: shipid
 #: models hold the propeller revolutions constant, so none goes astern (a little below 0 is
@@ -68,6 +75,30 @@ MIN_JUDGED_TURN_RAD = 0.05
 #: a heading in degrees (a yaw rate read 10 % off still gives 52-63); ratios within this factor
 #: of 1 are a heading in radians.
 _RATIO_FACTOR = 2.0
+
+
+def check_yaw_rate_units(record: "Record") -> None:
+    """Refuse a measured record whose yaw rate looks like deg/s by its nondimensional size.
+
+    ``Record`` itself catches a yaw rate in deg/s beyond 2 (model scale) and a heading in degrees
+    against r in rad/s; a full-scale record with both psi and r in degrees passes both. Its
+    ``r' = max|r| Lpp / U`` (U the record's top speed) is then 20-80 where a ship's turn gives
+    at most about 1.3. Judged where measured records enter the training pipeline
+    (:func:`shipid.preprocess.prepare`), not on every Record: a simulation's record is judged by
+    the model's own divergence check.
+    """
+    top_speed = float(np.max(np.hypot(record.u, record.v)))
+    if not top_speed > _MIN_JUDGED_SPEED:
+        return
+    r_max = float(np.max(np.abs(record.r)))
+    r_nd = r_max * record.meta.lpp / top_speed
+    if r_nd > MAX_NONDIMENSIONAL_YAW_RATE:
+        raise RecordError(
+            f"{record.name or record.meta.source or 'record'}: channel 'r' reaches {r_max:.3g} rad/s, "
+            f"a nondimensional yaw rate r Lpp/U of {r_nd:.3g} at the record's top speed "
+            f"{top_speed:.3g} m/s (Lpp {record.meta.lpp:g} m); expected r in rad/s, r Lpp/U within "
+            f"{MAX_NONDIMENSIONAL_YAW_RATE:g} (a ship's tightest turn gives about 1.3); were r and psi "
+            "given in degrees (numpy.radians converts), or the wrong Lpp?")
 
 
 def heading_to_yaw_ratio(t: np.ndarray, r: np.ndarray, psi: np.ndarray) -> tuple[float | None, float]:

@@ -6,7 +6,8 @@ import pytest
 
 from shipid.errors import RecordError
 from shipid.maneuvers import Maneuver
-from shipid.records import MIN_JUDGED_TURN_RAD, Record, RecordMeta, heading_to_yaw_ratio
+from shipid.preprocess import prepare
+from shipid.records import MIN_JUDGED_TURN_RAD, Record, RecordMeta, check_yaw_rate_units, heading_to_yaw_ratio
 from shipid.scaling import FroudeScaling
 
 
@@ -165,3 +166,30 @@ def test_simman_names(name, kind, first_mmg_deg, starboard):
 def test_unknown_maneuver_lists_kinds():
     with pytest.raises(ValueError, match="expected one of"):
         Maneuver.parse("spiral 10")
+
+
+def _full_scale_turn(in_degrees: bool) -> Record:
+    # A steady full-scale KVLCC2 turn, 8 m/s and 0.0119 rad/s (the MARIN 35 deg turn's r, r' = 0.47)
+    t = np.arange(0.0, 300.0, 1.0)
+    r = np.full(t.size, 0.0119)
+    psi = r * t
+    if in_degrees:
+        r, psi = np.degrees(r), np.degrees(psi)
+    meta = RecordMeta(ship="KVLCC2", lpp=320.0, scale=1.0, source="unit test", maneuver="turning 35")
+    return Record(t=t, u=np.full(t.size, 8.0), v=np.full(t.size, -0.8), r=r, psi=psi, x=np.zeros(t.size),
+                  y=np.zeros(t.size), delta=np.full(t.size, math.radians(35)), n=np.zeros(t.size),
+                  meta=meta, name="full-scale turn")
+
+
+def test_yaw_rate_and_heading_both_in_degrees_are_refused_by_prepare():
+    # Record itself accepts it: 0.68 deg/s is under 2 "rad/s" and psi follows the integral of r.
+    record = _full_scale_turn(in_degrees=True)
+    with pytest.raises(RecordError, match=r"full-scale turn: channel 'r' reaches 0.682 rad/s, a "
+                                          r"nondimensional yaw rate r Lpp/U of 27.1 .*were r and psi "
+                                          r"given in degrees"):
+        check_yaw_rate_units(record)
+    with pytest.raises(RecordError, match="nondimensional yaw rate"):
+        prepare(record)
+    # In rad/s: r' = 0.0119 * 320 / 8.04 = 0.47, accepted.
+    check_yaw_rate_units(_full_scale_turn(in_degrees=False))
+    prepare(_full_scale_turn(in_degrees=False))
