@@ -69,7 +69,8 @@ def test_rudder_never_exceeds_limit_and_respects_rate():
     p = SHIPS["kcs"]
     # An excitation larger than the gear allows (40 deg orders against a 35 deg limit).
     prog = PseudoRandom(40 * DEG, 1.0, 4.0, seed=3)
-    rec = simulate("kcs", prog, 120.0, output_dt=0.01)
+    with pytest.warns(UserWarning, match="holds it at the ship's limit of 35 deg"):
+        rec = simulate("kcs", prog, 120.0, output_dt=0.01)
     assert np.max(np.abs(rec.delta)) <= p.rudder_limit + 1e-15
     assert np.max(np.abs(rec.delta)) == pytest.approx(p.rudder_limit, abs=1e-12)  # it gets there
     rate = np.abs(np.diff(rec.delta)) / 0.01

@@ -1,5 +1,6 @@
 """The virtual tank against SPEC.md section 3 and against independent checks of its equations."""
 import math
+import warnings
 from dataclasses import replace
 
 import numpy as np
@@ -8,7 +9,7 @@ import pytest
 from shipid.cli import main as shipid_main
 from shipid.errors import RecordError
 from shipid.metrics import imo_check, turning_metrics, zigzag_metrics
-from shipid.programs import Constant, Turning, Zigzag
+from shipid.programs import Constant, PseudoRandom, Replay, Turning, Zigzag
 from shipid.records import Record
 from shipid.tank import (KCS, SHIPS, SensorNoise, default_duration, estimate_noise, get_ship, run_maneuver,
                          self_propulsion_n, simulate)
@@ -396,6 +397,23 @@ def test_rudder_beyond_the_ship_limit_is_refused(tmp_path, capsys):
     assert not (tmp_path / "x.csv").exists()
     # The limit itself is a maneuver of the ship.
     assert run_maneuver("kcs", "turning -35", 0.5).meta.maneuver == "turning -35"
+
+
+def test_open_loop_programs_beyond_the_limit_warn_and_are_held():
+    # A replay or pseudo-random amplitude of 40 deg on a ship whose gear stops at 35 deg: sailed
+    # at 35 deg, with a warning (their names claim no angle, so no error).
+    t = np.arange(0.0, 30.0, 0.1)
+    replay = Replay(t, np.full(t.size, math.radians(40.0)))
+    with pytest.warns(UserWarning, match=r"KCS: the Replay program orders up to 40 deg of rudder; the "
+                                         r"steering gear holds it at the ship's limit of 35 deg"):
+        rec = simulate("kcs", replay, 30.0)
+    assert np.max(np.abs(rec.delta)) == pytest.approx(math.radians(35.0), abs=1e-12)
+    with pytest.warns(UserWarning, match=r"the PseudoRandom program orders up to 40 deg"):
+        simulate("kcs", PseudoRandom(math.radians(40.0), 2.0, 5.0, seed=1), 10.0)
+    # Within the limit: no warning.
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        simulate("kcs", Replay(t, np.full(t.size, math.radians(35.0))), 5.0)
 
 
 def test_estimate_noise_recovers_white_noise_and_bounds_filtered_noise():

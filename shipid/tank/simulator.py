@@ -13,6 +13,7 @@ running).
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 from scipy.optimize import brentq
@@ -175,6 +176,24 @@ def check_rudder_angle(ship, maneuver) -> None:
         )
 
 
+def warn_rudder_held(ship, program) -> None:
+    """Warn where an open-loop program orders more rudder than the ship's limit.
+
+    A replay of another ship's rudder or a pseudo-random program's amplitude beyond the limit is
+    sailed with the rudder held at the limit (the record's ``delta`` is the actual rudder); their
+    names claim no angle, so it is a warning, not an error (:func:`check_rudder_angle`).
+    """
+    p = get_ship(ship)
+    orders = getattr(program, "delta", None)
+    largest = float(np.max(np.abs(orders))) if orders is not None else getattr(program, "amplitude_rad", None)
+    if largest is not None and largest > p.rudder_limit * (1 + 1e-9):
+        limit = math.degrees(p.rudder_limit)
+        warnings.warn(f"{p.name}: the {type(program).__name__} program orders up to "
+                      f"{math.degrees(largest):.3g} deg of rudder; the steering gear holds it at the "
+                      f"ship's limit of {limit:g} deg (the record's delta is the rudder sailed)",
+                      UserWarning, stacklevel=3)
+
+
 def _resolve_noise(noise):
     if noise is None or noise is False:
         return None
@@ -257,6 +276,7 @@ def simulate(ship, program, duration_s: float, dt: float = 0.01, output_dt: floa
     program_maneuver = getattr(program, "maneuver", None)
     if program_maneuver is not None:
         check_rudder_angle(p, program_maneuver)
+    warn_rudder_held(p, program)
     if maneuver is None:
         maneuver = program_maneuver.name if program_maneuver is not None else "other"
     else:
