@@ -7,7 +7,13 @@ replayed as that example replays (the measured rudder from the measured first st
 RMSE at full scale against the raw records), reaches those rows when it is allowed to see
 more than the protocol does. Each row below sees more:
 
-1. ``protocol``: the committed models of the paper's protocol (``models/kvlcc2_*.json``).
+1. ``protocol``: the committed models of the paper's protocol (``models/kvlcc2_*.json``), and
+   the richer basis of row 4 (:data:`RICH`) under the protocol: fitted, and fitted and refined,
+   on the 10/5 and 30/5 only. These rows give the 20/5 hold-out score too (mean displacement
+   RMSE over the protocol's starts, m, model scale), by which the protocol chooses its settings.
+   One more row bounds the paper's own method under the protocol: nu-SVR fitted on the 10/5 and
+   30/5 at each of the 42 settings of the paper's grid (C x gamma, shared by the three outputs),
+   each cell the lowest of them all (an oracle: a setting chosen on the validation rows).
 2. ``one-step, all six``: one-step fit on all six HSVA zigzags, the validation ones included
    (nu-SVR with the paper's settings; the polynomial + RBF RVR with the protocol's tuned settings).
 3. ``+ output error, all six``: row 2's RVR refined by output error on all six records.
@@ -25,7 +31,7 @@ misfit (``noise_sd="misfit"``), with no equation-error prior (``prior=0``: a bes
 regularised one).
 
 Writes ``--out`` (default ``reports/kvlcc2_attainable``): ``README.md`` (the table) and
-``results.json``. About 14 min on 2 cores (the richer basis's fit and refinement is most of it).
+``results.json``. About 11 min on 2 cores (the richer basis's fit and refinement on the three is most of it).
 
 Run (the pinned BLAS kernels of the README's "Reproducible numerics")::
 
@@ -48,7 +54,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import kvlcc2_nusvr_paper as protocol  # noqa: E402  (the protocol's records, settings, scoring)
 
 from shipid.errors import DivergenceError  # noqa: E402
-from shipid.identify import hyperparameters, training_set  # noqa: E402
+from shipid.identify import hyperparameters, prepare_record, training_set  # noqa: E402
 from shipid.model import ShipModel  # noqa: E402
 from shipid.refine import refine_output_error  # noqa: E402
 
@@ -65,9 +71,10 @@ PROTOCOL_MODELS = {
     "RVR poly+RBF, dynamic simulation + output-error": "kvlcc2_rvr_poly_rbf_oe.json",
 }
 CHANNELS = ("u", "v", "r")
-#: A richer basis for the three-record fit: wider RBF columns (gamma 0.2 against the tuned
-#: 0.05/0.05/0.02, so more of them are kept) and monomials up to degree 4 (69 candidates against 34).
+#: A richer basis for the three-record fit: narrower RBF columns (gamma 0.2 against the tuned
+#: 0.05/0.05/0.02, so finer detail) and monomials up to degree 4 (69 candidates against 34).
 RICH = {k: {"gamma": 0.2, "noise_variance": None, "u_scale": 1.0, "polynomial_degree": 4} for k in "uvr"}
+RICH_NAME = f"richer basis (gamma {RICH['u']['gamma']:g}, degree {RICH['u']['polynomial_degree']})"
 RICH_WEIGHT = 8
 EVERY = 3
 MAX_NFEV = 60
@@ -94,6 +101,12 @@ def refined(model: ShipModel, records: list, every) -> ShipModel:
                                    fit_start=False, prior=0.0, max_nfev=MAX_NFEV)
 
 
+def holdout_m(model: ShipModel, records: dict) -> float:
+    """The protocol's 20/5 hold-out score of a model (m, model scale)."""
+    prepared, _ = prepare_record(records[protocol.HOLDOUT], resample_dt=protocol.PAPER_STEP_S)
+    return protocol.score_holdout(model, prepared)
+
+
 def refinement_task(name: str, fit_keys, refine_keys, every, score_keys, settings: dict,
                     data_dir: Path) -> dict:
     """One row: fit on ``fit_keys``, refine on ``refine_keys``, score on ``score_keys`` (a worker)."""
@@ -105,9 +118,30 @@ def refinement_task(name: str, fit_keys, refine_keys, every, score_keys, setting
     except DivergenceError:
         # the fit's own replay diverges: refine the protocol's model instead (it replays them all)
         model, began = refined(ShipModel.load(POLY_RBF_MODEL), targets, every), "protocol model"
-    return {"name": name, "fitted_on": list(fit_keys), "refined_on": list(refine_keys),
-            "every": every, "refinement_start": began, "rmse": rmse_rows(model, records, score_keys),
-            "elapsed_s": time.perf_counter() - start}
+    row = {"name": name, "fitted_on": list(fit_keys), "refined_on": list(refine_keys),
+           "every": every, "refinement_start": began, "rmse": rmse_rows(model, records, score_keys)}
+    if tuple(fit_keys) == protocol.TRAIN:
+        row["holdout_m"] = holdout_m(model, records)
+    return {**row, "elapsed_s": time.perf_counter() - start}
+
+
+def grid_task(C: float, gamma: float, data_dir: Path) -> dict:
+    """One nu-SVR setting of the paper's grid (shared by the three outputs) under the protocol."""
+    records = protocol.load_records(data_dir)
+    ts = training_set([records[k] for k in protocol.TRAIN], resample_dt=protocol.PAPER_STEP_S)
+    model = protocol.fit(ts, "nu-svr", hyperparameters("nu-svr", C=C, gamma=gamma, nu=0.5), {})
+    return {"C": C, "gamma": gamma, "rmse": rmse_rows(model, records, TABLE2_ROWS)}
+
+
+def best_of_grid(grid: list) -> dict:
+    """The lowest RMSE of each record and channel over the grid, and the setting that gave it."""
+    rmse, where = {}, {}
+    for key in TABLE2_ROWS:
+        scored = [g for g in grid if isinstance(g["rmse"][key], dict)]
+        best = {c: min(scored, key=lambda g: g["rmse"][key][c]) for c in CHANNELS}
+        rmse[key] = {c: best[c]["rmse"][key][c] for c in CHANNELS}
+        where[key] = {c: {"C": best[c]["C"], "gamma": best[c]["gamma"]} for c in CHANNELS}
+    return {"rmse": rmse, "settings": where}
 
 
 def run(out: Path, *, data_dir: Path, weights, n_jobs: int) -> dict:
@@ -117,8 +151,17 @@ def run(out: Path, *, data_dir: Path, weights, n_jobs: int) -> dict:
     settings = ShipModel.load(POLY_RBF_MODEL).provenance["hyperparameters"]
     rows = []
     for name, file in PROTOCOL_MODELS.items():
+        model = ShipModel.load(ROOT / "models" / file)
         rows.append({"name": f"protocol: {name}", "fitted_on": list(protocol.TRAIN),
-                     "rmse": rmse_rows(ShipModel.load(ROOT / "models" / file), records, TABLE2_ROWS)})
+                     "rmse": rmse_rows(model, records, TABLE2_ROWS), "holdout_m": holdout_m(model, records)})
+    rich = fit_rvr([records[k] for k in protocol.TRAIN], RICH)
+    rows.append({"name": f"protocol: RVR poly+RBF, {RICH_NAME}", "fitted_on": list(protocol.TRAIN),
+                 "rmse": rmse_rows(rich, records, TABLE2_ROWS), "holdout_m": holdout_m(rich, records)})
+    grid = Parallel(n_jobs=n_jobs)(delayed(grid_task)(C, gamma, data_dir)
+                                   for C in protocol.FULL_C for gamma in protocol.FULL_GAMMA)
+    rows.append({"name": f"protocol: nu-SVR, the lowest of each cell over the paper's grid ({len(grid)} "
+                         "settings of C x gamma shared by the outputs; an oracle, chosen on these rows)",
+                 "fitted_on": list(protocol.TRAIN), **best_of_grid(grid)})
     ts_all = training_set([records[k] for k in HSVA], resample_dt=protocol.PAPER_STEP_S)
     nu = protocol.fit(ts_all, "nu-svr", hyperparameters("nu-svr", **protocol.PAPER_SETTINGS), {})
     rows.append({"name": "one-step, all six: nu-SVR, published settings", "fitted_on": HSVA,
@@ -130,19 +173,24 @@ def run(out: Path, *, data_dir: Path, weights, n_jobs: int) -> dict:
         return tuple(1 if k == "HSVA 10/10 S" else w for k in TABLE2_ROWS)
 
     tasks = [("+ output error, all six: RVR poly+RBF", HSVA, HSVA, EVERY, TABLE2_ROWS, settings)]
+    tasks += [(f"protocol: RVR poly+RBF, {RICH_NAME} + output error", protocol.TRAIN, protocol.TRAIN,
+               EVERY, TABLE2_ROWS, RICH)]
     tasks += [(f"fit + output error, the three (10/10 S x{w}): RVR poly+RBF", TABLE2_ROWS, TABLE2_ROWS,
                every_of(w), TABLE2_ROWS, settings) for w in weights]
-    tasks += [(f"fit + output error, the three (10/10 S x{RICH_WEIGHT}): RVR poly+RBF, richer basis "
-               f"(gamma {RICH['u']['gamma']:g}, degree {RICH['u']['polynomial_degree']})", TABLE2_ROWS,
-               TABLE2_ROWS, every_of(RICH_WEIGHT), TABLE2_ROWS, RICH)]
+    tasks += [(f"fit + output error, the three (10/10 S x{RICH_WEIGHT}): RVR poly+RBF, {RICH_NAME}",
+               TABLE2_ROWS, TABLE2_ROWS, every_of(RICH_WEIGHT), TABLE2_ROWS, RICH)]
     tasks += [(f"in-sample: RVR poly+RBF fitted and refined on {k} alone", (k,), (k,), EVERY, (k,), settings)
               for k in TABLE2_ROWS]
-    # the longest task (the richer basis, about 14 min) first, so that two workers share the rest
-    tasks.sort(key=lambda task: task[5] is not RICH)
-    rows += Parallel(n_jobs=n_jobs)(delayed(refinement_task)(*task, data_dir) for task in tasks)
+    # the longest task (the richer basis on the three, about 10 min) first, so that two workers
+    # share the rest; the rows keep the order above
+    first = sorted(tasks, key=lambda task: not (task[5] is RICH and task[1] == TABLE2_ROWS))
+    done = Parallel(n_jobs=n_jobs)(delayed(refinement_task)(*task, data_dir) for task in first)
+    by_name = {row["name"]: row for row in done}
+    rows += [by_name[task[0]] for task in tasks]
+    rows.sort(key=lambda row: not row["name"].startswith("protocol:"))  # the protocol's rows first
     results = {"created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
                "settings": settings, "channels": CHANNELS, "max_nfev": MAX_NFEV, "weights": list(weights),
-               "paper_table2": {k: protocol.PAPER_TABLE2[k] for k in TABLE2_ROWS}, "rows": rows,
+               "paper_table2": {k: protocol.PAPER_TABLE2[k] for k in TABLE2_ROWS}, "rows": rows, "nu_svr_grid": grid,
                "elapsed_s": time.perf_counter() - started}
     (out / "results.json").write_text(json.dumps(protocol._jsonable(results), indent=1), encoding="utf-8")
     (out / "README.md").write_text(report(results), encoding="utf-8")
@@ -161,7 +209,7 @@ def _cell(rmse, key) -> str:
 
 
 def report(results) -> str:
-    head = "| fit | " + " | ".join(TABLE2_ROWS) + " |"
+    head = "| fit | " + " | ".join(TABLE2_ROWS) + " | 20/5 hold-out (m) |"
     lines = [
         "# KVLCC2: how close a model of the class comes to the paper's Table 2",
         "",
@@ -174,13 +222,15 @@ def report(results) -> str:
         f"no prior, measured starts, at most {results['max_nfev']} evaluations.",
         "",
         head,
-        "|---|" + "---|" * len(TABLE2_ROWS),
+        "|---|" + "---|" * (len(TABLE2_ROWS) + 1),
         "| paper Table 2 (nu-SVR) | " + " | ".join(
-            " / ".join(f"{p:.4g}" for p in protocol.PAPER_TABLE2[k]) for k in TABLE2_ROWS) + " |",
+            " / ".join(f"{p:.4g}" for p in protocol.PAPER_TABLE2[k]) for k in TABLE2_ROWS) + " | |",
     ]
     for row in results["rows"]:
         mark = " +" if row.get("refinement_start") == "protocol model" else ""
-        lines.append(f"| {row['name']}{mark} | " + " | ".join(_cell(row["rmse"], k) for k in TABLE2_ROWS) + " |")
+        hold = f"{row['holdout_m']:.3f}" if "holdout_m" in row else ""
+        lines.append(f"| {row['name']}{mark} | " + " | ".join(_cell(row["rmse"], k) for k in TABLE2_ROWS)
+                     + f" | {hold} |")
     lines.append("")
     return "\n".join(lines)
 
