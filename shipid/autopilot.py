@@ -261,6 +261,19 @@ def design_pid(nomoto: Nomoto, *, dt: float, rudder_limit: float, rudder_rate: f
     )
 
 
+def _check_rudder_start(delta) -> float:
+    """The autopilot's starting rudder (rad) as a float; refused if not finite or beyond pi/2."""
+    delta = float(delta)
+    if not (math.isfinite(delta) and abs(delta) <= MAX_RUDDER_LIMIT_RAD):
+        hint = ""
+        if math.isfinite(delta):
+            hint = (f"; {delta:g} looks like degrees (math.radians({delta:g}) = {math.radians(delta):.3g})"
+                    if 3 <= abs(delta) <= 90 else f"; {delta:g} rad is beyond 90 deg")
+        raise ValueError(f"delta {delta!r}; expected the rudder angle in rad, within "
+                         f"+-{MAX_RUDDER_LIMIT_RAD:.4g} (pi/2){hint}")
+    return delta
+
+
 @dataclass
 class HeadingAutopilot:
     """The discrete PID of an :class:`AutopilotDesign`, one :meth:`update` per step ``dt``.
@@ -279,22 +292,17 @@ class HeadingAutopilot:
     delta: float = 0.0
     saturated_steps: int = field(default=0)
 
+    def __post_init__(self):
+        self.delta = _check_rudder_start(self.delta)
+
     def reset(self, delta: float = 0.0) -> None:
         """Start again with a zero integral and the rudder at ``delta`` (rad).
 
         The rudder may start beyond the design's limit (a ship handed over in a hard turn): the
         rate limit then brings it back. Beyond pi/2, or not finite, it is refused.
         """
-        delta = float(delta)
-        if not (math.isfinite(delta) and abs(delta) <= MAX_RUDDER_LIMIT_RAD):
-            hint = ""
-            if math.isfinite(delta):
-                hint = (f"; {delta:g} looks like degrees (math.radians({delta:g}) = {math.radians(delta):.3g})"
-                        if 3 <= abs(delta) <= 90 else f"; {delta:g} rad is beyond 90 deg")
-            raise ValueError(f"delta {delta!r}; expected the rudder angle in rad, within "
-                             f"+-{MAX_RUDDER_LIMIT_RAD:.4g} (pi/2){hint}")
+        self.delta = _check_rudder_start(delta)
         self.integral = 0.0
-        self.delta = delta
         self.saturated_steps = 0
 
     def update(self, psi_ref: float, psi: float, r: float) -> float:

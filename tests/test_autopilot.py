@@ -76,6 +76,8 @@ def test_reset_refuses_a_rudder_in_degrees(delta, said):
     pilot = HeadingAutopilot(design_pid(PLANT, dt=0.1, rudder_limit=LIMIT, rudder_rate=RATE))
     with pytest.raises(ValueError, match=said):
         pilot.reset(delta)
+    with pytest.raises(ValueError, match=said):  # and at construction
+        HeadingAutopilot(pilot.design, delta=delta)
 
 
 def test_reset_beyond_the_limit_returns_at_the_rate():
