@@ -57,8 +57,12 @@ MAX_YAW_RATE_RAD = 2.0
 #: r' = 2 Lpp / D and ships turn no tighter than D = 1.5 Lpp or so: r' up to 1.3 (the SIMMAN 2008
 #: files reach 0.5); the same turns in deg/s give 20-80.
 MAX_NONDIMENSIONAL_YAW_RATE = 5.0
-#: Records whose top speed (m/s) is below this are not judged by :func:`check_yaw_rate_units`.
-_MIN_JUDGED_SPEED = 1e-3
+#: Records whose top Froude number U / sqrt(g Lpp) is below this are not judged by
+#: :func:`check_yaw_rate_units`: a ship turned by tugs or thrusters at a crawl, or a vehicle
+#: pivoting, can pass r' = 5 in rad/s. Maneuvering tests sail at 0.1-0.3 (the SIMMAN 2008
+#: KVLCC2 at 0.142).
+_MIN_JUDGED_FROUDE = 0.05
+_G = 9.81
 #: A simulated surge speed outside these multiples of the model's reference speed (the largest of
 #: its training envelope's u, its u0 and the start's u) means the simulation diverged: shipid
 #: models hold the propeller revolutions constant, so none goes astern (a little below 0 is
@@ -83,12 +87,13 @@ def check_yaw_rate_units(record: "Record") -> None:
     ``Record`` itself catches a yaw rate in deg/s beyond 2 (model scale) and a heading in degrees
     against r in rad/s; a full-scale record with both psi and r in degrees passes both. Its
     ``r' = max|r| Lpp / U`` (U the record's top speed) is then 20-80 where a ship's turn gives
-    at most about 1.3. Judged where measured records enter the training pipeline
+    at most about 1.3. Records slower than Froude number 0.05 throughout are not judged (a turn
+    on thrusters can be tight there). Judged where measured records enter the training pipeline
     (:func:`shipid.preprocess.prepare`), not on every Record: a simulation's record is judged by
     the model's own divergence check.
     """
     top_speed = float(np.max(np.hypot(record.u, record.v)))
-    if not top_speed > _MIN_JUDGED_SPEED:
+    if not top_speed > _MIN_JUDGED_FROUDE * math.sqrt(_G * record.meta.lpp):
         return
     r_max = float(np.max(np.abs(record.r)))
     r_nd = r_max * record.meta.lpp / top_speed

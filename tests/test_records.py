@@ -1,5 +1,6 @@
 """Record: exact CSV round trip, validation messages, selections and Froude scaling."""
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -193,3 +194,7 @@ def test_yaw_rate_and_heading_both_in_degrees_are_refused_by_prepare():
     # In rad/s: r' = 0.0119 * 320 / 8.04 = 0.47, accepted.
     check_yaw_rate_units(_full_scale_turn(in_degrees=False))
     prepare(_full_scale_turn(in_degrees=False))
+    # A crawl (Froude number 0.0018, a ship turned by tugs) is not judged: r' = 8.4 in rad/s.
+    crawl = replace(_full_scale_turn(in_degrees=False), u=np.full(300, 0.1), v=np.zeros(300),
+                    r=np.full(300, math.radians(0.15)), psi=math.radians(0.15) * np.arange(300.0))
+    check_yaw_rate_units(crawl)
