@@ -408,12 +408,17 @@ def test_open_loop_programs_beyond_the_limit_warn_and_are_held():
                                          r"steering gear holds it at the ship's limit of 35 deg"):
         rec = simulate("kcs", replay, 30.0)
     assert np.max(np.abs(rec.delta)) == pytest.approx(math.radians(35.0), abs=1e-12)
-    with pytest.warns(UserWarning, match=r"the PseudoRandom program orders up to 40 deg"):
+    with pytest.warns(UserWarning, match=r"the PseudoRandom program draws orders up to 40 deg"):
         simulate("kcs", PseudoRandom(math.radians(40.0), 2.0, 5.0, seed=1), 10.0)
-    # Within the limit: no warning.
+    # No warning within the limit and its 0.5 deg of slack (a replayed record's sensor noise at
+    # 35 deg), nor for a part of the series that the simulation does not reach.
+    late = np.where(t < 20.0, math.radians(10.0), math.radians(40.0))
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        simulate("kcs", Replay(t, np.full(t.size, math.radians(35.0))), 5.0)
+        simulate("kcs", Replay(t, np.full(t.size, math.radians(35.4))), 5.0)
+        simulate("kcs", Replay(t, late), 10.0)
+    with pytest.warns(UserWarning, match="orders up to 40 deg"):
+        simulate("kcs", Replay(t, late), 25.0)
 
 
 def test_estimate_noise_recovers_white_noise_and_bounds_filtered_noise():

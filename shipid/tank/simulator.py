@@ -19,7 +19,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from shipid.maneuvers import rudder_beyond
-from shipid.programs import RudderActuator
+from shipid.programs import PseudoRandom, Replay, RudderActuator
 from shipid.records import Record, RecordMeta
 from shipid.tank.mmg import forces, make_derivative
 from shipid.tank.noise import SensorNoise, add_noise
@@ -148,6 +148,11 @@ def check_revolutions(ship, n: float, u: float | None = None) -> float:
     )
 
 
+#: Slack of :func:`warn_rudder_held` over the rudder limit (rad, 0.5 deg): a replayed record
+#: sailed at the limit carries its rudder sensor's noise beyond it (0.3 deg in a noisy tank turn).
+RUDDER_HELD_TOLERANCE_RAD = math.radians(0.5)
+
+
 def check_rudder_angle(ship, maneuver) -> None:
     """Refuse a zigzag or turning circle whose rudder angle exceeds the ship's rudder limit.
 
@@ -176,19 +181,27 @@ def check_rudder_angle(ship, maneuver) -> None:
         )
 
 
-def warn_rudder_held(ship, program) -> None:
-    """Warn where an open-loop program orders more rudder than the ship's limit.
+def warn_rudder_held(ship, program, duration_s: float) -> None:
+    """Warn where a Replay or PseudoRandom program may order more rudder than the ship's limit.
 
-    A replay of another ship's rudder or a pseudo-random program's amplitude beyond the limit is
-    sailed with the rudder held at the limit (the record's ``delta`` is the actual rudder); their
-    names claim no angle, so it is a warning, not an error (:func:`check_rudder_angle`).
+    A replay of another ship's rudder, or a pseudo-random amplitude, beyond the limit is sailed
+    with the rudder held at the limit (the record's ``delta`` is the actual rudder); their names
+    claim no angle, so it is a warning, not an error (:func:`check_rudder_angle`). A Replay is
+    judged over the part that ``duration_s`` sails, with :data:`RUDDER_HELD_TOLERANCE_RAD` of
+    slack for the sensor noise of a replayed record at the limit; a PseudoRandom by its amplitude,
+    the bound of its draws.
     """
     p = get_ship(ship)
-    orders = getattr(program, "delta", None)
-    largest = float(np.max(np.abs(orders))) if orders is not None else getattr(program, "amplitude_rad", None)
-    if largest is not None and largest > p.rudder_limit * (1 + 1e-9):
+    if isinstance(program, Replay):
+        sailed = program.t <= program.t[0] + duration_s
+        largest, verb = float(np.max(np.abs(program.delta[sailed]))), "orders"
+    elif isinstance(program, PseudoRandom):
+        largest, verb = program.amplitude_rad, "draws orders"
+    else:
+        return
+    if largest > p.rudder_limit + RUDDER_HELD_TOLERANCE_RAD:
         limit = math.degrees(p.rudder_limit)
-        warnings.warn(f"{p.name}: the {type(program).__name__} program orders up to "
+        warnings.warn(f"{p.name}: the {type(program).__name__} program {verb} up to "
                       f"{math.degrees(largest):.3g} deg of rudder; the steering gear holds it at the "
                       f"ship's limit of {limit:g} deg (the record's delta is the rudder sailed)",
                       UserWarning, stacklevel=3)
@@ -276,7 +289,7 @@ def simulate(ship, program, duration_s: float, dt: float = 0.01, output_dt: floa
     program_maneuver = getattr(program, "maneuver", None)
     if program_maneuver is not None:
         check_rudder_angle(p, program_maneuver)
-    warn_rudder_held(p, program)
+    warn_rudder_held(p, program, duration_s)
     if maneuver is None:
         maneuver = program_maneuver.name if program_maneuver is not None else "other"
     else:
