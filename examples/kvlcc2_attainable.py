@@ -11,9 +11,10 @@ more than the protocol does. Each row below sees more:
    the richer basis of row 4 (:data:`RICH`) under the protocol: fitted, and fitted and refined,
    on the 10/5 and 30/5 only. These rows give the 20/5 hold-out score too (mean displacement
    RMSE over the protocol's starts, m, model scale), by which the protocol chooses its settings.
-   One more row bounds the paper's own method under the protocol: nu-SVR fitted on the 10/5 and
-   30/5 at each of the 42 settings of the paper's grid (C x gamma, shared by the three outputs),
-   each cell the lowest of them all (an oracle: a setting chosen on the validation rows).
+   One more row bounds the paper's method under the protocol: nu-SVR fitted on the 10/5 and
+   30/5 at each of the 42 settings of the example's grid over the paper's ranges (C x gamma,
+   one setting shared by the three outputs), each cell the lowest of them all (an oracle: a
+   setting chosen on the validation rows).
 2. ``one-step, all six``: one-step fit on all six HSVA zigzags, the validation ones included
    (nu-SVR with the paper's settings; the polynomial + RBF RVR with the protocol's tuned settings).
 3. ``+ output error, all six``: row 2's RVR refined by output error on all six records.
@@ -138,6 +139,9 @@ def best_of_grid(grid: list) -> dict:
     rmse, where = {}, {}
     for key in TABLE2_ROWS:
         scored = [g for g in grid if isinstance(g["rmse"][key], dict)]
+        if not scored:
+            rmse[key], where[key] = "diverged", None
+            continue
         best = {c: min(scored, key=lambda g: g["rmse"][key][c]) for c in CHANNELS}
         rmse[key] = {c: best[c]["rmse"][key][c] for c in CHANNELS}
         where[key] = {c: {"C": best[c]["C"], "gamma": best[c]["gamma"]} for c in CHANNELS}
@@ -159,8 +163,9 @@ def run(out: Path, *, data_dir: Path, weights, n_jobs: int) -> dict:
                  "rmse": rmse_rows(rich, records, TABLE2_ROWS), "holdout_m": holdout_m(rich, records)})
     grid = Parallel(n_jobs=n_jobs)(delayed(grid_task)(C, gamma, data_dir)
                                    for C in protocol.FULL_C for gamma in protocol.FULL_GAMMA)
-    rows.append({"name": f"protocol: nu-SVR, the lowest of each cell over the paper's grid ({len(grid)} "
-                         "settings of C x gamma shared by the outputs; an oracle, chosen on these rows)",
+    rows.append({"name": f"protocol: nu-SVR, the lowest of each cell over a grid of the paper's ranges "
+                         f"({len(grid)} settings of C x gamma shared by the outputs; an oracle, chosen "
+                         "on these rows)",
                  "fitted_on": list(protocol.TRAIN), **best_of_grid(grid)})
     ts_all = training_set([records[k] for k in HSVA], resample_dt=protocol.PAPER_STEP_S)
     nu = protocol.fit(ts_all, "nu-svr", hyperparameters("nu-svr", **protocol.PAPER_SETTINGS), {})
@@ -183,10 +188,9 @@ def run(out: Path, *, data_dir: Path, weights, n_jobs: int) -> dict:
               for k in TABLE2_ROWS]
     # the longest task (the richer basis on the three, about 10 min) first, so that two workers
     # share the rest; the rows keep the order above
-    first = sorted(tasks, key=lambda task: not (task[5] is RICH and task[1] == TABLE2_ROWS))
-    done = Parallel(n_jobs=n_jobs)(delayed(refinement_task)(*task, data_dir) for task in first)
-    by_name = {row["name"]: row for row in done}
-    rows += [by_name[task[0]] for task in tasks]
+    first = sorted(range(len(tasks)), key=lambda i: not (tasks[i][5] is RICH and tasks[i][1] == TABLE2_ROWS))
+    done = Parallel(n_jobs=n_jobs)(delayed(refinement_task)(*tasks[i], data_dir) for i in first)
+    rows += [row for _, row in sorted(zip(first, done), key=lambda pair: pair[0])]
     rows.sort(key=lambda row: not row["name"].startswith("protocol:"))  # the protocol's rows first
     results = {"created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
                "settings": settings, "channels": CHANNELS, "max_nfev": MAX_NFEV, "weights": list(weights),

@@ -228,8 +228,9 @@ def test_tuned_speed_rmse_reproduces_example(records, train, maneuver):
 #: r 0.0149 > 0.0133.
 _TABLE2_GAP = ("not reached by the nu-SVR paper's protocol on these records (train 10/5 + 30/5, "
                "DS-tuned C and gamma); see the numbers in the comment above and reports/kvlcc2. "
-               "make kvlcc2-attainable: no setting of the paper's grid reaches the 20/10 S surge "
-               "under the protocol (best 0.048 m/s), a model fitted on the three rows does")
+               "make kvlcc2-attainable: no shared C x gamma of a 42-point grid over the paper's "
+               "ranges reaches the 20/10 S surge under the protocol (best 0.048 m/s), a model "
+               "fitted on the three rows does")
 
 
 @pytest.mark.xfail(strict=True, reason=_TABLE2_GAP)
