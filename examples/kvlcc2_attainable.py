@@ -14,7 +14,8 @@ more than the protocol does. Each row below sees more:
    One more row bounds the paper's method under the protocol: nu-SVR fitted on the 10/5 and
    30/5 at each of the 42 settings of the example's grid over the paper's ranges (C x gamma,
    one setting shared by the three outputs), each cell the lowest of them all (an oracle: a
-   setting chosen on the validation rows).
+   setting chosen on the validation rows); and once more with only the surge regressor's setting
+   varied, the sway and yaw regressors at the DS-tuned nu-SVR's own (``models/kvlcc2_nusvr_ds.json``).
 2. ``one-step, all six``: one-step fit on all six HSVA zigzags, the validation ones included
    (nu-SVR with the paper's settings; the polynomial + RBF RVR with the protocol's tuned settings).
 3. ``+ output error, all six``: row 2's RVR refined by output error on all six records.
@@ -32,7 +33,7 @@ misfit (``noise_sd="misfit"``), with no equation-error prior (``prior=0``: a bes
 regularised one).
 
 Writes ``--out`` (default ``reports/kvlcc2_attainable``): ``README.md`` (the table) and
-``results.json``. About 11 min on 2 cores (the richer basis's fit and refinement on the three is most of it).
+``results.json``. About 13 min on 2 cores (the richer basis's fit and refinement on the three is most of it).
 
 Run (the pinned BLAS kernels of the README's "Reproducible numerics")::
 
@@ -64,6 +65,8 @@ HSVA = [k for k in protocol.RECORDS if k.startswith("HSVA")]
 TABLE2_ROWS = ("HSVA 10/10 S", "HSVA 15/5", "HSVA 20/10 S")
 #: The protocol's tuned polynomial + RBF RVR: its settings are refitted on more data.
 POLY_RBF_MODEL = ROOT / "models" / "kvlcc2_rvr_poly_rbf.json"
+#: The protocol's DS-tuned nu-SVR (settings per output): its surge regressor's grid row.
+NUSVR_DS_MODEL = "kvlcc2_nusvr_ds.json"
 #: Committed models of the protocol, by row name.
 PROTOCOL_MODELS = {
     "nu-SVR, published settings": "kvlcc2_nusvr_paper.json",
@@ -126,11 +129,16 @@ def refinement_task(name: str, fit_keys, refine_keys, every, score_keys, setting
     return {**row, "elapsed_s": time.perf_counter() - start}
 
 
-def grid_task(C: float, gamma: float, data_dir: Path) -> dict:
-    """One nu-SVR setting of the paper's grid (shared by the three outputs) under the protocol."""
+def grid_task(C: float, gamma: float, data_dir: Path, base=None) -> dict:
+    """One nu-SVR setting under the protocol: shared by the three outputs, or with ``base`` (the
+    settings per output) only the surge regressor's."""
     records = protocol.load_records(data_dir)
     ts = training_set([records[k] for k in protocol.TRAIN], resample_dt=protocol.PAPER_STEP_S)
-    model = protocol.fit(ts, "nu-svr", hyperparameters("nu-svr", C=C, gamma=gamma, nu=0.5), {})
+    if base is None:
+        settings = hyperparameters("nu-svr", C=C, gamma=gamma, nu=0.5)
+    else:
+        settings = {o: {**base[o], **({"C": C, "gamma": gamma} if o == "u" else {})} for o in base}
+    model = protocol.fit(ts, "nu-svr", settings, {})
     return {"C": C, "gamma": gamma, "rmse": rmse_rows(model, records, TABLE2_ROWS)}
 
 
@@ -161,12 +169,18 @@ def run(out: Path, *, data_dir: Path, weights, n_jobs: int) -> dict:
     rich = fit_rvr([records[k] for k in protocol.TRAIN], RICH)
     rows.append({"name": f"protocol: RVR poly+RBF, {RICH_NAME}", "fitted_on": list(protocol.TRAIN),
                  "rmse": rmse_rows(rich, records, TABLE2_ROWS), "holdout_m": holdout_m(rich, records)})
-    grid = Parallel(n_jobs=n_jobs)(delayed(grid_task)(C, gamma, data_dir)
-                                   for C in protocol.FULL_C for gamma in protocol.FULL_GAMMA)
+    points = [(C, gamma) for C in protocol.FULL_C for gamma in protocol.FULL_GAMMA]
+    grid = Parallel(n_jobs=n_jobs)(delayed(grid_task)(C, gamma, data_dir) for C, gamma in points)
     rows.append({"name": f"protocol: nu-SVR, the lowest of each cell over a grid of the paper's ranges "
                          f"({len(grid)} settings of C x gamma shared by the outputs; an oracle, chosen "
                          "on these rows)",
                  "fitted_on": list(protocol.TRAIN), **best_of_grid(grid)})
+    ds = ShipModel.load(ROOT / "models" / NUSVR_DS_MODEL).provenance["hyperparameters"]
+    surge_grid = Parallel(n_jobs=n_jobs)(delayed(grid_task)(C, gamma, data_dir, ds) for C, gamma in points)
+    rows.append({"name": f"protocol: nu-SVR, dynamic simulation (`models/{NUSVR_DS_MODEL}`) with its surge "
+                         f"regressor's C x gamma varied over the same {len(surge_grid)}, the lowest of each "
+                         "cell (an oracle)",
+                 "fitted_on": list(protocol.TRAIN), **best_of_grid(surge_grid)})
     ts_all = training_set([records[k] for k in HSVA], resample_dt=protocol.PAPER_STEP_S)
     nu = protocol.fit(ts_all, "nu-svr", hyperparameters("nu-svr", **protocol.PAPER_SETTINGS), {})
     rows.append({"name": "one-step, all six: nu-SVR, published settings", "fitted_on": HSVA,
@@ -195,6 +209,7 @@ def run(out: Path, *, data_dir: Path, weights, n_jobs: int) -> dict:
     results = {"created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
                "settings": settings, "channels": CHANNELS, "max_nfev": MAX_NFEV, "weights": list(weights),
                "paper_table2": {k: protocol.PAPER_TABLE2[k] for k in TABLE2_ROWS}, "rows": rows, "nu_svr_grid": grid,
+               "nu_svr_surge_grid": surge_grid,
                "elapsed_s": time.perf_counter() - started}
     (out / "results.json").write_text(json.dumps(protocol._jsonable(results), indent=1), encoding="utf-8")
     (out / "README.md").write_text(report(results), encoding="utf-8")
