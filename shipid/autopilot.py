@@ -35,19 +35,24 @@ MAX_RUDDER_LIMIT_RAD = math.pi / 2
 MAX_RUDDER_RATE_RAD_S = math.pi / 2
 
 
+def _degrees_hint(value: float, high: float, unit: str) -> str:
+    """The hint for an angle (``unit`` "rad") or rate ("rad/s") ``value`` beyond ``high``: degrees
+    only where the value in radians would be a sensible one, from 3 on; "" within ``high``."""
+    magnitude = abs(value)
+    if not (math.isfinite(value) and magnitude > high):
+        return ""
+    deg = "degrees" if unit == "rad" else "deg/s"
+    if 3 <= magnitude and math.radians(magnitude) <= high:
+        return f"; {value:g} looks like {deg} (math.radians({value:g}) = {math.radians(value):.3g})"
+    return f"; {value:g} {unit} is beyond {math.degrees(high):g} {'deg' if unit == 'rad' else 'deg/s'}"
+
+
 def _check_steering(rudder_limit: float, rudder_rate: float) -> None:
     """Refuse a rudder limit or rate that is not positive, not finite or looks like degrees."""
     for name, value, high, unit in (("rudder_limit", rudder_limit, MAX_RUDDER_LIMIT_RAD, "rad"),
                                     ("rudder_rate", rudder_rate, MAX_RUDDER_RATE_RAD_S, "rad/s")):
         if not (math.isfinite(value) and 0 < value <= high):
-            hint = ""
-            if math.isfinite(value) and value > high:
-                # degrees only where the value in radians would be a sensible one
-                hint = (f"; {value:g} looks like {'degrees' if unit == 'rad' else 'deg/s'} "
-                        f"(math.radians({value:g}) = {math.radians(value):.3g})"
-                        if math.radians(value) <= high and value >= 3 else
-                        f"; {value:g} {unit} is beyond {math.degrees(high):g} "
-                        f"{'deg' if unit == 'rad' else 'deg/s'}")
+            hint = _degrees_hint(value, high, unit)
             raise ValueError(f"{name} {value!r}; expected a {name.replace('_', ' ')} in {unit}, in "
                              f"(0, {high:.4g}] (pi/2){hint}")
 
@@ -265,12 +270,8 @@ def _check_rudder_start(delta) -> float:
     """The autopilot's starting rudder (rad) as a float; refused if not finite or beyond pi/2."""
     delta = float(delta)
     if not (math.isfinite(delta) and abs(delta) <= MAX_RUDDER_LIMIT_RAD):
-        hint = ""
-        if math.isfinite(delta):
-            hint = (f"; {delta:g} looks like degrees (math.radians({delta:g}) = {math.radians(delta):.3g})"
-                    if 3 <= abs(delta) <= 90 else f"; {delta:g} rad is beyond 90 deg")
         raise ValueError(f"delta {delta!r}; expected the rudder angle in rad, within "
-                         f"+-{MAX_RUDDER_LIMIT_RAD:.4g} (pi/2){hint}")
+                         f"+-{MAX_RUDDER_LIMIT_RAD:.4g} (pi/2){_degrees_hint(delta, MAX_RUDDER_LIMIT_RAD, 'rad')}")
     return delta
 
 
