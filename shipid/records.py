@@ -31,6 +31,7 @@ import numpy as np
 
 from shipid.errors import RecordError
 from shipid.maneuvers import Maneuver
+from shipid.scaling import FroudeScaling, G
 
 #: Channels of a record with their SI units, in file order.
 CHANNELS = {
@@ -62,7 +63,6 @@ MAX_NONDIMENSIONAL_YAW_RATE = 5.0
 #: pivoting, can pass r' = 5 in rad/s. Maneuvering tests sail at 0.1-0.3 (the SIMMAN 2008
 #: KVLCC2 at 0.142).
 _MIN_JUDGED_FROUDE = 0.05
-_G = 9.81
 #: A simulated surge speed outside these multiples of the model's reference speed (the largest of
 #: its training envelope's u, its u0 and the start's u) means the simulation diverged: shipid
 #: models hold the propeller revolutions constant, so none goes astern (a little below 0 is
@@ -93,7 +93,7 @@ def check_yaw_rate_units(record: "Record") -> None:
     the model's own divergence check.
     """
     top_speed = float(np.max(np.hypot(record.u, record.v)))
-    if not top_speed > _MIN_JUDGED_FROUDE * math.sqrt(_G * record.meta.lpp):
+    if not top_speed > _MIN_JUDGED_FROUDE * math.sqrt(G * record.meta.lpp):
         return
     r_max = float(np.max(np.abs(record.r)))
     r_nd = r_max * record.meta.lpp / top_speed
@@ -378,8 +378,6 @@ class Record:
         revolutions with 1/sqrt(lambda); angles are unchanged. ``scale`` is the target ratio
         (1.0 for full scale).
         """
-        from shipid.scaling import FroudeScaling
-
         f = FroudeScaling(self.meta.scale, scale)
         return replace(
             self,

@@ -9,6 +9,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+#: Standard gravity, m/s^2 (Froude numbers U / sqrt(g L)).
+G = 9.80665
+
 
 @dataclass(frozen=True)
 class FroudeScaling:

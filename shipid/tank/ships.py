@@ -26,6 +26,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields, replace
 
+from shipid.scaling import G
+
 DEG = math.pi / 180.0
 
 
@@ -193,7 +195,7 @@ class MMGParameters:
     @property
     def froude_number(self) -> float:
         """Froude number of the approach speed u0 / sqrt(g L), -."""
-        return self.u0 / math.sqrt(9.80665 * self.lpp)
+        return self.u0 / math.sqrt(G * self.lpp)
 
     def froude_scaled(self, scale: float) -> "MMGParameters":
         """The same ship at scale ratio ``scale`` by Froude similarity (coefficients unchanged)."""
