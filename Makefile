@@ -60,7 +60,7 @@ kcs: $(STAMP)
 kvlcc2: $(STAMP)
 	$(PY) examples/kvlcc2_nusvr_paper.py --out reports/kvlcc2
 
-# How close the model class comes to the paper's Table 2 given more data (about 13 min).
+# How close the model class comes to the paper's Table 2 given more data (about 12 min).
 kvlcc2-attainable: $(STAMP)
 	$(PY) examples/kvlcc2_attainable.py --out reports/kvlcc2_attainable
 

@@ -33,7 +33,7 @@ misfit (``noise_sd="misfit"``), with no equation-error prior (``prior=0``: a bes
 regularised one).
 
 Writes ``--out`` (default ``reports/kvlcc2_attainable``): ``README.md`` (the table) and
-``results.json``. About 13 min on 2 cores (the richer basis's fit and refinement on the three is most of it).
+``results.json``. About 12 min on 2 cores (the richer basis's fit and refinement on the three is most of it).
 
 Run (the pinned BLAS kernels of the README's "Reproducible numerics")::
 
@@ -93,8 +93,12 @@ def rmse_rows(model: ShipModel, records: dict, keys) -> dict:
     return out
 
 
-def fit_rvr(records: list, settings: dict) -> ShipModel:
-    ts = training_set(records, resample_dt=protocol.PAPER_STEP_S)
+def protocol_set(records: list):
+    """The training set of ``records`` at the protocol's 0.15 s step."""
+    return training_set(records, resample_dt=protocol.PAPER_STEP_S)
+
+
+def fit_rvr(ts, settings: dict) -> ShipModel:
     return protocol.fit(ts, "rvm", settings, {}, rvr_options=protocol.poly_rvr_options(ts))
 
 
@@ -105,10 +109,9 @@ def refined(model: ShipModel, records: list, every) -> ShipModel:
                                    fit_start=False, prior=0.0, max_nfev=MAX_NFEV)
 
 
-def holdout_m(model: ShipModel, records: dict) -> float:
-    """The protocol's 20/5 hold-out score of a model (m, model scale)."""
-    prepared, _ = prepare_record(records[protocol.HOLDOUT], resample_dt=protocol.PAPER_STEP_S)
-    return protocol.score_holdout(model, prepared)
+def prepared_holdout(records: dict):
+    """The protocol's 20/5 hold-out record, smoothed and resampled as its tuning scores it."""
+    return prepare_record(records[protocol.HOLDOUT], resample_dt=protocol.PAPER_STEP_S)[0]
 
 
 def refinement_task(name: str, fit_keys, refine_keys, every, score_keys, settings: dict,
@@ -118,22 +121,21 @@ def refinement_task(name: str, fit_keys, refine_keys, every, score_keys, setting
     records = protocol.load_records(data_dir)
     targets = [records[k] for k in refine_keys]
     try:
-        model, began = refined(fit_rvr([records[k] for k in fit_keys], settings), targets, every), "fit"
+        model, began = refined(fit_rvr(protocol_set([records[k] for k in fit_keys]), settings), targets, every), "fit"
     except DivergenceError:
         # the fit's own replay diverges: refine the protocol's model instead (it replays them all)
         model, began = refined(ShipModel.load(POLY_RBF_MODEL), targets, every), "protocol model"
     row = {"name": name, "fitted_on": list(fit_keys), "refined_on": list(refine_keys),
            "every": every, "refinement_start": began, "rmse": rmse_rows(model, records, score_keys)}
     if tuple(fit_keys) == protocol.TRAIN:
-        row["holdout_m"] = holdout_m(model, records)
+        row["holdout_m"] = protocol.score_holdout(model, prepared_holdout(records))
     return {**row, "elapsed_s": time.perf_counter() - start}
 
 
-def grid_task(C: float, gamma: float, data_dir: Path, base=None) -> dict:
-    """One nu-SVR setting under the protocol: shared by the three outputs, or with ``base`` (the
-    settings per output) only the surge regressor's."""
-    records = protocol.load_records(data_dir)
-    ts = training_set([records[k] for k in protocol.TRAIN], resample_dt=protocol.PAPER_STEP_S)
+def grid_task(C: float, gamma: float, ts, records: dict, base=None) -> dict:
+    """One nu-SVR setting fitted on the protocol's training set ``ts`` and scored on ``records``
+    (the Table 2 ones): shared by the three outputs, or with ``base`` (the settings per output)
+    only the surge regressor's."""
     if base is None:
         settings = hyperparameters("nu-svr", C=C, gamma=gamma, nu=0.5)
     else:
@@ -162,30 +164,35 @@ def run(out: Path, *, data_dir: Path, weights, n_jobs: int) -> dict:
     records = protocol.load_records(data_dir)
     settings = ShipModel.load(POLY_RBF_MODEL).provenance["hyperparameters"]
     rows = []
+    holdout = prepared_holdout(records)
     for name, file in PROTOCOL_MODELS.items():
         model = ShipModel.load(ROOT / "models" / file)
         rows.append({"name": f"protocol: {name}", "fitted_on": list(protocol.TRAIN),
-                     "rmse": rmse_rows(model, records, TABLE2_ROWS), "holdout_m": holdout_m(model, records)})
-    rich = fit_rvr([records[k] for k in protocol.TRAIN], RICH)
+                     "rmse": rmse_rows(model, records, TABLE2_ROWS),
+                     "holdout_m": protocol.score_holdout(model, holdout)})
+    ts_train = protocol_set([records[k] for k in protocol.TRAIN])
+    rich = fit_rvr(ts_train, RICH)
     rows.append({"name": f"protocol: RVR poly+RBF, {RICH_NAME}", "fitted_on": list(protocol.TRAIN),
-                 "rmse": rmse_rows(rich, records, TABLE2_ROWS), "holdout_m": holdout_m(rich, records)})
+                 "rmse": rmse_rows(rich, records, TABLE2_ROWS), "holdout_m": protocol.score_holdout(rich, holdout)})
     points = [(C, gamma) for C in protocol.FULL_C for gamma in protocol.FULL_GAMMA]
-    grid = Parallel(n_jobs=n_jobs)(delayed(grid_task)(C, gamma, data_dir) for C, gamma in points)
+    table2 = {k: records[k] for k in TABLE2_ROWS}
+    grid = Parallel(n_jobs=n_jobs)(delayed(grid_task)(C, gamma, ts_train, table2) for C, gamma in points)
     rows.append({"name": f"protocol: nu-SVR, the lowest of each cell over a grid of the paper's ranges "
                          f"({len(grid)} settings of C x gamma shared by the outputs; an oracle, chosen "
                          "on these rows)",
                  "fitted_on": list(protocol.TRAIN), **best_of_grid(grid)})
     ds = ShipModel.load(ROOT / "models" / NUSVR_DS_MODEL).provenance["hyperparameters"]
-    surge_grid = Parallel(n_jobs=n_jobs)(delayed(grid_task)(C, gamma, data_dir, ds) for C, gamma in points)
+    surge_grid = Parallel(n_jobs=n_jobs)(delayed(grid_task)(C, gamma, ts_train, table2, ds)
+                                         for C, gamma in points)
     rows.append({"name": f"protocol: nu-SVR, dynamic simulation (`models/{NUSVR_DS_MODEL}`) with its surge "
                          f"regressor's C x gamma varied over the same {len(surge_grid)}, the lowest of each "
                          "cell (an oracle)",
                  "fitted_on": list(protocol.TRAIN), **best_of_grid(surge_grid)})
-    ts_all = training_set([records[k] for k in HSVA], resample_dt=protocol.PAPER_STEP_S)
+    ts_all = protocol_set([records[k] for k in HSVA])
     nu = protocol.fit(ts_all, "nu-svr", hyperparameters("nu-svr", **protocol.PAPER_SETTINGS), {})
     rows.append({"name": "one-step, all six: nu-SVR, published settings", "fitted_on": HSVA,
                  "rmse": rmse_rows(nu, records, TABLE2_ROWS)})
-    rvr = protocol.fit(ts_all, "rvm", settings, {}, rvr_options=protocol.poly_rvr_options(ts_all))
+    rvr = fit_rvr(ts_all, settings)
     rows.append({"name": "one-step, all six: RVR poly+RBF", "fitted_on": HSVA,
                  "rmse": rmse_rows(rvr, records, TABLE2_ROWS)})
     def every_of(w):
