@@ -227,28 +227,29 @@ class KernelExpansion:
             raise ModelError(f"X: wrong shape {X.shape}, expected (n_samples, {self.n_features})")
         return (X - self.input_mean) / self.input_scale
 
-    def design(self, X) -> np.ndarray:
-        """The basis matrix ``(n, 1 + P + M)``: ones, the monomials, then the kernel columns."""
-        Z = self.standardise(X)
+    def design(self, X, dtype=np.float64) -> np.ndarray:
+        """The basis matrix ``(n, 1 + P + M)``: ones, the monomials, then the kernel columns.
+
+        ``dtype=np.float32`` computes it in single precision (about 3x faster for large
+        batches; relative error about 1e-6), for screening many simulations at once."""
+        Z = self.standardise(X).astype(dtype, copy=False)
+        centres = self.centres.astype(dtype, copy=False)
         mono = np.prod(Z[:, None, :] ** self.monomials[None, :, :], axis=2)
         if self.kernel == "linear":
-            K = Z @ self.centres.T
+            K = Z @ centres.T
         else:
-            sq = (
-                np.sum(Z**2, axis=1)[:, None]
-                + np.sum(self.centres**2, axis=1)[None, :]
-                - 2.0 * Z @ self.centres.T
-            )
-            K = np.exp(-self.gamma * np.maximum(sq, 0.0))
-        return np.hstack([np.ones((Z.shape[0], 1)), mono, K])
+            sq = np.sum(Z**2, axis=1)[:, None] + np.sum(centres**2, axis=1)[None, :] - 2.0 * Z @ centres.T
+            K = np.exp(-dtype(self.gamma) * np.maximum(sq, 0.0))
+        return np.hstack([np.ones((Z.shape[0], 1), dtype), mono.astype(dtype, copy=False), K])
 
-    def predict(self, X, return_std: bool = False):
+    def predict(self, X, return_std: bool = False, dtype=np.float64):
         """Predict raw outputs for raw inputs ``X`` of shape ``(n, d)``.
 
         With ``return_std=True`` also returns the predictive standard deviation (RVR only).
+        ``dtype``: see :meth:`design` (the outputs are float64 either way).
         """
-        Phi = self.design(X)
-        f = Phi @ self.coefficients
+        Phi = self.design(X, dtype)
+        f = (Phi @ self.coefficients.astype(dtype, copy=False)).astype(np.float64, copy=False)
         y = self.output_mean + self.output_scale * f
         if not return_std:
             return y

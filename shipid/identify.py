@@ -406,7 +406,15 @@ def model_from_training_set(ts: TrainingSet, method: str = "rvm", *, settings=No
     expansions = {k: fit_expansion(ts, k, method, settings[k], rvr_options=rvr_options,
                                    standardisation=standardisation)
                   for k in OUTPUTS}
-    fit_time = time.perf_counter() - start
+    return model_from_expansions(ts, method, expansions, settings=settings, integrator=integrator,
+                                 dt=dt, provenance=provenance, fit_time=time.perf_counter() - start)
+
+
+def model_from_expansions(ts: TrainingSet, method: str, expansions: dict, *, settings: dict,
+                          integrator: str = "euler", dt: float | None = None, provenance=None,
+                          fit_time: float | None = None) -> ShipModel:
+    """The :class:`ShipModel` of expansions fitted on ``ts`` with ``settings`` (per output):
+    its envelope, initial state and provenance from the training set."""
     low, high = ts.envelope
     prov = {
         "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),

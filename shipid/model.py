@@ -73,6 +73,12 @@ def power_table(z, rows: int) -> np.ndarray:
     return table
 
 
+def batch_kinematics(S, acc) -> np.ndarray:
+    """Time derivatives ``(n, 6)`` of the states ``S`` (n, 6) with accelerations ``acc`` (n, 3)."""
+    c, s = np.cos(S[:, 3]), np.sin(S[:, 3])
+    return np.column_stack([acc, S[:, 2], S[:, 0] * c - S[:, 1] * s, S[:, 0] * s + S[:, 1] * c])
+
+
 def substeps(interval: float, h: float) -> int:
     """Number of equal internal steps for a communication interval (see the module docstring)."""
     return max(1, math.ceil(interval / h - 1e-9))
@@ -582,9 +588,7 @@ class ShipModel:
         return out
 
     def _batch_derivatives(self, S, delta, W, offset=None):
-        acc = self._batch_accelerations(S, delta, W, offset)
-        c, s = np.cos(S[:, 3]), np.sin(S[:, 3])
-        return np.column_stack([acc, S[:, 2], S[:, 0] * c - S[:, 1] * s, S[:, 0] * s + S[:, 1] * c])
+        return batch_kinematics(S, self._batch_accelerations(S, delta, W, offset))
 
     def advance_batch(self, S, delta, W, interval: float, offset=None) -> np.ndarray:
         """:meth:`advance` for ``n`` states ``S`` (n, 6), rudders ``delta`` (n,) and weight sets

@@ -6,7 +6,9 @@ simulate the free-running motion forward with the record's rudder and score the 
 displacements ``x`` and ``y`` (m, at the hold-out record's scale) over the simulated segments.
 The grid is over ``C`` and ``gamma`` for the SVRs (``nu`` or ``epsilon`` fixed) and over
 ``gamma`` alone for the RVR. With ``mode="shared"`` one setting serves the three outputs; with
-``mode="coordinate"`` the shared optimum is then refined output by output (the others held).
+``mode="coordinate"`` the shared optimum is then refined output by output (the others held);
+with ``mode="product"`` every combination of per-output settings is scored (``G^3`` models of a
+``G``-point grid, from ``3 G`` fits, simulated together by :class:`shipid.model_grid.ModelGrid`).
 
 Cross-validation (:func:`cross_validation_search`) scores the one-step error of each output on
 ``cv`` contiguous folds, as the paper compares it with; it tends to pick large ``gamma``.
@@ -41,7 +43,13 @@ from shipid.records import Record
 #: Default grids in the standardised space (targets of unit variance: C up to |mean +- 5 std| = 5).
 DEFAULT_C_GRID = (0.5, 1.0, 2.0, 3.0, 4.0, 5.0)
 DEFAULT_GAMMA_GRID = (0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0)
-MODES = ("shared", "coordinate")
+MODES = ("shared", "coordinate", "product")
+#: Combinations per job of a product search (a job's batch: about 50 MB per 1,000 support
+#: vectors of an expansion at the default k = 5 segments).
+PRODUCT_CHUNK = 2000
+#: Best screened combinations of a product search re-scored exactly (double precision, one
+#: model at a time through :func:`holdout_score`).
+PRODUCT_RESCORE = 10
 
 
 @dataclass
@@ -58,8 +66,13 @@ class SearchResult:
     best_score : float or dict
         Its score (mean displacement RMSE, m; or per-output CV MSE in standardised units).
     candidates : list of dict
-        Every setting tried with its score (``{"settings": ..., "score": ...}``).
+        Every setting tried with its score (``{"settings": ..., "score": ...}``); for a product
+        search the re-scored best ones, exactly.
     elapsed_s : float
+    table : dict, optional
+        A product search's every combination: ``{"settings": {"u": [...], ...}`` (the
+        candidates of each output), ``"combinations"`` (P, 3) indices into them and
+        ``"scores"`` (P,) their screened (single-precision) scores}.
     """
 
     kind: str
@@ -68,12 +81,13 @@ class SearchResult:
     best_score: float | dict
     candidates: list = field(default_factory=list)
     elapsed_s: float = 0.0
+    table: dict | None = None
 
     def to_dict(self) -> dict:
         """JSON-ready summary (for a model's provenance)."""
+        n = len(self.candidates) if self.table is None else len(self.table["scores"])
         return {"kind": self.kind, "method": self.method, "best": self.best,
-                "best_score": self.best_score, "n_candidates": len(self.candidates),
-                "elapsed_s": self.elapsed_s}
+                "best_score": self.best_score, "n_candidates": n, "elapsed_s": self.elapsed_s}
 
 
 # ---------------------------------------------------------------------------- scoring
@@ -91,14 +105,10 @@ def segment_starts(n_samples: int, k: int, length: int) -> np.ndarray:
     return np.unique(np.linspace(0, last, k).round().astype(int))
 
 
-def holdout_score(model, holdout: Record, *, k: int = 5, horizon_s: float | None = None) -> float:
-    """Mean RMSE of the displacements x, y (m) over ``k`` simulated segments of a record.
-
-    Each segment starts from the record's state at its start and replays the record's rudder
-    for ``horizon_s`` seconds (default: the record's duration divided by ``k``, at least 10
-    samples); the RMSE of x and of y over the segment are averaged, then over the segments. A
-    simulation that diverges scores ``inf``.
-    """
+def holdout_segments(holdout: Record, k: int = 5, horizon_s: float | None = None) -> list:
+    """The ``k`` segments of a hold-out record that :func:`holdout_score` simulates, each
+    ``horizon_s`` seconds long (default: the record's duration divided by ``k``, at least 10
+    samples), evenly spaced."""
     _check_starting_points(k)  # before the horizon divides by it
     if horizon_s is not None and not (math.isfinite(horizon_s) and horizon_s > 0):
         raise ValueError(f"horizon_s {horizon_s!r}; expected a positive time in s")
@@ -107,14 +117,29 @@ def holdout_score(model, holdout: Record, *, k: int = 5, horizon_s: float | None
         horizon_s = (t[-1] - t[0]) / k
     length = max(10, int(round(horizon_s / holdout.dt)))
     length = min(length, len(holdout) - 1)
+    return [holdout._take(slice(i, i + length + 1)) for i in segment_starts(len(holdout), k, length)]
+
+
+def displacement_score(sse_x, sse_y, n: int):
+    """A segment's score from the sums of squared errors of x and y over its ``n`` samples:
+    the mean of the two RMSE."""
+    return 0.5 * (np.sqrt(sse_x / n) + np.sqrt(sse_y / n))
+
+
+def holdout_score(model, holdout: Record, *, k: int = 5, horizon_s: float | None = None) -> float:
+    """Mean RMSE of the displacements x, y (m) over ``k`` simulated segments of a record.
+
+    Each segment (:func:`holdout_segments`) starts from the record's state at its start and
+    replays the record's rudder; the RMSE of x and of y over the segment are averaged, then over
+    the segments. A simulation that diverges scores ``inf``.
+    """
+    import warnings
+
+    from shipid.errors import ExtrapolationWarning
+
     scores = []
-    for i in segment_starts(len(holdout), k, length):
-        part = holdout._take(slice(i, i + length + 1))
+    for part in holdout_segments(holdout, k, horizon_s):
         try:
-            import warnings
-
-            from shipid.errors import ExtrapolationWarning
-
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", ExtrapolationWarning)
                 pred = model.simulate(part, warn=False)
@@ -122,9 +147,35 @@ def holdout_score(model, holdout: Record, *, k: int = 5, horizon_s: float | None
             return math.inf
         ex = pred.x - part.x
         ey = pred.y - part.y
-        scores.append(0.5 * (math.sqrt(np.mean(ex**2)) + math.sqrt(np.mean(ey**2))))
+        scores.append(displacement_score(np.sum(ex**2), np.sum(ey**2), ex.size))
     value = float(np.mean(scores))
     return value if math.isfinite(value) else math.inf
+
+
+def product_scores(grid, holdout: Record, combinations, *, k: int = 5, horizon_s: float | None = None,
+                   dtype=np.float32) -> np.ndarray:
+    """:func:`holdout_score` of the models of ``combinations`` (P, 3) of a
+    :class:`~shipid.model_grid.ModelGrid`, simulated together (``inf`` where one diverges)."""
+    model = grid.template
+    if holdout.meta.ship.lower() != model.ship.lower():
+        raise ModelError(f"{holdout.label}: ship {holdout.meta.ship!r}, but the models are of {model.ship!r}")
+    parts = holdout_segments(holdout, k, horizon_s)
+    # replayed at the models' scale (as ShipModel.simulate does), scored at the record's
+    length_ratio = model.scale / holdout.meta.scale
+    if not math.isclose(holdout.meta.scale, model.scale, rel_tol=1e-9):
+        parts = [p.froude_scaled(model.scale) for p in parts]
+    steps = [np.diff(p.t) for p in parts]
+    # segments on one time base run as one batch, otherwise one at a time
+    batches = [parts] if all(np.array_equal(s, steps[0]) for s in steps) else [[p] for p in parts]
+    scores = []
+    for batch in batches:
+        sse = grid.replay_errors(np.diff(batch[0].t), np.array([p.delta for p in batch]),
+                                 np.array([p.state() for p in batch]), combinations, dtype=dtype)
+        n = len(batch[0])
+        scores += list(length_ratio * displacement_score(sse[:, :, 4], sse[:, :, 5], n))
+    with np.errstate(invalid="ignore"):
+        value = np.mean(scores, axis=0)
+    return np.where(np.isfinite(value), value, math.inf)
 
 
 def _score_candidate(ts, holdout, method, settings, k, horizon_s, integrator, dt, rvr_options,
@@ -144,6 +195,22 @@ def _score_candidate(ts, holdout, method, settings, k, horizon_s, integrator, dt
     except (ValueError, np.linalg.LinAlgError, FloatingPointError):
         score = math.inf
     return score, time.perf_counter() - start
+
+
+def _fit_candidate(ts, output, method, params, rvr_options):
+    """One output's expansion at one setting (a joblib job); None where the fit fails."""
+    import warnings
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return fit_expansion(ts, output, method, params, rvr_options=rvr_options)
+    except (ValueError, np.linalg.LinAlgError, FloatingPointError):
+        return None
+
+
+def _product_chunk(grid, holdout, combinations, k, horizon_s, dtype):
+    return product_scores(grid, holdout, combinations, k=k, horizon_s=horizon_s, dtype=dtype)
 
 
 def _cv_candidate(ts, output, method, params, cv, rvr_options):
@@ -279,8 +346,9 @@ def dynamic_simulation_search(train, holdout: Record, method: str = "nu-svr", *,
         overriding ``C_grid`` and ``gamma_grid``.
     max_vectors : int, optional
         Candidates with more relevance/support vectors in any output score ``inf``.
-    mode : {"shared", "coordinate"}
-        One setting for all outputs, or that followed by a per-output refinement.
+    mode : {"shared", "coordinate", "product"}
+        One setting for all outputs; that followed by a per-output refinement; or every
+        combination of per-output settings (see :func:`product_search`).
     k : int
         Starting points in the hold-out record.
     horizon_s : float, optional
@@ -312,6 +380,13 @@ def dynamic_simulation_search(train, holdout: Record, method: str = "nu-svr", *,
                                  cutoff_period=options.get("cutoff_period"))
     base = hyperparameters(method, **(fixed or {}))
     grid = _grid(method, C_grid, gamma_grid, grid)
+    if mode == "product":
+        result = product_search(ts, prepared, method, [{o: {**base[o], **c} for o in OUTPUTS} for c in grid],
+                                k=k, horizon_s=horizon_s, integrator=integrator, dt=dt, n_jobs=n_jobs,
+                                scheduler=scheduler, progress=progress, rvr_options=rvr_options,
+                                max_vectors=max_vectors)
+        result.elapsed_s = time.perf_counter() - start
+        return result
 
     def settings_of(candidate, outputs=OUTPUTS, current=None):
         current = current or base
@@ -339,6 +414,73 @@ def dynamic_simulation_search(train, holdout: Record, method: str = "nu-svr", *,
     return SearchResult(kind="dynamic-simulation", method=method, best=best,
                         best_score=float(best_score), candidates=tried,
                         elapsed_s=time.perf_counter() - start)
+
+
+def product_search(ts: TrainingSet, holdout: Record, method: str, settings: list, *, k: int = 5,
+                   horizon_s: float | None = None, integrator: str = "euler", dt: float | None = None,
+                   n_jobs: int = 1, scheduler=None, progress: bool = False, rvr_options=None,
+                   max_vectors: int | None = None, rescore: int = PRODUCT_RESCORE,
+                   dtype=np.float32) -> SearchResult:
+    """Dynamic-simulation search over every combination of per-output settings.
+
+    Each output is fitted once at each of the ``G`` candidate ``settings`` (``3 G`` fits); the
+    ``G^3`` models made of them are simulated together on the hold-out segments
+    (:class:`~shipid.model_grid.ModelGrid`, in chunks of :data:`PRODUCT_CHUNK` combinations,
+    the chunks run as the jobs of :func:`run_jobs`). Their scores in ``dtype`` rank them; the
+    ``rescore`` best are scored again one model at a time in double precision by
+    :func:`holdout_score`, and the best of those is the result.
+
+    Parameters
+    ----------
+    ts : TrainingSet
+    holdout : Record
+        The hold-out record, pre-processed as the training records were.
+    settings : list of dict
+        Candidate settings ``{"u": {...}, "v": {...}, "r": {...}}`` (each output takes its own
+        entries of every candidate).
+    max_vectors : int, optional
+        Expansions with more vectors are left out of the combinations.
+    Other parameters as in :func:`dynamic_simulation_search`.
+    """
+    from shipid.identify import model_from_expansions
+    from shipid.model_grid import ModelGrid
+
+    start = time.perf_counter()
+    jobs = [(ts, o, method, candidate[o], rvr_options) for o in OUTPUTS for candidate in settings]
+    fitted = run_jobs(_fit_candidate, jobs, n_jobs=n_jobs, scheduler=scheduler, progress=progress,
+                      label="fits per output")
+    per_output, expansions = {}, {}
+    for o in OUTPUTS:
+        usable = [(job[3], e) for job, e in zip(jobs, fitted) if job[1] == o and e is not None
+                  and (max_vectors is None or e.n_vectors <= max_vectors)]
+        if not usable:
+            raise ModelError(f"no setting of output {o!r} gave a usable fit; widen or shift the grid")
+        per_output[o] = [p for p, _ in usable]
+        expansions[o] = [e for _, e in usable]
+    first = {o: expansions[o][0] for o in OUTPUTS}
+    template = model_from_expansions(ts, method, first, settings={o: per_output[o][0] for o in OUTPUTS},
+                                     integrator=integrator, dt=dt)
+    grid = ModelGrid(template, expansions)
+    combos = grid.combinations()
+    chunks = [combos[i:i + PRODUCT_CHUNK] for i in range(0, len(combos), PRODUCT_CHUNK)]
+    parts = run_jobs(_product_chunk, [(grid, holdout, c, k, horizon_s, dtype) for c in chunks],
+                     n_jobs=n_jobs, scheduler=scheduler, progress=progress, label="combinations")
+    screened = np.concatenate(parts)
+    order = [int(i) for i in np.argsort(screened, kind="stable")[:max(1, int(rescore))]
+             if math.isfinite(screened[i])]
+    tried = []
+    for i in order:
+        combo = combos[i]
+        tried.append({"settings": {o: per_output[o][j] for o, j in zip(OUTPUTS, combo)},
+                      "score": holdout_score(grid.model(combo), holdout, k=k, horizon_s=horizon_s),
+                      "screened_score": float(screened[i])})
+    if not tried or not math.isfinite(min(c["score"] for c in tried)):
+        raise ModelError("every combination diverged on the hold-out record; widen or shift the grid")
+    best = min(tried, key=lambda c: c["score"])
+    table = {"settings": per_output, "combinations": combos, "scores": screened}
+    return SearchResult(kind="dynamic-simulation", method=method, best=best["settings"],
+                        best_score=float(best["score"]), candidates=tried,
+                        elapsed_s=time.perf_counter() - start, table=table)
 
 
 def cross_validation_search(train, method: str = "nu-svr", *, C_grid=None, gamma_grid=None,

@@ -55,7 +55,9 @@ def register(subparsers):
     p.add_argument("--holdout", default=None, help="hold-out record of the tuning")
     p.add_argument("--C-grid", default=None, help="tuning grid of C, comma-separated")
     p.add_argument("--gamma-grid", default=None, help="tuning grid of gamma, comma-separated")
-    p.add_argument("--tune-mode", choices=("shared", "coordinate"), default="shared")
+    p.add_argument("--tune-mode", choices=("shared", "coordinate", "product"), default="shared",
+                   help="one setting for the three outputs; that refined output by output; or every "
+                        "combination of per-output settings (G^3 models from 3 G fits)")
     p.add_argument("--k", type=int, default=5, help="starting points in the hold-out record")
     p.add_argument("--n-jobs", type=int, default=1, help="joblib workers (-1: all cores)")
     p.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://host:port")

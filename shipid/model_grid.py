@@ -1,0 +1,147 @@
+"""Every combination of per-output kernel expansions, simulated as one batch.
+
+A per-output search over a grid of ``G`` settings (the nu-SVR paper's ``C x gamma`` for each of
+``u'``, ``v'`` and ``r'``) has ``G^3`` candidate models but only ``3 G`` regressors to fit. A
+:class:`ModelGrid` holds those ``3 G`` expansions and simulates many combinations at once: each
+row of the batch is one model (its ``u'`` from one surge expansion, its ``v'`` and ``r'`` from one
+sway and one yaw expansion), and every step evaluates each expansion once, on the rows that use
+it. The cost is the kernel evaluations alone, without a Python loop per model, so that the full
+``42^3`` grid of the paper's ranges is scored in minutes.
+
+The stepping is :class:`~shipid.model.ShipModel`'s (its integrator, sub-steps, rudder pairing and
+divergence check): :meth:`ModelGrid.model` of a row simulates the same trajectory one model at a
+time. In single precision (``dtype=np.float32``, the default of the searches, 3x faster) the
+errors agree with the double-precision ones to about 1e-5 relative, enough to rank candidates; a
+search re-scores its best ones exactly.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from shipid.errors import ModelError
+from shipid.model import OUTPUTS, ShipModel, batch_kinematics
+
+
+@dataclasses.dataclass
+class ModelGrid:
+    """Candidate expansions of each output, combined into models.
+
+    Parameters
+    ----------
+    template : ShipModel
+        Ship, scale, integrator, envelope, initial state and provenance of every combination
+        (its own expansions are replaced).
+    candidates : dict
+        ``{"u": [KernelExpansion, ...], "v": [...], "r": [...]}``: the expansions of each output.
+    """
+
+    template: ShipModel
+    candidates: dict
+
+    def __post_init__(self):
+        if set(self.candidates) != set(OUTPUTS):
+            raise ModelError(f"candidates for {sorted(self.candidates)}, expected {list(OUTPUTS)}")
+        empty = [o for o in OUTPUTS if not len(self.candidates[o])]
+        if empty:
+            raise ModelError(f"no candidate expansions for {empty}; expected at least one per output")
+        self.candidates = {o: list(self.candidates[o]) for o in OUTPUTS}
+
+    @property
+    def shape(self) -> tuple:
+        """Number of candidates of each output, ``(n_u, n_v, n_r)``."""
+        return tuple(len(self.candidates[o]) for o in OUTPUTS)
+
+    def combinations(self) -> np.ndarray:
+        """Every combination, ``(n_u n_v n_r, 3)`` candidate indices in row-major order."""
+        return np.array(list(np.ndindex(*self.shape)), dtype=np.intp).reshape(-1, 3)
+
+    def model(self, combination) -> ShipModel:
+        """The :class:`ShipModel` of one combination ``(i_u, i_v, i_r)``."""
+        expansions = {o: self.candidates[o][int(i)] for o, i in zip(OUTPUTS, combination)}
+        return dataclasses.replace(self.template, expansions=expansions)
+
+    def accelerations(self, X, groups, dtype=np.float32) -> np.ndarray:
+        """Accelerations ``(n, 3)`` of the inputs ``X`` (n, 4), each output's rows grouped by
+        candidate as :func:`_groups` gives them."""
+        out = np.empty((X.shape[0], 3))
+        for j, o in enumerate(OUTPUTS):
+            for i, rows in groups[j]:
+                out[rows, j] = self.candidates[o][i].predict(X[rows], dtype=dtype)
+        return out
+
+    def replay_errors(self, steps, delta, reference, combinations, *, dtype=np.float32) -> np.ndarray:
+        """Squared errors of replays against reference trajectories, every combination at once.
+
+        Parameters
+        ----------
+        steps : array (T,)
+            Time steps of the replays, s (one time base shared by every segment).
+        delta : array (S, T + 1)
+            Rudder of each of ``S`` segments (rad, MMG sign), held as
+            :meth:`ShipModel.simulate` holds a replayed record's.
+        reference : array (S, T + 1, 6)
+            The measured states of each segment; each replay starts from its first one.
+        combinations : array (P, 3)
+            Candidate indices of the models to simulate.
+        dtype : numpy float type
+            Precision of the kernel evaluations.
+
+        Returns
+        -------
+        array (S, P, 6)
+            Sum over the T + 1 samples of the squared error of each state channel; ``inf``
+            where the model's replay diverges (the divergence check of
+            :meth:`ShipModel.simulate`).
+        """
+        steps = np.asarray(steps, dtype=float)
+        delta = np.asarray(delta, dtype=float)
+        reference = np.asarray(reference, dtype=float)
+        combos = np.asarray(combinations, dtype=np.intp).reshape(-1, 3)
+        n_seg, n_t = delta.shape
+        if steps.shape != (n_t - 1,) or reference.shape != (n_seg, n_t, 6):
+            raise ModelError(f"steps {steps.shape}, delta {delta.shape} and reference {reference.shape}; "
+                             "expected (T,), (S, T + 1) and (S, T + 1, 6)")
+        if np.any(combos < 0) or np.any(combos >= np.array(self.shape)):
+            raise ModelError(f"combinations outside the grid of shape {self.shape}")
+        model = self.template
+        # rows: every segment with every combination
+        seg = np.repeat(np.arange(n_seg), len(combos))
+        rows_combo = np.tile(combos, (n_seg, 1))
+        u_ref = np.array([model.reference_speed(reference[s, 0]) for s in range(n_seg)])[seg]
+        S = reference[seg, 0].copy()
+        sse = np.zeros((len(seg), 6))
+        alive = np.arange(len(seg))
+        next_rudder = model.pairing == "next"
+
+        def derivatives(states, held, groups):
+            X = np.column_stack([states[:, 0], states[:, 1], states[:, 2], held])
+            return batch_kinematics(states, self.accelerations(X, groups, dtype))
+
+        groups = _groups(rows_combo)
+        with np.errstate(over="ignore", invalid="ignore"):
+            for k in range(n_t - 1):
+                held = delta[seg[alive], k + 1 if next_rudder else k]
+                S = model._integrate(derivatives, S, steps[k], held, groups)
+                wild = model.diverged(S, u_ref[alive])
+                sse[alive] += np.where(wild[:, None], 0.0, (S - reference[seg[alive], k + 1]) ** 2)
+                if wild.any():
+                    sse[alive[wild]] = math.inf
+                    keep = ~wild
+                    alive, S = alive[keep], S[keep]
+                    groups = _groups(rows_combo[alive])
+                    if not alive.size:
+                        break
+        return sse.reshape(n_seg, len(combos), 6)
+
+
+def _groups(combos) -> list:
+    """For each output, ``[(candidate, rows), ...]``: the rows of ``combos`` that use each."""
+    out = []
+    for j in range(combos.shape[1]):
+        order = np.argsort(combos[:, j], kind="stable")
+        values, starts = np.unique(combos[order, j], return_index=True)
+        out.append([(int(v), rows) for v, rows in zip(values, np.split(order, starts[1:]))])
+    return out
