@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 APT_STAMP := $(VENV)/.apt
 
-.PHONY: demo test bench bench-quick venv clean kcs kvlcc2 kvlcc2-attainable sinc tank
+.PHONY: demo test bench bench-quick venv clean kcs kvlcc2 kvlcc2-attainable kvlcc2-product sinc tank
 
 # The same BLAS kernels and SIMD paths on every x86-64 machine, so that the RVR's fits (and the
 # tests' golden values) are bit-reproducible: shipid/numerics.py says why. The benchmarks unset
@@ -63,6 +63,10 @@ kvlcc2: $(STAMP)
 # How close the model class comes to the paper's Table 2 given more data (about 12 min).
 kvlcc2-attainable: $(STAMP)
 	$(PY) examples/kvlcc2_attainable.py --out reports/kvlcc2_attainable
+
+# The paper's tuning over every combination of per-output settings (74,088 models, about 25 min).
+kvlcc2-product: $(STAMP)
+	$(PY) examples/kvlcc2_product_search.py --out reports/kvlcc2_product
 
 sinc: $(STAMP)
 	$(PY) examples/sinc_benchmark.py --out reports/sinc

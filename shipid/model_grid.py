@@ -23,6 +23,7 @@ import numpy as np
 
 from shipid.errors import ModelError
 from shipid.model import OUTPUTS, ShipModel, batch_kinematics
+from shipid.scaling import FroudeScaling
 
 
 @dataclasses.dataclass
@@ -62,6 +63,28 @@ class ModelGrid:
         """The :class:`ShipModel` of one combination ``(i_u, i_v, i_r)``."""
         expansions = {o: self.candidates[o][int(i)] for o, i in zip(OUTPUTS, combination)}
         return dataclasses.replace(self.template, expansions=expansions)
+
+    def check_record(self, record) -> None:
+        """Refuse a record of another ship (a record at another scale is converted instead)."""
+        if record.meta.ship.lower() != self.template.ship.lower():
+            raise ModelError(f"{record.label}: ship {record.meta.ship!r}, but the models are of "
+                             f"{self.template.ship!r}")
+
+    def replay_rmse(self, record, combinations, *, dtype=np.float32) -> np.ndarray:
+        """RMSE ``(P, 6)`` of u, v, r, psi, x, y (SI units, at the record's scale) of every
+        combination's replay of ``record``: its rudder from its first state, as
+        :meth:`ShipModel.simulate` replays a record; ``inf`` where the replay diverges."""
+        self.check_record(record)
+        model = self.template
+        rec = record
+        if not math.isclose(record.meta.scale, model.scale, rel_tol=1e-9):
+            rec = record.froude_scaled(model.scale)
+        sse = self.replay_errors(np.diff(rec.t), rec.delta[None], rec.state()[None], combinations,
+                                 dtype=dtype)[0]
+        back = FroudeScaling(model.scale, record.meta.scale)
+        to_record = np.array([back.speed(1.0), back.speed(1.0), back.rate(1.0), 1.0,
+                              back.length(1.0), back.length(1.0)])
+        return np.sqrt(sse / len(rec)) * to_record
 
     def accelerations(self, X, groups, dtype=np.float32) -> np.ndarray:
         """Accelerations ``(n, 3)`` of the inputs ``X`` (n, 4), each output's rows grouped by

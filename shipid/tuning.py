@@ -71,8 +71,10 @@ class SearchResult:
     elapsed_s : float
     table : dict, optional
         A product search's every combination: ``{"settings": {"u": [...], ...}`` (the
-        candidates of each output), ``"combinations"`` (P, 3) indices into them and
-        ``"scores"`` (P,) their screened (single-precision) scores}.
+        candidates of each output), ``"combinations"`` (P, 3) indices into them, ``"scores"``
+        (P,) their screened (single-precision) scores and ``"grid"`` the
+        :class:`~shipid.model_grid.ModelGrid` of the fitted candidates (``grid.model(combination)``
+        is any of the models without a refit)}.
     """
 
     kind: str
@@ -157,8 +159,7 @@ def product_scores(grid, holdout: Record, combinations, *, k: int = 5, horizon_s
     """:func:`holdout_score` of the models of ``combinations`` (P, 3) of a
     :class:`~shipid.model_grid.ModelGrid`, simulated together (``inf`` where one diverges)."""
     model = grid.template
-    if holdout.meta.ship.lower() != model.ship.lower():
-        raise ModelError(f"{holdout.label}: ship {holdout.meta.ship!r}, but the models are of {model.ship!r}")
+    grid.check_record(holdout)
     parts = holdout_segments(holdout, k, horizon_s)
     # replayed at the models' scale (as ShipModel.simulate does), scored at the record's
     length_ratio = model.scale / holdout.meta.scale
@@ -477,7 +478,7 @@ def product_search(ts: TrainingSet, holdout: Record, method: str, settings: list
     if not tried or not math.isfinite(min(c["score"] for c in tried)):
         raise ModelError("every combination diverged on the hold-out record; widen or shift the grid")
     best = min(tried, key=lambda c: c["score"])
-    table = {"settings": per_output, "combinations": combos, "scores": screened}
+    table = {"settings": per_output, "combinations": combos, "scores": screened, "grid": grid}
     return SearchResult(kind="dynamic-simulation", method=method, best=best["settings"],
                         best_score=float(best["score"]), candidates=tried,
                         elapsed_s=time.perf_counter() - start, table=table)

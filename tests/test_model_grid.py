@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from shipid.errors import ModelError
+from shipid.metrics import channel_errors
 from shipid.identify import fit_expansion, model_from_expansions, prepare_record, training_set
 from shipid.model import OUTPUTS
 from shipid.model_grid import ModelGrid
@@ -55,6 +56,18 @@ def test_batch_scores_equal_one_model_at_a_time(data, grid):
         exact_scores(grid, full, combos[:2]), rel=1e-9)
 
 
+def test_replay_rmse_equals_the_models_own_replays(data, grid):
+    _, holdout = data
+    combos = grid.combinations()[[0, 5, 7]]
+    for record in (holdout, holdout.froude_scaled(1.0)):  # own scale, and converted back from full
+        got = grid.replay_rmse(record, combos, dtype=np.float64)
+        for row, combo in zip(got, combos):
+            pred = grid.model(combo).simulate(record, warn=False)
+            want = channel_errors(record, pred, ("u", "v", "r", "psi", "x", "y"))["rmse"]
+            # 1e-9: summation order only (see above); full scale goes through two conversions
+            assert row == pytest.approx([want[c] for c in ("u", "v", "r", "psi", "x", "y")], rel=1e-9)
+
+
 def test_a_diverging_combination_scores_inf_and_spares_the_others(data, grid):
     _, holdout = data
     wild = dataclasses.replace(grid.candidates["u"][0], bias=1e3)  # surges past the speed limit
@@ -97,6 +110,9 @@ def test_product_search_finds_the_best_combination(data, grid):
     assert result.best_score == pytest.approx(exact[best], rel=1e-12)
     assert result.best == {o: per_output[o][j] for o, j in zip(OUTPUTS, combos[best])}
     assert result.table["scores"] == pytest.approx(exact, rel=1e-4)  # screened in single precision
+    # the search's own grid holds the same fits: its models are the refitted ones
+    assert holdout_score(result.table["grid"].model(combos[best]), prepare_record(holdout)[0],
+                         **SEGMENTS) == exact[best]
     # it is never worse than the shared and coordinate searches over the same grid
     shared = dynamic_simulation_search(ts, holdout, "nu-svr", C_grid=(1.0, 5.0), gamma_grid=(0.05, 0.2),
                                        fixed={"nu": 0.5}, mode="coordinate", integrator="rk4", dt=0.1,
