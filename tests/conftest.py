@@ -1,4 +1,5 @@
-"""Shared fixtures: where the SIMMAN 2008 data lives, and a skip when it is absent."""
+"""Shared fixtures: where the SIMMAN 2008 data lives (a skip when it is absent), and the
+tuning tests' small problem."""
 from pathlib import Path
 
 import pytest
@@ -15,3 +16,16 @@ def simman_dir() -> Path:
     if not (DATA / "hsva").is_dir() or not (DATA / "marin").is_dir():
         pytest.skip(f"SIMMAN 2008 KVLCC2 data not found at {DATA} (CI has it; see DATA.md)")
     return DATA
+
+
+@pytest.fixture(scope="module")
+def tuning_data():
+    """A KCS training set (the noisy -10/-10 and -20/-20 tank zigzags, 60 s, every 4th sample)
+    and a noisy -15/-15 hold-out zigzag of 50 s: the tuning tests' small problem."""
+    from shipid.identify import training_set
+    from shipid.tank import run_maneuver
+
+    train = [run_maneuver("kcs", "zigzag -10 -10", 60.0, noise=True, seed=1),
+             run_maneuver("kcs", "zigzag -20 -20", 60.0, noise=True, seed=2)]
+    holdout = run_maneuver("kcs", "zigzag -15 -15", 50.0, noise=True, seed=3)
+    return training_set(train, every=4), holdout

@@ -7,7 +7,7 @@ import pytest
 
 from shipid.errors import ModelError
 from shipid.metrics import channel_errors
-from shipid.identify import fit_expansion, model_from_expansions, prepare_record, training_set
+from shipid.identify import fit_expansion, model_from_expansions, prepare_record
 from shipid.model import OUTPUTS
 from shipid.model_grid import ModelGrid
 from shipid.tank import run_maneuver
@@ -18,16 +18,8 @@ SEGMENTS = dict(k=3, horizon_s=10.0)
 
 
 @pytest.fixture(scope="module")
-def data():
-    train = [run_maneuver("kcs", "zigzag -10 -10", 60.0, noise=True, seed=1),
-             run_maneuver("kcs", "zigzag -20 -20", 60.0, noise=True, seed=2)]
-    holdout = run_maneuver("kcs", "zigzag -15 -15", 50.0, noise=True, seed=3)
-    return training_set(train, every=4), holdout
-
-
-@pytest.fixture(scope="module")
-def grid(data):
-    ts, _ = data
+def grid(tuning_data):
+    ts, _ = tuning_data
     candidates = {o: [fit_expansion(ts, o, "nu-svr", p) for p in SETTINGS] for o in OUTPUTS}
     template = model_from_expansions(ts, "nu-svr", {o: candidates[o][0] for o in OUTPUTS},
                                      settings={o: SETTINGS[0] for o in OUTPUTS}, integrator="rk4", dt=0.1)
@@ -38,8 +30,8 @@ def exact_scores(grid, holdout, combos):
     return np.array([holdout_score(grid.model(c), holdout, **SEGMENTS) for c in combos])
 
 
-def test_batch_scores_equal_one_model_at_a_time(data, grid):
-    _, holdout = data
+def test_batch_scores_equal_one_model_at_a_time(tuning_data, grid):
+    _, holdout = tuning_data
     combos = grid.combinations()
     assert grid.shape == (2, 2, 2) and combos.tolist()[:3] == [[0, 0, 0], [0, 0, 1], [0, 1, 0]]
     exact = exact_scores(grid, holdout, combos)
@@ -56,8 +48,8 @@ def test_batch_scores_equal_one_model_at_a_time(data, grid):
         exact_scores(grid, full, combos[:2]), rel=1e-9)
 
 
-def test_replay_rmse_equals_the_models_own_replays(data, grid):
-    _, holdout = data
+def test_replay_rmse_equals_the_models_own_replays(tuning_data, grid):
+    _, holdout = tuning_data
     combos = grid.combinations()[[0, 5, 7]]
     for record in (holdout, holdout.froude_scaled(1.0)):  # own scale, and converted back from full
         got = grid.replay_rmse(record, combos, dtype=np.float64)
@@ -68,8 +60,8 @@ def test_replay_rmse_equals_the_models_own_replays(data, grid):
             assert row == pytest.approx([want[c] for c in ("u", "v", "r", "psi", "x", "y")], rel=1e-9)
 
 
-def test_a_diverging_combination_scores_inf_and_spares_the_others(data, grid):
-    _, holdout = data
+def test_a_diverging_combination_scores_inf_and_spares_the_others(tuning_data, grid):
+    _, holdout = tuning_data
     wild = dataclasses.replace(grid.candidates["u"][0], bias=1e3)  # surges past the speed limit
     g = ModelGrid(grid.template, {**grid.candidates, "u": grid.candidates["u"] + [wild]})
     combos = np.array([[2, 0, 0], [0, 0, 0], [2, 1, 1]])
@@ -79,8 +71,8 @@ def test_a_diverging_combination_scores_inf_and_spares_the_others(data, grid):
     assert scores[1] == pytest.approx(holdout_score(g.model(combos[1]), holdout, **SEGMENTS), rel=1e-4)
 
 
-def test_bad_grids_and_arguments_are_refused(data, grid):
-    _, holdout = data
+def test_bad_grids_and_arguments_are_refused(tuning_data, grid):
+    _, holdout = tuning_data
     with pytest.raises(ModelError, match=r"candidates for \['u', 'v'\], expected \['u', 'v', 'r'\]"):
         ModelGrid(grid.template, {"u": grid.candidates["u"], "v": grid.candidates["v"]})
     with pytest.raises(ModelError, match=r"no candidate expansions for \['r'\]"):
@@ -94,8 +86,8 @@ def test_bad_grids_and_arguments_are_refused(data, grid):
         product_scores(grid, other, [[0, 0, 0]], **SEGMENTS)
 
 
-def test_product_search_finds_the_best_combination(data, grid):
-    ts, holdout = data
+def test_product_search_finds_the_best_combination(tuning_data, grid):
+    ts, holdout = tuning_data
     result = dynamic_simulation_search(ts, holdout, "nu-svr", C_grid=(1.0, 5.0), gamma_grid=(0.05, 0.2),
                                        fixed={"nu": 0.5}, mode="product", integrator="rk4", dt=0.1,
                                        **SEGMENTS)

@@ -4,19 +4,11 @@ import re
 
 import pytest
 
-from shipid.identify import identify, training_set
+from shipid.identify import identify
 from shipid.tank import run_maneuver
 from shipid.tuning import (
     Progress, cross_validation_search, dynamic_simulation_search, holdout_score, segment_starts,
 )
-
-
-@pytest.fixture(scope="module")
-def data():
-    train = [run_maneuver("kcs", "zigzag -10 -10", 60.0, noise=True, seed=1),
-             run_maneuver("kcs", "zigzag -20 -20", 60.0, noise=True, seed=2)]
-    holdout = run_maneuver("kcs", "zigzag -15 -15", 50.0, noise=True, seed=3)
-    return training_set(train, every=4), holdout
 
 
 def test_segment_starts_and_progress():
@@ -30,8 +22,8 @@ def test_segment_starts_and_progress():
     assert re.fullmatch(r"grid \[####\] 4/4 \d+\.\d s\n", frames[-1])
 
 
-def test_holdout_score_is_zero_for_the_truth_and_positive_otherwise(data):
-    ts, holdout = data
+def test_holdout_score_is_zero_for_the_truth_and_positive_otherwise(tuning_data):
+    ts, holdout = tuning_data
     model = identify([run_maneuver("kcs", "zigzag -10 -10", 60.0)], "eps-svr", gamma=0.1, C=5.0,
                      epsilon=0.01, every=3, integrator="rk4", dt=0.05)
     # A record scores against itself through the model: the segments' first samples coincide,
@@ -56,8 +48,8 @@ def test_holdout_score_is_zero_for_the_truth_and_positive_otherwise(data):
 
 
 @pytest.mark.slow
-def test_dynamic_simulation_search_joblib_and_dask_agree(data):
-    ts, holdout = data
+def test_dynamic_simulation_search_joblib_and_dask_agree(tuning_data):
+    ts, holdout = tuning_data
     grid = dict(C_grid=(1.0, 5.0), gamma_grid=(0.05, 0.2), fixed={"nu": 0.5}, k=3, horizon_s=10.0,
                 integrator="rk4", dt=0.1)
     serial = dynamic_simulation_search(ts, holdout, "nu-svr", n_jobs=1, **grid)
@@ -76,8 +68,8 @@ def test_dynamic_simulation_search_joblib_and_dask_agree(data):
 
 
 @pytest.mark.slow
-def test_cross_validation_picks_by_one_step_error(data):
-    ts, _ = data
+def test_cross_validation_picks_by_one_step_error(tuning_data):
+    ts, _ = tuning_data
     result = cross_validation_search(ts, "rvm", gamma_grid=(0.01, 0.1, 1.0), cv=10)
     assert set(result.best) == {"u", "v", "r"}
     for o in "uvr":
