@@ -69,6 +69,8 @@ class SearchResult:
         Every setting tried with its score (``{"settings": ..., "score": ...}``); for a product
         search the re-scored best ones, exactly.
     elapsed_s : float
+    mode : str, optional
+        The dynamic-simulation search's mode (:data:`MODES`).
     table : dict, optional
         A product search's every combination: ``{"settings": {"u": [...], ...}`` (the
         candidates of each output), ``"combinations"`` (P, 3) indices into them, ``"scores"``
@@ -83,13 +85,15 @@ class SearchResult:
     best_score: float | dict
     candidates: list = field(default_factory=list)
     elapsed_s: float = 0.0
+    mode: str | None = None
     table: dict | None = None
 
     def to_dict(self) -> dict:
         """JSON-ready summary (for a model's provenance)."""
         n = len(self.candidates) if self.table is None else len(self.table["scores"])
-        return {"kind": self.kind, "method": self.method, "best": self.best,
-                "best_score": self.best_score, "n_candidates": n, "elapsed_s": self.elapsed_s}
+        return {"kind": self.kind, "method": self.method, **({"mode": self.mode} if self.mode else {}),
+                "best": self.best, "best_score": self.best_score, "n_candidates": n,
+                "elapsed_s": self.elapsed_s}
 
 
 # ---------------------------------------------------------------------------- scoring
@@ -414,7 +418,7 @@ def dynamic_simulation_search(train, holdout: Record, method: str = "nu-svr", *,
         raise ModelError("every candidate diverged on the hold-out record; widen or shift the grid")
     return SearchResult(kind="dynamic-simulation", method=method, best=best,
                         best_score=float(best_score), candidates=tried,
-                        elapsed_s=time.perf_counter() - start)
+                        elapsed_s=time.perf_counter() - start, mode=mode)
 
 
 def product_search(ts: TrainingSet, holdout: Record, method: str, settings: list, *, k: int = 5,
@@ -481,7 +485,7 @@ def product_search(ts: TrainingSet, holdout: Record, method: str, settings: list
     table = {"settings": per_output, "combinations": combos, "scores": screened, "grid": grid}
     return SearchResult(kind="dynamic-simulation", method=method, best=best["settings"],
                         best_score=float(best["score"]), candidates=tried,
-                        elapsed_s=time.perf_counter() - start, table=table)
+                        elapsed_s=time.perf_counter() - start, mode="product", table=table)
 
 
 def cross_validation_search(train, method: str = "nu-svr", *, C_grid=None, gamma_grid=None,

@@ -105,6 +105,11 @@ TUNED["rvm ds"] = ("rvm", {"u": {"gamma": 0.05}, "v": {"gamma": 0.01}, "r": {"ga
 #: (2026-12-17, pinned kernels: the CV pick moved from 0.2 / 0.1 / 0.1; the DS pick is the same.)
 TUNED["rvm cv"] = ("rvm", {"u": {"gamma": 0.05}, "v": {"gamma": 0.1}, "r": {"gamma": 0.05}})
 TUNED["best ds"] = TUNED["nu-svr ds"]
+#: The pick of the exhaustive search over every combination of per-output settings on the same
+#: grid (42^3 = 74,088 models; examples/kvlcc2_product_search.py, run of 2026-12-18 19:37 UTC,
+#: pinned kernels; models/kvlcc2_nusvr_ds_product.json): the coordinate pick but surge C 4.
+TUNED["nu-svr product"] = ("nu-svr", {"u": {"gamma": 0.01, "C": 4.0}, "v": {"gamma": 0.2, "C": 1.0},
+                                      "r": {"gamma": 0.05, "C": 2.0}})
 #: What the example measured with those settings (hold-out m at model scale; RMSE full scale).
 RESULTS = {
     "nu-svr ds": {"holdout_m": 0.0734939548049865},
@@ -114,6 +119,10 @@ RESULTS = {
     "best ds": {"rmse": {"HSVA 10/10 S": (0.030341, 0.015900, 0.009477),
                          "HSVA 15/5": (0.019412, 0.020381, 0.008217),
                          "HSVA 20/10 S": (0.033657, 0.054550, 0.014930)}},
+    "nu-svr product": {"holdout_m": 0.07312011661144444,
+                       "rmse": {"HSVA 10/10 S": (0.031469, 0.015783, 0.009495),
+                                "HSVA 15/5": (0.020347, 0.020303, 0.008178),
+                                "HSVA 20/10 S": (0.035912, 0.054939, 0.014990)}},
     "rvr poly": {"holdout_m": 0.11258789083289714,
                  "rmse": {"HSVA 10/10 S": (0.036849, 0.033137, 0.012788),
                           "HSVA 15/5": (0.028284, 0.024145, 0.012234),
@@ -222,6 +231,22 @@ def test_tuned_speed_rmse_reproduces_example(records, train, maneuver):
     assert got == pytest.approx(RESULTS["best ds"]["rmse"][maneuver], rel=0.01)
 
 
+def test_exhaustive_per_output_search_picks_the_coordinate_model_and_keeps_the_gap(records, train, holdout):
+    """The product search's pick (every combination of per-output C x gamma, 74,088 models)
+    scores the example's hold-out, at or below the coordinate search's pick, which it differs
+    from in the surge regressor's C only (4 against 5); its Table 2 rows stay above the paper's."""
+    m = model(train, "nu-svr product")
+    score = holdout_score(m, holdout, k=K)
+    # 1 %: platform rounding of the spline and libsvm's tolerance, as for the other picks; the
+    # two picks' scores (0.0731 and 0.0735 m) shift together with the spline
+    assert score == pytest.approx(RESULTS["nu-svr product"]["holdout_m"], rel=0.01)
+    assert score <= holdout_score(model(train, "nu-svr ds"), holdout, k=K)
+    for maneuver, expected in RESULTS["nu-svr product"]["rmse"].items():
+        _, got = full_scale_rmse(m, records[maneuver])
+        assert got == pytest.approx(expected, rel=0.01), maneuver
+        assert got[0] > PAPER_TABLE2[maneuver][0]  # the surge of every Table 2 row stays above
+
+
 #: Components of the tuned model above the paper's Table 2 in the example run (full scale):
 #: 10/10 S u 0.0306 > 0.0107, v 0.0160 > 0.00758, r 0.00943 > 0.00258; 15/5 u 0.0195 > 0.0115
 #: (v 0.0204 and r 0.00823 are below); 20/10 S u 0.0335 > 0.0132, v 0.0541 > 0.0398,
@@ -230,7 +255,9 @@ _TABLE2_GAP = ("not reached by the nu-SVR paper's protocol on these records (tra
                "DS-tuned C and gamma); see the numbers in the comment above and reports/kvlcc2. "
                "make kvlcc2-attainable: no shared C x gamma of a 42-point grid over the paper's "
                "ranges reaches the 20/10 S surge under the protocol (best 0.048 m/s), a model "
-               "fitted on the three rows does")
+               "fitted on the three rows does; make kvlcc2-product: the exhaustive per-output "
+               "search of the same grid (74,088 models) picks the same model but surge C, and "
+               "neither its 2,000 best nor a random 2,000 have a 20/10 S surge below 0.027 m/s")
 
 
 @pytest.mark.xfail(strict=True, reason=_TABLE2_GAP)

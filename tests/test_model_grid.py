@@ -93,6 +93,7 @@ def test_product_search_finds_the_best_combination(tuning_data, grid):
                                        **SEGMENTS)
     combos = result.table["combinations"]
     assert len(combos) == 4 ** 3 and result.to_dict()["n_candidates"] == 64
+    assert result.to_dict()["mode"] == "product"
     # the exhaustive optimum, by brute force over the 64 models one at a time
     per_output = result.table["settings"]
     g = ModelGrid(grid.template, {o: [fit_expansion(ts, o, "nu-svr", p) for p in per_output[o]]
