@@ -9,7 +9,8 @@ nu-SVR expansions of about 1,260 support vectors each, fitted at C in (1, 5) x g
   search's screening), all 216 models as one batch;
 - ``batch float64``: the same in double precision;
 - ``one at a time``: :func:`shipid.tuning.holdout_score` of each model (its own
-  ``ShipModel.simulate``, as the shared and coordinate searches score), the first 24 models.
+  ``ShipModel.simulate``, as the shared and coordinate searches score), 24 models spread over
+  the 216.
 
 Each in a child process on one thread (see benchmarks/README.md). Needs the SIMMAN 2008 KVLCC2
 files (``$SHIPID_SIMMAN2008`` or ``../shared/data/simman2008_kvlcc2``, see
@@ -33,7 +34,7 @@ def job(work: str, n_models: int) -> dict:
 
     import numpy as np
 
-    from shipid.identify import fit_expansion, model_from_expansions, prepare_record, training_set
+    from shipid.identify import fit_expansion, prepare_record, training_set
     from shipid.io import read_record
     from shipid.io.simman import simman2008_dir
     from shipid.model import OUTPUTS
@@ -46,10 +47,10 @@ def job(work: str, n_models: int) -> dict:
     ts = training_set(train, resample_dt=0.15)
     holdout = prepare_record(read_record(hsva / "HSVA_CPMC_KVLCC2_Z_20_05.dat"), resample_dt=0.15)[0]
     candidates = {o: [fit_expansion(ts, o, "nu-svr", p) for p in SETTINGS] for o in OUTPUTS}
-    template = model_from_expansions(ts, "nu-svr", {o: candidates[o][0] for o in OUTPUTS},
-                                     settings={o: SETTINGS[0] for o in OUTPUTS})
-    grid = ModelGrid(template, candidates)
-    combos = grid.combinations()[:n_models]
+    grid = ModelGrid.fitted(ts, "nu-svr", candidates, {o: SETTINGS for o in OUTPUTS})
+    combos = grid.combinations()
+    # n_models spread over the 216 (every surge, sway and yaw setting among them)
+    combos = combos[np.linspace(0, len(combos) - 1, n_models).round().astype(int)]
     start = time.perf_counter()
     if work == "one at a time":
         scores = [holdout_score(grid.model(c), holdout) for c in combos]

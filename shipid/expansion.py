@@ -230,7 +230,7 @@ class KernelExpansion:
     def design(self, X, dtype=np.float64) -> np.ndarray:
         """The basis matrix ``(n, 1 + P + M)``: ones, the monomials, then the kernel columns.
 
-        ``dtype=np.float32`` computes it in single precision (about 3x faster for large
+        ``dtype=np.float32`` computes it in single precision (about 2x faster for large
         batches; relative error about 1e-6), for screening many simulations at once."""
         Z = self.standardise(X).astype(dtype, copy=False)
         centres = self.centres.astype(dtype, copy=False)

@@ -10,12 +10,13 @@ it. The cost is the kernel evaluations alone, without a Python loop per model, s
 
 The stepping is :class:`~shipid.model.ShipModel`'s (its integrator, sub-steps, rudder pairing and
 divergence check): :meth:`ModelGrid.model` of a row simulates the same trajectory one model at a
-time. In single precision (``dtype=np.float32``, the default of the searches, 3x faster) the
-errors agree with the double-precision ones to about 1e-5 relative, enough to rank candidates; a
-search re-scores its best ones exactly.
+time. In single precision (``dtype=np.float32``, the default of the searches, about 2x faster)
+the errors agree with the double-precision ones to about 1e-5 relative, enough to rank
+candidates; a search re-scores its best ones exactly.
 """
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 
@@ -37,10 +38,14 @@ class ModelGrid:
         (its own expansions are replaced).
     candidates : dict
         ``{"u": [KernelExpansion, ...], "v": [...], "r": [...]}``: the expansions of each output.
+    settings : dict, optional
+        ``{"u": [dict, ...], ...}``: the settings each candidate was fitted with, for the
+        provenance of :meth:`model` (default: each expansion's own ``hyperparameters``).
     """
 
     template: ShipModel
     candidates: dict
+    settings: dict | None = None
 
     def __post_init__(self):
         if set(self.candidates) != set(OUTPUTS):
@@ -49,6 +54,21 @@ class ModelGrid:
         if empty:
             raise ModelError(f"no candidate expansions for {empty}; expected at least one per output")
         self.candidates = {o: list(self.candidates[o]) for o in OUTPUTS}
+        if self.settings is not None and any(len(self.settings.get(o, ())) != len(self.candidates[o])
+                                             for o in OUTPUTS):
+            raise ModelError("settings: expected one dict per candidate of each output")
+
+    @classmethod
+    def fitted(cls, ts, method: str, candidates: dict, settings: dict, *, integrator: str = "euler",
+               dt: float | None = None) -> "ModelGrid":
+        """The grid of expansions fitted on the training set ``ts`` with ``settings`` (one dict
+        per candidate of each output), its models stepped by ``integrator`` at ``dt``."""
+        from shipid.identify import model_from_expansions
+
+        first = {o: candidates[o][0] for o in OUTPUTS}
+        template = model_from_expansions(ts, method, first, settings={o: settings[o][0] for o in OUTPUTS},
+                                         integrator=integrator, dt=dt)
+        return cls(template, candidates, settings)
 
     @property
     def shape(self) -> tuple:
@@ -57,12 +77,22 @@ class ModelGrid:
 
     def combinations(self) -> np.ndarray:
         """Every combination, ``(n_u n_v n_r, 3)`` candidate indices in row-major order."""
-        return np.array(list(np.ndindex(*self.shape)), dtype=np.intp).reshape(-1, 3)
+        return np.indices(self.shape, dtype=np.intp).reshape(3, -1).T.copy()
 
     def model(self, combination) -> ShipModel:
-        """The :class:`ShipModel` of one combination ``(i_u, i_v, i_r)``."""
-        expansions = {o: self.candidates[o][int(i)] for o, i in zip(OUTPUTS, combination)}
-        return dataclasses.replace(self.template, expansions=expansions)
+        """The :class:`ShipModel` of one combination ``(i_u, i_v, i_r)``, its provenance saying
+        its own settings and vector counts."""
+        index = dict(zip(OUTPUTS, (int(i) for i in combination)))
+        expansions = {o: self.candidates[o][index[o]] for o in OUTPUTS}
+        provenance = copy.deepcopy(self.template.provenance)
+        provenance.pop("fit_time_s", None)  # the template's fits, not this combination's
+        provenance["hyperparameters"] = {
+            o: dict(self.settings[o][index[o]]) if self.settings is not None
+            else {k: v for k, v in expansions[o].hyperparameters.items() if k != "method"}
+            for o in OUTPUTS}
+        provenance["n_vectors"] = {o: expansions[o].n_vectors for o in OUTPUTS}
+        provenance["n_monomials"] = {o: expansions[o].n_monomials for o in OUTPUTS}
+        return dataclasses.replace(self.template, expansions=expansions, provenance=provenance)
 
     def check_record(self, record) -> None:
         """Refuse a record of another ship (a record at another scale is converted instead)."""
@@ -143,9 +173,13 @@ class ModelGrid:
             X = np.column_stack([states[:, 0], states[:, 1], states[:, 2], held])
             return batch_kinematics(states, self.accelerations(X, groups, dtype))
 
-        groups = _groups(rows_combo)
+        wild = model.diverged(S, u_ref)  # ShipModel.simulate judges the start too
+        if wild.any():
+            sse[wild] = math.inf
+            alive, S = alive[~wild], S[~wild]
+        groups = _groups(rows_combo[alive])
         with np.errstate(over="ignore", invalid="ignore"):
-            for k in range(n_t - 1):
+            for k in range(n_t - 1 if alive.size else 0):
                 held = delta[seg[alive], k + 1 if next_rudder else k]
                 S = model._integrate(derivatives, S, steps[k], held, groups)
                 wild = model.diverged(S, u_ref[alive])

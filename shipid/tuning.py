@@ -44,8 +44,10 @@ from shipid.records import Record
 DEFAULT_C_GRID = (0.5, 1.0, 2.0, 3.0, 4.0, 5.0)
 DEFAULT_GAMMA_GRID = (0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0)
 MODES = ("shared", "coordinate", "product")
-#: Combinations per job of a product search (a job's batch: about 50 MB per 1,000 support
-#: vectors of an expansion at the default k = 5 segments).
+#: Combinations per job of a product search. A job replays them on the k hold-out segments as
+#: one batch of k x PRODUCT_CHUNK rows, and each kernel evaluation holds about three arrays of
+#: rows x vectors: about 120 MB per 1,000 vectors of an expansion at the default k = 5 in single
+#: precision (240 MB in double).
 PRODUCT_CHUNK = 2000
 #: Best screened combinations of a product search re-scored exactly (double precision, one
 #: model at a time through :func:`holdout_score`).
@@ -170,8 +172,10 @@ def product_scores(grid, holdout: Record, combinations, *, k: int = 5, horizon_s
     if not math.isclose(holdout.meta.scale, model.scale, rel_tol=1e-9):
         parts = [p.froude_scaled(model.scale) for p in parts]
     steps = [np.diff(p.t) for p in parts]
-    # segments on one time base run as one batch, otherwise one at a time
-    batches = [parts] if all(np.array_equal(s, steps[0]) for s in steps) else [[p] for p in parts]
+    # segments on one time base (to rounding: a resampled record's steps differ by 1e-14) run as
+    # one batch on the first one's steps, otherwise one at a time
+    same = all(s.shape == steps[0].shape and np.allclose(s, steps[0], rtol=1e-9, atol=0) for s in steps)
+    batches = [parts] if same else [[p] for p in parts]
     scores = []
     for batch in batches:
         sse = grid.replay_errors(np.diff(batch[0].t), np.array([p.delta for p in batch]),
@@ -309,6 +313,12 @@ def _as_training_set(train, options) -> TrainingSet:
     return training_set(train, **options)
 
 
+def _check_same_ship(holdout: Record, ts: TrainingSet) -> None:
+    if holdout.meta.ship.lower() != ts.ship.lower():
+        raise ModelError(f"{holdout.label}: a hold-out of the {holdout.meta.ship}, but the training "
+                         f"records are of the {ts.ship}; expected the same ship")
+
+
 def _grid(method, C_grid, gamma_grid, grid=None):
     if grid is not None:
         names = list(grid)
@@ -377,9 +387,7 @@ def dynamic_simulation_search(train, holdout: Record, method: str = "nu-svr", *,
     start = time.perf_counter()
     options = dict(training_options or {})
     ts = _as_training_set(train, options)
-    if holdout.meta.ship.lower() != ts.ship.lower():
-        raise ModelError(f"{holdout.label}: a hold-out of the {holdout.meta.ship}, but the training "
-                         f"records are of the {ts.ship}; expected the same ship")
+    _check_same_ship(holdout, ts)
     prepared, _ = prepare_record(holdout, smoothing=options.get("smoothing"),
                                  resample_dt=options.get("resample_dt"),
                                  cutoff_period=options.get("cutoff_period"))
@@ -447,25 +455,28 @@ def product_search(ts: TrainingSet, holdout: Record, method: str, settings: list
         Expansions with more vectors are left out of the combinations.
     Other parameters as in :func:`dynamic_simulation_search`.
     """
-    from shipid.identify import model_from_expansions
     from shipid.model_grid import ModelGrid
 
     start = time.perf_counter()
+    if not settings:
+        raise ValueError("the tuning grid is empty; expected at least one candidate setting")
+    _check_same_ship(holdout, ts)
+    holdout_segments(holdout, k, horizon_s)  # bad k, horizon or a short record: before the fits
     jobs = [(ts, o, method, candidate[o], rvr_options) for o in OUTPUTS for candidate in settings]
     fitted = run_jobs(_fit_candidate, jobs, n_jobs=n_jobs, scheduler=scheduler, progress=progress,
                       label="fits per output")
     per_output, expansions = {}, {}
     for o in OUTPUTS:
-        usable = [(job[3], e) for job, e in zip(jobs, fitted) if job[1] == o and e is not None
-                  and (max_vectors is None or e.n_vectors <= max_vectors)]
+        fits = [(job[3], e) for job, e in zip(jobs, fitted) if job[1] == o and e is not None]
+        if not fits:
+            raise ModelError(f"no setting of output {o!r} could be fitted; widen or shift the grid")
+        usable = [(p, e) for p, e in fits if max_vectors is None or e.n_vectors <= max_vectors]
         if not usable:
-            raise ModelError(f"no setting of output {o!r} gave a usable fit; widen or shift the grid")
+            raise ModelError(f"every fit of output {o!r} has more than max_vectors = {max_vectors} "
+                             f"vectors (the fewest: {min(e.n_vectors for _, e in fits)})")
         per_output[o] = [p for p, _ in usable]
         expansions[o] = [e for _, e in usable]
-    first = {o: expansions[o][0] for o in OUTPUTS}
-    template = model_from_expansions(ts, method, first, settings={o: per_output[o][0] for o in OUTPUTS},
-                                     integrator=integrator, dt=dt)
-    grid = ModelGrid(template, expansions)
+    grid = ModelGrid.fitted(ts, method, expansions, per_output, integrator=integrator, dt=dt)
     combos = grid.combinations()
     chunks = [combos[i:i + PRODUCT_CHUNK] for i in range(0, len(combos), PRODUCT_CHUNK)]
     parts = run_jobs(_product_chunk, [(grid, holdout, c, k, horizon_s, dtype) for c in chunks],
@@ -479,8 +490,11 @@ def product_search(ts: TrainingSet, holdout: Record, method: str, settings: list
         tried.append({"settings": {o: per_output[o][j] for o, j in zip(OUTPUTS, combo)},
                       "score": holdout_score(grid.model(combo), holdout, k=k, horizon_s=horizon_s),
                       "screened_score": float(screened[i])})
-    if not tried or not math.isfinite(min(c["score"] for c in tried)):
+    if not tried:
         raise ModelError("every combination diverged on the hold-out record; widen or shift the grid")
+    if not math.isfinite(min(c["score"] for c in tried)):
+        raise ModelError(f"the {len(tried)} best combinations of the single-precision screening diverge "
+                         "in double precision; rescore more of them (rescore=) or screen in float64")
     best = min(tried, key=lambda c: c["score"])
     table = {"settings": per_output, "combinations": combos, "scores": screened, "grid": grid}
     return SearchResult(kind="dynamic-simulation", method=method, best=best["settings"],

@@ -231,10 +231,11 @@ def test_tuned_speed_rmse_reproduces_example(records, train, maneuver):
     assert got == pytest.approx(RESULTS["best ds"]["rmse"][maneuver], rel=0.01)
 
 
-def test_exhaustive_per_output_search_picks_the_coordinate_model_and_keeps_the_gap(records, train, holdout):
-    """The product search's pick (every combination of per-output C x gamma, 74,088 models)
-    scores the example's hold-out, at or below the coordinate search's pick, which it differs
-    from in the surge regressor's C only (4 against 5); its Table 2 rows stay above the paper's."""
+def test_exhaustive_per_output_search_pick_reproduces_example_and_keeps_the_gap(records, train, holdout):
+    """The settings that the product search picked (every combination of per-output C x gamma,
+    74,088 models; they differ from the coordinate search's in the surge regressor's C only, 4
+    against 5) give the example's hold-out score, at or below the coordinate pick's, and its
+    Table 2 rows, whose surge stays above the paper's."""
     m = model(train, "nu-svr product")
     score = holdout_score(m, holdout, k=K)
     # 1 %: platform rounding of the spline and libsvm's tolerance, as for the other picks; the
@@ -257,7 +258,7 @@ _TABLE2_GAP = ("not reached by the nu-SVR paper's protocol on these records (tra
                "ranges reaches the 20/10 S surge under the protocol (best 0.048 m/s), a model "
                "fitted on the three rows does; make kvlcc2-product: the exhaustive per-output "
                "search of the same grid (74,088 models) picks the same model but surge C, and "
-               "neither its 2,000 best nor a random 2,000 have a 20/10 S surge below 0.027 m/s")
+               "the lowest 20/10 S surge of its 2,000 best and of a random 2,000 is 0.0270 m/s")
 
 
 @pytest.mark.xfail(strict=True, reason=_TABLE2_GAP)

@@ -7,7 +7,7 @@ import pytest
 
 from shipid.errors import ModelError
 from shipid.metrics import channel_errors
-from shipid.identify import fit_expansion, model_from_expansions, prepare_record
+from shipid.identify import fit_expansion, prepare_record
 from shipid.model import OUTPUTS
 from shipid.model_grid import ModelGrid
 from shipid.tank import run_maneuver
@@ -21,9 +21,8 @@ SEGMENTS = dict(k=3, horizon_s=10.0)
 def grid(tuning_data):
     ts, _ = tuning_data
     candidates = {o: [fit_expansion(ts, o, "nu-svr", p) for p in SETTINGS] for o in OUTPUTS}
-    template = model_from_expansions(ts, "nu-svr", {o: candidates[o][0] for o in OUTPUTS},
-                                     settings={o: SETTINGS[0] for o in OUTPUTS}, integrator="rk4", dt=0.1)
-    return ModelGrid(template, candidates)
+    return ModelGrid.fitted(ts, "nu-svr", candidates, {o: list(SETTINGS) for o in OUTPUTS},
+                            integrator="rk4", dt=0.1)
 
 
 def exact_scores(grid, holdout, combos):
@@ -46,6 +45,50 @@ def test_batch_scores_equal_one_model_at_a_time(tuning_data, grid):
     full = holdout.froude_scaled(50.0)
     assert product_scores(grid, full, combos[:2], dtype=np.float64, **SEGMENTS) == pytest.approx(
         exact_scores(grid, full, combos[:2]), rel=1e-9)
+
+
+@pytest.mark.parametrize("method, dt, pairing", [("euler", 0.03, "same"), ("rk4", 0.1, "next")])
+def test_sub_steps_and_the_next_rudder_pairing_as_one_model_at_a_time(tuning_data, grid, method, dt, pairing):
+    # Euler at 0.03 s takes 4 sub-steps of each 0.1 s sample; "next" holds the rudder of n + 1
+    _, holdout = tuning_data
+    template = dataclasses.replace(grid.template, method=method, dt=dt,
+                                   provenance={**grid.template.provenance, "pairing": pairing})
+    g = ModelGrid(template, grid.candidates, grid.settings)
+    combos = g.combinations()[[0, 3, 6]]
+    assert product_scores(g, holdout, combos, dtype=np.float64, **SEGMENTS) == pytest.approx(
+        exact_scores(g, holdout, combos), rel=1e-9)
+
+
+def test_segments_on_one_time_base_run_as_one_batch(tuning_data, grid, monkeypatch):
+    _, holdout = tuning_data
+    combos = grid.combinations()[:2]
+    calls = []
+    replay = ModelGrid.replay_errors
+
+    def counted(self, *args, **kwargs):
+        calls.append(args[1].shape[0])  # segments in the batch
+        return replay(self, *args, **kwargs)
+
+    monkeypatch.setattr(ModelGrid, "replay_errors", counted)
+    product_scores(grid, holdout, combos, **SEGMENTS)
+    assert calls == [3]  # steps equal to rounding (1e-14): one batch of the three segments
+    calls.clear()
+    t = holdout.t + 0.01 * np.sin(holdout.t)  # an uneven time base: each segment on its own
+    uneven = holdout.with_channels(t=t)
+    scores = product_scores(grid, uneven, combos, dtype=np.float64, **SEGMENTS)
+    assert calls == [1, 1, 1]
+    assert scores == pytest.approx(exact_scores(grid, uneven, combos), rel=1e-9)
+
+
+def test_a_combinations_model_says_its_own_settings(grid):
+    m = grid.model((1, 0, 1))
+    assert m.provenance["hyperparameters"] == {"u": SETTINGS[1], "v": SETTINGS[0], "r": SETTINGS[1]}
+    assert m.provenance["n_vectors"] == {o: grid.candidates[o][i].n_vectors for o, i in zip(OUTPUTS, (1, 0, 1))}
+    assert "fit_time_s" not in m.provenance
+    m.provenance["note"] = "edited"  # a copy: the other models and the template keep theirs
+    assert "note" not in grid.model((0, 0, 0)).provenance and "note" not in grid.template.provenance
+    with pytest.raises(ModelError, match="settings: expected one dict per candidate of each output"):
+        ModelGrid(grid.template, grid.candidates, {o: [SETTINGS[0]] for o in OUTPUTS})
 
 
 def test_replay_rmse_equals_the_models_own_replays(tuning_data, grid):
@@ -106,8 +149,14 @@ def test_product_search_finds_the_best_combination(tuning_data, grid):
     # the search's own grid holds the same fits: its models are the refitted ones
     assert holdout_score(result.table["grid"].model(combos[best]), prepare_record(holdout)[0],
                          **SEGMENTS) == exact[best]
-    # it is never worse than the shared and coordinate searches over the same grid
-    shared = dynamic_simulation_search(ts, holdout, "nu-svr", C_grid=(1.0, 5.0), gamma_grid=(0.05, 0.2),
-                                       fixed={"nu": 0.5}, mode="coordinate", integrator="rk4", dt=0.1,
-                                       **SEGMENTS)
-    assert result.best_score <= shared.best_score * (1 + 1e-12)
+    # never worse than the coordinate search over the same grid (whose candidates it holds)
+    coordinate = dynamic_simulation_search(ts, holdout, "nu-svr", C_grid=(1.0, 5.0), gamma_grid=(0.05, 0.2),
+                                           fixed={"nu": 0.5}, mode="coordinate", integrator="rk4", dt=0.1,
+                                           **SEGMENTS)
+    assert result.best_score <= coordinate.best_score * (1 + 1e-12)
+    # bad arguments are refused before the fits
+    with pytest.raises(ValueError, match="k must be a positive number of starting points, got 0"):
+        dynamic_simulation_search(ts, holdout, "nu-svr", C_grid=(1.0,), gamma_grid=(0.05,), mode="product", k=0)
+    with pytest.raises(ModelError, match="every fit of output 'u' has more than max_vectors = 2 vectors"):
+        dynamic_simulation_search(ts, holdout, "nu-svr", C_grid=(1.0,), gamma_grid=(0.05,), mode="product",
+                                  max_vectors=2, **SEGMENTS)
