@@ -242,12 +242,18 @@ class KernelExpansion:
             K = np.exp(-dtype(self.gamma) * np.maximum(sq, 0.0))
         return np.hstack([np.ones((Z.shape[0], 1), dtype), mono.astype(dtype, copy=False), K])
 
-    def predict(self, X, return_std: bool = False, dtype=np.float64):
+    def predict(self, X, return_std: bool = False, dtype=np.float64, workspace=None):
         """Predict raw outputs for raw inputs ``X`` of shape ``(n, d)``.
 
         With ``return_std=True`` also returns the predictive standard deviation (RVR only).
-        ``dtype``: see :meth:`design` (the outputs are float64 either way).
+        ``dtype``: see :meth:`design` (the outputs are float64 either way). ``workspace``, a 1-D
+        array of ``dtype`` with at least ``n * n_vectors`` elements, holds the kernel matrix
+        instead of the temporaries of :meth:`design`: a loop calling ``predict`` on large
+        batches then allocates (and page-faults) nothing of that size. The result differs from
+        the one without it by rounding only (the same terms summed in another order).
         """
+        if workspace is not None and not return_std:
+            return self._predict_in(X, dtype, workspace)
         Phi = self.design(X, dtype)
         f = (Phi @ self.coefficients.astype(dtype, copy=False)).astype(np.float64, copy=False)
         y = self.output_mean + self.output_scale * f
@@ -257,6 +263,29 @@ class KernelExpansion:
             raise ModelError(f"a {self.estimator} expansion carries no predictive variance")
         var = self.noise_variance + np.einsum("ij,jk,ik->i", Phi, self.sigma, Phi)
         return y, self.output_scale * np.sqrt(np.maximum(var, 0.0))
+
+    def _predict_in(self, X, dtype, workspace):
+        """:meth:`predict` with the kernel matrix computed in place in ``workspace``."""
+        Z = self.standardise(X).astype(dtype, copy=False)
+        n, m = Z.shape[0], self.n_vectors
+        if workspace.dtype != dtype or workspace.size < n * m:
+            raise ModelError(f"workspace: {workspace.size} values of {workspace.dtype}, expected at least "
+                             f"{n * m} of {np.dtype(dtype)}")
+        K = workspace[:n * m].reshape(n, m)
+        centres = self.centres.astype(dtype, copy=False)
+        np.matmul(Z, centres.T, out=K)
+        if self.kernel == "rbf":
+            K *= -2.0
+            K += np.sum(Z**2, axis=1)[:, None]
+            K += np.sum(centres**2, axis=1)[None, :]
+            np.maximum(K, 0.0, out=K)
+            K *= -dtype(self.gamma)
+            np.exp(K, out=K)
+        f = K @ self.weights.astype(dtype, copy=False) + dtype(self.bias)
+        if self.n_monomials:
+            f = f + np.prod(Z[:, None, :] ** self.monomials[None, :, :], axis=2).astype(dtype) \
+                @ self.monomial_weights.astype(dtype, copy=False)
+        return self.output_mean + self.output_scale * f.astype(np.float64)
 
     # ------------------------------------------------------------------ JSON
     def to_dict(self) -> dict:

@@ -45,9 +45,9 @@ DEFAULT_C_GRID = (0.5, 1.0, 2.0, 3.0, 4.0, 5.0)
 DEFAULT_GAMMA_GRID = (0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0)
 MODES = ("shared", "coordinate", "product")
 #: Combinations per job of a product search. A job replays them on the k hold-out segments as
-#: one batch of k x PRODUCT_CHUNK rows, and each kernel evaluation holds about three arrays of
-#: rows x vectors: about 120 MB per 1,000 vectors of an expansion at the default k = 5 in single
-#: precision (240 MB in double).
+#: one batch of k x PRODUCT_CHUNK rows, with one work array of rows x vectors of the largest
+#: expansion (ModelGrid.workspace): about 40 MB per 1,000 vectors at the default k = 5 in single
+#: precision (80 MB in double).
 PRODUCT_CHUNK = 2000
 #: Best screened combinations of a product search re-scored exactly (double precision, one
 #: model at a time through :func:`holdout_score`).

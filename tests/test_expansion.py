@@ -41,6 +41,10 @@ def test_expansion_predicts_exactly_like_the_estimator(make):
     Xq = X[:40] + 0.01
     Zq = (Xq - xm) / xs
     close(exp.predict(Xq), ym + ys * est.predict(Zq))
+    # in a work array (the batch replays' path): the same, summed in another order
+    close(exp.predict(Xq, workspace=np.empty(40 * exp.n_vectors)), ym + ys * est.predict(Zq))
+    single = exp.predict(Xq, dtype=np.float32, workspace=np.empty(50 * exp.n_vectors, np.float32))
+    np.testing.assert_allclose(single, exp.predict(Xq), rtol=1e-5)  # single precision
     if isinstance(est, RVR):
         mean, std = est.predict(Zq, return_std=True)
         emean, estd = exp.predict(Xq, return_std=True)
@@ -52,6 +56,19 @@ def test_expansion_predicts_exactly_like_the_estimator(make):
         assert exp.n_vectors == len(est.support_)
         with pytest.raises(ModelError, match="carries no predictive variance"):
             exp.predict(Xq, return_std=True)
+
+
+def test_work_array_with_monomials_and_its_checks():
+    X, y, xm, xs, ym, ys = data()
+    est = RVR(gamma=0.3).fit((X - xm) / xs, (y - ym) / ys)
+    base = KernelExpansion.from_estimator(est, input_mean=xm, input_scale=xs, output_mean=ym, output_scale=ys)
+    exp = KernelExpansion(**{**{k: getattr(base, k) for k in (
+        "centres", "weights", "bias", "kernel", "gamma", "input_mean", "input_scale", "output_mean",
+        "output_scale", "estimator")}, "monomials": np.array([[1, 0, 0], [0, 2, 1]]),
+        "monomial_weights": np.array([0.3, -0.2])})
+    close(exp.predict(X, workspace=np.empty(len(X) * exp.n_vectors)), exp.predict(X))
+    with pytest.raises(ModelError, match=r"workspace: 3 values of float64, expected at least \d+ of float32"):
+        exp.predict(X, dtype=np.float32, workspace=np.empty(3))
 
 
 def test_json_round_trip_is_exact(tmp_path):
