@@ -64,7 +64,7 @@ kvlcc2: $(STAMP)
 kvlcc2-attainable: $(STAMP)
 	$(PY) examples/kvlcc2_attainable.py --out reports/kvlcc2_attainable
 
-# The paper's tuning over every combination of per-output settings (74,088 models, about 20 min).
+# The paper's tuning over every combination of per-output settings (74,088 models, about 16 min).
 kvlcc2-product: $(STAMP)
 	$(PY) examples/kvlcc2_product_search.py --out reports/kvlcc2_product
 

@@ -19,7 +19,7 @@ fitted at each of the 42 settings of the grid over the paper's ranges (126 fits)
 Writes ``--out`` (default ``reports/kvlcc2_product``): ``README.md``, ``results.json`` and
 ``holdout_vs_table2.png``; saves the pick as ``models/kvlcc2_nusvr_ds_product.json`` (with
 ``--quick``, the 12-setting quick grid, 1,728 models, into ``--out``/models instead). About
-20 min on 2 cores (run of 2026-12-18 20:11 UTC: the search 14 min, the batch replays of the 0.05 s
+16 min on 2 cores (run of 2026-12-18 20:38 UTC: the search 10 min, the batch replays of the 0.05 s
 Table 2 records and the validations 6 min); ``--quick --top 200 --sample 200`` about 2.5 min.
 
 Run (the pinned BLAS kernels of the README's "Reproducible numerics")::

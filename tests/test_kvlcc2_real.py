@@ -106,7 +106,7 @@ TUNED["rvm ds"] = ("rvm", {"u": {"gamma": 0.05}, "v": {"gamma": 0.01}, "r": {"ga
 TUNED["rvm cv"] = ("rvm", {"u": {"gamma": 0.05}, "v": {"gamma": 0.1}, "r": {"gamma": 0.05}})
 TUNED["best ds"] = TUNED["nu-svr ds"]
 #: The pick of the exhaustive search over every combination of per-output settings on the same
-#: grid (42^3 = 74,088 models; examples/kvlcc2_product_search.py, run of 2026-12-18 20:11 UTC,
+#: grid (42^3 = 74,088 models; examples/kvlcc2_product_search.py, run of 2026-12-18 20:38 UTC,
 #: pinned kernels; models/kvlcc2_nusvr_ds_product.json): the coordinate pick but surge C 4.
 TUNED["nu-svr product"] = ("nu-svr", {"u": {"gamma": 0.01, "C": 4.0}, "v": {"gamma": 0.2, "C": 1.0},
                                       "r": {"gamma": 0.05, "C": 2.0}})
