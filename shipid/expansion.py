@@ -250,7 +250,8 @@ class KernelExpansion:
         array of ``dtype`` with at least ``n * n_vectors`` elements, holds the kernel matrix
         instead of the temporaries of :meth:`design`: a loop calling ``predict`` on large
         batches then allocates (and page-faults) nothing of that size. The result differs from
-        the one without it by rounding only (the same terms summed in another order).
+        the one without it by rounding only (the same terms summed in another order). With
+        ``return_std=True`` the work array is not used (the variance needs the whole design).
         """
         if workspace is not None and not return_std:
             return self._predict_in(X, dtype, workspace)
@@ -268,6 +269,7 @@ class KernelExpansion:
         """:meth:`predict` with the kernel matrix computed in place in ``workspace``."""
         Z = self.standardise(X).astype(dtype, copy=False)
         n, m = Z.shape[0], self.n_vectors
+        workspace = np.asarray(workspace).reshape(-1)
         if workspace.dtype != dtype or workspace.size < n * m:
             raise ModelError(f"workspace: {workspace.size} values of {workspace.dtype}, expected at least "
                              f"{n * m} of {np.dtype(dtype)}")

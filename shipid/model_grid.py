@@ -48,11 +48,7 @@ class ModelGrid:
     settings: dict | None = None
 
     def __post_init__(self):
-        if set(self.candidates) != set(OUTPUTS):
-            raise ModelError(f"candidates for {sorted(self.candidates)}, expected {list(OUTPUTS)}")
-        empty = [o for o in OUTPUTS if not len(self.candidates[o])]
-        if empty:
-            raise ModelError(f"no candidate expansions for {empty}; expected at least one per output")
+        _check_candidates(self.candidates)
         self.candidates = {o: list(self.candidates[o]) for o in OUTPUTS}
         if self.settings is not None and any(len(self.settings.get(o, ())) != len(self.candidates[o])
                                              for o in OUTPUTS):
@@ -65,6 +61,7 @@ class ModelGrid:
         per candidate of each output), its models stepped by ``integrator`` at ``dt``."""
         from shipid.identify import model_from_expansions
 
+        _check_candidates(candidates)
         first = {o: candidates[o][0] for o in OUTPUTS}
         template = model_from_expansions(ts, method, first, settings={o: settings[o][0] for o in OUTPUTS},
                                          integrator=integrator, dt=dt)
@@ -203,6 +200,14 @@ class ModelGrid:
                     if not alive.size:
                         break
         return sse.reshape(n_seg, len(combos), 6)
+
+
+def _check_candidates(candidates) -> None:
+    if set(candidates) != set(OUTPUTS):
+        raise ModelError(f"candidates for {sorted(candidates)}, expected {list(OUTPUTS)}")
+    empty = [o for o in OUTPUTS if not len(candidates[o])]
+    if empty:
+        raise ModelError(f"no candidate expansions for {empty}; expected at least one per output")
 
 
 def _groups(combos) -> list:

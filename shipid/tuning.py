@@ -38,6 +38,7 @@ from shipid.identify import (
     OUTPUTS, TrainingSet, fit_expansion, hyperparameters, model_from_training_set,
     prepare_record, training_set,
 )
+from shipid.model import INTEGRATORS
 from shipid.records import Record
 
 #: Default grids in the standardised space (targets of unit variance: C up to |mean +- 5 std| = 5).
@@ -462,6 +463,13 @@ def product_search(ts: TrainingSet, holdout: Record, method: str, settings: list
         raise ValueError("the tuning grid is empty; expected at least one candidate setting")
     _check_same_ship(holdout, ts)
     holdout_segments(holdout, k, horizon_s)  # bad k, horizon or a short record: before the fits
+    if integrator not in INTEGRATORS:
+        raise ModelError(f"integrator {integrator!r}; expected one of {INTEGRATORS}")
+    if dt is not None and not (math.isfinite(dt) and dt > 0):
+        raise ModelError(f"dt must be a positive step in s, got {dt!r}")
+    if np.dtype(dtype) not in (np.float32, np.float64):
+        raise ValueError(f"dtype {dtype!r}; expected numpy.float32 or numpy.float64")
+    dtype = np.dtype(dtype).type
     jobs = [(ts, o, method, candidate[o], rvr_options) for o in OUTPUTS for candidate in settings]
     fitted = run_jobs(_fit_candidate, jobs, n_jobs=n_jobs, scheduler=scheduler, progress=progress,
                       label="fits per output")
@@ -493,8 +501,8 @@ def product_search(ts: TrainingSet, holdout: Record, method: str, settings: list
     if not tried:
         raise ModelError("every combination diverged on the hold-out record; widen or shift the grid")
     if not math.isfinite(min(c["score"] for c in tried)):
-        raise ModelError(f"the {len(tried)} best combinations of the single-precision screening diverge "
-                         "in double precision; rescore more of them (rescore=) or screen in float64")
+        raise ModelError(f"the {len(tried)} best combinations of the screening diverge in double precision; "
+                         "rescore more of them (product_search's rescore=) or screen in float64")
     best = min(tried, key=lambda c: c["score"])
     table = {"settings": per_output, "combinations": combos, "scores": screened, "grid": grid}
     return SearchResult(kind="dynamic-simulation", method=method, best=best["settings"],

@@ -69,6 +69,8 @@ def test_work_array_with_monomials_and_its_checks():
     close(exp.predict(X, workspace=np.empty(len(X) * exp.n_vectors)), exp.predict(X))
     with pytest.raises(ModelError, match=r"workspace: 3 values of float64, expected at least \d+ of float32"):
         exp.predict(X, dtype=np.float32, workspace=np.empty(3))
+    with pytest.raises(ModelError, match=r"workspace: 3 values of float64, expected at least \d+ of float64"):
+        exp.predict(X, workspace=np.empty(3))
 
 
 def test_json_round_trip_is_exact(tmp_path):

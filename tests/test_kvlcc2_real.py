@@ -258,7 +258,8 @@ _TABLE2_GAP = ("not reached by the nu-SVR paper's protocol on these records (tra
                "ranges reaches the 20/10 S surge under the protocol (best 0.048 m/s), a model "
                "fitted on the three rows does; make kvlcc2-product: the exhaustive per-output "
                "search of the same grid (74,088 models) picks the same model but surge C, and "
-               "the lowest 20/10 S surge of its 2,000 best and of a random 2,000 is 0.0270 m/s")
+               "the lowest 20/10 S surge of its 2,000 best and of a random 2,000 is 0.0270 and "
+               "0.0318 m/s")
 
 
 @pytest.mark.xfail(strict=True, reason=_TABLE2_GAP)

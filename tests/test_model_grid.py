@@ -157,6 +157,11 @@ def test_product_search_finds_the_best_combination(tuning_data, grid):
     # bad arguments are refused before the fits
     with pytest.raises(ValueError, match="k must be a positive number of starting points, got 0"):
         dynamic_simulation_search(ts, holdout, "nu-svr", C_grid=(1.0,), gamma_grid=(0.05,), mode="product", k=0)
+    with pytest.raises(ModelError, match="integrator 'rk5'; expected one of"):
+        dynamic_simulation_search(ts, holdout, "nu-svr", C_grid=(1.0,), gamma_grid=(0.05,), mode="product",
+                                  integrator="rk5", **SEGMENTS)
+    with pytest.raises(ModelError, match=r"no candidate expansions for \['v'\]"):
+        ModelGrid.fitted(ts, "nu-svr", {**grid.candidates, "v": []}, {o: list(SETTINGS) for o in OUTPUTS})
     with pytest.raises(ModelError, match="every fit of output 'u' has more than max_vectors = 2 vectors"):
         dynamic_simulation_search(ts, holdout, "nu-svr", C_grid=(1.0,), gamma_grid=(0.05,), mode="product",
                                   max_vectors=2, **SEGMENTS)
