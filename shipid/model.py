@@ -79,6 +79,14 @@ def batch_kinematics(S, acc) -> np.ndarray:
     return np.column_stack([acc, S[:, 2], S[:, 0] * c - S[:, 1] * s, S[:, 0] * s + S[:, 1] * c])
 
 
+def check_integrator(method: str, dt) -> None:
+    """Refuse an unknown integrator or a step that is not a positive time."""
+    if method not in INTEGRATORS:
+        raise ModelError(f"integrator {method!r}; expected one of {INTEGRATORS}")
+    if not (dt > 0 and math.isfinite(dt)):
+        raise ModelError(f"dt must be a positive step in s, got {dt!r}")
+
+
 def substeps(interval: float, h: float) -> int:
     """Number of equal internal steps for a communication interval (see the module docstring)."""
     return max(1, math.ceil(interval / h - 1e-9))
@@ -149,10 +157,7 @@ class ShipModel:
                 raise ModelError(
                     f"expansion {name!r} has {expansion.n_features} inputs, expected {len(INPUTS)} {INPUTS}"
                 )
-        if self.method not in INTEGRATORS:
-            raise ModelError(f"integrator {self.method!r}; expected one of {INTEGRATORS}")
-        if not (self.dt > 0 and math.isfinite(self.dt)):
-            raise ModelError(f"dt must be a positive step in s, got {self.dt!r}")
+        check_integrator(self.method, self.dt)
         low = np.full(4, -np.inf) if self.envelope_low is None else np.asarray(self.envelope_low, float)
         high = np.full(4, np.inf) if self.envelope_high is None else np.asarray(self.envelope_high, float)
         if low.shape != (4,) or high.shape != (4,):
@@ -408,14 +413,19 @@ class ShipModel:
     def _actuator(self, rate, limit):
         return steering_gear(self.provenance, rate, limit)
 
-    def _simulate_record(self, record, duration, *, state0, uncertainty, level, n_samples, seed,
-                         scale, warn, envelope_margin, tau=None):
+    def at_own_scale(self, record):
+        """``record`` at the model's scale (converted by Froude similarity where it is at
+        another); a record of another ship is refused."""
         if record.meta.ship.lower() != self.ship.lower():
             raise ModelError(f"{record.label}: ship {record.meta.ship!r}, but the model is of {self.ship!r}")
+        if math.isclose(record.meta.scale, self.scale, rel_tol=1e-9):
+            return record
+        return record.froude_scaled(self.scale)
+
+    def _simulate_record(self, record, duration, *, state0, uncertainty, level, n_samples, seed,
+                         scale, warn, envelope_margin, tau=None):
         own_scale = record.meta.scale
-        rec = record
-        if not math.isclose(rec.meta.scale, self.scale, rel_tol=1e-9):
-            rec = rec.froude_scaled(self.scale)
+        rec = self.at_own_scale(record)
         t, delta = rec.t, rec.delta
         if duration is not None:
             keep = t <= t[0] + duration + 1e-9

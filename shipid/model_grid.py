@@ -91,21 +91,12 @@ class ModelGrid:
         provenance["n_monomials"] = {o: expansions[o].n_monomials for o in OUTPUTS}
         return dataclasses.replace(self.template, expansions=expansions, provenance=provenance)
 
-    def check_record(self, record) -> None:
-        """Refuse a record of another ship (a record at another scale is converted instead)."""
-        if record.meta.ship.lower() != self.template.ship.lower():
-            raise ModelError(f"{record.label}: ship {record.meta.ship!r}, but the models are of "
-                             f"{self.template.ship!r}")
-
     def replay_rmse(self, record, combinations, *, dtype=np.float32) -> np.ndarray:
         """RMSE ``(P, 6)`` of u, v, r, psi, x, y (SI units, at the record's scale) of every
         combination's replay of ``record``: its rudder from its first state, as
         :meth:`ShipModel.simulate` replays a record; ``inf`` where the replay diverges."""
-        self.check_record(record)
         model = self.template
-        rec = record
-        if not math.isclose(record.meta.scale, model.scale, rel_tol=1e-9):
-            rec = record.froude_scaled(model.scale)
+        rec = model.at_own_scale(record)
         sse = self.replay_errors(np.diff(rec.t), rec.delta[None], rec.state()[None], combinations,
                                  dtype=dtype)[0]
         back = FroudeScaling(model.scale, record.meta.scale)

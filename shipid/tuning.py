@@ -38,7 +38,7 @@ from shipid.identify import (
     OUTPUTS, TrainingSet, fit_expansion, hyperparameters, model_from_training_set,
     prepare_record, training_set,
 )
-from shipid.model import INTEGRATORS
+from shipid.model import check_integrator
 from shipid.records import Record
 
 #: Default grids in the standardised space (targets of unit variance: C up to |mean +- 5 std| = 5).
@@ -166,20 +166,17 @@ def product_scores(grid, holdout: Record, combinations, *, k: int = 5, horizon_s
     """:func:`holdout_score` of the models of ``combinations`` (P, 3) of a
     :class:`~shipid.model_grid.ModelGrid`, simulated together (``inf`` where one diverges)."""
     model = grid.template
-    grid.check_record(holdout)
-    parts = holdout_segments(holdout, k, horizon_s)
     # replayed at the models' scale (as ShipModel.simulate does), scored at the record's
+    parts = [model.at_own_scale(p) for p in holdout_segments(holdout, k, horizon_s)]
     length_ratio = model.scale / holdout.meta.scale
-    if not math.isclose(holdout.meta.scale, model.scale, rel_tol=1e-9):
-        parts = [p.froude_scaled(model.scale) for p in parts]
     steps = [np.diff(p.t) for p in parts]
     # segments on one time base (to rounding: a resampled record's steps differ by 1e-14) run as
     # one batch on the first one's steps, otherwise one at a time
     same = all(s.shape == steps[0].shape and np.allclose(s, steps[0], rtol=1e-9, atol=0) for s in steps)
-    batches = [parts] if same else [[p] for p in parts]
+    batches = [(steps[0], parts)] if same else [(s, [p]) for s, p in zip(steps, parts)]
     scores = []
-    for batch in batches:
-        sse = grid.replay_errors(np.diff(batch[0].t), np.array([p.delta for p in batch]),
+    for batch_steps, batch in batches:
+        sse = grid.replay_errors(batch_steps, np.array([p.delta for p in batch]),
                                  np.array([p.state() for p in batch]), combinations, dtype=dtype)
         n = len(batch[0])
         scores += list(length_ratio * displacement_score(sse[:, :, 4], sse[:, :, 5], n))
@@ -463,10 +460,7 @@ def product_search(ts: TrainingSet, holdout: Record, method: str, settings: list
         raise ValueError("the tuning grid is empty; expected at least one candidate setting")
     _check_same_ship(holdout, ts)
     holdout_segments(holdout, k, horizon_s)  # bad k, horizon or a short record: before the fits
-    if integrator not in INTEGRATORS:
-        raise ModelError(f"integrator {integrator!r}; expected one of {INTEGRATORS}")
-    if dt is not None and not (math.isfinite(dt) and dt > 0):
-        raise ModelError(f"dt must be a positive step in s, got {dt!r}")
+    check_integrator(integrator, ts.dt if dt is None else dt)
     if np.dtype(dtype) not in (np.float32, np.float64):
         raise ValueError(f"dtype {dtype!r}; expected numpy.float32 or numpy.float64")
     dtype = np.dtype(dtype).type

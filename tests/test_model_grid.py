@@ -125,7 +125,7 @@ def test_bad_grids_and_arguments_are_refused(tuning_data, grid):
     with pytest.raises(ModelError, match=r"expected \(T,\), \(S, T \+ 1\) and \(S, T \+ 1, 6\)"):
         grid.replay_errors(np.full(3, 0.1), np.zeros((1, 4)), np.zeros((1, 3, 6)), [[0, 0, 0]])
     other = run_maneuver("kvlcc2", "zigzag -15 -15", 20.0)
-    with pytest.raises(ModelError, match="ship 'KVLCC2', but the models are of 'KCS'"):
+    with pytest.raises(ModelError, match="ship 'KVLCC2', but the model is of 'KCS'"):
         product_scores(grid, other, [[0, 0, 0]], **SEGMENTS)
 
 
