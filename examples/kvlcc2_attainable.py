@@ -66,7 +66,7 @@ TABLE2_ROWS = ("HSVA 10/10 S", "HSVA 15/5", "HSVA 20/10 S")
 #: The protocol's tuned polynomial + RBF RVR: its settings are refitted on more data.
 POLY_RBF_MODEL = ROOT / "models" / "kvlcc2_rvr_poly_rbf.json"
 #: The protocol's DS-tuned nu-SVR (settings per output): its surge regressor's grid row.
-NUSVR_DS_MODEL = "kvlcc2_nusvr_ds.json"
+NUSVR_DS_MODEL = ROOT / "models" / "kvlcc2_nusvr_ds.json"
 #: Committed models of the protocol, by row name.
 PROTOCOL_MODELS = {
     "nu-SVR, published settings": "kvlcc2_nusvr_paper.json",
@@ -137,7 +137,7 @@ def grid_task(C: float, gamma: float, ts, records: dict, base=None) -> dict:
     (the Table 2 ones): shared by the three outputs, or with ``base`` (the settings per output)
     only the surge regressor's."""
     if base is None:
-        settings = hyperparameters("nu-svr", C=C, gamma=gamma, nu=0.5)
+        settings = hyperparameters("nu-svr", C=C, gamma=gamma, **protocol.FIXED["nu-svr"])
     else:
         settings = {o: {**base[o], **({"C": C, "gamma": gamma} if o == "u" else {})} for o in base}
     model = protocol.fit(ts, "nu-svr", settings, {})
@@ -181,10 +181,10 @@ def run(out: Path, *, data_dir: Path, weights, n_jobs: int) -> dict:
                          f"({len(grid)} settings of C x gamma shared by the outputs; an oracle, chosen "
                          "on these rows)",
                  "fitted_on": list(protocol.TRAIN), **best_of_grid(grid)})
-    ds = ShipModel.load(ROOT / "models" / NUSVR_DS_MODEL).provenance["hyperparameters"]
+    ds = ShipModel.load(NUSVR_DS_MODEL).provenance["hyperparameters"]
     surge_grid = Parallel(n_jobs=n_jobs)(delayed(grid_task)(C, gamma, ts_train, table2, ds)
                                          for C, gamma in points)
-    rows.append({"name": f"protocol: nu-SVR, dynamic simulation (`models/{NUSVR_DS_MODEL}`) with its surge "
+    rows.append({"name": f"protocol: nu-SVR, dynamic simulation (`{NUSVR_DS_MODEL.relative_to(ROOT)}`) with its surge "
                          f"regressor's C x gamma varied over the same {len(surge_grid)}, the lowest of each "
                          "cell (an oracle)",
                  "fitted_on": list(protocol.TRAIN), **best_of_grid(surge_grid)})

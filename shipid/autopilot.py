@@ -52,7 +52,7 @@ def _check_steering(rudder_limit: float, rudder_rate: float) -> None:
     for name, value, high, unit in (("rudder_limit", rudder_limit, MAX_RUDDER_LIMIT_RAD, "rad"),
                                     ("rudder_rate", rudder_rate, MAX_RUDDER_RATE_RAD_S, "rad/s")):
         if not (math.isfinite(value) and 0 < value <= high):
-            hint = _degrees_hint(value, high, unit)
+            hint = _degrees_hint(value, high, unit) if value > 0 else ""  # -35 is no "-0.611 rad"
             raise ValueError(f"{name} {value!r}; expected a {name.replace('_', ' ')} in {unit}, in "
                              f"(0, {high:.4g}] (pi/2){hint}")
 
@@ -329,15 +329,18 @@ class HeadingAutopilot:
         order :meth:`update` returns for these inputs (direct feedthrough).
         """
         design = self.design
+        pilot = HeadingAutopilot(design)  # one controller, put in each call's state (x)
+
+        def at(x):
+            pilot.integral, pilot.delta = float(x[0]), float(x[1])
+            return pilot
 
         def update(t, x, u, params):
-            pilot = HeadingAutopilot(design, integral=x[0], delta=x[1])
-            pilot.update(u[0], u[1], u[2])
+            at(x).update(u[0], u[1], u[2])
             return np.array([pilot.integral, pilot.delta])
 
         def output(t, x, u, params):
-            pilot = HeadingAutopilot(design, integral=x[0], delta=x[1])
-            return np.array([pilot.update(u[0], u[1], u[2])])
+            return np.array([at(x).update(u[0], u[1], u[2])])
 
         return control.nlsys(
             update, output, states=["integral", "delta"], inputs=["psi_ref", "psi", "r"],

@@ -92,14 +92,14 @@ def check_yaw_rate_units(record: "Record") -> None:
     (:func:`shipid.preprocess.prepare`), not on every Record: a simulation's record is judged by
     the model's own divergence check.
     """
-    top_speed = float(np.max(np.hypot(record.u, record.v)))
+    top_speed = float(np.max(record.speed))
     if not top_speed > _MIN_JUDGED_FROUDE * math.sqrt(G * record.meta.lpp):
         return
     r_max = float(np.max(np.abs(record.r)))
     r_nd = r_max * record.meta.lpp / top_speed
     if r_nd > MAX_NONDIMENSIONAL_YAW_RATE:
         raise RecordError(
-            f"{record.name or record.meta.source or 'record'}: channel 'r' reaches {r_max:.3g} rad/s, "
+            f"{record.label}: channel 'r' reaches {r_max:.3g} rad/s, "
             f"a nondimensional yaw rate r Lpp/U of {r_nd:.3g} at the record's top speed "
             f"{top_speed:.3g} m/s (Lpp {record.meta.lpp:g} m); expected r in rad/s, r Lpp/U within "
             f"{MAX_NONDIMENSIONAL_YAW_RATE:g} (a ship's tightest turn gives about 1.3); were r and psi "

@@ -55,8 +55,12 @@ def test_designed_loop_meets_its_stated_margins(K, T, dt):
         ({"rudder_rate": -0.1}, r"rudder_rate -0.1; expected a rudder rate in rad/s"),
         # just beyond pi/2 is no angle in degrees (a review found "1.7453 looks like degrees")
         ({"rudder_limit": 1.7453}, r"rudder_limit 1.7453; expected .*; 1.7453 rad is beyond 90 deg$"),
+        # a negative limit gets no degrees hint: radians(-35) is no limit either (the shared hint
+        # of a review gave one)
+        ({"rudder_limit": -35.0}, r"rudder_limit -35.0; expected a rudder limit in rad, in \(0, 1.571\] \(pi/2\)$"),
     ],
-    ids=["limit-deg", "rate-deg-s", "limit-zero", "limit-nan", "rate-negative", "limit-beyond-90"],
+    ids=["limit-deg", "rate-deg-s", "limit-zero", "limit-nan", "rate-negative", "limit-beyond-90",
+         "limit-negative-deg"],
 )
 def test_rudder_limit_and_rate_in_degrees_are_refused(kwargs, said):
     with pytest.raises(ValueError, match=said):

@@ -463,7 +463,7 @@ class KCS:
     @property
     def u0_full_scale(self) -> float:
         """Approach speed at full scale Fn sqrt(g L), m/s (12.35 m/s)."""
-        return self.fn * math.sqrt(9.80665 * self.lpp)
+        return self.fn * math.sqrt(G * self.lpp)
 
     def to_mmg(self, scale: float | None = None) -> MMGParameters:
         """The set as :class:`MMGParameters` in the v'-r' form, at ``scale`` (default: the model).
