@@ -22,6 +22,8 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
+from fmu_builder.files import atomic_write, check_output
+
 STATES = ("u", "v", "r", "psi", "x", "y")
 #: connections (from element, from variable, to element, to variable)
 CONNECTIONS = (("ship", "psi", "autopilot", "psi"), ("ship", "r", "autopilot", "r"),
@@ -57,7 +59,9 @@ def write_osp(folder, ship_fmu, autopilot_fmu, step: float, *, psi_ref: float, s
     sources = {"ship": Path(ship_fmu), "autopilot": Path(autopilot_fmu)}
     for path in sources.values():
         if path.resolve() != (folder / path.name).resolve():
-            shutil.copy2(path, folder / path.name)
+            with open(path, "rb") as src, atomic_write(folder / path.name, "wb") as dst:
+                shutil.copyfileobj(src, dst)
+            shutil.copystat(path, folder / path.name)
     values = _initial_values(psi_ref, state0)
     sims = []
     for name, path in sources.items():
@@ -82,7 +86,8 @@ def write_osp(folder, ship_fmu, autopilot_fmu, step: float, *, psi_ref: float, s
 </OspSystemStructure>
 """
     out = folder / "OspSystemStructure.xml"
-    out.write_text(text, encoding="utf-8")
+    with atomic_write(out) as fh:
+        fh.write(text)
     return out
 
 
@@ -134,7 +139,8 @@ def write_ssp(path, ship_fmu, autopilot_fmu, *, psi_ref: float, state0=None) -> 
 </ssd:SystemStructureDescription>
 """
     path.parent.mkdir(parents=True, exist_ok=True)
-    with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+    check_output(path, sources.values(), option=None)  # an SSP over one of its own FMUs
+    with atomic_write(path, "wb") as fh, zipfile.ZipFile(fh, "w", compression=zipfile.ZIP_DEFLATED) as zf:
         zf.writestr("SystemStructure.ssd", ssd)
         for fmu in sources.values():
             zf.write(fmu, f"resources/{fmu.name}")

@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from fmu_builder.files import atomic_write
+
 
 def write_rudder_csv(path, t, delta) -> Path:
     """Write a rudder time series as an fmpy input file.
@@ -43,7 +45,8 @@ def write_rudder_csv(path, t, delta) -> Path:
         raise ValueError("t and delta: expected finite numbers (no NaN or infinity)")
     path = Path(path)
     lines = ["time,delta"] + [f"{a!r},{b!r}" for a, b in zip(t.tolist(), delta.tolist())]
-    path.write_text("\n".join(lines) + "\n", encoding="ascii")
+    with atomic_write(path, encoding="ascii") as fh:  # the old file stays whole if this fails
+        fh.write("\n".join(lines) + "\n")
     return path
 
 

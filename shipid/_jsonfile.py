@@ -5,12 +5,16 @@ import json
 from pathlib import Path
 
 from shipid.errors import ModelError
+from shipid.files import atomic_write
 
 
 def write_json(path: str | Path, data: dict) -> Path:
-    """Write ``data`` as indented JSON; returns the path."""
+    """Write ``data`` as indented JSON (atomically: :func:`shipid.files.atomic_write`); returns
+    the path."""
     path = Path(path)
-    path.write_text(json.dumps(data, indent=1), encoding="utf-8")
+    text = json.dumps(data, indent=1)
+    with atomic_write(path) as fh:
+        fh.write(text)
     return path
 
 

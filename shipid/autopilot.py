@@ -25,6 +25,7 @@ from dataclasses import asdict, dataclass, field
 import control
 import numpy as np
 
+from shipid.files import atomic_write
 from shipid.records import Record
 
 #: Largest rudder limit (rad) and rudder rate (rad/s) a design accepts: 90 deg and 90 deg/s. A
@@ -204,8 +205,11 @@ class AutopilotDesign:
         control.bode_plot(self.discrete_loop(), omega, display_margins=True, dB=True)
         plt.suptitle("Heading autopilot loop C(z) P(z) (Nomoto K = %.3g 1/s, T = %.3g s)"
                      % (self.nomoto.K, self.nomoto.T))
-        plt.savefig(path, dpi=110)
-        plt.close("all")
+        try:
+            with atomic_write(path, "wb") as fh:
+                plt.savefig(fh, dpi=110, format="png")
+        finally:
+            plt.close("all")
 
 
 def design_pid(nomoto: Nomoto, *, dt: float, rudder_limit: float, rudder_rate: float,

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from shipid.errors import ExtrapolationWarning, ModelError, RecordError
+from shipid.files import atomic_write
 from shipid.metrics import maneuver_metrics
 from shipid.plotting import save_record_plot
 
@@ -246,5 +247,6 @@ def run_demo(out: str | Path = "reports/demo", *, noise: bool = True) -> Path:
         lines += autopilot_stage(out, fmu)
     lines += [f"_Demo ran in {time.perf_counter() - start:.0f} s._", ""]
     report = out / "report.md"
-    report.write_text("\n".join(lines), encoding="utf-8")
+    with atomic_write(report) as fh:
+        fh.write("\n".join(lines))
     return report

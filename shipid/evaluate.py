@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from shipid.errors import ExtrapolationWarning, RecordError
+from shipid.files import atomic_write
 from shipid.records import Record
 
 #: Channels whose errors are reported (SI units: m/s, m/s, rad/s, rad).
@@ -138,8 +139,11 @@ def plot_comparison(measured: Record, predicted: Record, band=None, *, path=None
     fig.suptitle(title or f"{measured.meta.ship} {measured.meta.maneuver}: {measured.label}")
     fig.tight_layout()
     if path is not None:
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
+        try:
+            with atomic_write(path, "wb") as fh:
+                fig.savefig(fh, dpi=110, format="png")
+        finally:
+            plt.close(fig)
     return fig
 
 

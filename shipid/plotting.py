@@ -12,6 +12,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from shipid.files import atomic_write
 from shipid.records import Record
 
 __all__ = ["plot_record", "save_record_plot"]
@@ -78,5 +79,6 @@ def save_record_plot(record: Record, path: str | Path, *others: Record, labels=N
     """Write :func:`plot_record` as a PNG; returns the path."""
     path = Path(path)
     fig = plot_record(record, *others, labels=labels)
-    fig.savefig(path, dpi=dpi, format="png")
+    with atomic_write(path, "wb") as fh:
+        fig.savefig(fh, dpi=dpi, format="png")
     return path

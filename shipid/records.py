@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from shipid.errors import RecordError
+from shipid.files import atomic_write
 from shipid.maneuvers import Maneuver
 from shipid.scaling import FroudeScaling, G
 
@@ -412,7 +413,8 @@ class Record:
         lines.append(",".join(f"{c}[{u}]" for c, u in CHANNELS.items()))
         data = np.column_stack([getattr(self, c) for c in CHANNELS])
         lines += [",".join(repr(float(v)) for v in row) for row in data]
-        path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+        with atomic_write(path) as fh:  # the old file stays whole if the write fails
+            fh.write("\n".join(lines) + "\n")
         return path
 
     @classmethod

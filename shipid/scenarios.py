@@ -45,6 +45,7 @@ import numpy as np
 
 from shipid.autopilot import HeadingAutopilot
 from shipid.cosim import CosimResult, run_closed_loop
+from shipid.files import atomic_write
 
 DEG = math.pi / 180.0
 #: Settling band: a fraction of the course change, with a floor in degrees.
@@ -425,8 +426,11 @@ def plot_runs(runs: dict, path, title: str = "") -> Path:
     fig.tight_layout()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    try:
+        with atomic_write(path, "wb") as fh:
+            fig.savefig(fh, dpi=110, format="png")
+    finally:
+        plt.close(fig)
     return path
 
 
