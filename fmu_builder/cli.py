@@ -12,11 +12,13 @@ import argparse
 import sys
 
 from fmu_builder import BACKENDS
+from fmu_builder.files import check_output, describe_os_error
 
 
 def _build(args) -> int:
     from fmu_builder import build
 
+    check_output(args.output, [args.model_json])
     path = build(args.model_json, args.output, backend=args.backend, fmi_version=args.fmi_version)
     print(f"wrote {path} ({args.backend} backend, FMI {args.fmi_version}.0)")
     return 0
@@ -40,6 +42,7 @@ def _validate(args) -> int:
 def _rudder_csv(args) -> int:
     from fmu_builder.inputs import turn_rudder, write_rudder_csv
 
+    check_output(args.output)
     t, delta = turn_rudder(args.turn, args.duration, args.step, start=args.start, rate_deg_s=args.rate)
     path = write_rudder_csv(args.output, t, delta)
     print(f"wrote {path}: {len(t)} samples every {args.step:g} s; simulate with "
@@ -83,7 +86,10 @@ def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except (ValueError, RuntimeError, OSError, NotImplementedError) as err:
+    except OSError as err:  # a missing, unreadable or unwritable file: <file>: <reason>
+        print(f"fmu-builder {args.command}: error: {describe_os_error(err)}", file=sys.stderr)
+        return 2
+    except (ValueError, RuntimeError, NotImplementedError) as err:
         print(f"fmu-builder {args.command}: error: {err}", file=sys.stderr)
         return 2
 

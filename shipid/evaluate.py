@@ -92,12 +92,18 @@ def evaluate(model, records, *, plot_dir: str | Path | None = None, **options) -
         plot = None
         if plot_dir is not None:
             Path(plot_dir).mkdir(parents=True, exist_ok=True)
-            plot = Path(plot_dir) / f"{k:02d}_{_slug(record.label)}.png"
+            plot = Path(plot_dir) / figure_name(k, record.label)
         result, _, _ = evaluate_record(model, record, plot=plot, **options)
         if plot is not None:
             result["figure"] = str(plot)
         results.append(result)
     return results
+
+
+def figure_name(k: int, label: str) -> str:
+    """The name of :func:`evaluate`'s figure of its ``k``-th record (label ``label``), known before
+    the work so that a command can check it (``shipid.files.check_output_folder``)."""
+    return f"{k:02d}_{_slug(label)}.png"
 
 
 def _slug(text: str) -> str:

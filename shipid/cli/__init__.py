@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 
 from shipid.errors import ModelError, RecordError
+from shipid.files import describe_os_error
 
 _PACKAGE = Path(__file__).resolve().parents[1]
 
@@ -33,12 +34,16 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    """Run ``shipid``; returns the exit status (2 with a one-line message for bad input)."""
+    """Run ``shipid``; returns the exit status (2 with a one-line message for bad input or a file
+    that cannot be read or written)."""
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except (RecordError, ModelError, FileNotFoundError) as err:
+    except (RecordError, ModelError) as err:
         print(f"shipid {args.command}: error: {err}", file=sys.stderr)
+        return 2
+    except OSError as err:  # a missing, unreadable or unwritable file: <file>: <reason>
+        print(f"shipid {args.command}: error: {describe_os_error(err)}", file=sys.stderr)
         return 2
     except ValueError as err:
         if not _raised_by_shipid(err):  # a library's ValueError is a bug to see whole

@@ -70,6 +70,11 @@ def run(args) -> int:
         print(f"shipid autopilot: error: --rudder-limit must be in (0, 90] deg, got {args.rudder_limit!r}",
               file=sys.stderr)
         return 2
+    if args.figures is not None:  # before the design and the co-simulations
+        from shipid.files import check_output_folder
+
+        check_output_folder(args.figures, [args.fmu], option="--figures",
+                            names=["autopilot_bode.png"] + [f"autopilot_{n}.png" for n in names])
     out = run_comparison(args.fmu, args.tank, names, step=args.step,
                          rudder_limit_deg=args.rudder_limit, out_dir=args.figures)
     single = len(names) == 1

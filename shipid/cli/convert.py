@@ -57,8 +57,10 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     """Read the table, write the record, say what was read."""
+    from shipid.files import check_output
     from shipid.io.table import read_table
 
+    check_output(args.output, [args.table])
     record = read_table(args.table, ship=args.ship, lpp=args.lpp, scale=args.scale,
                         rudder_convention=args.rudder_convention, maneuver=" ".join(args.maneuver),
                         columns=_pairs(args.columns, "columns"), units=_pairs(args.units, "units"),

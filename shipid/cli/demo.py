@@ -11,8 +11,12 @@ def register(subparsers):
 
 
 def run(args) -> int:
-    from shipid.demo import run_demo
+    from shipid.demo import MODEL_FILES, run_demo, saved_model_path
+    from shipid.files import check_output_folder
 
+    saved = [saved_model_path(method) for method in MODEL_FILES]  # the demo's inputs
+    check_output_folder(args.out, saved, names=[f"kcs_{method}.json" for method in MODEL_FILES]
+                        + ["report.md", "KCS.fmu"])
     report = run_demo(args.out, noise=not args.no_noise)
     print(report.read_text(encoding="utf-8"))
     print(f"report written to {report}")

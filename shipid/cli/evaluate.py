@@ -23,10 +23,14 @@ def register(subparsers):
 def run(args) -> int:
     import sys
 
-    from shipid.evaluate import evaluate, summary_table
+    from shipid.evaluate import evaluate, figure_name, summary_table
+    from shipid.files import check_output_folder
     from shipid.io import read_record
     from shipid.model import ShipModel
 
+    if args.plots is not None:
+        check_output_folder(args.plots, [args.model, *args.records], option="--plots",
+                            names=[figure_name(k, str(path)) for k, path in enumerate(args.records)])
     model = ShipModel.load(args.model)
     records = [read_record(path, format=args.format).with_channels(name=str(path)) for path in args.records]
     options = {"uncertainty": False} if args.no_band else {}

@@ -131,8 +131,11 @@ def register(subparsers):
 
 
 def run(args) -> int:
+    from shipid.files import check_output
     from shipid.metrics import maneuver_metrics
 
+    if args.output:
+        check_output(args.output, [args.fmu])
     if args.zigzag is not None:
         name = f"zigzag {args.zigzag[0]:g} {args.zigzag[1]:g}"
     else:

@@ -88,9 +88,11 @@ def register(subparsers):
 
 
 def run(args) -> int:
+    from shipid.files import check_output
     from shipid.identify import identify
     from shipid.io import read_record
 
+    check_output(args.output, [*args.records, args.holdout])  # before the records are read and fitted
     if args.refine_reselect < 0:  # refused before the records are read and fitted
         raise ModelError(f"--refine-reselect {args.refine_reselect}: expected 0 or more rounds")
     if args.refine_average and not args.refine_reselect:

@@ -23,10 +23,12 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     """Read the record and write its figure; prints the PNG's path."""
+    from shipid.files import check_output
     from shipid.plotting import save_record_plot
 
-    record = read_record(args.file, format=args.format)
     output = Path(args.output) if args.output else Path(Path(args.file).stem + ".png")
+    check_output(output, [args.file])
+    record = read_record(args.file, format=args.format)
     save_record_plot(record, output, dpi=args.dpi)
     sys.stdout.write(f"{output}\n")
     return 0

@@ -53,14 +53,18 @@ def _setting(name: str, value) -> str:
 
 
 def run(args) -> int:
-    from shipid.evaluate import evaluate, summary_table
+    from shipid.evaluate import evaluate, figure_name, summary_table
+    from shipid.files import atomic_write, check_output, check_output_folder
     from shipid.io import read_record
     from shipid.model import ShipModel
 
-    model = ShipModel.load(args.model)
     out = Path(args.output)
-    out.parent.mkdir(parents=True, exist_ok=True)
     figures = out.parent / (out.stem + "_figures")
+    inputs = [args.model, *args.records]
+    check_output(out, inputs)
+    check_output_folder(figures, inputs, option="figures folder of -o",
+                        names=[figure_name(k, str(path)) for k, path in enumerate(args.records)])
+    model = ShipModel.load(args.model)
     records = [read_record(path, format=args.format).with_channels(name=str(path)) for path in args.records]
     results = evaluate(model, records, plot_dir=figures)
     lines = [f"# shipid report: {Path(args.model).name}", ""] + model_section(model)
@@ -83,6 +87,7 @@ def run(args) -> int:
         if "figure" in res:
             lines += ["", f"![{Path(path).name}]({Path(res['figure']).relative_to(out.parent)})"]
         lines.append("")
-    out.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    with atomic_write(out, option="-o") as fh:
+        fh.write("\n".join(lines) + "\n")
     print(f"wrote {out} ({len(results)} records, figures in {figures})")
     return 0

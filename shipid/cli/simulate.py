@@ -4,6 +4,7 @@ from __future__ import annotations
 import json
 import math
 import warnings
+from pathlib import Path
 
 
 def register(subparsers):
@@ -36,9 +37,19 @@ def run(args) -> int:
     import numpy as np
 
     from shipid.errors import ExtrapolationWarning
+    from shipid.files import atomic_write, check_output
     from shipid.metrics import maneuver_metrics
     from shipid.model import ShipModel
 
+    inputs = [args.model, args.rudder_from]
+    band_path = None
+    if args.output:
+        check_output(args.output, inputs)
+        if args.band:
+            band_path = Path(args.output).with_name(Path(args.output).stem + "_band.csv")
+            check_output(band_path, inputs, option="--band", outputs={"-o": args.output})
+    if args.plot:
+        check_output(args.plot, inputs, option="--plot", outputs={"-o": args.output, "--band": band_path})
     model = ShipModel.load(args.model)
     rate = None if args.rudder_rate is None else math.radians(args.rudder_rate)
     with warnings.catch_warnings(record=True) as caught:
@@ -60,11 +71,11 @@ def run(args) -> int:
     if args.output:
         record.to_csv(args.output)
         if band is not None:
-            path = args.output.rsplit(".", 1)[0] + "_band.csv"
             names = ("u", "v", "r", "psi", "x", "y")
             header = "t[s]," + ",".join(f"{n}_low,{n}_high" for n in names)
             cols = [band.t] + [c for j in range(6) for c in (band.lower[:, j], band.upper[:, j])]
-            np.savetxt(path, np.column_stack(cols), delimiter=",", header=header, comments="")
+            with atomic_write(band_path, option="--band") as fh:
+                np.savetxt(fh, np.column_stack(cols), delimiter=",", header=header, comments="")
     if args.plot:
         from shipid.evaluate import plot_comparison
 

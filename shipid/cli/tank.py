@@ -34,8 +34,10 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     """Simulate and write the record; prints one line saying what was written."""
+    from shipid.files import check_output
     from shipid.tank import run_maneuver
 
+    check_output(args.output)  # a folder, a missing folder: refused before the simulation
     name = " ".join(args.maneuver)
     try:
         maneuver = Maneuver.parse(name)
