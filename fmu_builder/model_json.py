@@ -1,11 +1,12 @@
 """Read and check a shipid model JSON without importing shipid.
 
 The model JSON (written by ``shipid.model.ShipModel.save``) is the only contract between shipid
-and fmu_builder. This module checks every number the generated C code will bake in: shapes,
-finiteness, positive scales, known kernels and integrators, the exponents of the optional
-polynomial terms (``monomials``: non-negative integers, total degree >= 1, with one
-``monomial_weights`` entry each; absent or empty = none, so older model files stay valid), so
-that the C side never sees a malformed model.
+and fmu_builder. It is checked completely by :func:`shipid_schema.check_model`, the one validator
+that shipid uses too, before anything is generated: every field's type and allowed values,
+finite numbers, consistent shapes, the exponents of the optional polynomial terms
+(``monomials``: non-negative integers, total degree >= 1, with one ``monomial_weights`` entry
+each; absent or empty = none, so older model files stay valid), so that the C side never sees a
+malformed model and both packages refuse the same files with the same message.
 """
 from __future__ import annotations
 
@@ -16,18 +17,15 @@ import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
 
-FORMAT = "shipid-model"
-SCHEMA_VERSION = 1
-EXPANSION_FORMAT = "shipid-kernel-expansion"
-INPUTS = ("u", "v", "r", "delta")
-OUTPUTS = ("u", "v", "r")
-KERNELS = ("rbf", "linear")
-INTEGRATORS = ("euler", "rk4")
-INITIAL_STATE = ("u0", "v0", "r0", "psi0", "x0", "y0")
+from shipid_schema import (ESTIMATORS, EXPANSION_FORMAT, FORMAT, INITIAL_STATE, INPUTS, INTEGRATORS,
+                           KERNELS, OUTPUTS, SCHEMA_VERSION, ModelFormatError, check_model)
 
+__all__ = ["EXPANSION_FORMAT", "Expansion", "FORMAT", "INITIAL_STATE", "INPUTS", "INTEGRATORS", "KERNELS",
+           "ModelData", "ModelJSONError", "OUTPUTS", "SCHEMA_VERSION", "load_model", "parse_model"]
 
-class ModelJSONError(ValueError):
-    """A model JSON file is not a shipid model that fmu_builder can compile."""
+#: A model JSON file is not a shipid model that fmu_builder can compile: the shared
+#: :class:`shipid_schema.ModelFormatError` (a ValueError), under the name fmu_builder has used.
+ModelJSONError = ModelFormatError
 
 
 @dataclass(frozen=True)
@@ -153,171 +151,59 @@ class ModelData:
         return max(e.n_basis for e in self.expansions.values())
 
 
-def _number(value, where: str, finite: bool = True) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ModelJSONError(f"{where}: expected a number, got {type(value).__name__} {value!r}")
-    value = float(value)
-    if finite and not math.isfinite(value):
-        raise ModelJSONError(f"{where}: expected a finite number, got {value!r}")
-    return value
+def _floats(values) -> list:
+    return [float(v) for v in values]
 
 
-def _vector(value, n: int | None, where: str) -> list:
-    if not isinstance(value, list):
-        raise ModelJSONError(f"{where}: expected a list of numbers, got {type(value).__name__}")
-    if n is not None and len(value) != n:
-        raise ModelJSONError(f"{where}: {len(value)} values, expected {n}")
-    return [_number(v, f"{where}[{i}]") for i, v in enumerate(value)]
-
-
-def _matrix(value, rows: int, cols: int, where: str) -> list:
-    if not isinstance(value, list) or len(value) != rows:
-        got = len(value) if isinstance(value, list) else type(value).__name__
-        raise ModelJSONError(f"{where}: {got} rows, expected {rows}")
-    return [_vector(row, cols, f"{where}[{i}]") for i, row in enumerate(value)]
-
-
-def _exponents(value, where: str) -> list:
-    if not isinstance(value, list) or len(value) != len(INPUTS):
-        got = f"{len(value)} values" if isinstance(value, list) else type(value).__name__
-        raise ModelJSONError(f"{where}: {got}, expected {len(INPUTS)} exponents (u, v, r, delta)")
-    row = []
-    for i, e in enumerate(value):
-        if isinstance(e, float) and e.is_integer():
-            e = int(e)
-        if isinstance(e, bool) or not isinstance(e, int) or e < 0:
-            raise ModelJSONError(f"{where}[{i}]: {e!r}, expected a non-negative integer exponent")
-        row.append(e)
-    if sum(row) < 1:
-        raise ModelJSONError(f"{where}: {row}, expected a total degree >= 1 (the bias is the constant term)")
-    return row
-
-
-def _monomials(data, where: str) -> tuple[list, list]:
-    monomials = data.get("monomials") or []
-    weights = data.get("monomial_weights") or []
-    if not isinstance(monomials, list):
-        raise ModelJSONError(f"{where}.monomials: expected a list of exponent rows, got {type(monomials).__name__}")
-    rows = [_exponents(row, f"{where}.monomials[{p}]") for p, row in enumerate(monomials)]
-    return rows, _vector(weights, len(rows), f"{where}.monomial_weights")
-
-
-def _expansion(data, where: str) -> Expansion:
-    if not isinstance(data, dict):
-        raise ModelJSONError(f"{where}: expected an object, got {type(data).__name__}")
-    if data.get("format") != EXPANSION_FORMAT:
-        raise ModelJSONError(f"{where}: format {data.get('format')!r}, expected {EXPANSION_FORMAT!r}")
-    if data.get("schema_version") != SCHEMA_VERSION:
-        raise ModelJSONError(
-            f"{where}: schema_version {data.get('schema_version')!r}, fmu_builder reads {SCHEMA_VERSION}")
-    required = ("kernel", "gamma", "centres", "weights", "bias", "input_mean", "input_scale",
-                "output_mean", "output_scale")
-    missing = [k for k in required if k not in data]
-    if missing:
-        raise ModelJSONError(f"{where}: missing keys {missing}")
-    kernel = data["kernel"]
-    if kernel not in KERNELS:
-        raise ModelJSONError(f"{where}.kernel: {kernel!r}, expected one of {KERNELS}")
-    weights = _vector(data["weights"], None, f"{where}.weights")
-    m = len(weights)
-    centres = _matrix(data["centres"], m, len(INPUTS), f"{where}.centres")
-    input_scale = _vector(data["input_scale"], len(INPUTS), f"{where}.input_scale")
-    if any(s <= 0 for s in input_scale):
-        raise ModelJSONError(f"{where}.input_scale: {input_scale}, expected positive values")
-    output_scale = _number(data["output_scale"], f"{where}.output_scale")
-    if output_scale <= 0:
-        raise ModelJSONError(f"{where}.output_scale: {output_scale!r}, expected a positive number")
-    monomials, monomial_weights = _monomials(data, where)
-    n_basis = 1 + len(monomials) + m
-    sigma = data.get("sigma")
-    noise = data.get("noise_variance")
-    if sigma is not None:
-        sigma = _matrix(sigma, n_basis, n_basis, f"{where}.sigma")
-    if noise is not None:
-        noise = _number(noise, f"{where}.noise_variance")
-        if noise < 0:
-            raise ModelJSONError(f"{where}.noise_variance: {noise!r}, expected >= 0")
-    if _number(data["gamma"], f"{where}.gamma") < 0:
-        raise ModelJSONError(f"{where}.gamma: {data['gamma']!r}, expected a kernel width >= 0")
+def _expansion(data: dict) -> Expansion:
+    """The :class:`Expansion` of an expansion object that :func:`check_model` accepted."""
+    sigma, noise = data.get("sigma"), data.get("noise_variance")
     return Expansion(
-        centres=centres, weights=weights, bias=_number(data["bias"], f"{where}.bias"),
-        kernel=kernel, gamma=_number(data["gamma"], f"{where}.gamma"),
-        input_mean=_vector(data["input_mean"], len(INPUTS), f"{where}.input_mean"),
-        input_scale=input_scale,
-        output_mean=_number(data["output_mean"], f"{where}.output_mean"),
-        output_scale=output_scale, estimator=str(data.get("estimator", "")),
-        noise_variance=noise, sigma=sigma, monomials=monomials, monomial_weights=monomial_weights,
+        centres=[_floats(row) for row in data["centres"]],
+        weights=_floats(data["weights"]),
+        bias=float(data["bias"]),
+        kernel=KERNELS[KERNELS.index(data["kernel"])],
+        gamma=float(data["gamma"]),
+        input_mean=_floats(data["input_mean"]),
+        input_scale=_floats(data["input_scale"]),
+        output_mean=float(data["output_mean"]),
+        output_scale=float(data["output_scale"]),
+        estimator=ESTIMATORS[ESTIMATORS.index(data["estimator"])],
+        noise_variance=None if noise is None else float(noise),
+        sigma=None if sigma is None else [_floats(row) for row in sigma],
+        monomials=[[int(e) for e in row] for row in data.get("monomials") or []],
+        monomial_weights=_floats(data.get("monomial_weights") or []),
     )
 
 
-def _envelope(values, fill: float, where: str) -> list:
-    if values is None:
-        return [fill] * len(INPUTS)
-    if not isinstance(values, list) or len(values) != len(INPUTS):
-        raise ModelJSONError(f"{where}: expected {len(INPUTS)} values (u, v, r, delta) or null")
-    return [fill if v is None else _number(v, f"{where}[{i}]") for i, v in enumerate(values)]
+def _envelope(values, fill: float) -> list:
+    return [fill if v is None else float(v) for v in (values or [None] * len(INPUTS))]
 
 
 def parse_model(data: dict, text: str | None = None, path: Path | None = None) -> ModelData:
-    """Check a decoded model JSON object and return its :class:`ModelData`.
+    """Check a decoded model JSON object (:func:`shipid_schema.check_model`, the check shipid
+    makes too) and return its :class:`ModelData`.
 
     Raises
     ------
     ModelJSONError
-        Naming the key, what was expected and what came.
+        Naming the field, what was expected and what came.
     """
-    where = str(path) if path else "model"
-    if not isinstance(data, dict) or data.get("format") != FORMAT:
-        got = data.get("format") if isinstance(data, dict) else type(data).__name__
-        raise ModelJSONError(f"{where}: format {got!r}, expected {FORMAT!r}")
-    if data.get("schema_version") != SCHEMA_VERSION:
-        raise ModelJSONError(
-            f"{where}: schema_version {data.get('schema_version')!r}, fmu_builder reads {SCHEMA_VERSION}")
-    if data.get("inputs") != list(INPUTS):
-        raise ModelJSONError(f"{where}: inputs {data.get('inputs')!r}, expected {list(INPUTS)}")
-    outputs = data.get("outputs")
-    if not isinstance(outputs, dict) or set(outputs) != set(OUTPUTS):
-        got = sorted(outputs) if isinstance(outputs, dict) else type(outputs).__name__
-        raise ModelJSONError(f"{where}: outputs {got}, expected an object with keys {list(OUTPUTS)}")
-    for key in ("ship", "lpp_m", "integrator"):
-        if key not in data:
-            raise ModelJSONError(f"{where}: missing key {key!r}")
-    integrator = data["integrator"]
-    if not isinstance(integrator, dict) or integrator.get("method") not in INTEGRATORS:
-        got = integrator.get("method") if isinstance(integrator, dict) else integrator
-        raise ModelJSONError(f"{where}: integrator.method {got!r}, expected one of {INTEGRATORS}")
-    dt = _number(integrator.get("dt"), f"{where}: integrator.dt")
-    if dt <= 0:
-        raise ModelJSONError(f"{where}: integrator.dt {dt!r}, expected a positive step in s")
-    # as shipid.model.ShipModel.from_dict: a key deleted by hand is refused, not defaulted
-    missing = [k for k in ("ship", "lpp_m", "scale", "envelope", "initial_state") if k not in data]
-    if missing:
-        raise ModelJSONError(f"{where}: missing keys {missing}; a saved model states each of them")
-    envelope = data["envelope"] if isinstance(data["envelope"], dict) else {}
-    initial = data["initial_state"] if isinstance(data["initial_state"], dict) else {}
-    if set(initial) != set(INITIAL_STATE):
-        raise ModelJSONError(f"{where}: initial_state keys {sorted(initial)}, expected {list(INITIAL_STATE)}")
-    state = {k: _number(initial[k], f"{where}: initial_state.{k}") for k in INITIAL_STATE}
-    for name in ("scale", "lpp_m"):
-        if not _number(data[name], f"{where}: {name}") > 0:
-            raise ModelJSONError(f"{where}: {name} {data[name]!r}, expected a positive number")
-    low = _envelope(envelope.get("low"), -math.inf, f"{where}: envelope.low")
-    high = _envelope(envelope.get("high"), math.inf, f"{where}: envelope.high")
-    if any(a > b for a, b in zip(low, high)):
-        raise ModelJSONError(f"{where}: envelope low {low} above high {high}; expected low <= high")
+    check_model(data, str(path) if path else "model")
+    envelope, integrator = data["envelope"], data["integrator"]
     canonical = json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)
     return ModelData(
         path=path,
         text=text if text is not None else json.dumps(data, indent=1),
-        ship=str(data["ship"]),
-        lpp=_number(data["lpp_m"], f"{where}: lpp_m"),
-        scale=_number(data["scale"], f"{where}: scale"),
-        expansions={k: _expansion(outputs[k], f"{where}: outputs.{k}") for k in OUTPUTS},
-        method=integrator["method"],
-        dt=dt,
-        envelope_low=low,
-        envelope_high=high,
-        initial_state=state,
+        ship=data["ship"],
+        lpp=float(data["lpp_m"]),
+        scale=float(data["scale"]),
+        expansions={k: _expansion(data["outputs"][k]) for k in OUTPUTS},
+        method=INTEGRATORS[INTEGRATORS.index(integrator["method"])],
+        dt=float(integrator["dt"]),
+        envelope_low=_envelope(envelope.get("low"), -math.inf),
+        envelope_high=_envelope(envelope.get("high"), math.inf),
+        initial_state={k: float(data["initial_state"][k]) for k in INITIAL_STATE},
         provenance=data.get("provenance") or {},
         sha256=hashlib.sha256(canonical.encode("utf-8")).hexdigest(),
     )
@@ -331,11 +217,6 @@ def load_model(path: str | Path) -> ModelData:
         data = json.loads(text)
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
         raise ModelJSONError(f"{path}: cannot read a model JSON ({err})") from None
-    except ValueError as err:  # e.g. NaN refused downstream
-        raise ModelJSONError(f"{path}: {err}") from None
-    try:
-        return parse_model(data, text=text, path=path)
-    except ValueError as err:
-        if isinstance(err, ModelJSONError):
-            raise
-        raise ModelJSONError(f"{path}: {err}") from None
+    except (ValueError, RecursionError) as err:  # a 5,000-digit integer, nesting beyond the stack
+        raise ModelJSONError(f"{path}: cannot read a model JSON ({type(err).__name__}: {err})") from None
+    return parse_model(data, text=text, path=path)

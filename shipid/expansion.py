@@ -38,11 +38,9 @@ import numpy as np
 
 from shipid._jsonfile import read_json, write_json
 from shipid.errors import ModelError
-
-FORMAT = "shipid-kernel-expansion"
-SCHEMA_VERSION = 1
-KERNELS = ("rbf", "linear")
-ESTIMATORS = ("RVR", "SVR", "NuSVR")
+# the format's constants are defined once, in the validator shared with fmu_builder
+from shipid_schema import ESTIMATORS, KERNELS, SCHEMA_VERSION, ModelFormatError, check_expansion
+from shipid_schema import EXPANSION_FORMAT as FORMAT
 
 _NUMBER = {"type": "number"}
 _VECTOR = {"type": "array", "items": _NUMBER}
@@ -314,7 +312,15 @@ class KernelExpansion:
 
     @classmethod
     def from_dict(cls, data: dict, where: str = "expansion") -> "KernelExpansion":
-        """Build from :meth:`to_dict` output; refuses another format, version or shape."""
+        """Build from :meth:`to_dict` output; refuses another format, version or shape.
+
+        The object is first checked completely by :func:`shipid_schema.check_expansion`, the
+        validator that fmu_builder uses too.
+        """
+        try:
+            check_expansion(data, where)
+        except ModelFormatError as err:
+            raise ModelError(str(err)) from None
         if not isinstance(data, dict):
             raise ModelError(f"{where}: expected a JSON object, got {type(data).__name__}")
         if data.get("format") != FORMAT:

@@ -46,13 +46,9 @@ from shipid._jsonfile import read_json, write_json
 from shipid.errors import DivergenceError, ExtrapolationWarning, ModelError
 from shipid.expansion import KernelExpansion
 from shipid.records import MAX_YAW_RATE_RAD, SURGE_LIMITS
-
-FORMAT = "shipid-model"
-SCHEMA_VERSION = 1
-INPUTS = ("u", "v", "r", "delta")
-OUTPUTS = ("u", "v", "r")
-INTEGRATORS = ("euler", "rk4")
-INITIAL_STATE = ("u0", "v0", "r0", "psi0", "x0", "y0")
+# the model format's constants are defined once, in the validator shared with fmu_builder
+from shipid_schema import (FORMAT, INITIAL_STATE, INPUTS, INTEGRATORS, OUTPUTS, SCHEMA_VERSION,
+                           ModelFormatError, check_model)
 #: Correlation time of the band's model-error process, in units of L / u0 (see ShipModel.simulate).
 CORRELATION_LU = 0.25
 
@@ -673,7 +669,15 @@ class ShipModel:
 
     @classmethod
     def from_dict(cls, data: dict, where: str = "model") -> "ShipModel":
-        """Build from :meth:`to_dict` output; refuses another format, version or shape."""
+        """Build from :meth:`to_dict` output; refuses another format, version or shape.
+
+        The object is first checked completely by :func:`shipid_schema.check_model`, the one
+        validator that fmu_builder uses too, so both refuse the same files with the same message.
+        """
+        try:
+            check_model(data, where)
+        except ModelFormatError as err:
+            raise ModelError(str(err)) from None
         if not isinstance(data, dict) or data.get("format") != FORMAT:
             got = data.get("format") if isinstance(data, dict) else type(data).__name__
             raise ModelError(f"{where}: format {got!r}, expected {FORMAT!r}")

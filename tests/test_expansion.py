@@ -126,7 +126,7 @@ def test_loading_refuses_wrong_version_format_and_shapes(tmp_path):
     refused(lambda d: d.update(sigma=[row[:-1] for row in d["sigma"]]),
             rf"sigma: shape \({M + 1}, {M}\), expected \({M + 1}, {M + 1}\)")
     refused(lambda d: d.update(kernel="poly"), "kernel 'poly' is not portable")
-    refused(lambda d: d.update(input_scale=[1.0, -1.0, 1.0]), "input_scale: every value must be positive")
+    refused(lambda d: d.update(input_scale=[1.0, -1.0, 1.0]), r"u\.json: input_scale: \[1\.0, -1\.0, 1\.0\], expected positive values")
     with pytest.raises(ModelError, match="cannot read a kernel-expansion JSON"):
         path = tmp_path / "broken.json"
         path.write_text("{", encoding="utf-8")

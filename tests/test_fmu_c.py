@@ -507,7 +507,7 @@ def test_model_json_errors_name_the_key(built, tmp_path):
     bad = json.loads(json.dumps(data))
     bad["outputs"]["r"]["weights"] = bad["outputs"]["r"]["weights"][:-1]
     (tmp_path / "bad.json").write_text(json.dumps(bad))
-    with pytest.raises(ModelJSONError, match=r"outputs\.r\.centres: 10 rows, expected 9"):
+    with pytest.raises(ModelJSONError, match=r"outputs\.r\.weights: 9 values, expected 10 \(one per centre\)"):
         build(tmp_path / "bad.json", tmp_path / "BAD.fmu")
     # an older model file without the polynomial keys (or with empty ones) stays valid
     old = json.loads(json.dumps(data))
@@ -532,7 +532,7 @@ def test_model_json_polynomial_errors_name_the_key(built, tmp_path):
         ("monomial_weights", lambda e: e["monomial_weights"].pop(),
          r"outputs\.u\.monomial_weights: 19 values, expected 20"),
         ("sigma", lambda e: e.__setitem__("sigma", [row[:11] for row in e["sigma"][:11]]),
-         r"outputs\.u\.sigma: 11 rows, expected 31"),
+         r"outputs\.u\.sigma: shape \(11, 11\), expected \(31, 31\)"),
     ]
     for _, change, message in cases:
         bad = json.loads(json.dumps(data))

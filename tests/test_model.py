@@ -81,7 +81,7 @@ def test_bad_model_files(tmp_path):
     broken = json.loads(json.dumps(data))
     broken["outputs"]["u"]["weights"] = [1.0]
     path.write_text(json.dumps(broken))
-    with pytest.raises(ModelError, match=r"outputs.u: weights: 1 values, expected 4"):
+    with pytest.raises(ModelError, match=r"outputs\.u\.weights: 1 values, expected 4 \(one per centre\)"):
         ShipModel.load(path)
     path.write_text("{not json")
     with pytest.raises(ModelError, match="cannot read a model JSON"):
@@ -92,18 +92,18 @@ def test_bad_model_files(tmp_path):
         path.write_text(json.dumps({k: v for k, v in data.items() if k != key}))
         with pytest.raises(ModelError, match=rf"missing keys \['{key}'\]"):
             ShipModel.load(path)
-    for edit, said in (({"initial_state": {**data["initial_state"], "u0": float("nan")}}, "expected finite numbers"),
+    for edit, said in (({"initial_state": {**data["initial_state"], "u0": float("nan")}}, r"initial_state\.u0: expected a finite number, got nan"),
                        ({"initial_state": {"u0": 1.0}}, "expected the keys"),
                        ({"envelope": {"low": [3.0, -1, -1, -0.6], "high": data["envelope"]["high"]}},
                         "expected numbers with low <= high"),
-                       ({"scale": 0.0}, "expected a positive scale ratio")):
+                       ({"scale": 0.0}, "scale 0.0, expected a positive number")):
         path.write_text(json.dumps(dict(data, **edit)))
         with pytest.raises(ModelError, match=said):
             ShipModel.load(path)
     negative = json.loads(json.dumps(data))
     negative["outputs"]["v"]["gamma"] = -0.1
     path.write_text(json.dumps(negative))
-    with pytest.raises(ModelError, match=r"outputs.v: gamma -0.1; expected a kernel width >= 0"):
+    with pytest.raises(ModelError, match=r"outputs\.v\.gamma -0\.1, expected a kernel width >= 0"):
         ShipModel.load(path)
 
 
