@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from shipid.errors import RecordError
+from shipid.errors import ModelError, RecordError
 from shipid.expansion import KernelExpansion
 from shipid.model import INPUTS, OUTPUTS, ShipModel
 from shipid.numerics import numerics_provenance
@@ -55,6 +55,21 @@ DEFAULTS = {
 }
 _ALLOWED = {"rvm": ("gamma", "noise_variance", "u_scale", "polynomial_degree"), "eps-svr": ("gamma", "C", "epsilon", "u_scale"),
             "nu-svr": ("gamma", "C", "nu", "u_scale")}
+#: The values each setting may take (checked by :func:`check_settings` before any fit): what is
+#: expected, in words, and the test. ``gamma`` may be 0 only for an RVR with a polynomial part.
+_VALID = {
+    "gamma": ("a number >= 0", lambda v: v >= 0),
+    "C": ("a positive number", lambda v: v > 0),
+    "epsilon": ("a number >= 0", lambda v: v >= 0),
+    "nu": ("a number in (0, 1]", lambda v: 0 < v <= 1),
+    "noise_variance": ("a positive number or None (estimated)", lambda v: v > 0),
+    "u_scale": ("a positive number", lambda v: v > 0),
+    "polynomial_degree": ("a whole number >= 0", lambda v: v >= 0 and float(v) == int(v)),
+}
+#: Largest model step :func:`identify` accepts, in sample steps of the training set: the
+#: accelerations are fitted on states one sample step apart, and an explicit step many times
+#: longer leaves the region where they describe the motion (``dt`` 1e9 s diverges at its first step).
+MAX_DT_RATIO = 10.0
 
 
 # ---------------------------------------------------------------------------- training sets
@@ -305,7 +320,8 @@ def hyperparameters(method: str, **given) -> dict:
     # noise_variance (RVR only): None estimates it; a float fixes it, in standardised target units.
     """The per-output settings ``{"u": {...}, "v": {...}, "r": {...}}`` of a method.
 
-    Unset values take :data:`DEFAULTS`; a setting the method does not use raises.
+    Unset values take :data:`DEFAULTS`; a setting the method does not use, or a value outside
+    those it may take (:func:`check_settings`), raises.
     """
     if method not in METHODS:
         raise ValueError(f"method {method!r}; expected one of {METHODS}")
@@ -318,11 +334,63 @@ def hyperparameters(method: str, **given) -> dict:
         for k, v in per_output(value, name).items():
             if v is not None:
                 out[k][name] = v
+    for k in OUTPUTS:
+        check_settings(method, out[k], k)
     return out
 
 
+def check_settings(method: str, params: dict, output: str | None = None) -> None:
+    """Refuse a setting outside the values it may take, before any fit.
+
+    Parameters
+    ----------
+    method : {"rvm", "eps-svr", "nu-svr"}
+    params : dict
+        Settings of one output (``gamma``, ``C``, ...; None means the default or estimated).
+    output : str, optional
+        The output they are for, named in the message.
+
+    Raises
+    ------
+    ModelError
+        Naming the setting, the output, the value and what was expected (scikit-learn's own
+        check would raise its InvalidParameterError only inside the fit).
+    """
+    where = "" if output is None else f" of output {output!r}"
+    for name, value in params.items():
+        if value is None or name not in _VALID:
+            continue
+        expected, accept = _VALID[name]
+        try:
+            number = float(value)
+        except (TypeError, ValueError):
+            number = math.nan
+        if not (math.isfinite(number) and accept(number)):
+            raise ModelError(f"{method}: {name}{where} is {value!r}; expected {expected}")
+    gamma, degree = params.get("gamma"), params.get("polynomial_degree") or 0
+    if gamma is not None and float(gamma) == 0.0 and not (method == "rvm" and degree >= 1):
+        needs = ("(no kernel columns) needs polynomial_degree >= 1" if method == "rvm"
+                 else "(no kernel columns); expected a positive RBF width")
+        raise ModelError(f"{method}: gamma 0{where} {needs}")
+
+
+def check_model_dt(dt, sample_dt: float) -> None:
+    """Refuse a model step that is not positive or longer than :data:`MAX_DT_RATIO` times the
+    training set's sample step ``sample_dt`` (s)."""
+    if dt is None:
+        return
+    if not (math.isfinite(dt) and dt > 0):
+        raise ModelError(f"dt {dt!r}; expected a positive model step in s")
+    if dt > MAX_DT_RATIO * sample_dt:
+        raise ModelError(
+            f"dt {dt:g} s is {dt / sample_dt:.3g} times the records' sample step {sample_dt:g} s; "
+            f"expected at most {MAX_DT_RATIO:g} times it ({MAX_DT_RATIO * sample_dt:g} s): the "
+            "accelerations were fitted one sample step apart")
+
+
 def make_estimator(method: str, params: dict, *, rvr_options=None):
-    """An unfitted estimator for one output."""
+    """An unfitted estimator for one output (its settings checked by :func:`check_settings`)."""
+    check_settings(method, params)
     if method == "rvm":
         from shipid.rvr import RVR
 
@@ -331,13 +399,8 @@ def make_estimator(method: str, params: dict, *, rvr_options=None):
         options = {"random_state": 0, **(rvr_options or {})}
         if params.get("noise_variance") is not None:
             options["noise_variance"] = float(params["noise_variance"])
-        degree = params.get("polynomial_degree") or 0
-        if float(degree) != int(degree) or int(degree) < 0:
-            raise ValueError(f"polynomial_degree must be a non-negative integer, got {degree!r}")
-        degree = int(degree)
+        degree = int(params.get("polynomial_degree") or 0)
         gamma = float(params["gamma"])
-        if gamma == 0.0 and degree == 0:
-            raise ValueError("gamma 0 (no kernel columns) needs polynomial_degree >= 1")
         if gamma == 0.0:
             return RVR(kernel=None, polynomial_degree=degree, **options)
         return RVR(kernel="rbf", gamma=gamma, polynomial_degree=degree, **options)
@@ -368,9 +431,8 @@ def fit_expansion(ts: TrainingSet, output: str, method: str, params: dict, *,
     j = OUTPUTS.index(output)
     x_mean, x_scale = _standardisation(ts.X) if standardisation is None else \
         (np.asarray(standardisation[0], float), np.asarray(standardisation[1], float))
-    u_scale = float(params.get("u_scale", 1.0) or 1.0)
-    if not u_scale > 0:
-        raise ValueError(f"u_scale must be positive, got {u_scale!r}")
+    check_settings(method, params, output)
+    u_scale = 1.0 if params.get("u_scale") is None else float(params["u_scale"])
     x_scale = x_scale * np.array([u_scale, 1.0, 1.0, 1.0])
     y = ts.Y[:, j]
     y_mean, y_scale = _standardisation(y[:, None])
@@ -402,6 +464,7 @@ def model_from_training_set(ts: TrainingSet, method: str = "rvm", *, settings=No
     """Fit the three expansions of a training set into a :class:`ShipModel` (``standardisation``:
     see :func:`fit_expansion`)."""
     settings = settings if settings is not None else hyperparameters(method)
+    check_model_dt(dt, ts.dt)
     start = time.perf_counter()
     expansions = {k: fit_expansion(ts, k, method, settings[k], rvr_options=rvr_options,
                                    standardisation=standardisation)
@@ -415,6 +478,7 @@ def model_from_expansions(ts: TrainingSet, method: str, expansions: dict, *, set
                           fit_time: float | None = None) -> ShipModel:
     """The :class:`ShipModel` of expansions fitted on ``ts`` with ``settings`` (per output):
     its envelope, initial state and provenance from the training set."""
+    check_model_dt(dt, ts.dt)
     low, high = ts.envelope
     prov = {
         "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
@@ -470,7 +534,8 @@ def identify(records, method: str = "rvm", *, gamma=None, C=None, epsilon=None, 
     integrator : {"euler", "rk4"}
         Integrator stored in the model (the papers use Euler).
     dt : float, optional
-        Internal step of the model, s; default the sample step of the training records.
+        Internal step of the model, s; default the sample step of the training records; at most
+        :data:`MAX_DT_RATIO` (10) times it.
     rvr_options : dict, optional
         Extra keyword arguments of :class:`shipid.rvr.RVR` (e.g. ``max_iter``).
     provenance : dict, optional

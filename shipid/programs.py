@@ -373,6 +373,23 @@ class PseudoRandom:
                 f"max_hold_s={self.max_hold_s!r}, seed={self.seed!r})")
 
 
+#: Largest rudder angle and zigzag switching heading of a maneuver name, deg.
+MAX_RUDDER_DEG, MAX_SWITCH_DEG = 90.0, 180.0
+
+
+def _check_degrees(m: Maneuver) -> None:
+    """Refuse a zigzag or turning circle whose angles (degrees, as the name gives them) no rudder
+    or zigzag can have, before they are converted to radians."""
+    if m.kind not in ("zigzag", "turning"):
+        return
+    if not (math.isfinite(m.delta0_deg) and abs(m.delta0_deg) <= MAX_RUDDER_DEG):
+        raise ValueError(f"{m.name!r}: rudder angle {abs(m.delta0_deg):g} deg; expected at most "
+                         f"{MAX_RUDDER_DEG:g} deg (35 deg is the usual limit)")
+    if m.kind == "zigzag" and not (math.isfinite(m.psi_sw_deg) and abs(m.psi_sw_deg) <= MAX_SWITCH_DEG):
+        raise ValueError(f"{m.name!r}: switching heading {abs(m.psi_sw_deg):g} deg; expected at "
+                         f"most {MAX_SWITCH_DEG:g} deg")
+
+
 def program_from_maneuver(maneuver, pull_out_after_s: float | None = None):
     """The rudder program of a SIMMAN-named maneuver.
 
@@ -393,9 +410,12 @@ def program_from_maneuver(maneuver, pull_out_after_s: float | None = None):
     ------
     ValueError
         For a maneuver kind that has no program of its own (``replay``, ``prbs``, ``other``:
-        build :class:`Replay` or :class:`PseudoRandom` directly), or mismatched zigzag signs.
+        build :class:`Replay` or :class:`PseudoRandom` directly), mismatched zigzag signs, or a
+        rudder beyond :data:`MAX_RUDDER_DEG` or switching heading beyond :data:`MAX_SWITCH_DEG`
+        (degrees, as the name gives them).
     """
     m = maneuver if isinstance(maneuver, Maneuver) else Maneuver.parse(maneuver)
+    _check_degrees(m)
     if m.kind == "zigzag":
         if m.delta0_deg * m.psi_sw_deg < 0:
             raise ValueError(

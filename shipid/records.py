@@ -80,6 +80,12 @@ MIN_JUDGED_TURN_RAD = 0.05
 #: a heading in degrees (a yaw rate read 10 % off still gives 52-63); ratios within this factor
 #: of 1 are a heading in radians.
 _RATIO_FACTOR = 2.0
+#: A time step longer than this many times the record's median step is a gap (samples lost, two
+#: runs joined), and the record is refused: a replay would hold the rudder over the gap and
+#: integrate blind through it (a 0.1 s record with a 1e5 s gap gave a 3,124 deg overshoot after
+#: 1e6 steps). The SIMMAN 2008 files' largest step is 1.0000000000003 times their median; a
+#: logger that drops a sample or two gives 2-3.
+MAX_STEP_RATIO = 10.0
 
 
 def check_yaw_rate_units(record: "Record") -> None:
@@ -225,8 +231,9 @@ class Record:
     Raises
     ------
     RecordError
-        If channels differ in length, hold NaN or infinity, time is not strictly increasing,
-        or angles look like degrees: ``delta`` beyond pi/2, ``r`` beyond
+        If channels differ in length, hold NaN or infinity, time is not strictly increasing or
+        has a gap (a step beyond :data:`MAX_STEP_RATIO` times the median step), or angles look
+        like degrees: ``delta`` beyond pi/2, ``r`` beyond
         :data:`MAX_YAW_RATE_RAD`, or ``psi`` changing 180/pi times the integral of ``r``
         (:func:`heading_to_yaw_ratio`).
 
@@ -287,6 +294,15 @@ class Record:
             raise RecordError(
                 f"{label}: time is not strictly increasing at sample {i + 1} "
                 f"(t = {self.t[i]:g} s then {self.t[i + 1]:g} s)"
+            )
+        median = float(np.median(steps))
+        if steps.max() > MAX_STEP_RATIO * median:
+            i = int(np.argmax(steps))
+            raise RecordError(
+                f"{label}: time jumps from {self.t[i]:g} s to {self.t[i + 1]:g} s after sample {i}, "
+                f"a step {steps[i] / median:.3g} times the median step {median:g} s; expected steps "
+                f"of at most {MAX_STEP_RATIO:g} times the median (a gap in the record: split it "
+                "into one record per part)"
             )
         if np.max(np.abs(self.delta)) > _MAX_RUDDER_RAD:
             raise RecordError(
@@ -421,8 +437,16 @@ class Record:
     def from_csv(cls, path: str | Path) -> "Record":
         """Read a shipid CSV file written by :meth:`to_csv`."""
         path = Path(path)
-        text = path.read_text(encoding="utf-8").splitlines()
-        if not text or text[0].strip() != CSV_MAGIC:
+        try:  # utf-8-sig: a spreadsheet's byte order mark is not part of line 1
+            text = path.read_text(encoding="utf-8-sig").splitlines()
+        except UnicodeDecodeError as err:
+            raise RecordError(f"{path}: not a UTF-8 text file ({err}); expected a shipid record CSV") from None
+        first = text[0].strip() if text else ""
+        magic, _, version = first.rpartition(" ")
+        if first != CSV_MAGIC and magic == CSV_MAGIC.rpartition(" ")[0]:
+            raise RecordError(f"{path}: line 1 says shipid record CSV version {version}, this shipid "
+                              f"reads version {CSV_MAGIC.rpartition(' ')[2]} ({CSV_MAGIC!r})")
+        if first != CSV_MAGIC:
             raise RecordError(f"{path}: line 1 is not {CSV_MAGIC!r}; not a shipid record CSV")
         meta = {}
         i = 1
@@ -448,10 +472,16 @@ class Record:
                 raise RecordError(
                     f"{path}: line {j}: {len(fields)} fields, expected {len(CHANNELS)} ({', '.join(CHANNELS)})"
                 )
-            try:
-                rows.append([float(v) for v in fields])
-            except ValueError:
-                raise RecordError(f"{path}: line {j}: a field is not a number: {line[:80]!r}") from None
+            row = []
+            for k, (channel, value) in enumerate(zip(CHANNELS, fields)):
+                try:
+                    row.append(float(value))
+                except ValueError:
+                    raise RecordError(
+                        f"{path}: line {j}: column {k + 1} ({channel}[{CHANNELS[channel]}]) is "
+                        f"{value.strip()[:40]!r}, expected a number"
+                    ) from None
+            rows.append(row)
         if not rows:
             raise RecordError(f"{path}: no data rows after the header")
         data = np.array(rows)

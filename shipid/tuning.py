@@ -35,8 +35,8 @@ import numpy as np
 
 from shipid.errors import DivergenceError, ModelError, RecordError
 from shipid.identify import (
-    OUTPUTS, TrainingSet, fit_expansion, hyperparameters, model_from_training_set,
-    prepare_record, training_set,
+    OUTPUTS, TrainingSet, check_model_dt, check_settings, fit_expansion, hyperparameters,
+    model_from_training_set, prepare_record, training_set,
 )
 from shipid.model import check_integrator
 from shipid.records import Record
@@ -53,6 +53,8 @@ PRODUCT_CHUNK = 2000
 #: Best screened combinations of a product search re-scored exactly (double precision, one
 #: model at a time through :func:`holdout_score`).
 PRODUCT_RESCORE = 10
+#: Seconds a search waits for a Dask scheduler before saying it cannot be reached.
+SCHEDULER_TIMEOUT_S = 3.0
 
 
 @dataclass
@@ -103,6 +105,11 @@ class SearchResult:
 def _check_starting_points(k) -> None:
     if int(k) != k or k < 1:
         raise ValueError(f"k must be a positive number of starting points, got {k!r}")
+
+
+def _check_n_jobs(n_jobs) -> None:
+    if isinstance(n_jobs, bool) or int(n_jobs) != n_jobs or not (n_jobs == -1 or n_jobs >= 1):
+        raise ValueError(f"n_jobs {n_jobs!r}; expected -1 (all cores) or a positive number of workers")
 
 
 def segment_starts(n_samples: int, k: int, length: int) -> np.ndarray:
@@ -262,16 +269,46 @@ class Progress:
         self.stream.flush()
 
 
+def connect_scheduler(address: str, timeout: float | None = None):
+    """A ``distributed.Client`` of the Dask scheduler at ``address``.
+
+    Parameters
+    ----------
+    address : str
+        E.g. ``"tcp://10.0.0.5:8786"``.
+    timeout : float, optional
+        Seconds to wait (default :data:`SCHEDULER_TIMEOUT_S`).
+
+    Raises
+    ------
+    ConnectionError
+        When no scheduler answers at ``address`` within ``timeout`` (or the address is not one).
+    ValueError
+        When the package ``distributed`` is not installed.
+    """
+    try:
+        from distributed import Client
+    except ImportError:
+        raise ValueError(f"scheduler {address!r}: running on a Dask cluster needs the package "
+                         "'distributed' (pip install distributed)") from None
+    timeout = SCHEDULER_TIMEOUT_S if timeout is None else timeout
+    try:
+        return Client(address, timeout=timeout)
+    except (OSError, ValueError, TypeError) as err:
+        raise ConnectionError(f"cannot reach the Dask scheduler at {address} within {timeout:g} s: "
+                              f"{err}") from None
+
+
 @contextlib.contextmanager
 def _backend(scheduler):
-    """joblib's default backend, or the Dask backend on the cluster at ``scheduler``."""
+    """joblib's default backend, or the Dask backend on the cluster at ``scheduler`` (an address
+    or a ``distributed.Client``)."""
     if scheduler is None:
         yield
         return
     import joblib
-    from distributed import Client
 
-    client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
+    client = connect_scheduler(scheduler) if isinstance(scheduler, str) else scheduler
     try:
         with joblib.parallel_config(backend="dask"):
             yield
@@ -285,6 +322,7 @@ def run_jobs(function, jobs, *, n_jobs=1, scheduler=None, progress=False, label=
     results in job order."""
     from joblib import Parallel, delayed
 
+    _check_n_jobs(n_jobs)
     jobs = list(jobs)
     bar = Progress(len(jobs), label) if progress else None
     results = [None] * len(jobs)
@@ -317,7 +355,10 @@ def _check_same_ship(holdout: Record, ts: TrainingSet) -> None:
                          f"records are of the {ts.ship}; expected the same ship")
 
 
-def _grid(method, C_grid, gamma_grid, grid=None):
+def _grid(method, C_grid, gamma_grid, grid=None, base=None):
+    """The candidate settings; each checked (:func:`~shipid.identify.check_settings`) with the
+    fixed settings ``base`` (per output) before any fit, so that a bad grid value is refused
+    rather than scored as a diverged candidate."""
     if grid is not None:
         names = list(grid)
         out = [dict(zip(names, map(float, values))) for values in itertools.product(*grid.values())]
@@ -329,6 +370,9 @@ def _grid(method, C_grid, gamma_grid, grid=None):
     if not out:
         raise ValueError("the tuning grid is empty; expected at least one value of each setting "
                          "(C_grid, gamma_grid or grid)")
+    for candidate in out:
+        for o in OUTPUTS:
+            check_settings(method, {**(base or {}).get(o, {}), **candidate}, f"{o}, tuning grid")
     return out
 
 
@@ -369,9 +413,11 @@ def dynamic_simulation_search(train, holdout: Record, method: str = "nu-svr", *,
     integrator, dt
         Integrator and step of the candidate models.
     n_jobs : int
-        joblib workers (``-1``: all cores).
+        joblib workers (``-1``: all cores, else a positive count).
     scheduler : str or distributed.Client, optional
-        Dask scheduler address (``"tcp://host:8786"``): run the candidates on that cluster.
+        Dask scheduler address (``"tcp://host:8786"``): run the candidates on that cluster. An
+        address is connected to before any fit, waiting :data:`SCHEDULER_TIMEOUT_S`;
+        :func:`connect_scheduler` says when it cannot be reached.
     progress : bool
         Progress bar on standard error.
 
@@ -383,14 +429,35 @@ def dynamic_simulation_search(train, holdout: Record, method: str = "nu-svr", *,
     if mode not in MODES:
         raise ValueError(f"mode {mode!r}; expected one of {MODES}")
     start = time.perf_counter()
+    # every argument is checked before the records are prepared and the first fit
+    _check_starting_points(k)
+    _check_n_jobs(n_jobs)
+    base = hyperparameters(method, **(fixed or {}))
+    grid = _grid(method, C_grid, gamma_grid, grid, base)
+    client = connect_scheduler(scheduler) if isinstance(scheduler, str) else scheduler
+    try:
+        return _simulation_search(train, holdout, method, base, grid, mode=mode, k=k,
+                                  horizon_s=horizon_s, integrator=integrator, dt=dt,
+                                  n_jobs=n_jobs, scheduler=client, progress=progress,
+                                  rvr_options=rvr_options, training_options=training_options,
+                                  max_vectors=max_vectors, start=start)
+    finally:
+        if client is not scheduler:
+            client.close()
+
+
+def _simulation_search(train, holdout, method, base, grid, *, mode, k, horizon_s, integrator, dt,
+                       n_jobs, scheduler, progress, rvr_options, training_options, max_vectors,
+                       start) -> SearchResult:
+    """The body of :func:`dynamic_simulation_search`, its arguments checked."""
     options = dict(training_options or {})
     ts = _as_training_set(train, options)
     _check_same_ship(holdout, ts)
+    check_integrator(integrator, ts.dt if dt is None else dt)
+    check_model_dt(dt, ts.dt)
     prepared, _ = prepare_record(holdout, smoothing=options.get("smoothing"),
                                  resample_dt=options.get("resample_dt"),
                                  cutoff_period=options.get("cutoff_period"))
-    base = hyperparameters(method, **(fixed or {}))
-    grid = _grid(method, C_grid, gamma_grid, grid)
     if mode == "product":
         result = product_search(ts, prepared, method, [{o: {**base[o], **c} for o in OUTPUTS} for c in grid],
                                 k=k, horizon_s=horizon_s, integrator=integrator, dt=dt, n_jobs=n_jobs,
@@ -514,9 +581,10 @@ def cross_validation_search(train, method: str = "nu-svr", *, C_grid=None, gamma
     per-output mean squared error in standardised target units.
     """
     start = time.perf_counter()
-    ts = _as_training_set(train, dict(training_options or {}))
+    _check_n_jobs(n_jobs)
     base = hyperparameters(method, **(fixed or {}))
-    grid = _grid(method, C_grid, gamma_grid, grid)
+    grid = _grid(method, C_grid, gamma_grid, grid, base)
+    ts = _as_training_set(train, dict(training_options or {}))
     jobs = [(ts, o, method, {**base[o], **c}, cv, rvr_options) for o in OUTPUTS for c in grid]
     scores = run_jobs(_cv_candidate, jobs, n_jobs=n_jobs, scheduler=scheduler, progress=progress,
                       label=f"{cv}-fold CV")

@@ -140,7 +140,7 @@ def test_polynomial_rvr_model_equals_a_direct_fit(kcs_noisy, tmp_path):
     assert max(model.expansions["v"].monomials.sum(axis=1)) <= 2
     with pytest.raises(ValueError, match="gamma 0 .* needs polynomial_degree >= 1"):
         identify([kcs_noisy], "rvm", gamma=0.0, every=4)
-    with pytest.raises(ValueError, match="polynomial_degree must be a non-negative integer, got 1.5"):
+    with pytest.raises(ValueError, match="polynomial_degree of output 'u' is 1.5; expected a whole number >= 0"):
         identify([kcs_noisy], "rvm", polynomial_degree=1.5, every=4)
     path = kcs_noisy.to_csv(tmp_path / "zz.csv")
     out = tmp_path / "poly.json"

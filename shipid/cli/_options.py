@@ -12,10 +12,10 @@ Examples
 0.5
 >>> per_output(positive_float)("5,5,4.5")
 [5.0, 5.0, 4.5]
->>> float_list(positive_float)("0")
+>>> float_list(positive_float)("0,1")
 Traceback (most recent call last):
 ...
-argparse.ArgumentTypeError: expected comma-separated values, each a positive number, got '0' (0 is not)
+argparse.ArgumentTypeError: expected comma-separated values, each a positive number, got '0,1' (0 is not)
 """
 from __future__ import annotations
 
@@ -107,7 +107,8 @@ def _items(text: str, item, expected: str, counts=None) -> list:
         try:
             values.append(item(part))
         except argparse.ArgumentTypeError:
-            raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r} ({part} is not)") from None
+            which = f" ({part} is not)" if len(parts) > 1 else ""
+            raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}{which}") from None
     return values
 
 

@@ -6,6 +6,7 @@ import json
 import math
 import sys
 
+from shipid.cli._options import finite_float, positive_float
 from shipid.scenarios import RUDDER_LIMIT_DEG, SCENARIOS, get_scenario, run_comparison
 
 #: Metrics printed in the table (the JSON has all of them).
@@ -27,13 +28,13 @@ def register(subparsers) -> None:
     parser.add_argument("--tank", default="kcs", choices=("kcs", "kvlcc2"),
                         help="the virtual tank's ship to compare with (default kcs)")
     which = parser.add_mutually_exclusive_group()
-    which.add_argument("--course-change", type=float, metavar="DEG",
+    which.add_argument("--course-change", type=finite_float, metavar="DEG",
                        help="one course change of DEG degrees (positive to starboard)")
     which.add_argument("--scenario", metavar="NAME",
                        help="a scenario name, or 'all' for the suite (default course-change-20)")
-    parser.add_argument("--step", type=float, default=0.1, metavar="H",
+    parser.add_argument("--step", type=positive_float, default=0.1, metavar="H",
                         help="communication step of the master, s (default 0.1)")
-    parser.add_argument("--rudder-limit", type=float, default=RUDDER_LIMIT_DEG, metavar="DEG",
+    parser.add_argument("--rudder-limit", type=positive_float, default=RUDDER_LIMIT_DEG, metavar="DEG",
                         help=f"autopilot rudder limit, deg (default {RUDDER_LIMIT_DEG:g})")
     parser.add_argument("--figures", metavar="DIR", default=None, help="write one figure per scenario and the Bode plot of the autopilot loop")
     parser.add_argument("--json", action="store_true",

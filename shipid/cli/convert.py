@@ -4,6 +4,7 @@ from __future__ import annotations
 import json
 import sys
 
+from shipid.cli._options import nonnegative_float, positive_float
 from shipid.errors import RecordError
 
 
@@ -34,9 +35,9 @@ def register(subparsers) -> None:
     )
     parser.add_argument("table", help="the table file")
     parser.add_argument("--ship", required=True, help="ship name (records of one model share it)")
-    parser.add_argument("--lpp", required=True, type=float, metavar="M",
+    parser.add_argument("--lpp", required=True, type=positive_float, metavar="M",
                         help="length between perpendiculars at the table's scale, m")
-    parser.add_argument("--scale", type=float, default=1.0, help="scale ratio (1 = full scale)")
+    parser.add_argument("--scale", type=positive_float, default=1.0, help="scale ratio (1 = full scale)")
     parser.add_argument("--rudder-convention", choices=("mmg", "simman"), default="mmg",
                         help="a positive rudder of the table turns to starboard (mmg, the default) or to port (simman)")
     parser.add_argument("--frame", choices=("ned", "enu"), default="ned",
@@ -48,7 +49,7 @@ def register(subparsers) -> None:
                         help="header names of channels the aliases do not find, e.g. psi=HDG_T,delta=RUD")
     parser.add_argument("--units", default=None, metavar="CH=UNIT,...",
                         help="units over the header's, e.g. psi=deg,delta=deg,r=deg/s,u=kn")
-    parser.add_argument("--n", type=float, default=None, metavar="RPS",
+    parser.add_argument("--n", type=nonnegative_float, default=None, metavar="RPS",
                         help="propeller revolutions (1/s) when the table has no n column")
     parser.add_argument("-o", "--output", required=True, metavar="CSV", help="record file to write")
     parser.add_argument("--json", action="store_true", help="print what was read as JSON")

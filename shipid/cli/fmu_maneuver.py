@@ -17,6 +17,8 @@ import json
 import math
 from pathlib import Path
 
+from shipid.cli._options import check_steps, finite_float, positive_float
+
 STATES = ("u", "v", "r", "psi", "x", "y")
 
 
@@ -80,6 +82,7 @@ def fmu_maneuver(fmu_path, maneuver, duration: float | None = None, *, dt: float
         if not duration > 0:
             raise ModelError(f"duration: expected a positive time in s, got {duration!r}")
         step = float(dt if dt is not None else (md.defaultExperiment.stepSize or 0.1))
+        check_steps(duration, step)
         try:
             rate, limit = steering_gear(provenance, rudder_rate, rudder_limit)
         except ModelError as err:
@@ -118,12 +121,13 @@ def register(subparsers):
                     "starboard.")
     p.add_argument("fmu", help="FMU built by fmu-builder (FMI 2 or 3)")
     src = p.add_mutually_exclusive_group(required=True)
-    src.add_argument("--zigzag", nargs=2, type=float, metavar=("DELTA", "PSI"),
+    src.add_argument("--zigzag", nargs=2, type=finite_float, metavar=("DELTA", "PSI"),
                      help="zigzag rudder and switching heading, deg (e.g. 20 20)")
-    src.add_argument("--turn", type=float, metavar="DELTA", help="turning circle rudder, deg (e.g. -35)")
-    p.add_argument("--duration", type=float, default=None, help="simulated time, s (default 25 L/U0)")
-    p.add_argument("--dt", type=float, default=None, help="communication step, s (default: the FMU's)")
-    p.add_argument("--rudder-rate", type=float, default=None,
+    src.add_argument("--turn", type=finite_float, metavar="DELTA", help="turning circle rudder, deg (e.g. -35)")
+    p.add_argument("--duration", type=positive_float, default=None, help="simulated time, s (default 25 L/U0)")
+    p.add_argument("--dt", type=positive_float, default=None,
+                   help="communication step, s (default: the FMU's; at most the duration)")
+    p.add_argument("--rudder-rate", type=positive_float, default=None,
                    help="rudder rate, deg/s (default: the model's training records')")
     p.add_argument("-o", "--output", default=None, help="record CSV to write")
     p.add_argument("--json", action="store_true", help="print the maneuver metrics as JSON")

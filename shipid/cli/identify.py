@@ -4,21 +4,10 @@ from __future__ import annotations
 import json
 import sys
 
+from shipid.cli._options import (float_list, fraction, n_jobs, nonnegative_float, nonnegative_int,
+                                 per_output, positive_float, positive_int, time_window)
 from shipid.errors import ModelError
 from shipid.identify import METHODS, PAIRINGS
-
-
-def _floats(text):
-    return [float(v) for v in str(text).split(",") if v.strip()]
-
-
-def _window(text):
-    if text is None:
-        return None
-    lo, sep, hi = text.partition(":")
-    if not sep:
-        raise ValueError(f"--window {text!r}: expected T0:T1 in s (either side may be empty)")
-    return (float(lo) if lo.strip() else None, float(hi) if hi.strip() else None)
 
 
 def register(subparsers):
@@ -30,36 +19,36 @@ def register(subparsers):
     p.add_argument("records", nargs="+", metavar="RECORD", help="record files (any supported format)")
     p.add_argument("--format", default=None, help="force the record format (default: detect)")
     p.add_argument("--method", choices=METHODS, default="rvm")
-    p.add_argument("--gamma", default=None, help="RBF width(s), e.g. 0.176,0.0312,0.0442")
-    p.add_argument("--C", dest="C", default=None, help="SVR penalty(ies), e.g. 5,5,4.5")
-    p.add_argument("--epsilon", default=None, help="eps-SVR tube width(s)")
-    p.add_argument("--nu", default=None, help="nu-SVR nu(s), e.g. 0.5")
-    p.add_argument("--noise-variance", default=None,
+    p.add_argument("--gamma", type=per_output(nonnegative_float), default=None, help="RBF width(s), e.g. 0.176,0.0312,0.0442")
+    p.add_argument("--C", dest="C", type=per_output(positive_float), default=None, help="SVR penalty(ies), e.g. 5,5,4.5")
+    p.add_argument("--epsilon", type=per_output(nonnegative_float), default=None, help="eps-SVR tube width(s)")
+    p.add_argument("--nu", type=per_output(fraction), default=None, help="nu-SVR nu(s), e.g. 0.5")
+    p.add_argument("--noise-variance", type=per_output(positive_float), default=None,
                    help="RVR: fixed noise variance(s) in standardised units (default: estimated)")
-    p.add_argument("--u-scale", default=None,
+    p.add_argument("--u-scale", type=per_output(positive_float), default=None,
                    help="multiplier(s) of the input u's standardisation scale (kernel length along u)")
-    p.add_argument("--polynomial-degree", default=None,
+    p.add_argument("--polynomial-degree", type=per_output(nonnegative_int), default=None,
                    help="RVR: degree(s) of the monomials of the standardised inputs offered as "
                         "basis functions besides the kernels (default 0: none; with it, gamma 0 "
                         "means no kernel columns)")
-    p.add_argument("--window", default=None, help="part of every record used, T0:T1 in s")
-    p.add_argument("--every", type=int, default=1, help="keep every k-th sample")
+    p.add_argument("--window", type=time_window, default=None, help="part of every record used, T0:T1 in s")
+    p.add_argument("--every", type=positive_int, default=1, help="keep every k-th sample")
     p.add_argument("--pairing", choices=PAIRINGS, default="same",
                    help="rudder of the same sample, or of the next (RVM paper)")
-    p.add_argument("--resample-dt", type=float, default=None, help="resample to this step, s")
-    p.add_argument("--smoothing", type=float, default=None, help="smoothing spline parameter")
+    p.add_argument("--resample-dt", type=positive_float, default=None, help="resample to this step, s")
+    p.add_argument("--smoothing", type=nonnegative_float, default=None, help="smoothing spline parameter")
     p.add_argument("--integrator", choices=("euler", "rk4"), default="euler")
-    p.add_argument("--dt", type=float, default=None, help="model step, s (default: sample step)")
+    p.add_argument("--dt", type=positive_float, default=None, help="model step, s (default: sample step)")
     p.add_argument("--tune", action="store_true",
                    help="grid search by dynamic simulation on --holdout (nu-SVR paper)")
     p.add_argument("--holdout", default=None, help="hold-out record of the tuning")
-    p.add_argument("--C-grid", default=None, help="tuning grid of C, comma-separated")
-    p.add_argument("--gamma-grid", default=None, help="tuning grid of gamma, comma-separated")
+    p.add_argument("--C-grid", type=float_list(positive_float), default=None, help="tuning grid of C, comma-separated")
+    p.add_argument("--gamma-grid", type=float_list(positive_float), default=None, help="tuning grid of gamma, comma-separated")
     p.add_argument("--tune-mode", choices=("shared", "coordinate", "product"), default="shared",
                    help="one setting for the three outputs; that refined output by output; or every "
                         "combination of per-output settings (G^3 models from 3 G fits)")
-    p.add_argument("--k", type=int, default=5, help="starting points in the hold-out record")
-    p.add_argument("--n-jobs", type=int, default=1, help="joblib workers (-1: all cores)")
+    p.add_argument("--k", type=positive_int, default=5, help="starting points in the hold-out record")
+    p.add_argument("--n-jobs", type=n_jobs, default=1, help="joblib workers (-1: all cores)")
     p.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://host:port")
     p.add_argument("--refine", action="store_true",
                    help="refine the weights by output error: fit the simulated trajectories of the "
@@ -67,7 +56,7 @@ def register(subparsers):
     p.add_argument("--refine-channels", default="u,v,r,psi",
                    help="measured channels of the output-error misfit, of u,v,r,psi,x,y (default "
                         "u,v,r,psi; add x,y to fit the measured track as well)")
-    p.add_argument("--refine-prior", type=float, default=1.0,
+    p.add_argument("--refine-prior", type=nonnegative_float, default=1.0,
                    help="weight of the regression's posterior as the prior (0: none, needed for SVR)")
     p.add_argument("--refine-noise", choices=("spline", "misfit"), default="spline",
                    help="channel weights: noise estimated from each record's smoothing spline, or "
@@ -75,7 +64,7 @@ def register(subparsers):
     p.add_argument("--refine-start", choices=("fitted", "measured"), default="fitted",
                    help="each record's start: fitted with the weights (noisy records), or held at "
                         "its first selected sample as a replay starts (smooth records)")
-    p.add_argument("--refine-reselect", type=int, default=0, metavar="N",
+    p.add_argument("--refine-reselect", type=nonnegative_int, default=0, metavar="N",
                    help="after the refinement, N rounds of fitting the regression again on the "
                         "refined simulation plus the smoothed residual and refining that (implies "
                         "--refine; shipid.refine.reselect_and_refine)")
@@ -93,12 +82,10 @@ def run(args) -> int:
     from shipid.io import read_record
 
     check_output(args.output, [*args.records, args.holdout])  # before the records are read and fitted
-    if args.refine_reselect < 0:  # refused before the records are read and fitted
-        raise ModelError(f"--refine-reselect {args.refine_reselect}: expected 0 or more rounds")
     if args.refine_average and not args.refine_reselect:
         raise ModelError("--refine-average averages the rounds of --refine-reselect N; give N >= 1")
     records = [read_record(path, format=args.format) for path in args.records]
-    options = dict(window=_window(args.window), every=args.every, pairing=args.pairing,
+    options = dict(window=args.window, every=args.every, pairing=args.pairing,
                    smoothing=args.smoothing, resample_dt=args.resample_dt)
     hyper = dict(gamma=args.gamma, C=args.C, epsilon=args.epsilon, nu=args.nu,
                  noise_variance=args.noise_variance, u_scale=args.u_scale,
@@ -113,8 +100,7 @@ def run(args) -> int:
         fixed = {k: v for k, v in hyper.items() if v is not None and k not in ("gamma", "C")}
         result = dynamic_simulation_search(
             records, holdout, method=args.method,
-            C_grid=_floats(args.C_grid) if args.C_grid else None,
-            gamma_grid=_floats(args.gamma_grid) if args.gamma_grid else None,
+            C_grid=args.C_grid, gamma_grid=args.gamma_grid,
             fixed=fixed, mode=args.tune_mode, k=args.k, integrator=args.integrator, dt=args.dt,
             n_jobs=args.n_jobs, scheduler=args.scheduler, progress=True,
             training_options=options)

@@ -4,6 +4,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from shipid.cli._options import positive_int
 from shipid.io import FORMATS, read_record
 
 
@@ -17,7 +18,7 @@ def register(subparsers) -> None:
     parser.add_argument("file", metavar="FILE", help="record file")
     parser.add_argument("-o", "--output", default=None, help="PNG to write (default: FILE's name with .png, here)")
     parser.add_argument("--format", choices=FORMATS, default=None, help="file format (default: detect)")
-    parser.add_argument("--dpi", type=int, default=100, help="resolution (default 100)")
+    parser.add_argument("--dpi", type=positive_int, default=100, help="resolution (default 100)")
     parser.set_defaults(func=run)
 
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 import json
 import math
 import warnings
+
+from shipid.cli._options import check_steps, open_fraction, positive_float
 from pathlib import Path
 
 
@@ -19,12 +21,13 @@ def register(subparsers):
                      help="e.g. --maneuver zigzag 20 20, --maneuver turning -35")
     src.add_argument("--rudder-from", metavar="RECORD", help="replay the rudder of a record")
     p.add_argument("--format", default=None, help="format of --rudder-from (default: detect)")
-    p.add_argument("--duration", type=float, default=None,
+    p.add_argument("--duration", type=positive_float, default=None,
                    help="simulated time, s (default: 25 L/U0 for programs, the record's for replays)")
-    p.add_argument("--dt", type=float, default=None, help="output step, s (default: the model's)")
-    p.add_argument("--rudder-rate", type=float, default=None, help="rudder rate, deg/s (default: the model's)")
+    p.add_argument("--dt", type=positive_float, default=None,
+                   help="output step, s (default: the model's; at most the duration)")
+    p.add_argument("--rudder-rate", type=positive_float, default=None, help="rudder rate, deg/s (default: the model's)")
     p.add_argument("--band", action="store_true", help="also write the RVR uncertainty band (CSV)")
-    p.add_argument("--level", type=float, default=0.95, help="probability of the band")
+    p.add_argument("--level", type=open_fraction, default=0.95, help="probability of the band")
     p.add_argument("-o", "--output", default=None, help="record CSV to write")
     p.add_argument("--plot", default=None, help="PNG of the simulated maneuver")
     p.add_argument("--json", action="store_true", help="print the metrics of the prediction as JSON")
@@ -63,6 +66,7 @@ def run(args) -> int:
             name = " ".join(args.maneuver)
             u0 = model.initial_state.get("u0") or 1.0
             duration = args.duration or 25.0 * model.lpp / max(abs(u0), 1e-6)
+            check_steps(duration, model.dt if args.dt is None else args.dt, unit_step=model.dt)
             out = model.simulate(name, duration, dt=args.dt, rudder_rate=rate,
                                  uncertainty=args.band, level=args.level)
     for w in caught:

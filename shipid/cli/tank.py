@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import sys
 
+from shipid.cli._options import nonnegative_float, nonnegative_int, positive_float
 from shipid.maneuvers import Maneuver
 
 
@@ -20,14 +21,14 @@ def register(subparsers) -> None:
     parser.add_argument("--maneuver", required=True, nargs="+", metavar="WORD",
                         help="maneuver name, e.g. zigzag 20 20, zigzag -10/-10, turning -35, straight")
     parser.add_argument("-o", "--output", required=True, metavar="CSV", help="record file to write")
-    parser.add_argument("--duration", type=float, default=None, metavar="S",
+    parser.add_argument("--duration", type=positive_float, default=None, metavar="S",
                         help="simulated time, s (default: enough for the maneuver's metrics)")
     parser.add_argument("--noise", action="store_true", help="add the default seeded sensor noise")
-    parser.add_argument("--seed", type=int, default=0, metavar="N", help="noise seed (default 0)")
-    parser.add_argument("--dt", type=float, default=0.01, metavar="S", help="integration step, s (default 0.01)")
-    parser.add_argument("--output-dt", type=float, default=0.1, metavar="S",
+    parser.add_argument("--seed", type=nonnegative_int, default=0, metavar="N", help="noise seed (default 0)")
+    parser.add_argument("--dt", type=positive_float, default=0.01, metavar="S", help="integration step, s (default 0.01)")
+    parser.add_argument("--output-dt", type=positive_float, default=0.1, metavar="S",
                         help="sampling step of the record, s, a multiple of --dt (default 0.1)")
-    parser.add_argument("--pull-out", type=float, default=None, metavar="S",
+    parser.add_argument("--pull-out", type=nonnegative_float, default=None, metavar="S",
                         help="turning circle: rudder back to midships this many s after the execute")
     parser.set_defaults(func=run)
 

@@ -22,6 +22,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from shipid.errors import RecordError
+from shipid.io._text import BOM
 from shipid.io.simman import looks_like_hsva, looks_like_marin, read_hsva, read_marin
 from shipid.io.table import read_table
 from shipid.records import CSV_MAGIC, Record
@@ -44,6 +45,8 @@ def _head(path: Path, n: int = 4) -> list[str]:
             raw = [stream.readline() for _ in range(n)]
     except IsADirectoryError:
         raise RecordError(f"{path}: is a directory; expected a record file") from None
+    if raw and raw[0].startswith(BOM):  # a spreadsheet's byte order mark (Excel's UTF-8 CSV)
+        raw[0] = raw[0][len(BOM):]
     return [line.decode("cp1252", errors="replace").rstrip("\r\n") for line in raw if line]
 
 
@@ -70,8 +73,8 @@ def detect_format(path: str | Path) -> str:
     if not path.exists():
         raise FileNotFoundError(f"{path}: no such file")
     head = _head(path)
-    if head and head[0].strip() == CSV_MAGIC:
-        return "shipid-csv"
+    if head and head[0].strip().startswith(CSV_MAGIC.rpartition(" ")[0] + " "):
+        return "shipid-csv"  # of any version: the reader says which versions it reads
     if looks_like_hsva(path, head):
         return "hsva"
     if looks_like_marin(path, head):

@@ -9,6 +9,10 @@ import numpy as np
 
 from shipid.errors import RecordError
 
+#: The UTF-8 byte order mark that spreadsheets (Excel's "CSV UTF-8") put before the first line;
+#: every text reader of shipid skips it.
+BOM = b"\xef\xbb\xbf"
+
 
 def parse_table(path: Path, lines: list[str], first: int, columns, units, sep=None,
                 keep=None) -> tuple[np.ndarray, np.ndarray]:
@@ -31,9 +35,12 @@ def parse_table(path: Path, lines: list[str], first: int, columns, units, sep=No
             # Trailing empty fields are padding; an interior empty field is a missing value.
             fields = [f.strip() for f in line.rstrip().split(sep)]
         if len(fields) != expected:
+            why = ("is the file truncated?" if len(fields) < expected else
+                   f"{len(fields) - expected} more than the format has: another layout or a "
+                   "column added to the file?")
             raise RecordError(
                 f"{path}: line {index + 1}: {len(fields)} columns, expected {expected} "
-                f"({', '.join(columns)}); is the file truncated?"
+                f"({', '.join(columns)}); {why}"
             )
         try:
             row = [float(fields[k]) for k in keep]

@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from shipid.errors import RecordError
-from shipid.io._text import body_speeds, check_time, parse_table
+from shipid.io._text import BOM, body_speeds, check_time, parse_table
 from shipid.maneuvers import Maneuver
 from shipid.records import Record, RecordMeta
 
@@ -133,7 +133,8 @@ def marin_maneuver(path: Path, header: list[str]) -> Maneuver:
 # ---------------------------------------------------------------------------------- parsing
 def _read_lines(path: Path) -> list[str]:
     try:
-        return path.read_text(encoding="cp1252").splitlines()
+        raw = path.read_bytes()
+        return raw.removeprefix(BOM).decode("cp1252").splitlines()
     except UnicodeDecodeError as err:  # cp1252 leaves 5 bytes undefined
         raise RecordError(f"{path}: not a cp1252 text file ({err})") from None
 

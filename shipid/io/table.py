@@ -234,7 +234,7 @@ def read_table(path, *, ship: str, lpp: float, scale: float = 1.0, rudder_conven
         raise RecordError(f"frame {frame!r}; expected 'ned' (x north, y east, heading clockwise from "
                           "north) or 'enu' (x east, y north, heading counterclockwise from east)")
     try:
-        lines = path.read_text(encoding="utf-8").splitlines()
+        lines = path.read_text(encoding="utf-8-sig").splitlines()  # -sig: Excel's byte order mark
     except UnicodeDecodeError as err:
         raise RecordError(f"{path}: not a UTF-8 text file ({err})") from None
     first = _header(path, lines)
