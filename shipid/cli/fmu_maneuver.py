@@ -144,6 +144,11 @@ def run(args) -> int:
         name = f"zigzag {args.zigzag[0]:g} {args.zigzag[1]:g}"
     else:
         name = f"turning {args.turn:g}"
+    from shipid.programs import program_from_maneuver
+
+    program_from_maneuver(name)  # angles beyond any rudder refused, in degrees, before the FMU loads
+    if args.duration is not None and args.dt is not None:
+        check_steps(args.duration, args.dt)
     rate = None if args.rudder_rate is None else math.radians(args.rudder_rate)
     record = fmu_maneuver(args.fmu, name, args.duration, dt=args.dt, rudder_rate=rate)
     if args.output:

@@ -1,0 +1,169 @@
+"""Bad options and bad input files (issue 19): each is refused before the work starts, with exit
+status 2 and one line naming what was expected; nothing is written, no traceback, no hang."""
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from shipid import tuning
+from shipid.cli import build_parser, main
+from shipid.io import read_record
+from shipid.io._text import earth_velocities
+from shipid.records import CHANNELS
+from shipid.tank import run_maneuver
+
+MODEL = Path(__file__).resolve().parents[1] / "models" / "kcs_rvm_paper.json"
+HSVA = "HSVA_CPMC_KVLCC2_Z_10_10_S.dat"
+#: Added to the time of the second half of a record's samples: the gap of the issue.
+GAP_S = 1e5
+
+
+def hsva_lines(rec, columns: int = 12) -> list[str]:
+    """The record as an HSVA CPMC file: 4 header lines, then t, x, y, psi [deg], xdot, ydot
+    (earth-fixed), r [deg/s], roll, delta [deg, positive to port], n, thrust, torque; with
+    ``columns`` 13, one column more than the format has."""
+    xdot, ydot = earth_velocities(rec.psi, rec.u, rec.v)
+    table = np.column_stack([rec.t, rec.x, rec.y, np.degrees(rec.psi), xdot, ydot,
+                             np.degrees(rec.r), np.zeros(len(rec)), -np.degrees(rec.delta), rec.n,
+                             np.full(len(rec), 10.0), np.full(len(rec), 0.5)])
+    if columns == 13:
+        table = np.column_stack([table, np.ones(len(rec))])
+    header = ["HSVA CPMC free running test", "KVLCC2 model 1:45.714", "Z10/10 starboard", "t x y ..."]
+    return header + [" ".join(f"{v:.9g}" for v in row) for row in table]
+
+
+def with_gap(lines: list[str], first: int, sep) -> list[str]:
+    """``lines`` with the time (field 1) of the second half of the data lines from ``first`` on
+    moved on by :data:`GAP_S`."""
+    out = list(lines)
+    half = first + (len(lines) - first) // 2
+    for i in range(half, len(lines)):
+        fields = out[i].split(sep)
+        fields[0] = repr(float(fields[0]) + GAP_S)
+        out[i] = sep.join(fields)
+    return out
+
+
+@pytest.fixture(scope="module")
+def inputs(tmp_path_factory):
+    """Every input file of the table by its placeholder, written once."""
+    build_parser()  # every subcommand module imported before the timings
+    d = tmp_path_factory.mktemp("bad_input")
+    rec = run_maneuver("kcs", "zigzag -10 -10", 30.0, noise=True, seed=4)
+    good = rec.to_csv(d / "zz10.csv")
+    text = good.read_text(encoding="utf-8").splitlines()
+    header = next(i for i, line in enumerate(text) if line.startswith("t[s]"))
+    cell = list(text)
+    fields = cell[header + 20].split(",")
+    fields[list(CHANNELS).index("psi")] = "n/a"
+    cell[header + 20] = ",".join(fields)
+    files = {
+        "rec": good,
+        "gap": with_gap(text, header + 1, ","),
+        "cell": cell,
+        "v2": ["# shipid-record 2"] + text[1:],
+        "hsva_gap": with_gap(hsva_lines(rec), 4, " "),
+        "hsva13": hsva_lines(rec, columns=13),
+    }
+    paths = {"model": str(MODEL)}
+    for key, value in files.items():
+        if isinstance(value, Path):
+            paths[key] = str(value)
+            continue
+        path = d / key / (HSVA if key.startswith("hsva") else f"{key}.csv")
+        path.parent.mkdir()
+        path.write_text("\n".join(value) + "\n", encoding="utf-8")
+        paths[key] = str(path)
+    return paths
+
+
+IDENTIFY = ["identify", "{rec}", "-o", "{out}"]
+SIMULATE = ["simulate", "{model}", "--maneuver", "zigzag", "10", "10", "-o", "{out}"]
+TUNE = IDENTIFY + ["--method", "nu-svr", "--tune", "--holdout", "{rec}", "--C-grid", "1",
+                   "--gamma-grid", "0.1"]
+
+#: (name, argv, the substring the last stderr line must hold); "hang" in a name: the run is timed.
+CASES = [
+    # ---- tracebacks of scikit-learn and joblib before
+    ("gamma -1", IDENTIFY + ["--gamma", "-1"], "argument --gamma: expected one or three comma-separated values (u, v, r), each a number >= 0, got '-1'"),
+    ("gamma nan", IDENTIFY + ["--gamma", "nan"], "argument --gamma: expected one or three comma-separated values (u, v, r), each a number >= 0, got 'nan'"),
+    ("gamma inf", IDENTIFY + ["--gamma", "0.1,inf,0.1"], "each a number >= 0, got '0.1,inf,0.1' (inf is not)"),
+    ("gamma 0 svr", IDENTIFY + ["--method", "nu-svr", "--gamma", "0"], "nu-svr: gamma 0 of output 'u' (no kernel columns); expected a positive RBF width"),
+    ("C 0", IDENTIFY + ["--method", "eps-svr", "--C", "0"], "argument --C: expected one or three comma-separated values (u, v, r), each a positive number, got '0'"),
+    ("nu 2", IDENTIFY + ["--method", "nu-svr", "--nu", "2"], "argument --nu: expected one or three comma-separated values (u, v, r), each a number in (0, 1], got '2'"),
+    ("epsilon -1", IDENTIFY + ["--method", "eps-svr", "--epsilon", "-1"], "argument --epsilon: expected one or three comma-separated values (u, v, r), each a number >= 0, got '-1'"),
+    ("noise-variance -1", IDENTIFY + ["--noise-variance", "-1"], "argument --noise-variance: expected one or three comma-separated values (u, v, r), each a positive number, got '-1'"),
+    ("two gammas", IDENTIFY + ["--gamma", "0.1,0.2"], "argument --gamma: expected one or three comma-separated values (u, v, r), each a number >= 0, got '0.1,0.2'"),
+    ("n-jobs 0", IDENTIFY + ["--n-jobs", "0"], "argument --n-jobs: expected -1 (all cores) or a positive number of workers, got '0'"),
+    ("scheduler unreachable", TUNE + ["--scheduler", "tcp://127.0.0.1:1"], "cannot reach the Dask scheduler at tcp://127.0.0.1:1 within 0.5 s"),
+    # ---- silently wrong before
+    ("u-scale 0", IDENTIFY + ["--u-scale", "0"], "argument --u-scale: expected one or three comma-separated values (u, v, r), each a positive number, got '0'"),
+    ("C-grid 0,1", TUNE[:-4] + ["--C-grid", "0,1"], "argument --C-grid: expected comma-separated values, each a positive number, got '0,1' (0 is not)"),
+    ("k 0", TUNE + ["--k", "0"], "argument --k: expected a positive whole number, got '0'"),
+    ("every 0", IDENTIFY + ["--every", "0"], "argument --every: expected a positive whole number, got '0'"),
+    ("window 5:1", IDENTIFY + ["--window", "5:1"], "argument --window: expected T0:T1 in s with T0 < T1 (either side may be empty), got '5:1'"),
+    ("identify dt 1e9", IDENTIFY + ["--dt", "1e9"], "dt 1e+09 s is 1e+10 times the records' sample step 0.1 s; expected at most 10 times it (1 s)"),
+    ("zigzag 500 500", ["fmu-maneuver", "missing.fmu", "--zigzag", "500", "500", "-o", "{out}"], "'zigzag 500 500': rudder angle 500 deg; expected at most 90 deg"),
+    ("simulate zigzag 500", SIMULATE[:3] + ["zigzag", "10", "500", "-o", "{out}"], "'zigzag 10 500': switching heading 500 deg; expected at most 180 deg"),
+    ("level 1", SIMULATE + ["--level", "1"], "argument --level: expected a probability in (0, 1), got '1'"),
+    ("tank output-dt 0", ["tank", "--ship", "kcs", "--maneuver", "straight", "--output-dt", "0", "-o", "{out}"], "argument --output-dt: expected a positive number, got '0'"),
+    ("convert lpp 0", ["convert", "{rec}", "--ship", "KCS", "--lpp", "0", "-o", "{out}"], "argument --lpp: expected a positive number, got '0'"),
+    # ---- hangs before: refused at once
+    ("hang: simulate dt 1e9", SIMULATE + ["--dt", "1e9"], "--dt 1e+09 s is longer than the maneuver (75.6"),
+    ("hang: simulate dt 1e-9", SIMULATE + ["--dt", "1e-9"], "steps of 1e-09 s is 7.56e+10 steps; expected at most 10,000,000"),
+    ("hang: evaluate gap", ["evaluate", "{model}", "{gap}"], "time jumps from 14.9 s to 100015 s after sample 149, a step 1e+06 times the median step 0.1 s; expected steps of at most 10 times the median"),
+    # ---- bad files
+    ("identify gap", IDENTIFY[:1] + ["{gap}", "-o", "{out}"], "gap.csv: KCS zigzag -10 -10 (virtual tank (MMG)): time jumps from 14.9 s to 100015 s"),
+    ("hsva gap", ["metrics", "{hsva_gap}"], f"{HSVA}: time jumps from 14.9 s to 100015 s"),
+    ("hsva 13 columns", ["metrics", "{hsva13}"], "line 5: 13 columns, expected 12 (t, x, y, psi, xdot, ydot, r, roll, delta, n, thrust, torque); 1 more than the format has"),
+    ("non-number cell", ["evaluate", "{model}", "{cell}"], "line 30: column 5 (psi[rad]) is 'n/a', expected a number"),
+    ("shipid-record 2", ["evaluate", "{model}", "{v2}"], "line 1 says shipid record CSV version 2, this shipid reads version 1"),
+]
+
+
+@pytest.mark.parametrize("name, argv, expected", CASES, ids=[c[0] for c in CASES])
+def test_bad_input_is_one_line_and_exit_2(name, argv, expected, inputs, tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(tuning, "SCHEDULER_TIMEOUT_S", 0.5)
+    out = tmp_path / "out.file"
+    argv = [a.format(out=out, **inputs) for a in argv]
+    start = time.perf_counter()
+    try:
+        code = main(argv)
+    except SystemExit as exit_:  # argparse's error
+        code = exit_.code
+    elapsed = time.perf_counter() - start
+    err = capsys.readouterr().err
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert code == 2
+    assert "Traceback" not in err
+    assert lines and lines[-1].startswith(f"shipid {argv[0]}: error: ")
+    assert expected in lines[-1]
+    # one message line: argparse's usage lines come before its error line, nothing else does
+    assert all(line.startswith(("usage:", " ")) for line in lines[:-1])
+    assert not out.exists()
+    if name.startswith("hang"):
+        assert elapsed < 1.0
+
+
+def test_a_byte_order_mark_is_read_past(inputs, tmp_path, capsys):
+    """Excel's CSV UTF-8 starts with a byte order mark: a shipid CSV and a table holding one read
+    as the same file without it (they broke ``convert`` and the CSV reader before)."""
+    plain = Path(inputs["rec"])
+    marked = tmp_path / "marked.csv"
+    marked.write_bytes(b"\xef\xbb\xbf" + plain.read_bytes())
+    assert read_record(marked).equals(read_record(plain).with_channels(name=str(marked)))
+    rec = read_record(plain)
+    table = tmp_path / "table.csv"
+    rows = ["t[s],u[m/s],v[m/s],r[rad/s],psi[rad],delta[rad]"]
+    rows += [",".join(repr(float(getattr(rec, c)[k])) for c in ("t", "u", "v", "r", "psi", "delta"))
+             for k in range(len(rec))]
+    table.write_bytes(b"\xef\xbb\xbf" + ("\n".join(rows) + "\n").encode("utf-8"))
+    out = tmp_path / "converted.csv"
+    assert main(["convert", str(table), "--ship", "KCS", "--lpp", str(rec.meta.lpp), "--n", "10",
+                 "-o", str(out)]) == 0
+    converted = read_record(out)
+    np.testing.assert_array_equal(converted.t, rec.t)
+    np.testing.assert_array_equal(converted.psi, rec.psi)
+    assert math.isclose(converted.meta.lpp, rec.meta.lpp)
