@@ -90,20 +90,20 @@ def _same_file(a: Path, b: Path) -> bool:
         return False
 
 
-def _refuse_inputs(path: Path, inputs, option, outputs) -> None:
-    """Refuse ``path`` when it is one of ``inputs`` or one of the other ``outputs``."""
+def _refuse_inputs(path: Path, inputs, option, outputs, given: str) -> None:
+    """Refuse ``path`` (spelt ``given``) when it is one of ``inputs`` or of the other ``outputs``."""
     for item in inputs:
         if item is not None and _same_file(path, Path(item)):
-            spelt = "" if str(item) == str(path) else f" {item}"
-            raise OutputError(path, f"input file{spelt} is the same as output file; expected an "
+            spelt = "" if os.fspath(item) == given else f" {os.fspath(item)}"
+            raise OutputError(given, f"input file{spelt} is the same as output file; expected an "
                               "output that is not one of the inputs", None, option)
     for other_option, other in (outputs or {}).items():
         if other is not None and _same_file(path, Path(other)):
-            raise OutputError(path, f"the same file as {other_option} {other}; expected a "
-                              "different file for each output", None, option)
+            raise OutputError(given, f"the same file as {other_option} {os.fspath(other)}; expected "
+                              "a different file for each output", None, option)
 
 
-def _check_folder(folder: Path, path: Path, option) -> None:
+def _check_folder(folder: Path, path: str, option) -> None:
     """Refuse an output folder that is missing, not a folder, or not writable."""
     shown = f"{folder}{os.sep}"
     if not folder.exists():
@@ -142,14 +142,14 @@ def check_output(path, inputs=(), *, option: str | None = "-o", outputs=None) ->
         The output is an input or another output ("input file is the same as output file"),
         is a folder, is a read-only file, or its folder does not exist or is not writable.
     """
-    path = Path(path)
-    _refuse_inputs(path, inputs, option, outputs)
+    given, path = os.fspath(path), Path(path)
+    _refuse_inputs(path, inputs, option, outputs, given)
     if path.is_dir():
-        raise OutputError(path, "is a folder; expected a file to write", errno.EISDIR, option)
+        raise OutputError(given, "is a folder; expected a file to write", errno.EISDIR, option)
     folder = Path(os.path.realpath(path)).parent if path.is_symlink() else path.parent
-    _check_folder(folder, path, option)
+    _check_folder(folder, given, option)
     if path.exists() and not os.access(path, os.W_OK):
-        raise OutputError(path, "is read-only; expected a file this user may overwrite",
+        raise OutputError(given, "is read-only; expected a file this user may overwrite",
                           errno.EACCES, option)
     return path
 

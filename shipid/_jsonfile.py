@@ -24,4 +24,5 @@ def read_json(path: str | Path, what: str) -> dict:
     try:
         return json.loads(path.read_text(encoding="utf-8"))
     except (OSError, json.JSONDecodeError) as err:
-        raise ModelError(f"{path}: cannot read {what} ({err})") from None
+        reason = err.strerror if isinstance(err, OSError) and err.strerror else err
+        raise ModelError(f"{path}: cannot read {what} ({reason})") from None

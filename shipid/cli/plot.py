@@ -28,7 +28,7 @@ def run(args) -> int:
     from shipid.plotting import save_record_plot
 
     output = Path(args.output) if args.output else Path(Path(args.file).stem + ".png")
-    check_output(output, [args.file])
+    check_output(args.output or output, [args.file])
     record = read_record(args.file, format=args.format)
     save_record_plot(record, output, dpi=args.dpi)
     sys.stdout.write(f"{output}\n")

@@ -61,7 +61,7 @@ def run(args) -> int:
     out = Path(args.output)
     figures = out.parent / (out.stem + "_figures")
     inputs = [args.model, *args.records]
-    check_output(out, inputs)
+    check_output(args.output, inputs)
     check_output_folder(figures, inputs, option="figures folder of -o",
                         names=[figure_name(k, str(path)) for k, path in enumerate(args.records)])
     model = ShipModel.load(args.model)
