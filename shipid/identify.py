@@ -402,17 +402,28 @@ def make_estimator(method: str, params: dict, *, rvr_options=None):
         degree = int(params.get("polynomial_degree") or 0)
         gamma = float(params["gamma"])
         if gamma == 0.0:
-            return RVR(kernel=None, polynomial_degree=degree, **options)
-        return RVR(kernel="rbf", gamma=gamma, polynomial_degree=degree, **options)
+            return _validated(RVR(kernel=None, polynomial_degree=degree, **options))
+        return _validated(RVR(kernel="rbf", gamma=gamma, polynomial_degree=degree, **options))
     from sklearn.svm import SVR, NuSVR
 
     if method == "eps-svr":
-        return SVR(kernel="rbf", gamma=float(params["gamma"]), C=float(params["C"]),
-                   epsilon=float(params["epsilon"]))
+        return _validated(SVR(kernel="rbf", gamma=float(params["gamma"]), C=float(params["C"]),
+                              epsilon=float(params["epsilon"])))
     if method == "nu-svr":
-        return NuSVR(kernel="rbf", gamma=float(params["gamma"]), C=float(params["C"]),
-                     nu=float(params["nu"]))
+        return _validated(NuSVR(kernel="rbf", gamma=float(params["gamma"]), C=float(params["C"]),
+                                nu=float(params["nu"])))
     raise ValueError(f"method {method!r}; expected one of {METHODS}")
+
+
+def _validated(estimator):
+    """``estimator`` once scikit-learn's parameter check passed; its InvalidParameterError (which
+    would otherwise come from inside the fit, as a traceback of scikit-learn) as a ModelError
+    naming the estimator."""
+    try:
+        estimator._validate_params()
+    except ValueError as err:  # InvalidParameterError subclasses ValueError
+        raise ModelError(f"{type(estimator).__name__}: {err}") from None
+    return estimator
 
 
 def _standardisation(values):

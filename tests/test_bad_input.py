@@ -102,6 +102,9 @@ CASES = [
     ("u-scale 0", IDENTIFY + ["--u-scale", "0"], "argument --u-scale: expected one or three comma-separated values (u, v, r), each a positive number, got '0'"),
     ("C-grid 0,1", TUNE[:-4] + ["--C-grid", "0,1"], "argument --C-grid: expected comma-separated values, each a positive number, got '0,1' (0 is not)"),
     ("k 0", TUNE + ["--k", "0"], "argument --k: expected a positive whole number, got '0'"),
+    ("scheduler without tune", IDENTIFY + ["--scheduler", "tcp://127.0.0.1:1"], "--scheduler: options of the --tune search; give --tune or leave them out"),
+    ("gamma with tune", TUNE + ["--gamma", "0.1"], "--gamma and --C are searched by --tune; give their candidates as --gamma-grid and --C-grid"),
+    ("polynomial-degree 1.5", IDENTIFY + ["--polynomial-degree", "1.5"], "argument --polynomial-degree: expected one or three comma-separated values (u, v, r), each a whole number >= 0, got '1.5'"),
     ("every 0", IDENTIFY + ["--every", "0"], "argument --every: expected a positive whole number, got '0'"),
     ("window 5:1", IDENTIFY + ["--window", "5:1"], "argument --window: expected T0:T1 in s with T0 < T1 (either side may be empty), got '5:1'"),
     ("identify dt 1e9", IDENTIFY + ["--dt", "1e9"], "dt 1e+09 s is 1e+10 times the records' sample step 0.1 s; expected at most 10 times it (1 s)"),
@@ -113,6 +116,7 @@ CASES = [
     # ---- hangs before: refused at once
     ("hang: simulate dt 1e9", SIMULATE + ["--dt", "1e9"], "--dt 1e+09 s is longer than the maneuver (75.6"),
     ("hang: simulate dt 1e-9", SIMULATE + ["--dt", "1e-9"], "steps of 1e-09 s is 7.56e+10 steps; expected at most 10,000,000"),
+    ("hang: tank dt 1e-9", ["tank", "--ship", "kcs", "--maneuver", "straight", "--duration", "100", "--dt", "1e-9", "-o", "{out}"], "100 s in steps of 1e-09 s is 1e+11 steps; expected at most 10,000,000"),
     ("hang: evaluate gap", ["evaluate", "{model}", "{gap}"], "time jumps from 14.9 s to 100015 s after sample 149, a step 1e+06 times the median step 0.1 s; expected steps of at most 10 times the median"),
     # ---- bad files
     ("identify gap", IDENTIFY[:1] + ["{gap}", "-o", "{out}"], "gap.csv: KCS zigzag -10 -10 (virtual tank (MMG)): time jumps from 14.9 s to 100015 s"),

@@ -78,24 +78,32 @@ def register(subparsers):
 
 def run(args) -> int:
     from shipid.files import check_output
-    from shipid.identify import identify
+    from shipid.identify import hyperparameters, identify
     from shipid.io import read_record
 
     check_output(args.output, [*args.records, args.holdout])  # before the records are read and fitted
     if args.refine_average and not args.refine_reselect:
         raise ModelError("--refine-average averages the rounds of --refine-reselect N; give N >= 1")
-    records = [read_record(path, format=args.format) for path in args.records]
-    options = dict(window=args.window, every=args.every, pairing=args.pairing,
-                   smoothing=args.smoothing, resample_dt=args.resample_dt)
+    search = [f"--{name}" for name, value in (("holdout", args.holdout), ("C-grid", args.C_grid),
+              ("gamma-grid", args.gamma_grid), ("scheduler", args.scheduler)) if value is not None]
+    if search and not args.tune:  # they would be ignored
+        raise ModelError(f"{', '.join(search)}: options of the --tune search; give --tune or leave them out")
+    if args.tune and args.holdout is None:
+        raise ModelError("--tune needs --holdout RECORD (the hold-out maneuver)")
+    if args.tune and (args.gamma is not None or args.C is not None):
+        raise ModelError("--gamma and --C are searched by --tune; give their candidates as "
+                         "--gamma-grid and --C-grid")
     hyper = dict(gamma=args.gamma, C=args.C, epsilon=args.epsilon, nu=args.nu,
                  noise_variance=args.noise_variance, u_scale=args.u_scale,
                  polynomial_degree=args.polynomial_degree)
+    hyperparameters(args.method, **hyper)  # the method's settings checked before any record is read
+    records = [read_record(path, format=args.format) for path in args.records]
+    options = dict(window=args.window, every=args.every, pairing=args.pairing,
+                   smoothing=args.smoothing, resample_dt=args.resample_dt)
     provenance = {"command": "shipid identify " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["identify"] else None}
     if args.tune:
         from shipid.tuning import dynamic_simulation_search
 
-        if args.holdout is None:
-            raise FileNotFoundError("--tune needs --holdout RECORD (the hold-out maneuver)")
         holdout = read_record(args.holdout, format=args.format)
         fixed = {k: v for k, v in hyper.items() if v is not None and k not in ("gamma", "C")}
         result = dynamic_simulation_search(

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import sys
 
-from shipid.cli._options import nonnegative_float, nonnegative_int, positive_float
+from shipid.cli._options import check_steps, nonnegative_float, nonnegative_int, positive_float
 from shipid.maneuvers import Maneuver
 
 
@@ -40,6 +40,8 @@ def run(args) -> int:
 
     check_output(args.output)  # a folder, a missing folder: refused before the simulation
     name = " ".join(args.maneuver)
+    if args.duration is not None:
+        check_steps(args.duration, args.dt)
     try:
         maneuver = Maneuver.parse(name)
         record = run_maneuver(args.ship, maneuver, duration_s=args.duration, noise=args.noise,
