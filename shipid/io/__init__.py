@@ -106,8 +106,10 @@ def read_record(path: str | Path, format: str | None = None) -> Record:
     ------
     RecordError
         If the format is unknown, or the file is not what its format expects (wrong number of
-        columns, non-monotonic time, NaN, degrees where radians are expected, ...). Every message
-        names the file.
+        columns, non-monotonic time, a time gap beyond
+        :data:`~shipid.records.MAX_STEP_RATIO` median steps, NaN, degrees where radians are
+        expected, a shipid CSV of another version, ...). Every message names the file. A UTF-8
+        byte order mark before the first line (spreadsheets write one) is skipped.
     FileNotFoundError
         If the file does not exist.
 
