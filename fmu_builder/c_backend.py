@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import html
 import json
+import math
 import os
 import platform
 import re
@@ -48,6 +49,9 @@ GLUE = {2: "fmi2_glue.c", 3: "fmi3_glue.c"}
 CFLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-ffp-contract=off",
           "-Wall")
 GENERATION_TOOL = "shipid fmu_builder (C backend)"
+#: The C engine's codes of the kernels and integrators (csrc/shipmodel.h).
+KERNEL_CODE = {"rbf": 0, "linear": 1}
+INTEGRATOR_CODE = {"euler": 0, "rk4": 1}
 
 
 class FMUBuildError(RuntimeError):
@@ -117,16 +121,27 @@ def variables(model: ModelData, fmi_version: int) -> list[Variable]:
 
 
 # ---------------------------------------------------------------------- rendering helpers
+_C_DOUBLE = re.compile(r"-?[0-9]+(\.[0-9]+)?(e[-+]?[0-9]+)?")
+
+
 def _c_double(value: float) -> str:
-    """A C literal that parses back to exactly ``value`` (repr is the shortest round trip)."""
+    """A C double literal that parses back to exactly ``value`` (repr is the shortest round trip).
+
+    Only a float (or int) reaches here, and only digits, a sign, a point and an exponent leave
+    (``INFINITY`` for the envelope's unbounded sides); anything else is a bug and raises.
+    """
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise FMUBuildError(f"a number for the C source: expected a float, got {type(value).__name__}")
     value = float(value)
-    if value == float("inf"):
+    if value == math.inf:
         return "INFINITY"
-    if value == float("-inf"):
+    if value == -math.inf:
         return "-INFINITY"
     text = repr(value)
-    if "e" not in text and "." not in text and "n" not in text:
+    if "e" not in text and "." not in text:
         text += ".0"
+    if not _C_DOUBLE.fullmatch(text):
+        raise FMUBuildError(f"a number for the C source: expected a finite float, got {text}")
     return text
 
 
@@ -138,25 +153,26 @@ def _c_array(name: str, values: list) -> str:
     return f"static const double {name}[{len(values)}] = {{\n    {body}\n}};\n"
 
 
+def _c_int(value) -> str:
+    if isinstance(value, bool) or not isinstance(value, int) or not -2**31 < value < 2**31:
+        raise FMUBuildError(f"an integer for the C source: expected a C int, got {value!r}")
+    return str(value)
+
+
 def _c_int_array(name: str, values: list) -> str:
     if not values:
         values = [0]  # C has no empty arrays; n_monomials = 0 keeps it unread
-    body = ",\n    ".join(", ".join(str(int(v)) for v in values[i:i + 4])
+    body = ",\n    ".join(", ".join(_c_int(v) for v in values[i:i + 4])
                           for i in range(0, len(values), 4))
     return f"static const int {name}[{len(values)}] = {{\n    {body}\n}};\n"
 
 
-def _c_string(text: str) -> str:
-    out = []
-    for byte in text.encode("utf-8"):
-        ch = chr(byte)
-        if ch in '"\\':
-            out.append("\\" + ch)
-        elif 32 <= byte < 127 and ch != "?":
-            out.append(ch)
-        else:
-            out.append(f"\\{byte:03o}")
-    return '"' + "".join(out) + '"'
+def _c_bytes(text: str) -> tuple[int, str]:
+    """``text`` as the body of a C ``unsigned char`` array: its UTF-8 bytes and a final 0, as
+    decimal numbers, 16 a line. No character of ``text`` reaches the C source."""
+    data = list(text.encode("utf-8")) + [0]
+    lines = (", ".join(str(b) for b in data[i:i + 16]) for i in range(0, len(data), 16))
+    return len(data), ",\n    ".join(lines)
 
 
 def _template(name: str) -> Template:
@@ -169,8 +185,9 @@ def render_model_data(model: ModelData) -> str:
     for name in OUTPUTS:
         e = model.expansions[name]
         centres = [c for row in e.centres for c in row]
-        arrays.append(f"/* d{name}/dt: {e.estimator or 'kernel'} expansion, {e.n_vectors} vectors, "
-                      f"{e.kernel} kernel, {e.n_monomials} monomials */\n")
+        # the comment holds generated names and counts only, no text of the model file
+        arrays.append(f"/* d{name}/dt: {e.n_vectors} vectors, {('rbf', 'linear')[KERNEL_CODE[e.kernel]]} "
+                      f"kernel, {e.n_monomials} monomials */\n")
         arrays.append(_c_array(f"{name}_centres", centres))
         arrays.append(_c_array(f"{name}_weights", e.weights))
         arrays.append(_c_array(f"{name}_input_mean", e.input_mean))
@@ -185,28 +202,31 @@ def render_model_data(model: ModelData) -> str:
             "        {{ {m}, {kernel}, {gamma}, {n}_centres, {n}_weights, {bias}, {n}_input_mean, "
             "{n}_input_scale, {om}, {os}, {hv}, {nv}, {sig},\n"
             "          {p}, {pe}, {mono}, {mw} }}".format(
-                m=e.n_vectors, kernel=0 if e.kernel == "rbf" else 1, gamma=_c_double(e.gamma),
+                m=_c_int(e.n_vectors), kernel=KERNEL_CODE[e.kernel], gamma=_c_double(e.gamma),
                 n=name, bias=_c_double(e.bias), om=_c_double(e.output_mean),
                 os=_c_double(e.output_scale), hv=1 if e.has_variance else 0,
                 nv=_c_double(e.noise_variance if e.has_variance else 0.0),
                 sig=f"{name}_sigma" if e.has_variance else "NULL",
-                p=e.n_monomials, pe=e.max_exponent,
+                p=_c_int(e.n_monomials), pe=_c_int(e.max_exponent),
                 mono=f"{name}_monomials" if e.n_monomials else "NULL",
                 mw=f"{name}_monomial_weights" if e.n_monomials else "NULL"))
+    name_size, name_bytes = _c_bytes(model.ship)
+    if not re.fullmatch(r"[0-9a-f]{64}", model.sha256):
+        raise FMUBuildError(f"sha256 {model.sha256!r}: expected 64 hex digits")
     return _template("model_data.c.in").substitute(
-        model_name=model.ship.replace("*/", "* /"),
-        model_name_c=_c_string(model.ship),
+        name_size=name_size,
+        name_bytes=name_bytes,
         sha256=model.sha256,
         token=model.token,
         arrays="".join(arrays),
         expansions=",\n".join(inits),
         envelope_low=", ".join(_c_double(v) for v in model.envelope_low),
         envelope_high=", ".join(_c_double(v) for v in model.envelope_high),
-        integrator=0 if model.method == "euler" else 1,
+        integrator=INTEGRATOR_CODE[model.method],
         dt=_c_double(model.dt),
         initial_state=", ".join(_c_double(model.initial_state[k]) for k in INITIAL_STATE),
-        max_vectors=model.max_basis - 1,
-        max_exponent=max(e.max_exponent for e in model.expansions.values()),
+        max_vectors=_c_int(model.max_basis - 1),
+        max_exponent=_c_int(max(e.max_exponent for e in model.expansions.values())),
         shared_standardisation=int(all(
             model.expansions[k].input_mean == model.expansions["u"].input_mean
             and model.expansions[k].input_scale == model.expansions["u"].input_scale
@@ -267,6 +287,7 @@ def _unit_definitions(used: list[str]) -> str:
 def render_model_description(model: ModelData, fmi_version: int, model_identifier: str,
                              source_files: list[str], stop_time: float = 100.0) -> str:
     """The ``modelDescription.xml`` text for FMI ``fmi_version`` (2 or 3)."""
+    _check_identifier(model_identifier)
     vars_ = variables(model, fmi_version)
     outputs = [v for v in vars_ if v.causality == "output"]
     # Direct feedthrough: the state outputs u ... y depend on no input within a step (they are
@@ -317,6 +338,7 @@ def render_model_description(model: ModelData, fmi_version: int, model_identifie
 
 def render_build_description(model_identifier: str, source_files: list[str]) -> str:
     """``sources/buildDescription.xml`` (FMI 3)."""
+    _check_identifier(model_identifier)
     files = "\n".join(f'      <SourceFile name="{f}"/>' for f in source_files)
     return _template("buildDescription.xml.in").substitute(model_identifier=model_identifier,
                                                            source_files=files)
@@ -358,6 +380,13 @@ def platform_folder(fmi_version: int) -> str:
     raise FMUBuildError(
         f"no FMI {fmi_version} binary folder for platform {sys.platform}/{machine}; "
         "expected Linux x86_64 (or aarch64 for FMI 3)")
+
+
+def _check_identifier(ident) -> str:
+    if not isinstance(ident, str) or not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", ident):
+        raise FMUBuildError(f"model_identifier {str(ident)[:80]!r}: expected a C identifier "
+                            "([A-Za-z_][A-Za-z0-9_]*)")
+    return ident
 
 
 def model_identifier_for(out_fmu: Path) -> str:
@@ -416,9 +445,7 @@ def build(model_json, out_fmu, fmi_version: int = 2, model_identifier: str | Non
         raise FMUBuildError(f"fmi_version {fmi_version!r}, expected one of {FMI_VERSIONS}")
     model = load_model(model_json)
     out_fmu = Path(out_fmu)
-    ident = model_identifier or model_identifier_for(out_fmu)
-    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", ident):
-        raise FMUBuildError(f"model_identifier {ident!r} is not a C identifier")
+    ident = _check_identifier(model_identifier or model_identifier_for(out_fmu))
     folder = platform_folder(fmi_version)
     c_sources = [GLUE[fmi_version], "shipmodel.c", "model_data.c"]
     with tempfile.TemporaryDirectory(prefix="fmu_builder_") as tmp:
@@ -444,11 +471,28 @@ def build(model_json, out_fmu, fmi_version: int = 2, model_identifier: str | Non
         (root / "documentation").mkdir()
         (root / "documentation" / "index.html").write_text(
             render_documentation(model, fmi_version), encoding="utf-8")
-        out_fmu.parent.mkdir(parents=True, exist_ok=True)
-        tmp_zip = out_fmu.with_name(out_fmu.name + ".part")
+        write_archive(root, out_fmu)
+    return out_fmu
+
+
+def write_archive(root: Path, out_fmu: Path) -> Path:
+    """Zip the folder ``root`` into ``out_fmu`` through a temporary file beside it.
+
+    The archive appears under its name only when complete (``os.replace``); a failure at any
+    point (full disk, an interrupt) leaves an existing ``out_fmu`` untouched and no temporary file.
+    """
+    out_fmu = Path(out_fmu)
+    out_fmu.parent.mkdir(parents=True, exist_ok=True)
+    fd, name = tempfile.mkstemp(dir=out_fmu.parent, prefix=f".{out_fmu.name}.", suffix=".part")
+    os.close(fd)
+    tmp_zip = Path(name)
+    try:
         with zipfile.ZipFile(tmp_zip, "w", compression=zipfile.ZIP_DEFLATED) as zf:
             for path in sorted(root.rglob("*")):
                 if path.is_file():
                     zf.write(path, path.relative_to(root).as_posix())
+        os.chmod(tmp_zip, 0o644)
         os.replace(tmp_zip, out_fmu)
+    finally:
+        tmp_zip.unlink(missing_ok=True)
     return out_fmu

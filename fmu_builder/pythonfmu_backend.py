@@ -12,15 +12,18 @@ from __future__ import annotations
 
 import html
 import json
+import os
 import shutil
 import sys
 import tempfile
 from pathlib import Path
 
+from fmu_builder.model_json import FORMAT, load_model
+
 SLAVE_SOURCE = Path(__file__).with_name("pythonfmu_slave.py")
 #: Module name of the slave inside the FMU (``resources/<name>.py``, ``slavemodule.txt``).
 SLAVE_MODULE = "pythonfmu_slave"
-MODEL_FORMAT = "shipid-model"
+MODEL_FORMAT = FORMAT
 FMI_VERSIONS = (2,)
 
 
@@ -44,8 +47,8 @@ def build(model_json, out_fmu, fmi_version: int = 2) -> Path:
     Raises
     ------
     ValueError
-        For another ``fmi_version``, an ``out_fmu`` not ending in ``.fmu``, or a file that is not a
-        shipid model JSON.
+        For another ``fmi_version`` or an ``out_fmu`` not ending in ``.fmu``; a file that is not a
+        valid shipid model JSON raises ``ModelJSONError`` (a ValueError) naming the field.
     FileNotFoundError
         When ``model_json`` does not exist.
 
@@ -65,17 +68,13 @@ def build(model_json, out_fmu, fmi_version: int = 2) -> Path:
         raise ValueError(f"out_fmu {str(out_fmu)!r}: expected a file name ending in '.fmu'")
     if not model_json.is_file():
         raise FileNotFoundError(f"model JSON not found: {model_json}")
-    try:
-        data = json.loads(model_json.read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise ValueError(f"{model_json}: not a JSON file ({err})") from None
-    if not isinstance(data, dict) or data.get("format") != MODEL_FORMAT:
-        got = data.get("format") if isinstance(data, dict) else type(data).__name__
-        raise ValueError(f"{model_json}: format {got!r}, expected {MODEL_FORMAT!r}")
+    # the whole model is checked (shipid_schema, as shipid and the C backend check it) before
+    # anything is written or the slave (which PythonFMU instantiates to describe it) runs
+    model = load_model(model_json)
+    data = json.loads(model.text)
 
     from pythonfmu import FmuBuilder
 
-    out_fmu.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="shipid_pythonfmu_") as tmp:
         tmp = Path(tmp)
         src = tmp / "src"
@@ -83,7 +82,7 @@ def build(model_json, out_fmu, fmi_version: int = 2) -> Path:
         script = src / f"{SLAVE_MODULE}.py"
         shutil.copyfile(SLAVE_SOURCE, script)
         model_copy = src / "model.json"
-        shutil.copyfile(model_json, model_copy)
+        model_copy.write_text(model.text, encoding="utf-8")
         docs = tmp / "documentation"
         docs.mkdir()
         (docs / "index.html").write_text(_documentation(data), encoding="utf-8")
@@ -92,7 +91,8 @@ def build(model_json, out_fmu, fmi_version: int = 2) -> Path:
         saved_path = list(sys.path)
         saved_module = sys.modules.pop(SLAVE_MODULE, None)
         try:
-            FmuBuilder.build_FMU(script, dest=out_fmu, project_files=[model_copy],
+            built = tmp / "out" / out_fmu.name
+            FmuBuilder.build_FMU(script, dest=built, project_files=[model_copy],
                                  documentation_folder=docs,
                                  canGetAndSetFMUstate=True, canSerializeFMUstate=True,
                                  canHandleVariableCommunicationStepSize=True)
@@ -101,6 +101,26 @@ def build(model_json, out_fmu, fmi_version: int = 2) -> Path:
             sys.modules.pop(SLAVE_MODULE, None)
             if saved_module is not None:
                 sys.modules[SLAVE_MODULE] = saved_module
+        publish(built, out_fmu)
+    return out_fmu
+
+
+def publish(built: Path, out_fmu: Path) -> Path:
+    """Copy the finished FMU ``built`` to ``out_fmu`` through a temporary file beside it.
+
+    The FMU appears under its name only when complete (``os.replace``); a failure at any point
+    (full disk, an interrupt) leaves an existing ``out_fmu`` untouched and no temporary file.
+    """
+    out_fmu.parent.mkdir(parents=True, exist_ok=True)
+    fd, name = tempfile.mkstemp(dir=out_fmu.parent, prefix=f".{out_fmu.name}.", suffix=".part")
+    os.close(fd)
+    part = Path(name)
+    try:
+        shutil.copyfile(built, part)
+        os.chmod(part, 0o644)
+        os.replace(part, out_fmu)
+    finally:
+        part.unlink(missing_ok=True)
     return out_fmu
 
 

@@ -56,6 +56,9 @@ MAX_SUBSTEPS = 1e6
 #: A yaw rate beyond this (rad/s) means the simulation diverged (shipid.records.MAX_YAW_RATE_RAD,
 #: where the Python model stops; the slave runs without shipid, so the value is repeated here).
 MAX_YAW_RATE_RAD = 2.0
+#: Largest rudder angle the input accepts, rad (pi/2, as shipid refuses records and rudder
+#: programs beyond it: a larger value looks like degrees).
+MAX_RUDDER_RAD = math.pi / 2
 #: Surge limits in multiples of the reference speed (shipid.records.SURGE_LIMITS, repeated).
 SURGE_LIMITS = (-0.1, 2.0)
 
@@ -239,6 +242,9 @@ class ShipModelSlave(Fmi2Slave):
         value = float(value)
         if not math.isfinite(value):
             raise ValueError(f"delta must be a finite rudder angle in rad, got {value!r}")
+        if abs(value) > MAX_RUDDER_RAD:
+            raise ValueError(f"'delta' = {value!r} rad; expected radians within +-pi/2 (|delta| <= "
+                             f"{MAX_RUDDER_RAD!r} rad; a value above looks like degrees: were degrees given?)")
         self.delta = value
 
     def _read_only(self, name):

@@ -15,6 +15,15 @@
 
 Steps (c) and (d) load the binary in a child Python process, so that a broken binary cannot crash
 the caller; a crash or a hang is itself reported as a problem.
+
+Before anything is loaded, the FMU must be fmu_builder's own: ``resources/model.json`` must pass
+the shared model validator (:func:`shipid_schema.check_model`), and what the FMU holds must be
+what fmu_builder generates from that model -- for a C FMU ``sources/model_data.c``, the other
+sources, ``sources/buildDescription.xml`` and ``modelDescription.xml`` (all but its generation
+date), for a pythonfmu FMU the slave script and PythonFMU's own binary. An FMU whose sources are
+not fmu_builder's own is not loaded: the mismatch is reported as a problem and (c) and (d) are
+skipped, unless ``trusted=True``. What this cannot prove is that a C binary was compiled from the
+sources beside it: a hand-made FMU with genuine sources and another binary would be loaded.
 """
 from __future__ import annotations
 
@@ -22,6 +31,7 @@ import json
 import logging
 import math
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -80,7 +90,7 @@ def default_rudder_series(dt: float, n_steps: int = 40, amplitude: float = math.
 
 
 def validate(fmu_path, model_json=None, tolerance: float = 1e-9, *, t=None, delta=None,
-             timeout: float = 120.0) -> list[Problem]:
+             timeout: float = 120.0, trusted: bool = False) -> list[Problem]:
     """Check a shipid FMU; returns the problems found, an empty list when all is well.
 
     Parameters
@@ -100,6 +110,11 @@ def validate(fmu_path, model_json=None, tolerance: float = 1e-9, *, t=None, delt
         :func:`default_rudder_series` of the model's ``dt``.
     timeout : float
         Seconds the child process that loads the binary may take.
+    trusted : bool
+        Load the binary even when the FMU is not verified as fmu_builder's own (its packed model
+        JSON invalid, or its sources or model description not what fmu_builder generates from
+        that model); the check is then skipped. Only for an FMU whose origin you trust, such as
+        one of your own edited on purpose: loading a binary runs its code.
 
     Returns
     -------
@@ -115,7 +130,10 @@ def validate(fmu_path, model_json=None, tolerance: float = 1e-9, *, t=None, delt
     except zipfile.BadZipFile as err:
         return [Problem(str(fmu_path), f"not a zip archive ({err})")]
 
-    problems = [Problem("fmpy", p) for p in _fmpy_problems(fmu_path)]
+    # ----------------------------------------------------------- is it fmu_builder's own? (nothing loaded)
+    foreign = [] if trusted else _provenance_problems(fmu_path)
+
+    problems = foreign + [Problem("fmpy", p) for p in _fmpy_problems(fmu_path)]
     problems += [Problem("fmutool", p) for p in _fmutool_problems(fmu_path)]
     problems += _unit_problems(fmu_path)
 
@@ -142,6 +160,9 @@ def validate(fmu_path, model_json=None, tolerance: float = 1e-9, *, t=None, delt
         raise ValueError(f"t, delta: expected two 1-D arrays of one shape with t increasing, got shapes "
                          f"{t.shape} and {delta.shape}")
 
+    if foreign:
+        return problems  # not fmu_builder's own: its binary is not loaded
+
     # ----------------------------------------------------------- (c) and (d) in a child process
     result, crash = _run_worker(fmu_path, t, delta, timeout)
     if crash is not None:
@@ -150,6 +171,122 @@ def validate(fmu_path, model_json=None, tolerance: float = 1e-9, *, t=None, delt
     problems += [Problem(w, m) for w, m in result["problems"]]
     if model is not None and result.get("series") is not None:
         problems += _compare_outputs(result["series"], model, t, delta, tolerance)
+    return problems
+
+
+# ---------------------------------------------------------------------------- provenance
+_DATE = re.compile(r'generationDateAndTime="[^"]*"')
+_NOT_LOADED = "; the binary is not loaded"
+
+
+def _provenance_problems(fmu_path: Path) -> list[Problem]:
+    """Problems that make the FMU not fmu_builder's own; an empty list when it is.
+
+    The packed model JSON must pass the shared validator, and the FMU's sources and model
+    description must be byte for byte what fmu_builder generates from it (see the module
+    docstring). Nothing of the FMU is loaded or run here.
+    """
+    from fmu_builder.model_json import ModelJSONError, parse_model
+
+    with zipfile.ZipFile(fmu_path) as zf:
+        files = {i.filename: zf.read(i) for i in zf.infolist() if not i.is_dir()}
+    where = "resources/model.json"
+    if where not in files:
+        return [Problem(where, "missing: expected the model JSON fmu_builder packs" + _NOT_LOADED)]
+    try:
+        text = files[where].decode("utf-8")
+        model = parse_model(json.loads(text), text=text, path=Path(where))
+    except (UnicodeDecodeError, ValueError, RecursionError) as err:
+        if not isinstance(err, ModelJSONError):
+            err = f"{where}: cannot read a model JSON ({err})"
+        return [Problem("model JSON", f"{err}{_NOT_LOADED}")]
+    if "sources/model_data.c" in files:
+        return _c_provenance(files, model)
+    if "resources/slavemodule.txt" in files:
+        return _pythonfmu_provenance(files)
+    return [Problem("sources", "neither sources/model_data.c (fmu_builder's C backend) nor resources/"
+                               "slavemodule.txt (its pythonfmu backend): not an FMU of fmu_builder" + _NOT_LOADED)]
+
+
+def _xml_root(files: dict):
+    import xml.etree.ElementTree as ET
+
+    try:
+        return ET.fromstring(files.get("modelDescription.xml", b""))
+    except ET.ParseError:
+        return None
+
+
+def _c_provenance(files: dict, model) -> list[Problem]:
+    from fmu_builder import c_backend as cb
+
+    root = _xml_root(files)
+    version = {"2.0": 2, "3.0": 3}.get(root.get("fmiVersion") if root is not None else None)
+    cosim = root.find("CoSimulation") if root is not None else None
+    ident = cosim.get("modelIdentifier", "") if cosim is not None else ""
+    experiment = root.find("DefaultExperiment") if root is not None else None
+    try:
+        stop_time = float(experiment.get("stopTime"))
+    except (AttributeError, TypeError, ValueError):
+        stop_time = math.nan
+    if version is None or not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", ident) or not math.isfinite(stop_time):
+        return [Problem("modelDescription.xml", "expected fmu_builder's description (fmiVersion 2.0 or 3.0, a C "
+                                                "modelIdentifier, a DefaultExperiment stopTime)" + _NOT_LOADED)]
+    c_sources = [cb.GLUE[version], "shipmodel.c", "model_data.c"]
+    expected = {f"sources/{name}": (cb.CSRC / name).read_bytes() for name in cb.ENGINE_FILES + (cb.GLUE[version],)}
+    expected.update({f"sources/{name}": (cb.INCLUDE / f"fmi{version}" / name).read_bytes()
+                     for name in cb.HEADERS[version]})
+    expected["sources/model_data.c"] = cb.render_model_data(model).encode("utf-8")
+    if version == 3:
+        expected["sources/buildDescription.xml"] = cb.render_build_description(ident, c_sources).encode("utf-8")
+    problems = []
+    for name in sorted(set(expected) | {n for n in files if n.startswith("sources/")}):
+        if name not in expected:
+            problems.append(Problem(name, "a source fmu_builder does not write" + _NOT_LOADED))
+        elif files.get(name) != expected[name]:
+            problems.append(Problem(name, ("missing" if name not in files else
+                                           "differs from what fmu_builder generates from resources/model.json")
+                                    + _NOT_LOADED))
+    description = cb.render_model_description(model, version, ident, c_sources, stop_time)
+    got = files["modelDescription.xml"].decode("utf-8", errors="replace")
+    if _DATE.sub("", got) != _DATE.sub("", description):
+        problems.append(Problem("modelDescription.xml", "differs from what fmu_builder generates from "
+                                                        "resources/model.json" + _NOT_LOADED))
+    binaries = [n for n in files if n.startswith("binaries/")]
+    allowed = re.compile(rf"binaries/[A-Za-z0-9_-]+/{ident}\.(so|dll|dylib)")
+    for name in binaries:
+        if not allowed.fullmatch(name):
+            problems.append(Problem(name, f"expected only binaries/<platform>/{ident}.so (or .dll, .dylib)"
+                                    + _NOT_LOADED))
+    return problems
+
+
+def _pythonfmu_provenance(files: dict) -> list[Problem]:
+    import pythonfmu
+
+    from fmu_builder.pythonfmu_backend import SLAVE_MODULE, SLAVE_SOURCE
+
+    expected = {"resources/slavemodule.txt": SLAVE_MODULE.encode(),
+                f"resources/{SLAVE_MODULE}.py": SLAVE_SOURCE.read_bytes()}
+    problems = []
+    for name, data in expected.items():
+        if files.get(name) != data:
+            problems.append(Problem(name, "differs from fmu_builder's pythonfmu slave" + _NOT_LOADED))
+    package = Path(pythonfmu.__file__).parent
+    known = set(expected) | {"resources/model.json"}
+    for name in sorted(n for n in files if n.startswith("resources/") and n not in known):
+        # resources/ is on the slave's import path: any file there but PythonFMU's own (the copy
+        # of the installed package that it packs) could be run
+        original = package / name[len("resources/pythonfmu/"):] if name.startswith("resources/pythonfmu/") else None
+        if original is None or not original.is_file() or original.read_bytes() != files[name]:
+            problems.append(Problem(name, "a resource that is neither fmu_builder's nor PythonFMU's" + _NOT_LOADED))
+    shipped = package / "resources" / "binaries"
+    for name in sorted(n for n in files if n.startswith("binaries/")):
+        # PythonFMU renames its one binary per platform to <modelIdentifier>.<suffix>
+        folder, suffix = Path(name).parent.name, Path(name).suffix
+        originals = sorted((shipped / folder).glob(f"*{suffix}")) if suffix else []
+        if len(originals) != 1 or originals[0].read_bytes() != files[name]:
+            problems.append(Problem(name, "is not PythonFMU's binary" + _NOT_LOADED))
     return problems
 
 

@@ -2,7 +2,10 @@
 
 Every broken FMU is a copy of a good one with one thing changed (an entry of the model
 description, the packed model JSON, the binary); the test asserts that validate() names the
-right place (``Problem.where``) and finds nothing else wrong.
+right place (``Problem.where``) and finds nothing else wrong. Such an FMU is no longer what
+fmu_builder generates, so validate() refuses to load its binary unless told ``trusted=True``:
+the tests of the binary's checks (c) and (d) say so, and test_edited_fmu_is_not_loaded shows
+the refusal.
 """
 from __future__ import annotations
 
@@ -148,7 +151,7 @@ def test_model_json_that_differs_from_the_binary(fmus, tmp_path):
         model["outputs"]["r"]["weights"][0] *= 1.001  # 0.1 % on one weight of the yaw expansion
         return json.dumps(model).encode()
     broken = rewrite(fmus["c2"], tmp_path / "B.fmu", "resources/model.json", change)
-    problems = validate(broken)
+    problems = validate(broken, trusted=True)
     assert problems and all(p.where.startswith("outputs: ") for p in problems), problems
     assert any(p.where.startswith("outputs: r at") for p in problems)
 
@@ -160,7 +163,7 @@ def test_monomial_weight_that_differs_from_the_binary(fmus, tmp_path):
         model["outputs"]["v"]["monomial_weights"][6] *= 1.001  # 0.1 % on the u r term of dv/dt
         return json.dumps(model).encode()
     broken = rewrite(fmus["poly_c2"], tmp_path / "B.fmu", "resources/model.json", change)
-    problems = validate(broken)
+    problems = validate(broken, trusted=True)
     assert problems and all(p.where.startswith("outputs: ") for p in problems), problems
     assert any(p.where.startswith("outputs: v at") for p in problems)
 
@@ -193,7 +196,7 @@ def test_ill_conditioned_posterior_validates_to_its_roundoff(tmp_path):
         m = json.loads(data)
         m["outputs"]["r"]["sigma"][0][0] *= 1.001  # 0.1 % on the bias variance of dr/dt
         return json.dumps(m).encode()
-    problems = validate(rewrite(good, tmp_path / "B.fmu", "resources/model.json", change))
+    problems = validate(rewrite(good, tmp_path / "B.fmu", "resources/model.json", change), trusted=True)
     assert wheres(problems) and all(p.where.startswith("outputs: std_dr at") for p in problems), problems
 
 
@@ -207,14 +210,14 @@ def test_pythonfmu_against_another_model(fmus):
 def test_wrong_but_defined_unit(fmus, tmp_path, key):
     broken = edit_description(fmus[key], tmp_path / "B.fmu",
                               lambda root: type_element(variable(root, "dt")).set("unit", "m"))
-    assert validate(broken) == [Problem("units: dt", "unit 'm', expected 's'")]
+    assert validate(broken, trusted=True) == [Problem("units: dt", "unit 'm', expected 's'")]
 
 
 @needs_cc
 def test_undefined_unit(fmus, tmp_path):
     broken = edit_description(fmus["c2"], tmp_path / "B.fmu",
                               lambda root: type_element(variable(root, "r")).set("unit", "deg/s"))
-    assert wheres(validate(broken)) == ["fmpy", "units: r"]
+    assert wheres(validate(broken, trusted=True)) == ["fmpy", "units: r"]
 
 
 @pytest.mark.parametrize("key", ["py2", pytest.param("c2", marks=needs_cc), pytest.param("c3", marks=needs_cc)])
@@ -225,7 +228,7 @@ def test_extra_value_reference(fmus, tmp_path, key):
         copy.set("valueReference", "99")
         root.find("ModelVariables").append(copy)  # last: the FMI 2 ModelStructure indices stay valid
     broken = edit_description(fmus[key], tmp_path / "B.fmu", edit)
-    problems = validate(broken)
+    problems = validate(broken, trusted=True)
     assert wheres(problems) == ["value reference 99 (extra)"], problems
 
 
@@ -236,7 +239,7 @@ def test_swapped_value_references(fmus, tmp_path, key):
         va, vb = a.get("valueReference"), b.get("valueReference")
         a.set("valueReference", vb)
         b.set("valueReference", va)
-    problems = validate(edit_description(fmus[key], tmp_path / "B.fmu", edit))
+    problems = validate(edit_description(fmus[key], tmp_path / "B.fmu", edit), trusted=True)
     # u0 now reaches the binary's v0 and back, so set/get alone round-trips; the initial outputs
     # (u = u0 just set) and the start values (u0 = 1.5 declared, 0 held) tell
     ends = {p.where.rsplit(" ", 1)[-1] for p in problems}
@@ -247,7 +250,7 @@ def test_swapped_value_references(fmus, tmp_path, key):
 def test_start_value_that_the_binary_does_not_hold(fmus, tmp_path, key):
     broken = edit_description(fmus[key], tmp_path / "B.fmu",
                               lambda root: type_element(variable(root, "u0")).set("start", "1.25"))
-    problems = validate(broken)
+    problems = validate(broken, trusted=True)
     # the binary starts from u0 = 1.5: the start check names u0, and the trajectories from
     # the description's initial state no longer match what the binary computes
     assert any(p.where.endswith("(u0)") and "1.25" in p.message for p in problems), problems
@@ -258,14 +261,14 @@ def test_output_missing_from_model_structure(fmus, tmp_path):
     def edit(root):
         outputs = root.find("ModelStructure").find("Outputs")
         outputs.remove(outputs[0])
-    assert wheres(validate(edit_description(fmus["c2"], tmp_path / "B.fmu", edit))) == ["fmpy", "fmutool"]
+    assert wheres(validate(edit_description(fmus["c2"], tmp_path / "B.fmu", edit), trusted=True)) == ["fmpy", "fmutool"]
 
 
 @needs_cc
 def test_wrong_guid_fails_to_instantiate_without_crashing(fmus, tmp_path):
     broken = edit_description(fmus["c2"], tmp_path / "B.fmu",
                               lambda root: root.set("guid", "{00000000-0000-0000-0000-000000000000}"))
-    problems = validate(broken)
+    problems = validate(broken, trusted=True)
     assert "instantiate" in wheres(problems) and "simulation" in wheres(problems), problems
 
 
@@ -280,3 +283,36 @@ def test_not_an_fmu(tmp_path):
     (tmp_path / "x.fmu").write_text("not a zip")
     assert wheres(validate(tmp_path / "x.fmu")) == [str(tmp_path / "x.fmu")]
     assert wheres(validate(tmp_path / "missing.fmu")) == [str(tmp_path / "missing.fmu")]
+
+
+@pytest.mark.parametrize("key, member, expected", [
+    ("py2", "modelDescription.xml", None),  # PythonFMU writes the description: not compared
+    pytest.param("c2", "modelDescription.xml", ["modelDescription.xml"], marks=needs_cc),
+    pytest.param("c3", "modelDescription.xml", ["modelDescription.xml"], marks=needs_cc),
+    # the model's hash is the GUID: the description differs with the sources
+    pytest.param("c2", "resources/model.json", ["modelDescription.xml", "sources/model_data.c"], marks=needs_cc),
+    pytest.param("c3", "sources/shipmodel.c", ["sources/shipmodel.c"], marks=needs_cc),
+    ("py2", "resources/pythonfmu_slave.py", ["resources/pythonfmu_slave.py"]),
+    ("py2", "binaries/linux64/SYNTH_RVR.so", ["binaries/linux64/SYNTH_RVR.so"]),
+])
+def test_edited_fmu_is_not_loaded(fmus, tmp_path, key, member, expected):
+    """An FMU that is not what fmu_builder generates from its packed model is reported and its
+    binary is not loaded: no problem of the checks (c) and (d), which need the binary, comes back."""
+    def change(data):
+        if member == "resources/model.json":
+            model = json.loads(data)
+            model["outputs"]["r"]["weights"][0] *= 1.001
+            return json.dumps(model).encode()
+        if member == "modelDescription.xml":
+            return data.replace(b"3-DOF maneuvering model", b"3-DOF  maneuvering model").replace(
+                b'description="Rudder angle', b'description="Rudder  angle')
+        return data + b"\n"
+    broken = rewrite(fmus[key], tmp_path / "B.fmu", member, change)
+    problems = validate(broken)
+    if expected is None:
+        assert problems == [], problems
+        return
+    assert wheres(problems) == expected, problems
+    assert all(p.message.endswith("the binary is not loaded") for p in problems), problems
+    # the same FMU, trusted: the binary is loaded and checks (c) and (d) run
+    assert not any(p.message.endswith("not loaded") for p in validate(broken, trusted=True))

@@ -361,6 +361,13 @@ int sm_set_real(sm_instance *inst, const unsigned int vr[], size_t nvr, const do
                     vr[i] == SM_VR_DELTA ? " (rudder angle in rad)" : "");
             return sm_fail(inst, SM_ERROR);
         }
+        if (vr[i] == SM_VR_DELTA && fabs(value[i]) > SM_MAX_RUDDER) {
+            sm_logf(inst, SM_ERROR, "logStatusError",
+                    "%s: 'delta' = %.17g rad; expected radians within +-pi/2 (|delta| <= %.17g rad; "
+                    "a value above looks like degrees: were degrees given?)", fname, value[i],
+                    SM_MAX_RUDDER);
+            return sm_fail(inst, SM_ERROR);
+        }
         if (vr[i] == SM_VR_DT && !(value[i] > 0.0)) {
             sm_logf(inst, SM_ERROR, "logStatusError",
                     "%s: 'dt' = %g; expected a positive internal step in s", fname, value[i]);

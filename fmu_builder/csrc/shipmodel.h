@@ -35,6 +35,9 @@
 /* A yaw rate beyond this (rad/s) means the simulation diverged: no ship or model turns at
  * 2 rad/s. The same limit as shipid.records.MAX_YAW_RATE_RAD, where the Python model stops. */
 #define SM_MAX_YAW_RATE 2.0
+/* Largest rudder angle |delta| the input accepts, rad: pi/2, as shipid refuses a record or a
+ * rudder program beyond it (a larger value looks like degrees). */
+#define SM_MAX_RUDDER 1.5707963267948966
 /* A surge speed outside these multiples of the reference speed (the largest of the envelope's u,
  * the model's u0 and the start's u) also means it diverged (shipid.records.SURGE_LIMITS): the
  * propeller revolutions are constant, so no model goes astern or runs at twice its fastest record. */
