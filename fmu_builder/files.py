@@ -140,12 +140,17 @@ def check_output(path, inputs=(), *, option: str | None = "-o", outputs=None) ->
     ------
     OutputError
         The output is an input or another output ("input file is the same as output file"),
-        is a folder, is a read-only file, or its folder does not exist or is not writable.
+        is a folder, is a read-only file, or its folder does not exist or is not writable (a
+        device or FIFO such as ``/dev/null`` needs only to be writable itself).
     """
     given, path = os.fspath(path), Path(path)
     _refuse_inputs(path, inputs, option, outputs, given)
     if path.is_dir():
         raise OutputError(given, "is a folder; expected a file to write", errno.EISDIR, option)
+    if path.exists() and not path.is_file():  # /dev/null, a FIFO: written in place, not replaced
+        if not os.access(path, os.W_OK):
+            raise OutputError(given, "is not writable", errno.EACCES, option)
+        return path
     folder = Path(os.path.realpath(path)).parent if path.is_symlink() else path.parent
     _check_folder(folder, given, option)
     if path.exists() and not os.access(path, os.W_OK):

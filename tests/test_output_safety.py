@@ -225,6 +225,29 @@ def test_os_errors_of_the_work_are_one_line(here, capsys, monkeypatch):
     assert _one_line(capsys) == "fmu-builder rudder-csv: error: t.csv: Permission denied\n"
 
 
+def test_validate_writes_nothing(here, capsys):
+    """``fmu-builder validate`` has no output option and writes nothing beside its FMU."""
+    before = sorted(p.name for p in here.iterdir())
+    assert fmu_builder_main(["validate", "ship.fmu", "--model", "model.json"]) in (1, 2)
+    capsys.readouterr()
+    assert sorted(p.name for p in here.iterdir()) == before
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root may write in a read-only folder (see the "
+                    "simulated read-only folder of test_a_failed_write_keeps_the_old_file)")
+def test_read_only_folder_is_refused_before_the_work(tmp_path, capsys):
+    out = tmp_path / "ro" / "rec.csv"
+    out.parent.mkdir()
+    out.write_bytes(OLD)
+    os.chmod(out.parent, 0o555)
+    try:
+        assert shipid_main(["tank", "--ship", "kcs", "--maneuver", "turning", "-35", "-o", str(out)]) == 2
+        assert f"output folder {out.parent}{os.sep} is not writable" in _one_line(capsys)
+        assert out.read_bytes() == OLD
+    finally:
+        os.chmod(out.parent, 0o755)
+
+
 # ------------------------------------------------------------------ atomic writes under failure
 def _fail_mkstemp(*args, **kwargs):  # the folder became read-only (os.access cannot tell as root)
     raise PermissionError(errno.EACCES, "Permission denied", kwargs.get("dir"))
@@ -366,6 +389,7 @@ def test_check_output_messages(tmp_path, files, monkeypatch):
         os.chmod(tmp_path / "d", 0o555)
         with pytest.raises(OSError, match="output folder d/ is not writable"):
             files.check_output("d/b.csv")
+    assert files.check_output(os.devnull) == Path(os.devnull)  # written in place: /dev need not be writable
     assert files.describe_os_error(FileNotFoundError(errno.ENOENT, "No such file or directory", "m.json")) \
         == "m.json: No such file or directory"
     assert files.describe_os_error(FileNotFoundError("--tune needs --holdout RECORD")) == "--tune needs --holdout RECORD"
