@@ -103,7 +103,7 @@ def _one_line(capsys) -> str:
                          ids=[f"{p} {a[0]} {a[a.index('{out}') - 1]} {v}" for p, a, v in COMMANDS])
 def test_output_that_is_an_input_is_refused(here, capsys, program, argv, victim, spelling):
     out = _spellings(victim, here)[spelling]
-    before = (here / victim).read_bytes()
+    before, listing = (here / victim).read_bytes(), sorted(here.iterdir())
     start = time.perf_counter()
     assert _run(program, [a.replace("{out}", out) for a in argv]) == 2
     assert time.perf_counter() - start < 1.0  # before any record is read or model fitted
@@ -112,7 +112,20 @@ def test_output_that_is_an_input_is_refused(here, capsys, program, argv, victim,
     assert "input file" in err and "is the same as output file" in err and out in err, err
     if spelling in ("symlink", "hard link"):
         assert victim in err  # the input it is, as the user named it
-    assert (here / victim).read_bytes() == before
+    assert (here / victim).read_bytes() == before and sorted(here.iterdir()) == listing
+
+
+def test_the_process_exits_2_with_one_line(here):
+    """The issue's own example, as a process: exit status 2, one line on stderr, no traceback."""
+    before = (here / "zz10.csv").read_bytes()
+    code = "import sys; from shipid.cli import main; sys.exit(main())"
+    done = subprocess.run([sys.executable, "-c", code, "identify", "zz10.csv", "zz20.csv", "-o", "zz10.csv"],
+                          capture_output=True, text=True, timeout=120,
+                          env={**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])})
+    assert done.returncode == 2 and done.stdout == ""
+    assert done.stderr == ("shipid identify: error: -o zz10.csv: input file is the same as output "
+                           "file; expected an output that is not one of the inputs\n")
+    assert (here / "zz10.csv").read_bytes() == before
 
 
 def test_plot_default_output_is_refused_when_it_is_the_input(here, capsys):
