@@ -95,6 +95,7 @@ CASES = [
     ("nu 2", IDENTIFY + ["--method", "nu-svr", "--nu", "2"], "argument --nu: expected one or three comma-separated values (u, v, r), each a number in (0, 1], got '2'"),
     ("epsilon -1", IDENTIFY + ["--method", "eps-svr", "--epsilon", "-1"], "argument --epsilon: expected one or three comma-separated values (u, v, r), each a number >= 0, got '-1'"),
     ("noise-variance -1", IDENTIFY + ["--noise-variance", "-1"], "argument --noise-variance: expected one or three comma-separated values (u, v, r), each a positive number, got '-1'"),
+    ("gamma abc", IDENTIFY + ["--gamma", "abc"], "argument --gamma: expected one or three comma-separated values (u, v, r), each a number >= 0, got 'abc'"),
     ("two gammas", IDENTIFY + ["--gamma", "0.1,0.2"], "argument --gamma: expected one or three comma-separated values (u, v, r), each a number >= 0, got '0.1,0.2'"),
     ("n-jobs 0", IDENTIFY + ["--n-jobs", "0"], "argument --n-jobs: expected -1 (all cores) or a positive number of workers, got '0'"),
     ("scheduler unreachable", TUNE + ["--scheduler", "tcp://127.0.0.1:1"], "cannot reach the Dask scheduler at tcp://127.0.0.1:1 within 0.5 s"),

@@ -86,9 +86,10 @@ def test_rvr_report_and_bad_values_are_one_line(files, capsys, tmp_path):
     assert main(["report", model_path, files["zz15"], "-o", str(report)]) == 0
     assert "| dv/dt | RVR | " in report.read_text() and "noise_variance estimated" in report.read_text()
     capsys.readouterr()
+    # (a bad --gamma is argparse's error now: tests/test_bad_input.py)
     for argv, said in (
-            (["identify", files["zz10"], "--gamma", "0.1,0.2", "-o", model_path], "gamma: 2 values, expected 1 or 3"),
-            (["identify", files["zz10"], "--gamma", "abc", "-o", model_path], "gamma: cannot read 'abc'"),
+            (["identify", files["zz10"], "--method", "nu-svr", "--gamma", "0", "-o", model_path],
+             "nu-svr: gamma 0 of output 'u' (no kernel columns); expected a positive RBF width"),
             (["simulate", model_path, "--maneuver", "zigzag", "20"], "zigzag needs two angles"),
             (["autopilot", files["zz10"]], "zz10.csv: not an FMU")):
         assert main(argv) == 2, argv
