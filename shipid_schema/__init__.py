@@ -280,9 +280,12 @@ def check_model(data, where: str = "model") -> dict:
     if data.get("inputs") != list(INPUTS):
         raise ModelFormatError(f"{where}: inputs {_show(data.get('inputs'))}, expected {list(INPUTS)}")
     outputs = data.get("outputs")
-    if not isinstance(outputs, dict) or set(outputs) != set(OUTPUTS):
-        got = sorted(outputs) if isinstance(outputs, dict) else _type(outputs)
-        raise ModelFormatError(f"{where}: outputs {_show(got)}, expected an object with keys {list(OUTPUTS)}")
+    if not isinstance(outputs, dict):
+        raise ModelFormatError(f"{where}: outputs: expected an object with keys {list(OUTPUTS)}, "
+                               f"got {_type(outputs)}")
+    if set(outputs) != set(OUTPUTS):
+        raise ModelFormatError(f"{where}: outputs {_show(sorted(outputs))}, expected an object with keys "
+                               f"{list(OUTPUTS)}")
     # a saved model states its scale, start and envelope: a key deleted by hand would
     # otherwise turn into full scale, a ship at rest or no extrapolation warning
     missing = [k for k in MODEL_REQUIRED if k not in data]
@@ -309,9 +312,12 @@ def check_model(data, where: str = "model") -> dict:
     if any(a is not None and b is not None and a > b for a, b in zip(low, high)):
         raise ModelFormatError(f"{where}: envelope low {low} above high {high}; expected numbers with low <= high")
     initial = data["initial_state"]
-    if not isinstance(initial, dict) or set(initial) != set(INITIAL_STATE):
-        got = sorted(initial) if isinstance(initial, dict) else f"{_type(initial)} {_show(initial)}"
-        raise ModelFormatError(f"{where}: initial_state keys {_show(got)}, expected the keys {list(INITIAL_STATE)}")
+    if not isinstance(initial, dict):
+        raise ModelFormatError(f"{where}: initial_state: expected an object with the keys {list(INITIAL_STATE)}, "
+                               f"got {_type(initial)} {_show(initial)}")
+    if set(initial) != set(INITIAL_STATE):
+        raise ModelFormatError(f"{where}: initial_state keys {_show(sorted(initial))}, expected the keys "
+                               f"{list(INITIAL_STATE)}")
     for key in INITIAL_STATE:
         _number(initial[key], f"{at}initial_state.{key}")
     if "provenance" in data:
