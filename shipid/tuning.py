@@ -370,9 +370,12 @@ def _grid(method, C_grid, gamma_grid, grid=None, base=None):
     if not out:
         raise ValueError("the tuning grid is empty; expected at least one value of each setting "
                          "(C_grid, gamma_grid or grid)")
-    for candidate in out:
-        for o in OUTPUTS:
-            check_settings(method, {**(base or {}).get(o, {}), **candidate}, f"{o}, tuning grid")
+    try:
+        for candidate in out:
+            for o in OUTPUTS:
+                check_settings(method, {**(base or {}).get(o, {}), **candidate}, o)
+    except ModelError as err:
+        raise ModelError(f"tuning grid: {err}") from None
     return out
 
 

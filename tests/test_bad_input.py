@@ -1,6 +1,7 @@
 """Bad options and bad input files (issue 19): each is refused before the work starts, with exit
 status 2 and one line naming what was expected; nothing is written, no traceback, no hang."""
 import math
+import re
 import time
 from pathlib import Path
 
@@ -172,3 +173,32 @@ def test_a_byte_order_mark_is_read_past(inputs, tmp_path, capsys):
     np.testing.assert_array_equal(converted.t, rec.t)
     np.testing.assert_array_equal(converted.psi, rec.psi)
     assert math.isclose(converted.meta.lpp, rec.meta.lpp)
+
+
+def test_the_library_refuses_the_same_values(inputs):
+    """The Python calls behind the commands refuse the values themselves, before any fit (a bad
+    grid value or n_jobs was scored as a diverged candidate; u_scale 0 became 1.0)."""
+    from shipid.errors import ModelError, RecordError
+    from shipid.identify import identify, make_estimator
+    from shipid.tuning import dynamic_simulation_search
+
+    rec = read_record(inputs["rec"])
+    for kwargs, said in (({"gamma": -1.0}, "rvm: gamma of output 'u' is -1.0; expected a number >= 0"),
+                         ({"u_scale": (1.0, 0.0, 1.0)}, "rvm: u_scale of output 'v' is 0.0; expected a positive number"),
+                         ({"dt": 1e9}, "dt 1e+09 s is 1e+10 times the records' sample step 0.1 s")):
+        with pytest.raises(ModelError, match=re.escape(said)):
+            identify([rec], "rvm", every=3, **kwargs)
+    # scikit-learn's own check, run where the estimator is built (not inside the fit)
+    with pytest.raises(ModelError, match=re.escape("RVR: The 'max_iter' parameter of RVR must be an int "
+                                                   "in the range [1, inf). Got 0 instead.")):
+        make_estimator("rvm", {"gamma": 0.1}, rvr_options={"max_iter": 0})
+    search = dict(method="nu-svr", C_grid=(1.0,), gamma_grid=(0.1,))
+    for kwargs, said in (({"n_jobs": 0}, "n_jobs 0; expected -1 (all cores) or a positive number of workers"),
+                         ({"k": 0}, "k must be a positive number of starting points, got 0"),
+                         ({"C_grid": (0.0, 1.0)}, "tuning grid: nu-svr: C of output 'u' is 0.0; expected a positive number")):
+        with pytest.raises(ValueError, match=re.escape(said)):
+            dynamic_simulation_search([rec], rec, **{**search, **kwargs})
+    t = rec.t.copy()
+    t[100:] += GAP_S
+    with pytest.raises(RecordError, match=re.escape("time jumps from 9.9 s to 100010 s after sample 99")):
+        rec.with_channels(t=t)
