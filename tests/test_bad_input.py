@@ -112,6 +112,7 @@ CASES = [
     ("identify dt 1e9", IDENTIFY + ["--dt", "1e9"], "dt 1e+09 s is 1e+10 times the records' sample step 0.1 s; expected at most 10 times it (1 s)"),
     ("zigzag 500 500", ["fmu-maneuver", "missing.fmu", "--zigzag", "500", "500", "-o", "{out}"], "'zigzag 500 500': rudder angle 500 deg; expected at most 90 deg"),
     ("simulate zigzag 500", SIMULATE[:3] + ["zigzag", "10", "500", "-o", "{out}"], "'zigzag 10 500': switching heading 500 deg; expected at most 180 deg"),
+    ("replay with dt", ["simulate", "{model}", "--rudder-from", "{rec}", "--dt", "0.1", "-o", "{out}"], "--dt and --rudder-rate are of a closed-loop --maneuver; a replay of --rudder-from steps on the record's times"),
     ("level 1", SIMULATE + ["--level", "1"], "argument --level: expected a probability in (0, 1), got '1'"),
     ("tank output-dt 0", ["tank", "--ship", "kcs", "--maneuver", "straight", "--output-dt", "0", "-o", "{out}"], "argument --output-dt: expected a positive number, got '0'"),
     ("convert lpp 0", ["convert", "{rec}", "--ship", "KCS", "--lpp", "0", "-o", "{out}"], "argument --lpp: expected a positive number, got '0'"),

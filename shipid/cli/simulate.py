@@ -39,11 +39,14 @@ def run(args) -> int:
 
     import numpy as np
 
-    from shipid.errors import ExtrapolationWarning
+    from shipid.errors import ExtrapolationWarning, ModelError
     from shipid.files import atomic_write, check_output
     from shipid.metrics import maneuver_metrics
     from shipid.model import ShipModel
 
+    if args.rudder_from and (args.dt is not None or args.rudder_rate is not None):  # ignored before
+        raise ModelError("--dt and --rudder-rate are of a closed-loop --maneuver; a replay of "
+                         "--rudder-from steps on the record's times with the record's rudder")
     inputs = [args.model, args.rudder_from]
     band_path = None
     if args.output:
