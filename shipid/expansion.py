@@ -321,17 +321,6 @@ class KernelExpansion:
             check_expansion(data, where)
         except ModelFormatError as err:
             raise ModelError(str(err)) from None
-        if not isinstance(data, dict):
-            raise ModelError(f"{where}: expected a JSON object, got {type(data).__name__}")
-        if data.get("format") != FORMAT:
-            raise ModelError(f"{where}: format {data.get('format')!r}, expected {FORMAT!r}")
-        if data.get("schema_version") != SCHEMA_VERSION:
-            raise ModelError(
-                f"{where}: schema_version {data.get('schema_version')!r}, this shipid reads {SCHEMA_VERSION}"
-            )
-        missing = [k for k in SCHEMA["required"] if k not in data]
-        if missing:
-            raise ModelError(f"{where}: missing keys {missing}")
         try:
             return cls(
                 centres=np.asarray(data["centres"], float).reshape(len(data["centres"]), -1)
@@ -357,8 +346,14 @@ class KernelExpansion:
             raise ModelError(f"{where}: malformed numbers ({err})") from None
 
     def save(self, path: str | Path) -> Path:
-        """Write the expansion as JSON; returns the path."""
-        return write_json(path, self.to_dict())
+        """Write the expansion as JSON; returns the path. The JSON is checked as :meth:`load`
+        checks it before anything is written (ModelError, ``path`` left as it was)."""
+        data = self.to_dict()
+        try:
+            check_expansion(data, str(path))
+        except ModelFormatError as err:
+            raise ModelError(f"not saved: {err}") from None
+        return write_json(path, data)
 
     @classmethod
     def load(cls, path: str | Path) -> "KernelExpansion":

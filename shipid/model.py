@@ -678,49 +678,34 @@ class ShipModel:
             check_model(data, where)
         except ModelFormatError as err:
             raise ModelError(str(err)) from None
-        if not isinstance(data, dict) or data.get("format") != FORMAT:
-            got = data.get("format") if isinstance(data, dict) else type(data).__name__
-            raise ModelError(f"{where}: format {got!r}, expected {FORMAT!r}")
-        if data.get("schema_version") != SCHEMA_VERSION:
-            raise ModelError(
-                f"{where}: schema_version {data.get('schema_version')!r}, this shipid reads {SCHEMA_VERSION}"
-            )
-        if data.get("inputs") != list(INPUTS):
-            raise ModelError(f"{where}: inputs {data.get('inputs')!r}, expected {list(INPUTS)}")
-        outputs = data.get("outputs")
-        if not isinstance(outputs, dict) or set(outputs) != set(OUTPUTS):
-            raise ModelError(f"{where}: outputs must be an object with keys {list(OUTPUTS)}")
-        # a saved model states its scale, start and envelope: a key deleted by hand would
-        # otherwise turn into full scale, a ship at rest or no extrapolation warning
-        missing = [k for k in ("ship", "lpp_m", "scale", "integrator", "envelope", "initial_state")
-                   if k not in data]
-        if missing:
-            raise ModelError(f"{where}: missing keys {missing}; a saved model states each of them")
-        if not isinstance(data["initial_state"], dict) or set(data["initial_state"]) != set(INITIAL_STATE):
-            raise ModelError(f"{where}: initial_state {data['initial_state']!r}; expected the keys "
-                             f"{list(INITIAL_STATE)}")
-        try:
-            integrator = data["integrator"]
-            envelope = data["envelope"]
-            return cls(
-                expansions={k: KernelExpansion.from_dict(outputs[k], where=f"{where}: outputs.{k}")
-                            for k in OUTPUTS},
-                ship=data["ship"],
-                lpp=float(data["lpp_m"]),
-                scale=float(data["scale"]),
-                method=integrator["method"],
-                dt=float(integrator["dt"]),
-                envelope_low=_none_to_inf(envelope.get("low"), -np.inf),
-                envelope_high=_none_to_inf(envelope.get("high"), np.inf),
-                initial_state=data["initial_state"],
-                provenance=data.get("provenance", {}),
-            )
-        except KeyError as err:
-            raise ModelError(f"{where}: missing key {err}") from None
+        integrator, envelope = data["integrator"], data["envelope"]
+        return cls(
+            expansions={k: KernelExpansion.from_dict(data["outputs"][k], where=f"{where}: outputs.{k}")
+                        for k in OUTPUTS},
+            ship=data["ship"],
+            lpp=float(data["lpp_m"]),
+            scale=float(data["scale"]),
+            method=integrator["method"],
+            dt=float(integrator["dt"]),
+            envelope_low=_none_to_inf(envelope.get("low"), -np.inf),
+            envelope_high=_none_to_inf(envelope.get("high"), np.inf),
+            initial_state=data["initial_state"],
+            provenance=data.get("provenance", {}),
+        )
 
     def save(self, path: str | Path) -> Path:
-        """Write the model JSON; returns the path."""
-        return write_json(path, self.to_dict())
+        """Write the model JSON; returns the path.
+
+        The JSON is checked as :meth:`load` checks it before anything is written: a model that
+        could not be read back (a ship name with a control character, NaN in the provenance)
+        raises ModelError and leaves ``path`` as it was.
+        """
+        data = self.to_dict()
+        try:
+            check_model(data, str(path))
+        except ModelFormatError as err:
+            raise ModelError(f"not saved: {err}") from None
+        return write_json(path, data)
 
     @classmethod
     def load(cls, path: str | Path) -> "ShipModel":

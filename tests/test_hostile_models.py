@@ -468,3 +468,21 @@ def test_failed_write_keeps_the_old_fmu(base, tmp_path, monkeypatch, backend):
     assert err.value.errno == errno.ENOSPC
     assert out.read_bytes() == b"the user's FMU"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["KEEP.fmu", "m.json"]  # no .part left
+
+
+def test_shipid_never_writes_a_model_it_cannot_read(base, tmp_path):
+    """ShipModel.save checks what it writes as load does: a name with a line break or NaN in the
+    provenance is refused before the file is touched."""
+    from dataclasses import replace
+
+    model = ShipModel.from_dict(json.loads(json.dumps(base)))
+    path = tmp_path / "m.json"
+    path.write_text("the user's file")
+    with pytest.raises(ModelError, match=rf"not saved: {re.escape(str(path))}: ship: character 1 is '\\n'"):
+        replace(model, ship="A\nB").save(path)
+    with pytest.raises(ModelError, match=r"not saved: .*: provenance: expected an object of plain JSON values"):
+        replace(model, provenance={"rmse": math.nan}).save(path)
+    with pytest.raises(ModelError, match=r"not saved: .*: hyperparameters: expected an object of plain JSON"):
+        replace(model.expansions["u"], hyperparameters={"C": math.inf}).save(path)
+    assert path.read_text() == "the user's file"
+    assert ShipModel.load(model.save(path)).ship == "BASE"
