@@ -32,6 +32,10 @@ from xml.sax.saxutils import quoteattr
 
 from fmu_builder.model_json import INITIAL_STATE, OUTPUTS, ModelData, load_model
 
+__all__ = ["CFLAGS", "FMI_VERSIONS", "FMUBuildError", "GENERATION_TOOL", "Variable", "build", "compile_shared",
+           "model_identifier_for", "platform_folder", "render_build_description", "render_documentation",
+           "render_model_data", "render_model_description", "variables", "write_archive"]
+
 HERE = Path(__file__).resolve().parent
 CSRC = HERE / "csrc"
 TEMPLATES = HERE / "templates"

@@ -20,6 +20,8 @@ from pathlib import Path
 
 from fmu_builder.model_json import FORMAT, load_model
 
+__all__ = ["FMI_VERSIONS", "MODEL_FORMAT", "SLAVE_MODULE", "SLAVE_SOURCE", "build", "publish"]
+
 SLAVE_SOURCE = Path(__file__).with_name("pythonfmu_slave.py")
 #: Module name of the slave inside the FMU (``resources/<name>.py``, ``slavemodule.txt``).
 SLAVE_MODULE = "pythonfmu_slave"

@@ -41,6 +41,9 @@ from pathlib import Path
 
 import numpy as np
 
+__all__ = ["EXPECTED_UNITS", "FLAG_OUTPUT", "Problem", "STATE_OUTPUTS", "STD_OUTPUTS", "default_rudder_series",
+           "validate"]
+
 #: Outputs of a shipid FMU that hold the state, in the order of ``ShipModel`` states.
 STATE_OUTPUTS = ("u", "v", "r", "psi", "x", "y")
 STD_OUTPUTS = ("std_du", "std_dv", "std_dr")
