@@ -359,7 +359,7 @@ def test_payload_is_refused_or_inert_at_build(marked):
     assert not marked["marker"].exists()
 
 
-@pytest.mark.parametrize("name", ["ship 0", "ship 3", "provenance"])
+@pytest.mark.parametrize("name", ["ship 0", "ship 3", "ship 5", "provenance"])
 def test_payload_does_not_run_at_validate_or_load(marked, name):
     fmus = {k: v for k, v in marked["built"].items() if k[0] == name}
     assert fmus or shutil.which("cc") is None
