@@ -371,7 +371,9 @@ def test_cli_identify_refine(tmp_path, capsys):
     info = json.loads(capsys.readouterr().out)["refinement"]
     assert info["reselections"]["count"] == 1 and len(info["reselections"]["bases"]) == 2
     assert info["reselections"]["average"] is True  # the two rounds' models in one
-    assert main(["identify", *paths, "--method", "rvm", "--refine-reselect", "-1", "-o", again]) == 2
-    assert "--refine-reselect -1" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as refused:  # argparse's one-line error (shipid.cli._options)
+        main(["identify", *paths, "--method", "rvm", "--refine-reselect", "-1", "-o", again])
+    assert refused.value.code == 2
+    assert "argument --refine-reselect: expected a whole number >= 0, got '-1'" in capsys.readouterr().err
     assert main(["identify", *paths, "--method", "rvm", "--refine-average", "-o", again]) == 2
     assert "--refine-average averages the rounds of --refine-reselect N" in capsys.readouterr().err
