@@ -30,6 +30,7 @@ from pathlib import Path
 from string import Template
 from xml.sax.saxutils import quoteattr
 
+from fmu_builder.files import atomic_write
 from fmu_builder.model_json import INITIAL_STATE, OUTPUTS, ModelData, load_model
 
 __all__ = ["CFLAGS", "FMI_VERSIONS", "FMUBuildError", "GENERATION_TOOL", "Variable", "build", "compile_shared",
@@ -480,23 +481,15 @@ def build(model_json, out_fmu, fmi_version: int = 2, model_identifier: str | Non
 
 
 def write_archive(root: Path, out_fmu: Path) -> Path:
-    """Zip the folder ``root`` into ``out_fmu`` through a temporary file beside it.
+    """Zip the folder ``root`` into ``out_fmu`` (:func:`fmu_builder.files.atomic_write`).
 
-    The archive appears under its name only when complete (``os.replace``); a failure at any
-    point (full disk, an interrupt) leaves an existing ``out_fmu`` untouched and no temporary file.
+    The archive appears under its name only when complete; a failure at any point (full disk,
+    an interrupt) leaves an existing ``out_fmu`` untouched and no temporary file.
     """
     out_fmu = Path(out_fmu)
     out_fmu.parent.mkdir(parents=True, exist_ok=True)
-    fd, name = tempfile.mkstemp(dir=out_fmu.parent, prefix=f".{out_fmu.name}.", suffix=".part")
-    os.close(fd)
-    tmp_zip = Path(name)
-    try:
-        with zipfile.ZipFile(tmp_zip, "w", compression=zipfile.ZIP_DEFLATED) as zf:
-            for path in sorted(root.rglob("*")):
-                if path.is_file():
-                    zf.write(path, path.relative_to(root).as_posix())
-        os.chmod(tmp_zip, 0o644)
-        os.replace(tmp_zip, out_fmu)
-    finally:
-        tmp_zip.unlink(missing_ok=True)
+    with atomic_write(out_fmu, "wb") as fh, zipfile.ZipFile(fh, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+        for path in sorted(root.rglob("*")):
+            if path.is_file():
+                zf.write(path, path.relative_to(root).as_posix())
     return out_fmu

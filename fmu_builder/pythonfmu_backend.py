@@ -12,12 +12,12 @@ from __future__ import annotations
 
 import html
 import json
-import os
 import shutil
 import sys
 import tempfile
 from pathlib import Path
 
+from fmu_builder.files import atomic_write
 from fmu_builder.model_json import FORMAT, load_model
 
 __all__ = ["FMI_VERSIONS", "MODEL_FORMAT", "SLAVE_MODULE", "SLAVE_SOURCE", "build", "publish"]
@@ -108,21 +108,14 @@ def build(model_json, out_fmu, fmi_version: int = 2) -> Path:
 
 
 def publish(built: Path, out_fmu: Path) -> Path:
-    """Copy the finished FMU ``built`` to ``out_fmu`` through a temporary file beside it.
+    """Copy the finished FMU ``built`` to ``out_fmu`` (:func:`fmu_builder.files.atomic_write`).
 
-    The FMU appears under its name only when complete (``os.replace``); a failure at any point
-    (full disk, an interrupt) leaves an existing ``out_fmu`` untouched and no temporary file.
+    The FMU appears under its name only when complete; a failure at any point (full disk, an
+    interrupt) leaves an existing ``out_fmu`` untouched and no temporary file.
     """
     out_fmu.parent.mkdir(parents=True, exist_ok=True)
-    fd, name = tempfile.mkstemp(dir=out_fmu.parent, prefix=f".{out_fmu.name}.", suffix=".part")
-    os.close(fd)
-    part = Path(name)
-    try:
-        shutil.copyfile(built, part)
-        os.chmod(part, 0o644)
-        os.replace(part, out_fmu)
-    finally:
-        part.unlink(missing_ok=True)
+    with open(built, "rb") as src, atomic_write(out_fmu, "wb") as fh:
+        shutil.copyfileobj(src, fh)
     return out_fmu
 
 

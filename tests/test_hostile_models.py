@@ -455,14 +455,10 @@ def test_failed_write_keeps_the_old_fmu(base, tmp_path, monkeypatch, backend):
     else:
         from fmu_builder import pythonfmu_backend
 
-        real = shutil.copyfile
-
         def copy(src, dst, *args, **kwargs):
-            if str(dst).endswith(".part"):
-                Path(dst).write_bytes(b"half an FMU")
-                full_disk()
-            return real(src, dst, *args, **kwargs)
-        monkeypatch.setattr(pythonfmu_backend.shutil, "copyfile", copy)
+            dst.write(src.read(100))  # half an FMU, then the disk is full
+            full_disk()
+        monkeypatch.setattr(pythonfmu_backend.shutil, "copyfileobj", copy)
     with pytest.raises(OSError) as err:
         build(path, out, backend=backend)
     assert err.value.errno == errno.ENOSPC
