@@ -22,7 +22,7 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from fmu_builder.files import atomic_write, check_output
+from shipid_common.files import atomic_write, check_output
 
 STATES = ("u", "v", "r", "psi", "x", "y")
 #: connections (from element, from variable, to element, to variable)

@@ -30,7 +30,7 @@ from pathlib import Path
 from string import Template
 from xml.sax.saxutils import quoteattr
 
-from fmu_builder.files import atomic_write
+from shipid_common.files import atomic_write
 from fmu_builder.model_json import INITIAL_STATE, OUTPUTS, ModelData, load_model
 
 __all__ = ["CFLAGS", "FMI_VERSIONS", "FMUBuildError", "GENERATION_TOOL", "Variable", "build", "compile_shared",
@@ -481,7 +481,7 @@ def build(model_json, out_fmu, fmi_version: int = 2, model_identifier: str | Non
 
 
 def write_archive(root: Path, out_fmu: Path) -> Path:
-    """Zip the folder ``root`` into ``out_fmu`` (:func:`fmu_builder.files.atomic_write`).
+    """Zip the folder ``root`` into ``out_fmu`` (:func:`shipid_common.files.atomic_write`).
 
     The archive appears under its name only when complete; a failure at any point (full disk,
     an interrupt) leaves an existing ``out_fmu`` untouched and no temporary file.

@@ -12,7 +12,7 @@ import argparse
 import sys
 
 from fmu_builder import BACKENDS
-from fmu_builder.files import check_output, describe_os_error
+from shipid_common.files import check_output, describe_os_error
 
 
 def _build(args) -> int:

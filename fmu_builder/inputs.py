@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fmu_builder.files import atomic_write
+from shipid_common.files import atomic_write
 
 
 def write_rudder_csv(path, t, delta) -> Path:

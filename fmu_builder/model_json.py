@@ -1,7 +1,7 @@
 """Read and check a shipid model JSON without importing shipid.
 
 The model JSON (written by ``shipid.model.ShipModel.save``) is the only contract between shipid
-and fmu_builder. It is checked completely by :func:`shipid_schema.check_model`, the one validator
+and fmu_builder. It is checked completely by :func:`shipid_common.model_format.check_model`, the one validator
 that shipid uses too, before anything is generated: every field's type and allowed values,
 finite numbers, consistent shapes, the exponents of the optional polynomial terms
 (``monomials``: non-negative integers, total degree >= 1, with one ``monomial_weights`` entry
@@ -17,14 +17,14 @@ import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from shipid_schema import (ESTIMATORS, EXPANSION_FORMAT, FORMAT, INITIAL_STATE, INPUTS, INTEGRATORS,
+from shipid_common.model_format import (ESTIMATORS, EXPANSION_FORMAT, FORMAT, INITIAL_STATE, INPUTS, INTEGRATORS,
                            KERNELS, OUTPUTS, SCHEMA_VERSION, ModelFormatError, check_model)
 
 __all__ = ["EXPANSION_FORMAT", "Expansion", "FORMAT", "INITIAL_STATE", "INPUTS", "INTEGRATORS", "KERNELS",
            "ModelData", "ModelJSONError", "OUTPUTS", "SCHEMA_VERSION", "load_model", "parse_model"]
 
 #: A model JSON file is not a shipid model that fmu_builder can compile: the shared
-#: :class:`shipid_schema.ModelFormatError` (a ValueError), under the name fmu_builder has used.
+#: :class:`shipid_common.model_format.ModelFormatError` (a ValueError), under the name fmu_builder has used.
 ModelJSONError = ModelFormatError
 
 
@@ -181,7 +181,7 @@ def _envelope(values, fill: float) -> list:
 
 
 def parse_model(data: dict, text: str | None = None, path: Path | None = None) -> ModelData:
-    """Check a decoded model JSON object (:func:`shipid_schema.check_model`, the check shipid
+    """Check a decoded model JSON object (:func:`shipid_common.model_format.check_model`, the check shipid
     makes too) and return its :class:`ModelData`.
 
     Raises

@@ -17,7 +17,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from fmu_builder.files import atomic_write
+from shipid_common.files import atomic_write
 from fmu_builder.model_json import FORMAT, load_model
 
 __all__ = ["FMI_VERSIONS", "MODEL_FORMAT", "SLAVE_MODULE", "SLAVE_SOURCE", "build", "publish"]
@@ -70,7 +70,7 @@ def build(model_json, out_fmu, fmi_version: int = 2) -> Path:
         raise ValueError(f"out_fmu {str(out_fmu)!r}: expected a file name ending in '.fmu'")
     if not model_json.is_file():
         raise FileNotFoundError(f"model JSON not found: {model_json}")
-    # the whole model is checked (shipid_schema, as shipid and the C backend check it) before
+    # the whole model is checked (shipid_common.model_format, as shipid and the C backend check it) before
     # anything is written or the slave (which PythonFMU instantiates to describe it) runs
     model = load_model(model_json)
     data = json.loads(model.text)
@@ -108,7 +108,7 @@ def build(model_json, out_fmu, fmi_version: int = 2) -> Path:
 
 
 def publish(built: Path, out_fmu: Path) -> Path:
-    """Copy the finished FMU ``built`` to ``out_fmu`` (:func:`fmu_builder.files.atomic_write`).
+    """Copy the finished FMU ``built`` to ``out_fmu`` (:func:`shipid_common.files.atomic_write`).
 
     The FMU appears under its name only when complete; a failure at any point (full disk, an
     interrupt) leaves an existing ``out_fmu`` untouched and no temporary file.

@@ -17,7 +17,7 @@ Steps (c) and (d) load the binary in a child Python process, so that a broken bi
 the caller; a crash or a hang is itself reported as a problem.
 
 Before anything is loaded, the FMU must be fmu_builder's own: ``resources/model.json`` must pass
-the shared model validator (:func:`shipid_schema.check_model`), and what the FMU holds must be
+the shared model validator (:func:`shipid_common.model_format.check_model`), and what the FMU holds must be
 what fmu_builder generates from that model -- for a C FMU ``sources/model_data.c``, the other
 sources, ``sources/buildDescription.xml`` and ``modelDescription.xml`` (all but its generation
 date), for a pythonfmu FMU the slave script and PythonFMU's own binary. An FMU whose sources are

@@ -5,11 +5,11 @@ import json
 from pathlib import Path
 
 from shipid.errors import ModelError
-from shipid.files import atomic_write
+from shipid_common.files import atomic_write
 
 
 def write_json(path: str | Path, data: dict) -> Path:
-    """Write ``data`` as indented JSON (atomically: :func:`shipid.files.atomic_write`); returns
+    """Write ``data`` as indented JSON (atomically: :func:`shipid_common.files.atomic_write`); returns
     the path."""
     path = Path(path)
     text = json.dumps(data, indent=1)

@@ -25,7 +25,7 @@ from dataclasses import asdict, dataclass, field
 import control
 import numpy as np
 
-from shipid.files import atomic_write
+from shipid_common.files import atomic_write
 from shipid.records import Record
 
 #: Largest rudder limit (rad) and rudder rate (rad/s) a design accepts: 90 deg and 90 deg/s. A

@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from shipid.errors import ExtrapolationWarning, ModelError, RecordError
-from shipid.files import atomic_write
+from shipid_common.files import atomic_write
 from shipid.metrics import maneuver_metrics
 from shipid.plotting import save_record_plot
 

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from shipid.errors import ExtrapolationWarning, RecordError
-from shipid.files import atomic_write
+from shipid_common.files import atomic_write
 from shipid.records import Record
 
 #: Channels whose errors are reported (SI units: m/s, m/s, rad/s, rad).
@@ -102,7 +102,7 @@ def evaluate(model, records, *, plot_dir: str | Path | None = None, **options) -
 
 def figure_name(k: int, label: str) -> str:
     """The name of :func:`evaluate`'s figure of its ``k``-th record (label ``label``), known before
-    the work so that a command can check it (``shipid.files.check_output_folder``)."""
+    the work so that a command can check it (``shipid_common.files.check_output_folder``)."""
     return f"{k:02d}_{_slug(label)}.png"
 
 

@@ -39,8 +39,8 @@ import numpy as np
 from shipid._jsonfile import read_json, write_json
 from shipid.errors import ModelError
 # the format's constants are defined once, in the validator shared with fmu_builder
-from shipid_schema import ESTIMATORS, KERNELS, SCHEMA_VERSION, ModelFormatError, check_expansion
-from shipid_schema import EXPANSION_FORMAT as FORMAT
+from shipid_common.model_format import ESTIMATORS, KERNELS, SCHEMA_VERSION, ModelFormatError, check_expansion
+from shipid_common.model_format import EXPANSION_FORMAT as FORMAT
 
 _NUMBER = {"type": "number"}
 _VECTOR = {"type": "array", "items": _NUMBER}
@@ -314,7 +314,7 @@ class KernelExpansion:
     def from_dict(cls, data: dict, where: str = "expansion") -> "KernelExpansion":
         """Build from :meth:`to_dict` output; refuses another format, version or shape.
 
-        The object is first checked completely by :func:`shipid_schema.check_expansion`, the
+        The object is first checked completely by :func:`shipid_common.model_format.check_expansion`, the
         validator that fmu_builder uses too.
         """
         try:

@@ -47,7 +47,7 @@ from shipid.errors import DivergenceError, ExtrapolationWarning, ModelError
 from shipid.expansion import KernelExpansion
 from shipid.records import MAX_YAW_RATE_RAD, SURGE_LIMITS
 # the model format's constants are defined once, in the validator shared with fmu_builder
-from shipid_schema import (FORMAT, INITIAL_STATE, INPUTS, INTEGRATORS, OUTPUTS, SCHEMA_VERSION,
+from shipid_common.model_format import (FORMAT, INITIAL_STATE, INPUTS, INTEGRATORS, OUTPUTS, SCHEMA_VERSION,
                            ModelFormatError, check_model)
 #: Correlation time of the band's model-error process, in units of L / u0 (see ShipModel.simulate).
 CORRELATION_LU = 0.25
@@ -671,7 +671,7 @@ class ShipModel:
     def from_dict(cls, data: dict, where: str = "model") -> "ShipModel":
         """Build from :meth:`to_dict` output; refuses another format, version or shape.
 
-        The object is first checked completely by :func:`shipid_schema.check_model`, the one
+        The object is first checked completely by :func:`shipid_common.model_format.check_model`, the one
         validator that fmu_builder uses too, so both refuse the same files with the same message.
         """
         try:

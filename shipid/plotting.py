@@ -12,7 +12,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from shipid.files import atomic_write
+from shipid_common.files import atomic_write
 from shipid.records import Record
 
 __all__ = ["plot_record", "save_record_plot"]

@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from shipid.errors import RecordError
-from shipid.files import atomic_write
+from shipid_common.files import atomic_write
 from shipid.maneuvers import Maneuver
 from shipid.scaling import FroudeScaling, G
 

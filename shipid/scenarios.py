@@ -45,7 +45,7 @@ import numpy as np
 
 from shipid.autopilot import HeadingAutopilot
 from shipid.cosim import CosimResult, run_closed_loop
-from shipid.files import atomic_write
+from shipid_common.files import atomic_write
 
 DEG = math.pi / 180.0
 #: Settling band: a fraction of the course change, with a floor in degrees.

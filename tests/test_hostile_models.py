@@ -4,7 +4,7 @@ Every case starts from one small valid model (tests/fmu_models.rvr_like_model, 1
 monomials per output) and changes one thing. A file that is not a valid model is refused, before
 anything is written, by ``fmu_builder.build`` (C backend, FMI 2 and 3, and the pythonfmu
 backend) and by ``shipid.model.ShipModel.load``, all with the same message naming the field
-(shipid_schema is the one validator of both). A name that is legitimate text (quotes, ``*/``,
+(shipid_common.model_format is the one validator of both). A name that is legitimate text (quotes, ``*/``,
 ``%n``, trigraphs, non-ASCII, HTML) builds, and the FMU's sources hold it only as the integer
 byte array ``sm_name``. The marker tests put a constructor that would touch a file into every
 place of the model where text goes, in every comment-breaking spelling, and show that nothing
@@ -38,7 +38,7 @@ from fmu_builder.model_json import ModelJSONError  # noqa: E402
 from fmu_builder.validate import validate  # noqa: E402
 from shipid.errors import ModelError  # noqa: E402
 from shipid.model import ShipModel  # noqa: E402
-from shipid_schema import MAX_SHIP_NAME  # noqa: E402
+from shipid_common.model_format import MAX_SHIP_NAME  # noqa: E402
 
 needs_cc = pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler (cc)")
 
@@ -213,7 +213,7 @@ def test_hostile_model_is_refused_by_both_packages(base, tmp_path, case, change,
 
 def test_every_saved_model_passes_the_validator():
     """The validator accepts every model the project ships (it is not stricter than the format)."""
-    from shipid_schema import check_model
+    from shipid_common.model_format import check_model
 
     files = sorted((Path(__file__).resolve().parents[1] / "models").glob("*.json"))
     assert len(files) >= 20

@@ -1,4 +1,4 @@
-"""No input overwritten, no half-written output (shipid.files, fmu_builder.files, every command).
+"""No input overwritten, no half-written output (shipid_common.files and every command).
 
 - Every command with an output refuses an output that is one of its inputs, however it is spelt
   (the same name, ``./name``, an absolute path, a symlink, a hard link): exit 2, one stderr line
@@ -22,8 +22,7 @@ from pathlib import Path
 
 import pytest
 
-import fmu_builder.files
-import shipid.files
+from shipid_common import files
 from fmu_builder.cli import main as fmu_builder_main
 from shipid.cli import main as shipid_main
 from shipid.tank import run_maneuver
@@ -31,7 +30,6 @@ from shipid.tank import run_maneuver
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from fmu_models import rvr_like_model  # noqa: E402
 
-MODULES = (shipid.files, fmu_builder.files)
 OLD = b"# the user's file: must survive\n1,2,3\n"
 
 
@@ -300,8 +298,7 @@ def test_a_failed_write_keeps_the_old_file(tmp_path, work, capsys, monkeypatch, 
     assert sorted(p.name for p in tmp_path.iterdir()) == [name]  # no temporary file left
 
 
-@pytest.mark.parametrize("files", MODULES, ids=lambda m: m.__name__)
-def test_atomic_write_writer_error_keeps_the_old_file(tmp_path, files):
+def test_atomic_write_writer_error_keeps_the_old_file(tmp_path):
     target = tmp_path / "model.json"
     target.write_bytes(OLD)
     with pytest.raises(files.OutputError) as err:
@@ -317,8 +314,7 @@ def test_atomic_write_writer_error_keeps_the_old_file(tmp_path, files):
     assert target.read_bytes() == OLD and [p.name for p in tmp_path.iterdir()] == ["model.json"]
 
 
-@pytest.mark.parametrize("files", MODULES, ids=lambda m: m.__name__)
-def test_atomic_write_keeps_modes_links_and_devices(tmp_path, files):
+def test_atomic_write_keeps_modes_links_and_devices(tmp_path):
     target = tmp_path / "a.csv"
     target.write_bytes(OLD)
     os.chmod(target, 0o640)
@@ -352,8 +348,7 @@ KILLED_WRITER = textwrap.dedent("""
 """)
 
 
-@pytest.mark.parametrize("files", MODULES, ids=lambda m: m.__name__)
-def test_kill_9_mid_write_leaves_the_old_file(tmp_path, files):
+def test_kill_9_mid_write_leaves_the_old_file(tmp_path):
     """SIGKILL runs no more code: the old file is whole, and the only other file is the killed
     writer's own temporary ``.model.json.<random>.part``; a later write is not confused by it."""
     target = tmp_path / "model.json"
@@ -377,8 +372,7 @@ def test_kill_9_mid_write_leaves_the_old_file(tmp_path, files):
     assert sorted(tmp_path.iterdir()) == sorted([target, stale[0]])  # the stale file untouched
 
 
-@pytest.mark.parametrize("files", MODULES, ids=lambda m: m.__name__)
-def test_check_output_messages(tmp_path, files, monkeypatch):
+def test_check_output_messages(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "a.csv").write_bytes(OLD)
     (tmp_path / "d").mkdir()
@@ -406,11 +400,3 @@ def test_check_output_messages(tmp_path, files, monkeypatch):
     assert files.describe_os_error(FileNotFoundError(errno.ENOENT, "No such file or directory", "m.json")) \
         == "m.json: No such file or directory"
     assert files.describe_os_error(FileNotFoundError("--tune needs --holdout RECORD")) == "--tune needs --holdout RECORD"
-
-
-def test_the_two_modules_are_the_same_code():
-    """fmu_builder.files is shipid.files but for its docstring (fmu_builder may not import shipid)."""
-    def body(module):
-        text = Path(module.__file__).read_text(encoding="utf-8")
-        return text[text.index('"""', 3) + 3:]
-    assert body(shipid.files) == body(fmu_builder.files)

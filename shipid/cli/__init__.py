@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 
 from shipid.errors import ModelError, RecordError
-from shipid.files import describe_os_error
+from shipid_common.files import describe_os_error
 
 _PACKAGE = Path(__file__).resolve().parents[1]
 

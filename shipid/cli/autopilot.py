@@ -72,7 +72,7 @@ def run(args) -> int:
               file=sys.stderr)
         return 2
     if args.figures is not None:  # before the design and the co-simulations
-        from shipid.files import check_output_folder
+        from shipid_common.files import check_output_folder
 
         check_output_folder(args.figures, [args.fmu], option="--figures",
                             names=["autopilot_bode.png"] + [f"autopilot_{n}.png" for n in names])

@@ -58,7 +58,7 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     """Read the table, write the record, say what was read."""
-    from shipid.files import check_output
+    from shipid_common.files import check_output
     from shipid.io.table import read_table
 
     check_output(args.output, [args.table])

@@ -12,7 +12,7 @@ def register(subparsers):
 
 def run(args) -> int:
     from shipid.demo import MODEL_FILES, run_demo, saved_model_path
-    from shipid.files import check_output_folder
+    from shipid_common.files import check_output_folder
 
     saved = [saved_model_path(method) for method in MODEL_FILES]  # the demo's inputs
     check_output_folder(args.out, saved, names=[f"kcs_{method}.json" for method in MODEL_FILES]

@@ -24,7 +24,7 @@ def run(args) -> int:
     import sys
 
     from shipid.evaluate import evaluate, figure_name, summary_table
-    from shipid.files import check_output_folder
+    from shipid_common.files import check_output_folder
     from shipid.io import read_record
     from shipid.model import ShipModel
 

@@ -135,7 +135,7 @@ def register(subparsers):
 
 
 def run(args) -> int:
-    from shipid.files import check_output
+    from shipid_common.files import check_output
     from shipid.metrics import maneuver_metrics
 
     if args.output:

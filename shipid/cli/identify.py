@@ -77,7 +77,7 @@ def register(subparsers):
 
 
 def run(args) -> int:
-    from shipid.files import check_output
+    from shipid_common.files import check_output
     from shipid.identify import hyperparameters, identify
     from shipid.io import read_record
 

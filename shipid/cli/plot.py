@@ -24,7 +24,7 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     """Read the record and write its figure; prints the PNG's path."""
-    from shipid.files import check_output
+    from shipid_common.files import check_output
     from shipid.plotting import save_record_plot
 
     output = Path(args.output) if args.output else Path(Path(args.file).stem + ".png")

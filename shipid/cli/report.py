@@ -54,7 +54,7 @@ def _setting(name: str, value) -> str:
 
 def run(args) -> int:
     from shipid.evaluate import evaluate, figure_name, summary_table
-    from shipid.files import atomic_write, check_output, check_output_folder
+    from shipid_common.files import atomic_write, check_output, check_output_folder
     from shipid.io import read_record
     from shipid.model import ShipModel
 

@@ -40,7 +40,7 @@ def run(args) -> int:
     import numpy as np
 
     from shipid.errors import ExtrapolationWarning, ModelError
-    from shipid.files import atomic_write, check_output
+    from shipid_common.files import atomic_write, check_output
     from shipid.metrics import maneuver_metrics
     from shipid.model import ShipModel
 

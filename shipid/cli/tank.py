@@ -35,7 +35,7 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     """Simulate and write the record; prints one line saying what was written."""
-    from shipid.files import check_output
+    from shipid_common.files import check_output
     from shipid.tank import run_maneuver
 
     check_output(args.output)  # a folder, a missing folder: refused before the simulation

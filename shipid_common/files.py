@@ -1,10 +1,6 @@
-"""Writing fmu_builder's files safely: never over one of the inputs, never half-written.
+"""Writing the user's files safely: never over one of the inputs, never half-written.
 
-The same two functions as ``shipid.files`` (the same behaviour and messages), kept separately
-because ``fmu_builder`` must not import ``shipid`` (the model JSON is their only contract; the
-import graph is tested); ``tests/test_output_safety.py`` runs the same cases on both.
-
-Two rules hold for every file fmu_builder writes (rudder CSVs, system structures):
+Two rules hold for every file shipid and fmu_builder write (models, expansions, record CSVs, figures, reports):
 
 - :func:`check_output` (and :func:`check_output_folder` for a folder of outputs) refuses, before
   any work starts, an output that is one of the inputs (also through a symlink, a ``./`` or
