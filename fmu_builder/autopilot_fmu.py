@@ -18,14 +18,14 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
+import math
+import numbers
 import shutil
 import tempfile
-import zipfile
 from pathlib import Path
 from xml.sax.saxutils import escape
 
-from fmu_builder.c_backend import INCLUDE, compile_shared, model_identifier_for
+from fmu_builder.c_backend import INCLUDE, compile_shared, model_identifier_for, write_archive
 
 HERE = Path(__file__).resolve().parent
 SOURCE = HERE / "autopilot_fmu.c"
@@ -52,10 +52,15 @@ UNITS = {"rad": {"rad": 1}, "rad/s": {"rad": 1, "s": -1}, "rad.s": {"rad": 1, "s
 
 
 def _parameters(gains) -> dict:
+    """The parameter start values: the defaults, overridden by ``gains``; each a finite number
+    (it is written into the shipped C source as a literal, so nothing else may reach it)."""
     values = dict(DEFAULTS)
     for name, value in (gains or {}).items():
-        if name in PARAMETERS:
-            values[name] = float(value)
+        if name not in PARAMETERS:
+            continue
+        if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value):
+            raise ValueError(f"gains[{name!r}]: expected a finite number, got {value!r}")
+        values[name] = float(value)
     return values
 
 
@@ -143,13 +148,7 @@ def build_autopilot(out_fmu, gains=None, *, cc: str | None = None) -> Path:
         compile_shared([src / SOURCE.name], src, binaries / f"{ident}.so", cc=cc)
         (root / "modelDescription.xml").write_text(render_model_description(ident, guid, values),
                                                    encoding="utf-8")
-        out_fmu.parent.mkdir(parents=True, exist_ok=True)
-        part = out_fmu.with_name(out_fmu.name + ".part")
-        with zipfile.ZipFile(part, "w", compression=zipfile.ZIP_DEFLATED) as zf:
-            for path in sorted(root.rglob("*")):
-                if path.is_file():
-                    zf.write(path, path.relative_to(root).as_posix())
-        os.replace(part, out_fmu)
+        write_archive(root, out_fmu)
     return out_fmu
 
 

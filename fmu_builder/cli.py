@@ -3,7 +3,7 @@
 ::
 
     fmu-builder build model.json -o KCS.fmu [--backend c|pythonfmu] [--fmi-version 2|3]
-    fmu-builder validate KCS.fmu [--model model.json]
+    fmu-builder validate KCS.fmu [--model model.json] [--trusted]
     fmu-builder rudder-csv --turn -35 --duration 60 --step 0.5 -o turn35.csv
 """
 from __future__ import annotations
@@ -29,7 +29,7 @@ def _validate(args) -> int:
         from fmu_builder.validate import validate
     except ImportError as err:
         raise NotImplementedError(f"fmu_builder.validate is not available ({err})") from None
-    problems = validate(args.fmu, model_json=args.model)
+    problems = validate(args.fmu, model_json=args.model, trusted=args.trusted)
     for problem in problems:
         print(problem)
     if problems:
@@ -68,6 +68,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("fmu", help="FMU to check")
     p.add_argument("--model", default=None,
                    help="model JSON to compare the outputs against (default: the FMU's resources/model.json)")
+    p.add_argument("--trusted", action="store_true",
+                   help="load the binary even when the FMU's sources or model description are not "
+                        "what fmu_builder generates from its model.json (only for an FMU you built "
+                        "or edited yourself: loading a binary runs its code)")
     p.set_defaults(func=_validate)
     p = sub.add_parser("rudder-csv", help="write a turning-circle rudder input file for fmpy simulate")
     p.add_argument("--turn", type=float, required=True, metavar="DELTA",

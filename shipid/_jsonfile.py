@@ -23,6 +23,8 @@ def read_json(path: str | Path, what: str) -> dict:
     path = Path(path)
     try:
         return json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, json.JSONDecodeError) as err:
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
         reason = err.strerror if isinstance(err, OSError) and err.strerror else err
         raise ModelError(f"{path}: cannot read {what} ({reason})") from None
+    except RecursionError:  # a hostile file of deeply nested lists
+        raise ModelError(f"{path}: cannot read {what} (nested too deeply for JSON of shipid's)") from None

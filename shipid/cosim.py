@@ -34,6 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from shipid.autopilot import HeadingAutopilot
+from shipid.conventions import check_steps
 from shipid.errors import DivergenceError, ModelError
 
 STATES = ("u", "v", "r", "psi", "x", "y")
@@ -411,6 +412,7 @@ def run_closed_loop(ship, pilot: HeadingAutopilot, reference, duration: float, s
         rng = np.random.default_rng(seed)
     if hasattr(reference, "reset"):
         reference.reset()
+    check_steps(duration, step, "step")
     n = int(round(duration / step))
     if n < 1:
         raise ValueError(f"duration {duration!r} s is shorter than one step of {step!r} s")

@@ -43,6 +43,7 @@ from pathlib import Path
 import numpy as np
 
 from shipid._jsonfile import read_json, write_json
+from shipid.conventions import check_steps
 from shipid.errors import DivergenceError, ExtrapolationWarning, ModelError
 from shipid.expansion import KernelExpansion
 from shipid.records import MAX_YAW_RATE_RAD, SURGE_LIMITS
@@ -397,6 +398,7 @@ class ShipModel:
         step = float(dt if dt is not None else self.dt)
         if not (math.isfinite(step) and step > 0):
             raise ModelError(f"dt {dt!r}; expected a positive output step in s")
+        check_steps(duration, step, "dt", unit_step=self.dt)
         n = max(1, int(round(duration / step)))
         t = t0 + step * np.arange(n + 1)
         rate, limit = self._actuator(rudder_rate, rudder_limit)

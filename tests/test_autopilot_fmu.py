@@ -169,3 +169,11 @@ def test_pythonfmu_ship_in_both_systems(fmus, design):
     ecos = run_ecos(write_ssp(tmp / "py.ssp", ship, fmus["autopilot"], psi_ref=PSI_REF, state0=STATE0), H, n)
     assert np.max(np.abs(cosim["state"] - ref.state[1:]) / scale) <= 1e-9
     assert np.max(np.abs(ecos["state"] - ref.state) / scale) <= 1e-9
+
+
+@pytest.mark.parametrize("value", [float("nan"), float("inf"), "0.5", True, None])
+def test_gains_that_are_not_finite_numbers_are_refused(tmp_path, value):
+    """The gains are written into the shipped C source as literals: only finite numbers may be."""
+    with pytest.raises(ValueError, match=r"gains\['Kp'\]: expected a finite number"):
+        build_autopilot(tmp_path / "Autopilot.fmu", {"Kp": value})
+    assert list(tmp_path.iterdir()) == []

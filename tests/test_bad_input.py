@@ -203,3 +203,25 @@ def test_the_library_refuses_the_same_values(inputs):
     t[100:] += GAP_S
     with pytest.raises(RecordError, match=re.escape("time jumps from 9.9 s to 100010 s after sample 99")):
         rec.with_channels(t=t)
+
+
+def test_every_simulation_refuses_a_step_count_beyond_the_bound():
+    """Python callers of the model and the tank get the command line's bound
+    (shipid.conventions.MAX_STEPS): refused at once instead of running for days."""
+    from shipid.errors import ModelError
+    from shipid.model import ShipModel
+    from shipid.programs import Zigzag
+    from shipid.tank import simulate
+
+    model = ShipModel.load(MODEL)
+    calls = [
+        (lambda: model.simulate("zigzag 10 10", 100.0, dt=1e-9), "100 s in steps of 1e-09 s is 1e+11 steps"),
+        (lambda: model.simulate("zigzag 10 10", 100.0, dt=1e9), "dt 1e+09 s is longer than the maneuver (100 s)"),
+        (lambda: simulate("kcs", Zigzag(0.17, 0.17), 100.0, dt=1e-9, output_dt=1e-9),
+         "100 s in steps of 1e-09 s is 1e+11 steps"),
+    ]
+    for call, said in calls:
+        start = time.perf_counter()
+        with pytest.raises(ModelError, match=re.escape(said)):
+            call()
+        assert time.perf_counter() - start < 1.0

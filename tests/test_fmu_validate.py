@@ -316,3 +316,17 @@ def test_edited_fmu_is_not_loaded(fmus, tmp_path, key, member, expected):
     assert all(p.message.endswith("the binary is not loaded") for p in problems), problems
     # the same FMU, trusted: the binary is loaded and checks (c) and (d) run
     assert not any(p.message.endswith("not loaded") for p in validate(broken, trusted=True))
+
+
+@needs_cc
+def test_cli_refuses_to_load_an_edited_fmu_unless_trusted(fmus, tmp_path, capsys):
+    """``fmu-builder validate`` on an FMU whose C source was edited: exit 1, the source named,
+    its binary not loaded; ``--trusted`` loads it (and the binary's own checks then pass)."""
+    from fmu_builder.cli import main
+
+    broken = rewrite(fmus["c2"], tmp_path / "B.fmu", "sources/shipmodel.c", lambda data: data + b"\n")
+    assert main(["validate", str(broken)]) == 1
+    out = capsys.readouterr().out.splitlines()
+    assert len(out) == 1 and out[0].startswith("sources/shipmodel.c: ") and out[0].endswith("the binary is not loaded")
+    assert main(["validate", "--trusted", str(broken)]) == 0
+    assert capsys.readouterr().out.strip() == f"{broken}: valid"

@@ -482,3 +482,19 @@ def test_shipid_never_writes_a_model_it_cannot_read(base, tmp_path):
         replace(model.expansions["u"], hyperparameters={"C": math.inf}).save(path)
     assert path.read_text() == "the user's file"
     assert ShipModel.load(model.save(path)).ship == "BASE"
+
+
+@pytest.mark.parametrize("content, said", [
+    (b"\xff\xfe{\x00}", "cannot read"),             # UTF-16 bytes, not UTF-8
+    (b"[" * 100_000 + b"]" * 100_000, "nested too deeply|maximum recursion|cannot read"),
+    (b"", "cannot read"),
+], ids=["not UTF-8", "nested 100,000 deep", "empty"])
+def test_unreadable_model_file_is_one_error(tmp_path, content, said):
+    """A file that is not JSON text at all: each reader names the file, and nothing is built."""
+    path = tmp_path / "bad.json"
+    path.write_bytes(content)
+    with pytest.raises(ModelError, match=f"{re.escape(str(path))}: .*({said})"):
+        ShipModel.load(path)
+    with pytest.raises(ModelJSONError, match=re.escape(str(path))):
+        build(path, tmp_path / "B.fmu", backend="pythonfmu")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.json"]

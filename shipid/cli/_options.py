@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import math
 
+from shipid.conventions import MAX_STEPS, check_steps
 from shipid.errors import ModelError
 
 __all__ = [
@@ -39,12 +40,6 @@ __all__ = [
     "positive_int",
     "time_window",
 ]
-
-#: Most time steps a command-line simulation may take (10 million): a Python simulation steps
-#: some 10^5 times a second, so more is a mistake of units (``--dt 1e-9``, ``--duration 1e12``),
-#: not a maneuver.
-MAX_STEPS = 10_000_000
-
 
 def _named(check, expected: str):
     check.expected = expected
@@ -144,36 +139,3 @@ def time_window(text: str) -> tuple:
     if t0 is not None and t1 is not None and not t0 < t1:
         raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}")
     return (t0, t1)
-
-
-def check_steps(duration: float, step: float, what: str = "--dt", unit_step: float | None = None) -> int:
-    """Refuse a simulation whose step is longer than its duration or that would take more than
-    :data:`MAX_STEPS` steps; returns the number of steps.
-
-    Parameters
-    ----------
-    duration : float
-        Simulated time, s.
-    step : float
-        The output (communication) step, s, named ``what`` in the message.
-    what : str
-        The option that gave ``step``.
-    unit_step : float, optional
-        The model's internal step, s, when it is finer than ``step`` (each output step is split
-        into internal steps of at most this).
-
-    Raises
-    ------
-    ModelError
-        With the step, the duration and the bound.
-    """
-    if step > duration:
-        raise ModelError(f"{what} {step:g} s is longer than the maneuver ({duration:g} s); "
-                         "expected a step of at most the duration")
-    finest = min(step, unit_step) if unit_step else step
-    steps = duration / finest
-    if steps > MAX_STEPS:
-        raise ModelError(
-            f"{duration:g} s in steps of {finest:g} s is {steps:.3g} steps; expected at most "
-            f"{MAX_STEPS:,} (a longer {what} or a shorter --duration)")
-    return int(math.ceil(steps))

@@ -18,6 +18,7 @@ import warnings
 import numpy as np
 from scipy.optimize import brentq
 
+from shipid.conventions import check_steps
 from shipid.maneuvers import rudder_beyond
 from shipid.programs import PseudoRandom, Replay, RudderActuator
 from shipid.records import Record, RecordMeta
@@ -273,6 +274,7 @@ def simulate(ship, program, duration_s: float, dt: float = 0.01, output_dt: floa
     every = int(round(output_dt / dt))
     if every < 1 or abs(every * dt - output_dt) > 1e-9 * output_dt:
         raise ValueError(f"output_dt must be a whole multiple of dt; got output_dt={output_dt!r}, dt={dt!r}")
+    check_steps(duration_s, dt, "dt")
     n_steps = int(math.ceil(duration_s / dt - 1e-9))
     n_out = n_steps // every + 1
     if n_out < 2:
