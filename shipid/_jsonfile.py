@@ -6,6 +6,7 @@ from pathlib import Path
 
 from shipid.errors import ModelError
 from shipid_common.files import atomic_write
+from shipid_common.model_format import ModelFormatError
 
 
 def write_json(path: str | Path, data: dict) -> Path:
@@ -16,6 +17,16 @@ def write_json(path: str | Path, data: dict) -> Path:
     with atomic_write(path) as fh:
         fh.write(text)
     return path
+
+
+def write_checked_json(path: str | Path, data: dict, check) -> Path:
+    """Write ``data`` as :func:`write_json` does once ``check(data, str(path))`` (a validator of
+    :mod:`shipid_common.model_format`) accepts it; a refusal raises ModelError and writes nothing."""
+    try:
+        check(data, str(path))
+    except ModelFormatError as err:
+        raise ModelError(f"not saved: {err}") from None
+    return write_json(path, data)
 
 
 def read_json(path: str | Path, what: str) -> dict:

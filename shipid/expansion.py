@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from shipid._jsonfile import read_json, write_json
+from shipid._jsonfile import read_json, write_checked_json
 from shipid.errors import ModelError
 # the format's constants are defined once, in the validator shared with fmu_builder
 from shipid_common.model_format import ESTIMATORS, KERNELS, SCHEMA_VERSION, ModelFormatError, check_expansion
@@ -348,12 +348,7 @@ class KernelExpansion:
     def save(self, path: str | Path) -> Path:
         """Write the expansion as JSON; returns the path. The JSON is checked as :meth:`load`
         checks it before anything is written (ModelError, ``path`` left as it was)."""
-        data = self.to_dict()
-        try:
-            check_expansion(data, str(path))
-        except ModelFormatError as err:
-            raise ModelError(f"not saved: {err}") from None
-        return write_json(path, data)
+        return write_checked_json(path, self.to_dict(), check_expansion)
 
     @classmethod
     def load(cls, path: str | Path) -> "KernelExpansion":

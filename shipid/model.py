@@ -42,7 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
-from shipid._jsonfile import read_json, write_json
+from shipid._jsonfile import read_json, write_checked_json
 from shipid.conventions import check_steps
 from shipid.errors import DivergenceError, ExtrapolationWarning, ModelError
 from shipid.expansion import KernelExpansion
@@ -702,12 +702,7 @@ class ShipModel:
         could not be read back (a ship name with a control character, NaN in the provenance)
         raises ModelError and leaves ``path`` as it was.
         """
-        data = self.to_dict()
-        try:
-            check_model(data, str(path))
-        except ModelFormatError as err:
-            raise ModelError(f"not saved: {err}") from None
-        return write_json(path, data)
+        return write_checked_json(path, self.to_dict(), check_model)
 
     @classmethod
     def load(cls, path: str | Path) -> "ShipModel":
