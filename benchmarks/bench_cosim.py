@@ -1,7 +1,7 @@
 """Autopilot co-simulation speed: real-time factor of a 1000 s course-keeping run (issue 6).
 
 The KCS model (RVR identified from the tank's noisy -10/-10 and -20/-20 zigzags, RK4 at 0.05 s)
-as the C FMU and as the pythonfmu FMU, stepped by ``shipid.cosim.run_closed_loop`` through fmpy
+as the C FMU and as the pythonfmu FMU, stepped by ``shipid.autopilot.cosim.run_closed_loop`` through fmpy
 with the heading autopilot in Python, against a constant yaw-moment disturbance (5 deg of
 equivalent rudder), for 1000 s of model-scale ship time at H = 0.1 s (10,000 communication steps);
 for reference the same loop with the Python model (``ShipModel.advance``) and the tank's MMG ship
@@ -33,7 +33,7 @@ SHIPS = {
 def _model(tmp):
     import warnings
 
-    from shipid.identify import identify
+    from shipid.identification.identify import identify
     from shipid.tank import run_maneuver
 
     train = [run_maneuver("kcs", "zigzag -10 -10", noise=True, seed=1),
@@ -48,8 +48,8 @@ def job(ship: str, duration: float = DURATION, step: float = STEP) -> dict:
     """One timed closed-loop run; returns the loop's wall time and the real-time factor."""
     import tempfile
 
-    from shipid.autopilot import HeadingAutopilot, Nomoto, design_pid
-    from shipid.cosim import FMUShip, ModelShip, TankShip, run_closed_loop
+    from shipid.autopilot.design import HeadingAutopilot, Nomoto, design_pid
+    from shipid.autopilot.cosim import FMUShip, ModelShip, TankShip, run_closed_loop
     from shipid.tank import SHIPS as TANK
 
     kcs = TANK["kcs"]
@@ -99,7 +99,7 @@ def run(ctx) -> list[Section]:
             ctx.log(f"      {res.describe()}: {res.message}")
     text = (f"Course keeping against a constant yaw-moment disturbance (5 deg of equivalent rudder), "
             f"{duration:g} s of KCS model-scale time at H = {STEP:g} s ({round(duration / STEP):,} "
-            "communication steps), the autopilot in Python (`shipid.cosim.run_closed_loop`). "
+            "communication steps), the autopilot in Python (`shipid.autopilot.cosim.run_closed_loop`). "
             "Real-time factor = simulated time / wall time of the loop; identification, FMU build "
             "and instantiation are outside the timed region.")
     return [Section(TITLE, text=text,

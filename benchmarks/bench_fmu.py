@@ -104,7 +104,7 @@ def _per_step(start, stop, steps):
 
 def job_python(model_json: str, step: float, steps: int, rate: float) -> dict:
     """``steps`` zigzag steps of ``ShipModel.advance`` (runs in a child process)."""
-    from shipid.model import ShipModel
+    from shipid.model.ship_model import ShipModel
 
     model = ShipModel.load(model_json)
     state = model.state_vector()

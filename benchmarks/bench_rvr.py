@@ -75,14 +75,14 @@ def make_data(n: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def _rvr_class():
-    """``shipid.rvr.RVR``, or the class named by ``SHIPID_BENCH_RVR="path.py:Class"``.
+    """``shipid.regression.rvr.RVR``, or the class named by ``SHIPID_BENCH_RVR="path.py:Class"``.
 
     The variable lets one benchmark another implementation (say a branch's) under the RVR row;
     BENCHMARKS.md names the class it measured.
     """
     override = os.environ.get("SHIPID_BENCH_RVR")
     if not override:
-        from shipid.rvr import RVR
+        from shipid.regression.rvr import RVR
         return RVR
     path, _, name = override.rpartition(":")
     spec = importlib.util.spec_from_file_location("_bench_rvr_override", path)
@@ -226,7 +226,7 @@ def skip_reason(name: str, n: int, done: dict, timeout: float = 600.0) -> str:
 
 # ----------------------------------------------------------------------------- run
 
-RVR_SOURCES = ("shipid/rvr.py", "shipid/_rvr_solver.py", "shipid/_rvr_kernel.py")
+RVR_SOURCES = ("shipid/regression/rvr.py", "shipid/regression/_rvr_solver.py", "shipid/regression/_rvr_kernel.py")
 
 
 def rvr_sources_note() -> str:
@@ -337,7 +337,7 @@ def results_section(done: dict, sizes, ctx) -> Section:
     elif sources:
         notes.insert(0, "**The RVR sources changed during the run**; the runs imported: "
                      + "; ".join(sources) + ".")
-    if classes and classes != ["shipid.rvr.RVR"]:
+    if classes and classes != ["shipid.regression.rvr.RVR"]:
         notes.insert(0, f"The RVR rows measured {', '.join(classes)} (SHIPID_BENCH_RVR).")
     return Section(TITLE, text=text, headers=headers, rows=rows, notes=notes)
 

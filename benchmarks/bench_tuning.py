@@ -5,16 +5,16 @@ on the HSVA 10/5 and 30/5 at 0.15 s, 2,501 samples; hold-out the 20/5, 5 segment
 nu-SVR expansions of about 1,260 support vectors each, fitted at C in (1, 5) x gamma in
 (0.01, 0.05, 0.2) for each output (18 fits, not timed), and the 216 models made of them scored:
 
-- ``batch float32``: :func:`shipid.tuning.product_scores` in single precision (the product
+- ``batch float32``: :func:`shipid.identification.tuning.product_scores` in single precision (the product
   search's screening), all 216 models as one batch;
 - ``batch float64``: the same in double precision;
-- ``one at a time``: :func:`shipid.tuning.holdout_score` of each model (its own
+- ``one at a time``: :func:`shipid.identification.tuning.holdout_score` of each model (its own
   ``ShipModel.simulate``, as the shared and coordinate searches score), 24 models spread over
   the 216.
 
 Each in a child process on one thread (see benchmarks/README.md). Needs the SIMMAN 2008 KVLCC2
 files (``$SHIPID_SIMMAN2008`` or ``../shared/data/simman2008_kvlcc2``, see
-:func:`shipid.io.simman.simman2008_dir`).
+:func:`shipid.records.io.simman.simman2008_dir`).
 """
 from __future__ import annotations
 
@@ -34,12 +34,12 @@ def job(work: str, n_models: int) -> dict:
 
     import numpy as np
 
-    from shipid.identify import fit_expansion, prepare_record, training_set
-    from shipid.io import read_record
-    from shipid.io.simman import simman2008_dir
-    from shipid.model import OUTPUTS
-    from shipid.model_grid import ModelGrid
-    from shipid.tuning import holdout_score, product_scores
+    from shipid.identification.identify import fit_expansion, prepare_record, training_set
+    from shipid.records.io import read_record
+    from shipid.records.io.simman import simman2008_dir
+    from shipid.model.ship_model import OUTPUTS
+    from shipid.model.grid import ModelGrid
+    from shipid.identification.tuning import holdout_score, product_scores
 
     warnings.simplefilter("ignore")
     hsva = simman2008_dir() / "hsva"

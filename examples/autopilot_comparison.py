@@ -1,8 +1,8 @@
 """The identified models and the tank ships under the same heading autopilot (issue 6, item 4).
 
 For each ship, the identified model is built as a C FMU and co-simulated through fmpy with the
-heading autopilot (:func:`shipid.scenarios.run_comparison`), beside the virtual tank's MMG ship of
-the same hull under the very same autopilot, over the scenario suite of :mod:`shipid.scenarios`
+heading autopilot (:func:`shipid.autopilot.scenarios.run_comparison`), beside the virtual tank's MMG ship of
+the same hull under the very same autopilot, over the scenario suite of :mod:`shipid.autopilot.scenarios`
 (course changes of 10, 20 and 45 deg; course keeping against a constant and a slowly varying
 yaw-moment disturbance, as an equivalent rudder offset at the plant input, and against sensor
 noise; line-of-sight waypoint following). The autopilot of each ship is designed once, from a
@@ -39,8 +39,8 @@ from pathlib import Path
 
 import numpy as np
 
-from shipid.io.simman import simman2008_dir
-from shipid.scenarios import SCENARIOS, run_comparison
+from shipid.records.io.simman import simman2008_dir
+from shipid.autopilot.scenarios import SCENARIOS, run_comparison
 
 ROOT = Path(__file__).resolve().parent.parent
 DATA = simman2008_dir()
@@ -49,8 +49,8 @@ METRICS = ("overshoot_deg", "settling_time_s", "rms_heading_error_deg", "max_hea
 
 
 def kcs_model(path: Path | None):
-    from shipid.identify import identify
-    from shipid.model import ShipModel
+    from shipid.identification.identify import identify
+    from shipid.model.ship_model import ShipModel
     from shipid.tank import run_maneuver
 
     if path is not None and path.is_file():
@@ -64,9 +64,9 @@ def kcs_model(path: Path | None):
 
 
 def kvlcc2_model(path: Path | None, data: Path):
-    from shipid.identify import identify
-    from shipid.io import read_record
-    from shipid.model import ShipModel
+    from shipid.identification.identify import identify
+    from shipid.records.io import read_record
+    from shipid.model.ship_model import ShipModel
 
     if path is not None and path.is_file():
         return ShipModel.load(path), str(path.relative_to(ROOT) if path.is_relative_to(ROOT) else path)
@@ -137,8 +137,8 @@ def system_check(fmu, design, out: Path) -> dict:
     """The KCS FMU + autopilot FMU from OSP (libcosimpy) and SSP (ecospy) vs the fmpy loop."""
     from fmu_builder.autopilot_fmu import build_autopilot
     from fmu_builder.autopilot_system import run_ecos, run_libcosim, write_osp, write_ssp
-    from shipid.autopilot import HeadingAutopilot, design_pid
-    from shipid.cosim import FMUShip, run_closed_loop
+    from shipid.autopilot.design import HeadingAutopilot, design_pid
+    from shipid.autopilot.cosim import FMUShip, run_closed_loop
     from shipid.tank import SHIPS
 
     kcs = SHIPS["kcs"]
@@ -194,7 +194,7 @@ def main(argv=None) -> int:
         fmu = fmu_builder.build(model.save(out / f"{tank}_model.json"), out / f"{tank.upper()}.fmu")
         res = run_comparison(fmu, tank, args.scenarios, step=args.step, out_dir=out / tank)
         g, m = res["gains"], res["margins"]
-        from shipid.autopilot import AutopilotDesign, Nomoto
+        from shipid.autopilot.design import AutopilotDesign, Nomoto
 
         design = AutopilotDesign(**{**{k: g[k] for k in g if k != "nomoto"}, "nomoto": Nomoto(**g["nomoto"])})
         design.bode_plot(out / f"{tank}_bode.png")

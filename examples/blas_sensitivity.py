@@ -17,7 +17,7 @@ The KCS model made on an Intel Xeon with its own kernels, before ``make`` pinned
     git show 0318532:models/kcs_rvr.json > /tmp/kcs_rvr_xeon.json
     python examples/blas_sensitivity.py --model /tmp/kcs_rvr_xeon.json
 
-Data: the SIMMAN 2008 KVLCC2 records (``shipid.io.simman.simman2008_dir``; see their DATA.md).
+Data: the SIMMAN 2008 KVLCC2 records (``shipid.records.io.simman.simman2008_dir``; see their DATA.md).
 """
 from __future__ import annotations
 
@@ -35,10 +35,10 @@ import json, sys
 sys.path.insert(0, {examples!r})
 import numpy as np
 import kvlcc2_nusvr_paper as K
-from shipid.identify import training_set
+from shipid.identification.identify import training_set
 from shipid.numerics import blas_architectures
-from shipid.preprocess import PAPER_STEP_S
-from shipid.rvr import RVR
+from shipid.training.preprocess import PAPER_STEP_S
+from shipid.regression.rvr import RVR
 recs = K.load_records(K.DEFAULT_DATA)
 ts = training_set([recs[k] for k in K.TRAIN], resample_dt=PAPER_STEP_S)
 X = (ts.X - ts.X.mean(0)) / ts.X.std(0)
@@ -53,8 +53,8 @@ import json, sys
 sys.path.insert(0, {examples!r})
 import numpy as np
 import kcs_rvm_paper as ex
-from shipid.identify import identify_like
-from shipid.model import ShipModel
+from shipid.identification.identify import identify_like
+from shipid.model.ship_model import ShipModel
 saved = ShipModel.load({model!r})
 train = ex.make_data(0)[0]
 again = identify_like(saved, {{r.meta.maneuver: r for r in train}})

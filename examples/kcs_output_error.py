@@ -3,17 +3,17 @@
 For every noise seed the RVM paper's KCS protocol (``examples/kcs_rvm_paper.py``: 465 samples of
 the noisy -10/-10 and -20/-20 zigzags, state n with rudder n+1, RK4 0.05 s) is identified with the
 settings and spline cutoff of the saved KCS model (``models/kcs_rvr.json``, found by its
-hold-out search on seed 0; not re-tuned per seed, :func:`shipid.identify.identify_like`), then
-refined by output error (:mod:`shipid.refine`) on the same training samples with the saved
+hold-out search on seed 0; not re-tuned per seed, :func:`shipid.identification.identify.identify_like`), then
+refined by output error (:mod:`shipid.identification.refine`) on the same training samples with the saved
 model's refinement options (``--channels`` replaces its channels), and then its basis is
-re-selected (:func:`shipid.refine.reselect_and_refine`, ``RESELECTIONS`` rounds of the KCS
+re-selected (:func:`shipid.identification.refine.reselect_and_refine`, ``RESELECTIONS`` rounds of the KCS
 example), and averaged with ``AVERAGED_RESELECTIONS`` re-selection (``average=True``: the
 project's KCS model). All four are scored on the 20/20 zigzag and the -35 turn of that seed against the
 record and the noise-free tank, and the two refined ones on the hold-out -15/-15 zigzag as the
 KCS example scores them (its ``HOLDOUT``, on the smoothed record): the column "picked" marks the
 one that example would keep. A last table gives each model's
 medians over the seeds and the seeds on which it meets every KCS number of issue 4. The hold-out column also gives the output-error misfit of the
-whole hold-out zigzag with its start fitted (:func:`shipid.refine.holdout_misfit`, mean square
+whole hold-out zigzag with its start fitted (:func:`shipid.identification.refine.holdout_misfit`, mean square
 in noise units on the refinement's channels; about 1 for a model that explains the record to
 its noise), shown for comparison and not used to pick.
 
@@ -29,10 +29,10 @@ import importlib.util
 import json
 from pathlib import Path
 
-from shipid.identify import identify_like, prepare_record
-from shipid.model import ShipModel
-from shipid.refine import holdout_misfit, refine_output_error, refinement_options, reselect_and_refine
-from shipid.tuning import holdout_score
+from shipid.identification.identify import identify_like, prepare_record
+from shipid.model.ship_model import ShipModel
+from shipid.identification.refine import holdout_misfit, refine_output_error, refinement_options, reselect_and_refine
+from shipid.identification.tuning import holdout_score
 
 ROOT = Path(__file__).resolve().parents[1]
 

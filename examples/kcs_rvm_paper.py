@@ -20,9 +20,9 @@ the RBF columns, every monomial of the standardised inputs (u, v, r, delta) up t
 Abkowitz-like polynomial part, 34 candidates; ``polynomial_degree=3``): one with the RBF columns
 (gamma tuned, 0 allowed) and one polynomial-only (gamma 0); both tuned by the same hold-out search,
 and the one with the better hold-out score is refined by output error (its weights fitted to
-the simulated trajectories and track of the same training samples, :mod:`shipid.refine`; row
+the simulated trajectories and track of the same training samples, :mod:`shipid.identification.refine`; row
 "... + output-error"). It is also refined with the basis re-selected twice
-(:func:`shipid.refine.reselect_and_refine`: the regression fitted again on targets from the
+(:func:`shipid.identification.refine.reselect_and_refine`: the regression fitted again on targets from the
 refined simulation plus the smoothed residual, then refined again; row "... + re-selected"),
 and the refined model is averaged with one re-selected refit (``average=True``: both bases in
 one expansion per output, the weights halved; row "... averaged ..."): a sparse basis chosen
@@ -54,10 +54,10 @@ from pathlib import Path
 import numpy as np
 
 from shipid.errors import ExtrapolationWarning, ModelError, RecordError
-from shipid.identify import hyperparameters, model_from_training_set, prepare_record, training_set
-from shipid.metrics import channel_errors, turning_metrics, zigzag_metrics
-from shipid.refine import refine_output_error, reselect_and_refine
-from shipid.tuning import holdout_score
+from shipid.identification.identify import hyperparameters, model_from_training_set, prepare_record, training_set
+from shipid.evaluation.metrics import channel_errors, turning_metrics, zigzag_metrics
+from shipid.identification.refine import refine_output_error, reselect_and_refine
+from shipid.identification.tuning import holdout_score
 from shipid.tank import HSVA_NOISE, SensorNoise, run_maneuver
 
 PAPER_SETTINGS = {
@@ -76,7 +76,7 @@ PAPER = {
 }
 WINDOWS = [(0.0, 72.85), (0.0, 84.35)]
 EVERY = [4, 3]
-#: Rounds of re-selection of the refined model's basis (shipid.refine.reselect_and_refine).
+#: Rounds of re-selection of the refined model's basis (shipid.identification.refine.reselect_and_refine).
 RESELECTIONS = 2
 #: Re-selections whose refined models are averaged with the refined one (average=True): the
 #: project's KCS model.
@@ -214,7 +214,7 @@ def main(argv=None) -> int:
     for method in ("rvm", "eps-svr", "nu-svr"):
         variants = [("paper", hyperparameters(method, **PAPER_SETTINGS[method]), None)]
         if not args.no_tune:
-            from shipid.tuning import dynamic_simulation_search
+            from shipid.identification.tuning import dynamic_simulation_search
 
             if method == "rvm":
                 grid = dict(grid={"gamma": (0.03, 0.1, 0.3), "noise_variance": (0.03, 0.1),
@@ -265,7 +265,7 @@ def main(argv=None) -> int:
                                         f"polynomial-dictionary RVRs ({score:.4g} m)")
         # Output-error refinement of the selected model on the same training samples: the
         # relevance vectors and monomials stay, the weights are fitted to the simulated
-        # trajectories and tracks (shipid.refine); the same with the basis re-selected on the
+        # trajectories and tracks (shipid.identification.refine); the same with the basis re-selected on the
         # refined simulation; and the refined model averaged with one re-selected refit (the
         # basis choices differ most in the terms that only the turn's extrapolation exercises:
         # the average hedges over them). The best of the three on the hold-out is the project's

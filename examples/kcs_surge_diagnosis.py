@@ -30,8 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
-from shipid.identify import fit_expansion, model_from_training_set, training_set
-from shipid.model import ShipModel
+from shipid.identification.identify import fit_expansion, model_from_training_set, training_set
+from shipid.model.ship_model import ShipModel
 from shipid.tank import get_ship, run_maneuver
 from shipid.tank.mmg import make_derivative
 

@@ -3,15 +3,15 @@
 Wang, Xu, Xia, Zou & Guedes Soares (Ocean Eng. 2020), SPEC.md section 1b, repeated on the HSVA
 free-running model tests (1:45.714) and checked against the MARIN full-scale runs:
 
-1. Pre-processing (:mod:`shipid.preprocess`): cubic smoothing spline of u, v, r, linear
+1. Pre-processing (:mod:`shipid.training.preprocess`): cubic smoothing spline of u, v, r, linear
    interpolation to 0.15 s, accelerations from the spline derivatives; every input and output
    standardised (stored in the model).
 2. Training set: the HSVA 10/5 and 30/5 zigzags (whole records); hold-out: the HSVA 20/5.
 3. Tuning, for each regressor (nu-SVR with nu = 0.5, eps-SVR with eps = 0.01, RVR):
-   dynamic simulation (:func:`shipid.tuning.dynamic_simulation_search`: grid over C in
+   dynamic simulation (:func:`shipid.identification.tuning.dynamic_simulation_search`: grid over C in
    (0, max|mean(y) +- 5 std(y)|] = (0, 5] of the standardised targets and gamma in (0, 1], k
    starting points in the hold-out, mean RMSE of the displacements x, y) against 10-fold
-   cross-validation of the one-step error (:func:`shipid.tuning.cross_validation_search`). Both
+   cross-validation of the one-step error (:func:`shipid.identification.tuning.cross_validation_search`). Both
    selections are then scored on the same hold-out displacement RMSE. The paper's published
    settings (C 5.0/5.0/4.5, gamma 0.176/0.0312/0.0442, nu 0.5) are another row.
 4. Validation: free-running simulation with the measured rudder (replay) from the measured
@@ -29,7 +29,7 @@ free-running model tests (1:45.714) and checked against the MARIN full-scale run
    the degree, and gamma for the RBF columns; same k, mode and scoring as above), never on the
    validation maneuvers; no 10-fold CV row. Saved as ``models/kvlcc2_rvr_poly.json`` and
    ``models/kvlcc2_rvr_poly_rbf.json``.
-6. Output-error refinement (:mod:`shipid.refine`, not in the paper): every dynamic-simulation RVR
+6. Output-error refinement (:mod:`shipid.identification.refine`, not in the paper): every dynamic-simulation RVR
    row refined on the two training records (u, v, r, psi, each record's channels scaled by the
    unrefined model's misfit, every 3rd sample), rows "... + output-error", saved as
    ``models/kvlcc2_<stem>_oe.json``; ``--no-refine`` leaves them out.
@@ -63,14 +63,14 @@ import numpy as np
 from sklearn.exceptions import ConvergenceWarning
 
 from shipid.errors import ExtrapolationWarning, ModelError, RecordError
-from shipid.identify import OUTPUTS, hyperparameters, model_from_training_set, prepare_record, training_set
-from shipid.io import read_record
-from shipid.io.simman import simman2008_dir
-from shipid.metrics import channel_errors, turning_metrics, zigzag_metrics
-from shipid.model import ShipModel
-from shipid.preprocess import PAPER_STEP_S
-from shipid.refine import refine_output_error
-from shipid.tuning import cross_validation_search, dynamic_simulation_search, holdout_score
+from shipid.identification.identify import OUTPUTS, hyperparameters, model_from_training_set, prepare_record, training_set
+from shipid.records.io import read_record
+from shipid.records.io.simman import simman2008_dir
+from shipid.evaluation.metrics import channel_errors, turning_metrics, zigzag_metrics
+from shipid.model.ship_model import ShipModel
+from shipid.training.preprocess import PAPER_STEP_S
+from shipid.identification.refine import refine_output_error
+from shipid.identification.tuning import cross_validation_search, dynamic_simulation_search, holdout_score
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_DATA = simman2008_dir()
@@ -132,7 +132,7 @@ METHOD_NAMES = {"nu-svr": "nu-SVR", "eps-svr": "eps-SVR", "rvm": "RVR",
 FILE_STEMS = {"nu-svr": "nusvr", "eps-svr": "epssvr", "rvm": "rvr",
               "rvm-poly": "rvr_poly", "rvm-poly-rbf": "rvr_poly_rbf"}
 #: Polynomial RVR rows (tuned by the dynamic-simulation hold-out only): the grid of each,
-#: ``{name: values}`` for :func:`shipid.tuning.dynamic_simulation_search`. Degree 1..5 monomials
+#: ``{name: values}`` for :func:`shipid.identification.tuning.dynamic_simulation_search`. Degree 1..5 monomials
 #: of the 4 standardised inputs (4, 14, 34, 69, 125 candidates); gamma 0 = no RBF columns.
 POLY_GRIDS = {
     "rvm-poly": {"polynomial_degree": (1, 2, 3, 4, 5), "gamma": (0.0,)},
@@ -146,7 +146,7 @@ QUICK_POLY_GRIDS = {
 
 # ---------------------------------------------------------------------------- data
 def load_records(data_dir: Path) -> dict:
-    """Every record of the protocol, read with :func:`shipid.io.read_record`."""
+    """Every record of the protocol, read with :func:`shipid.records.io.read_record`."""
     out = {}
     for key, (folder, name) in RECORDS.items():
         path = Path(data_dir) / folder / name
@@ -221,7 +221,7 @@ def validate(model: ShipModel, records: dict, *, band: bool = False, figure_dir:
 
 def plot_record(measured, predicted, band, figure_dir: Path, key: str, label: str, title: str) -> str:
     """Measured vs predicted at full scale (with the band if given), one PNG; returns its name."""
-    from shipid.evaluate import plot_comparison
+    from shipid.evaluation.evaluate import plot_comparison
 
     full_m = measured.froude_scaled(1.0)
     full_p = predicted.froude_scaled(1.0)

@@ -6,7 +6,7 @@ output's in turn. The paper's published settings differ per output, and a coordi
 miss a combination. This script runs the exhaustive search, ``mode="product"``: each output
 fitted at each of the 42 settings of the grid over the paper's ranges (126 fits), and all
 ``42^3 = 74,088`` models made of them scored on the 20/5 hold-out
-(:class:`shipid.model_grid.ModelGrid` replays them as one batch). It reports:
+(:class:`shipid.model.grid.ModelGrid` replays them as one batch). It reports:
 
 1. the pick (lowest hold-out score), refitted and validated like the protocol's rows: the Table 2
    zigzags (full-scale RMSE of u, v, r against the paper's) and the MARIN 20/20 overshoots, next to
@@ -41,9 +41,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import kvlcc2_nusvr_paper as protocol  # noqa: E402  (the protocol's records, settings, scoring)
 
-from shipid.identify import hyperparameters, prepare_record, training_set  # noqa: E402
-from shipid.model import ShipModel  # noqa: E402
-from shipid.tuning import dynamic_simulation_search, run_jobs  # noqa: E402
+from shipid.identification.identify import hyperparameters, prepare_record, training_set  # noqa: E402
+from shipid.model.ship_model import ShipModel  # noqa: E402
+from shipid.identification.tuning import dynamic_simulation_search, run_jobs  # noqa: E402
 
 ROOT = protocol.ROOT
 TABLE2_ROWS = ("HSVA 10/10 S", "HSVA 15/5", "HSVA 20/10 S")

@@ -1,7 +1,7 @@
 """The virtual tank's reference maneuvers: turning and zigzag metrics of the KCS and the KVLCC2.
 
 Simulates the 35 deg turns (both sides) and the 10/10 and 20/20 zigzags (both sides first) of
-both ships of the tank, measures them with :mod:`shipid.metrics`, checks them against the IMO
+both ships of the tank, measures them with :mod:`shipid.evaluation.metrics`, checks them against the IMO
 MSC.137(76) criteria (at full scale, where the L/V bands apply) and writes a markdown table with
 SPEC.md's independent values beside ours. Then the sensor noise: the tank's default
 :class:`~shipid.tank.SensorNoise` beside what :func:`~shipid.tank.estimate_noise` finds in the
@@ -18,9 +18,9 @@ import sys
 import time
 from pathlib import Path
 
-from shipid.io import read_record
-from shipid.io.simman import simman2008_dir
-from shipid.metrics import imo_check, turning_metrics, zigzag_metrics
+from shipid.records.io import read_record
+from shipid.records.io.simman import simman2008_dir
+from shipid.evaluation.metrics import imo_check, turning_metrics, zigzag_metrics
 from shipid.tank import SHIPS, SensorNoise, estimate_noise, run_maneuver, self_propulsion_n
 from shipid.tank.noise import MOTION
 
@@ -61,7 +61,7 @@ def reference_table() -> str:
     lines = ["# Virtual tank reference maneuvers", "",
              "MMG 3-DOF model (Yasukawa & Yoshimura 2015), RK4 at 0.01 s, rate-limited rudder, "
              "constant propeller revolutions at the self-propulsion point; metrics by "
-             "`shipid.metrics`; IMO MSC.137(76) criteria judged at full scale (Froude). "
+             "`shipid.evaluation.metrics`; IMO MSC.137(76) criteria judged at full scale (Froude). "
              "Maneuver names follow SIMMAN: a negative angle puts the first rudder to starboard. "
              "SPEC: the independent implementation of SPEC.md section 3.", "",
              "| ship | scale | Lpp [m] | U0 [m/s] | Fn | n [1/s] | n full scale [rpm] | L/V full scale [s] |",

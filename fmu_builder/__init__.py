@@ -19,7 +19,7 @@ def build(model_json, out_fmu, backend: str = "c", fmi_version: int = 2) -> Path
     Parameters
     ----------
     model_json : str or Path
-        Model file written by ``shipid.model.ShipModel.save``.
+        Model file written by ``shipid.model.ship_model.ShipModel.save``.
     out_fmu : str or Path
         FMU to write; for the C backend its stem becomes the model identifier.
     backend : {"c", "pythonfmu"}

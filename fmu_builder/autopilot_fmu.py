@@ -1,6 +1,6 @@
 """The heading autopilot as a small native FMI 2.0 co-simulation FMU.
 
-The discrete PID of ``shipid.autopilot.HeadingAutopilot`` (same arithmetic, same order, no fused
+The discrete PID of ``shipid.autopilot.design.HeadingAutopilot`` (same arithmetic, same order, no fused
 multiply-add) compiled from ``autopilot_fmu.c``: a C FMU needs no Python inside the importer
 (a pythonfmu autopilot would need the host's libpython inside libcosim or ecos).
 
@@ -9,7 +9,7 @@ Variables (value references): inputs ``psi_ref`` (0), ``psi`` (1), ``r`` (2); ou
 (8), ``rudder_limit`` (9), ``rudder_rate`` (10), ``delta0`` (11). One controller update per
 ``fmi2DoStep`` from the inputs at the start of the step; the outputs do not depend on the inputs
 at the same instant (no direct feedthrough), so a Jacobi master applies the order over the next
-interval: ``shipid.cosim.run_closed_loop(..., delay=1)`` is the same loop.
+interval: ``shipid.autopilot.cosim.run_closed_loop(..., delay=1)`` is the same loop.
 
 >>> from fmu_builder.autopilot_fmu import build_autopilot          # doctest: +SKIP
 >>> build_autopilot("Autopilot.fmu", design.gains())               # doctest: +SKIP

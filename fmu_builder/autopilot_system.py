@@ -11,7 +11,7 @@ heading reference ``autopilot.psi_ref`` and the ship's start state given as init
 
 Both masters are fixed-step Jacobi: every FMU steps from the inputs transferred at the start of the
 step, so the autopilot's order computed from the heading at ``t_k`` steers the ship over
-``[t_k+1, t_k+2]``; ``shipid.cosim.run_closed_loop(..., delay=1)`` is the same loop in Python.
+``[t_k+1, t_k+2]``; ``shipid.autopilot.cosim.run_closed_loop(..., delay=1)`` is the same loop in Python.
 """
 from __future__ import annotations
 

@@ -423,7 +423,7 @@ def build(model_json, out_fmu, fmi_version: int = 2, model_identifier: str | Non
     Parameters
     ----------
     model_json : str or Path
-        The model file written by ``shipid.model.ShipModel.save``.
+        The model file written by ``shipid.model.ship_model.ShipModel.save``.
     out_fmu : str or Path
         The FMU to write (``.fmu``); its stem is the model identifier unless given.
     fmi_version : {2, 3}

@@ -1,6 +1,6 @@
 """Read and check a shipid model JSON without importing shipid.
 
-The model JSON (written by ``shipid.model.ShipModel.save``) is the only contract between shipid
+The model JSON (written by ``shipid.model.ship_model.ShipModel.save``) is the only contract between shipid
 and fmu_builder. It is checked completely by :func:`shipid_common.model_format.check_model`, the one validator
 that shipid uses too, before anything is generated: every field's type and allowed values,
 finite numbers, consistent shapes, the exponents of the optional polynomial terms

@@ -35,7 +35,7 @@ def build(model_json, out_fmu, fmi_version: int = 2) -> Path:
     Parameters
     ----------
     model_json : str or Path
-        A shipid model JSON (``shipid.model.ShipModel.save``).
+        A shipid model JSON (``shipid.model.ship_model.ShipModel.save``).
     out_fmu : str or Path
         The FMU file to write (``.fmu``); its folder is created if needed.
     fmi_version : {2}

@@ -16,7 +16,7 @@ with ``k(a, b) = exp(-gamma ||a - b||^2)`` (rbf) or ``a . b`` (linear); the RVR 
 variance uses ``phi = [1, m_1..m_P, k_1..k_M]`` and ``sigma`` in that order. The kinematics are
 ``psi' = r``, ``x' = u cos psi - v sin psi``, ``y' = u sin psi + v cos psi``.
 
-Time stepping (the same contract as ``shipid.model.ShipModel.advance``): over a communication
+Time stepping (the same contract as ``shipid.model.ship_model.ShipModel.advance``): over a communication
 step ``H`` the rudder is held and the state advances by ``n = max(1, ceil(H / dt - 1e-9))``
 equal sub-steps of ``H / n`` with explicit Euler or classical RK4. The arithmetic is written in
 the same order as shipid's so that both give the same numbers to round-off.
@@ -53,13 +53,13 @@ STATE = ("u", "v", "r", "psi", "x", "y")
 INITIAL = ("u0", "v0", "r0", "psi0", "x0", "y0")
 #: Most internal steps one doStep may take (a guard against a step of hours at dt = 1 ms).
 MAX_SUBSTEPS = 1e6
-#: A yaw rate beyond this (rad/s) means the simulation diverged (shipid.records.MAX_YAW_RATE_RAD,
+#: A yaw rate beyond this (rad/s) means the simulation diverged (shipid.records.record.MAX_YAW_RATE_RAD,
 #: where the Python model stops; the slave runs without shipid, so the value is repeated here).
 MAX_YAW_RATE_RAD = 2.0
 #: Largest rudder angle the input accepts, rad (pi/2, as shipid refuses records and rudder
 #: programs beyond it: a larger value looks like degrees).
 MAX_RUDDER_RAD = math.pi / 2
-#: Surge limits in multiples of the reference speed (shipid.records.SURGE_LIMITS, repeated).
+#: Surge limits in multiples of the reference speed (shipid.records.record.SURGE_LIMITS, repeated).
 SURGE_LIMITS = (-0.1, 2.0)
 
 #: FMI 2 unit definitions: name -> exponents of the SI base units (kg, m, s, A, K, mol, cd, rad).

@@ -10,7 +10,7 @@
     outputs ``u ... y`` must then equal the initial state just set through ``u0 ... y0``; and a
     fresh instance must start from the start values that the model description declares;
 (d) the outputs over a short zigzag-like rudder series against the Python model
-    (``shipid.model.ShipModel.simulate_rudder``, the oracle every FMU answers to), with the model
+    (``shipid.model.ship_model.ShipModel.simulate_rudder``, the oracle every FMU answers to), with the model
     JSON taken from ``resources/model.json`` inside the FMU unless one is given.
 
 Steps (c) and (d) load the binary in a child Python process, so that a broken binary cannot crash
@@ -142,7 +142,7 @@ def validate(fmu_path, model_json=None, tolerance: float = 1e-9, *, t=None, delt
 
     # ----------------------------------------------------------- the oracle
     from shipid.errors import ModelError
-    from shipid.model import ShipModel
+    from shipid.model.ship_model import ShipModel
 
     try:
         if model_json is not None:

@@ -28,8 +28,10 @@ import numpy as np
 
 from shipid.errors import ExtrapolationWarning, ModelError, RecordError
 from shipid_common.files import atomic_write
-from shipid.metrics import maneuver_metrics
-from shipid.plotting import save_record_plot
+from shipid.evaluation.metrics import maneuver_metrics
+from shipid.evaluation.plotting import save_record_plot
+
+__all__ = ["run_demo", "saved_model_path", "tank_records"]
 
 log = logging.getLogger(__name__)
 
@@ -103,9 +105,9 @@ def saved_model_path(method: str) -> Path | None:
 
 def identification(out: Path, records: dict) -> tuple[dict, list[str]]:
     """Stage 2: identify the three regressors and predict the test maneuvers."""
-    from shipid.evaluate import evaluate_record
-    from shipid.identify import identify_like
-    from shipid.model import ShipModel
+    from shipid.evaluation.evaluate import evaluate_record
+    from shipid.identification.identify import identify_like
+    from shipid.model.ship_model import ShipModel
 
     models, rows, figures = {}, [], []
     for method in MODEL_FILES:
@@ -166,7 +168,7 @@ def fmu_stage(out: Path, model) -> tuple[Path, list[str]]:
     from fmu_builder.validate import validate
 
     from shipid.cli.fmu_maneuver import fmu_maneuver
-    from shipid.metrics import turning_metrics, zigzag_metrics
+    from shipid.evaluation.metrics import turning_metrics, zigzag_metrics
 
     model_json = out / "kcs_rvm.json"
     start = time.perf_counter()
@@ -210,7 +212,7 @@ def fmu_stage(out: Path, model) -> tuple[Path, list[str]]:
 # ---------------------------------------------------------------------------------- stage 4
 def autopilot_stage(out: Path, fmu: Path) -> list[str]:
     """Stage 4: the autopilot steers the FMU and the tank ship through a 20 deg course change."""
-    from shipid.scenarios import run_course_change_comparison
+    from shipid.autopilot.scenarios import run_course_change_comparison
 
     res = run_course_change_comparison(fmu, "kcs", 20.0, step=0.1, out_dir=out)
     keys = sorted(k for k in res["fmu"] if isinstance(res["fmu"][k], (int, float)))

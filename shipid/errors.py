@@ -1,5 +1,7 @@
 """Errors and warnings of shipid; each refines the built-in it subclasses."""
 
+__all__ = ["DivergenceError", "ExtrapolationWarning", "ModelError", "RecordError"]
+
 
 class RecordError(ValueError):
     """A maneuver record (or the file it came from) is not what was expected."""

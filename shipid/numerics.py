@@ -16,6 +16,8 @@ import functools
 import os
 import platform
 
+__all__ = ["blas_architectures", "numerics_provenance", "pinned", "PINNED_ENV"]
+
 #: Environment that ``make`` sets on x86-64 (read by OpenBLAS and numpy when they load).
 PINNED_ENV = {"OPENBLAS_CORETYPE": "Haswell", "NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR"}
 

@@ -4,14 +4,14 @@ from pathlib import Path
 
 import pytest
 
-from shipid.io.simman import simman2008_dir
+from shipid.records.io.simman import simman2008_dir
 
 DATA = simman2008_dir()
 
 
 @pytest.fixture(scope="session")
 def simman_dir() -> Path:
-    """The SIMMAN 2008 data (``shipid.io.simman.simman2008_dir``: ``$SHIPID_SIMMAN2008`` or
+    """The SIMMAN 2008 data (``shipid.records.io.simman.simman2008_dir``: ``$SHIPID_SIMMAN2008`` or
     ``../shared/data/simman2008_kvlcc2``); tests that need it skip where it is absent."""
     if not (DATA / "hsva").is_dir() or not (DATA / "marin").is_dir():
         pytest.skip(f"SIMMAN 2008 KVLCC2 data not found at {DATA} (CI has it; see DATA.md)")
@@ -22,7 +22,7 @@ def simman_dir() -> Path:
 def tuning_data():
     """A KCS training set (the noisy -10/-10 and -20/-20 tank zigzags, 60 s, every 4th sample)
     and a noisy -15/-15 hold-out zigzag of 50 s: the tuning tests' small problem."""
-    from shipid.identify import training_set
+    from shipid.identification.identify import training_set
     from shipid.tank import run_maneuver
 
     train = [run_maneuver("kcs", "zigzag -10 -10", 60.0, noise=True, seed=1),

@@ -22,8 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from shipid.expansion import KernelExpansion
-from shipid.model import ShipModel
+from shipid.regression.expansion import KernelExpansion
+from shipid.model.ship_model import ShipModel
 
 #: training box of the inputs (u, v, r, delta), SI units
 LOW = np.array([1.0, -0.3, -0.15, -0.7])
@@ -185,8 +185,8 @@ STATES = ("u", "v", "r", "psi", "x", "y")
 def diverging_model(path, output: str = "r", offset: float = 1.0) -> Path:
     """:func:`rvr_like_model` with ``offset`` (SI) added to one acceleration: with the default
     1 rad/s^2 on the yaw acceleration r grows by about 1 rad/s per second, past the 2 rad/s at
-    which a simulation counts as diverged (``shipid.records.MAX_YAW_RATE_RAD``); with -1 m/s^2
-    on the surge acceleration the ship goes astern (``shipid.records.SURGE_LIMITS``)."""
+    which a simulation counts as diverged (``shipid.records.record.MAX_YAW_RATE_RAD``); with -1 m/s^2
+    on the surge acceleration the ship goes astern (``shipid.records.record.SURGE_LIMITS``)."""
     from dataclasses import replace
 
     model = ShipModel.load(rvr_like_model(Path(path).with_name(Path(path).stem + "_base.json")))

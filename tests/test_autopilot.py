@@ -5,8 +5,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from shipid.autopilot import HeadingAutopilot, Nomoto, design_pid, fit_nomoto
-from shipid.records import Record, RecordMeta
+from shipid.autopilot.design import HeadingAutopilot, Nomoto, design_pid, fit_nomoto
+from shipid.records.record import Record, RecordMeta
 
 # A KCS-like model-scale Nomoto plant (K, T) and a 0.1 s co-simulation step.
 PLANT = Nomoto(K=0.3, T=8.0)
@@ -180,7 +180,7 @@ def test_nomoto_fit_recovers_known_plant():
 def test_limits_and_anti_windup_with_the_tank_ship():
     """The KCS of the virtual tank (MMG, rudder held over each 0.1 s interval) under the autopilot:
     a 60 deg course change with a 10 deg rudder limit saturates for tens of seconds."""
-    from shipid.cosim import TankShip, run_closed_loop
+    from shipid.autopilot.cosim import TankShip, run_closed_loop
     from shipid.tank import SHIPS
 
     kcs = SHIPS["kcs"]

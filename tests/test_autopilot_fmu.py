@@ -1,6 +1,6 @@
 """The autopilot as a C FMU, and the ship + autopilot system in libcosimpy (OSP) and ecospy (SSP).
 
-The reference is the fmpy loop (shipid.cosim.run_closed_loop with the ship FMU and the Python
+The reference is the fmpy loop (shipid.autopilot.cosim.run_closed_loop with the ship FMU and the Python
 autopilot). libcosim and Ecos are fixed-step Jacobi masters: the autopilot's order from the
 heading at t_k reaches the ship at t_k+1, which is the loop's ``delay=1``. Both masters call the
 same ship binary with the same inputs and the autopilot FMU does the same arithmetic as the
@@ -15,8 +15,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from shipid.autopilot import HeadingAutopilot, Nomoto, design_pid
-from shipid.cosim import FMUShip, run_closed_loop
+from shipid.autopilot.design import HeadingAutopilot, Nomoto, design_pid
+from shipid.autopilot.cosim import FMUShip, run_closed_loop
 
 fmpy = pytest.importorskip("fmpy")
 if shutil.which("cc") is None:

@@ -8,11 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from shipid import tuning
+from shipid.identification import tuning
 from shipid.cli import build_parser, main
-from shipid.io import read_record
-from shipid.io._text import earth_velocities
-from shipid.records import CHANNELS
+from shipid.records.io import read_record
+from shipid.records.io._text import earth_velocities
+from shipid.records.record import CHANNELS
 from shipid.tank import run_maneuver
 
 MODEL = Path(__file__).resolve().parents[1] / "models" / "kcs_rvm_paper.json"
@@ -180,8 +180,8 @@ def test_the_library_refuses_the_same_values(inputs):
     """The Python calls behind the commands refuse the values themselves, before any fit (a bad
     grid value or n_jobs was scored as a diverged candidate; u_scale 0 became 1.0)."""
     from shipid.errors import ModelError, RecordError
-    from shipid.identify import identify, make_estimator
-    from shipid.tuning import dynamic_simulation_search
+    from shipid.identification.identify import identify, make_estimator
+    from shipid.identification.tuning import dynamic_simulation_search
 
     rec = read_record(inputs["rec"])
     for kwargs, said in (({"gamma": -1.0}, "rvm: gamma of output 'u' is -1.0; expected a number >= 0"),
@@ -209,8 +209,8 @@ def test_every_simulation_refuses_a_step_count_beyond_the_bound():
     """Python callers of the model and the tank get the command line's bound
     (shipid.conventions.MAX_STEPS): refused at once instead of running for days."""
     from shipid.errors import ModelError
-    from shipid.model import ShipModel
-    from shipid.programs import Zigzag
+    from shipid.model.ship_model import ShipModel
+    from shipid.rudder import Zigzag
     from shipid.tank import simulate
 
     model = ShipModel.load(MODEL)

@@ -5,7 +5,7 @@ import math
 import pytest
 
 from shipid.cli import main
-from shipid.model import ShipModel
+from shipid.model.ship_model import ShipModel
 from shipid.tank import run_maneuver
 
 
@@ -96,7 +96,7 @@ def test_rvr_report_and_bad_values_are_one_line(files, capsys, tmp_path):
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and said in err, err
     from shipid.cli import _raised_by_shipid
-    from shipid.maneuvers import Maneuver
+    from shipid.records.maneuvers import Maneuver
 
     with pytest.raises(ValueError) as ours:
         Maneuver.parse("zigzag 20")

@@ -49,7 +49,7 @@ def test_metrics_table_and_named_format(simman_dir, capsys):
 
 
 def test_metrics_of_a_csv_written_from_a_tank_file(simman_dir, tmp_path, capsys):
-    from shipid.io import read_record
+    from shipid.records.io import read_record
 
     csv = read_record(simman_dir / "hsva" / "HSVA_CPMC_KVLCC2_Z_20_05.dat").to_csv(tmp_path / "z20_5.csv")
     assert main(["metrics", "--json", str(csv)]) == 0

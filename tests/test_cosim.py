@@ -6,10 +6,10 @@ import warnings
 import numpy as np
 import pytest
 
-from shipid.autopilot import HeadingAutopilot, Nomoto, design_pid
-from shipid.cosim import FMUShip, ModelShip, TankShip, run_closed_loop
-from shipid.identify import identify
-from shipid.programs import Constant
+from shipid.autopilot.design import HeadingAutopilot, Nomoto, design_pid
+from shipid.autopilot.cosim import FMUShip, ModelShip, TankShip, run_closed_loop
+from shipid.identification.identify import identify
+from shipid.rudder import Constant
 from shipid.tank import SHIPS, run_maneuver, simulate
 from shipid.tank.vessel import Vessel
 
@@ -220,7 +220,7 @@ def test_bad_arguments_leave_the_ships_usable(kcs_model, kcs_fmu):
         py.step(0.0, 0.0, -0.1)
     with pytest.raises(ModelError, match="delta = nan at t = 0.0; expected a finite rudder angle"):
         py.step(0.0, float("nan"), 0.1)
-    py.reset([2.0, 0.0, 3.0, 0.0, 0.0, 0.0])  # yaw rate above shipid.records.MAX_YAW_RATE_RAD
+    py.reset([2.0, 0.0, 3.0, 0.0, 0.0, 0.0])  # yaw rate above shipid.records.record.MAX_YAW_RATE_RAD
     before = py.state.copy()
     with pytest.raises(ModelError, match=r"diverged over \[0, 0.1\] s"):
         py.step(0.0, 0.0, 0.1)

@@ -8,7 +8,7 @@ from sklearn.svm import SVR, NuSVR
 
 from shipid import RVR
 from shipid.errors import ModelError
-from shipid.expansion import FORMAT, SCHEMA_VERSION, KernelExpansion
+from shipid.regression.expansion import FORMAT, SCHEMA_VERSION, KernelExpansion
 
 
 def data():
@@ -143,7 +143,7 @@ def test_average_is_one_expansion_of_the_mean():
     refused for parts in different input spaces."""
     from dataclasses import replace
 
-    from shipid.expansion import average
+    from shipid.regression.expansion import average
 
     rng = np.random.default_rng(3)
 

@@ -1,6 +1,6 @@
 """The native C FMU (fmu_builder C backend, FMI 2.0 and 3.0) against the Python model.
 
-The oracle is ``shipid.model.ShipModel.simulate_rudder``. The C engine evaluates the expansions
+The oracle is ``shipid.model.ship_model.ShipModel.simulate_rudder``. The C engine evaluates the expansions
 in the same order as ``ShipModel.accelerations`` and uses the same Euler/RK4 formulas, compiled
 without FMA contraction; what remains are libm vs numpy ``exp`` and the summation order of
 numpy's dot products, a few ulp per evaluation. ``RTOL = 1e-9`` of each channel's largest
@@ -31,7 +31,7 @@ from fmu_builder import build  # noqa: E402
 from fmu_builder.c_backend import FMUBuildError, render_model_data  # noqa: E402
 from fmu_builder.inputs import write_rudder_csv  # noqa: E402
 from fmu_builder.model_json import ModelJSONError, load_model  # noqa: E402
-from shipid.model import ShipModel  # noqa: E402
+from shipid.model.ship_model import ShipModel  # noqa: E402
 
 RTOL = 1e-9
 VENV_BIN = Path(sys.executable).parent
@@ -563,7 +563,7 @@ def test_write_rudder_csv_round_trip(tmp_path):
 def test_fmu_maneuver_equals_python_closed_loop(built, version, maneuver):
     """``shipid fmu-maneuver``: the same program, gear and hold as ShipModel.simulate."""
     from shipid.cli.fmu_maneuver import fmu_maneuver
-    from shipid.metrics import maneuver_metrics
+    from shipid.evaluation.metrics import maneuver_metrics
 
     model_json, fmu, _ = built["rvr", version]
     model = ShipModel.load(model_json)
@@ -584,7 +584,7 @@ def test_fmu_maneuver_equals_python_closed_loop(built, version, maneuver):
 
 def test_fmu_maneuver_command_line(built, tmp_path):
     from shipid.cli import main
-    from shipid.records import Record
+    from shipid.records.record import Record
 
     fmu = built["rvr", 2][1]
     out = tmp_path / "zz.csv"

@@ -28,7 +28,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from fmu_models import STATES, Slave, relative_error, rvr_like_model  # noqa: E402
 
 from fmu_builder import build  # noqa: E402
-from shipid.model import ShipModel  # noqa: E402
+from shipid.model.ship_model import ShipModel  # noqa: E402
 
 RTOL = 1e-9
 H = 0.25  # communication step, s: exact in binary and in libcosim's integer nanoseconds

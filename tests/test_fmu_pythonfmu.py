@@ -19,7 +19,7 @@ from fmpy.fmi1 import FMICallException  # noqa: E402
 
 from fmu_builder import pythonfmu_backend  # noqa: E402
 from fmu_builder.validate import validate  # noqa: E402
-from shipid.model import ShipModel  # noqa: E402
+from shipid.model.ship_model import ShipModel  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from fmu_models import STATES, Slave, rvr_like_model, svr_model, turn_series, zigzag_series  # noqa: E402
@@ -267,11 +267,11 @@ def test_bad_calls_are_logged_refused_and_survived(built, unzipped):
 
 def test_diverging_model_is_stopped_where_the_python_model_stops(tmp_path):
     """As the C FMU (tests/test_fmu_robustness.py): the step whose surge speed leaves
-    shipid.records.SURGE_LIMITS (here: astern) is refused (fmi2Discard, the reason logged as
+    shipid.records.record.SURGE_LIMITS (here: astern) is refused (fmi2Discard, the reason logged as
     an error) and the outputs stay at the last good state."""
     from fmu_builder import pythonfmu_slave
     from fmu_models import diverging_model
-    from shipid.records import MAX_YAW_RATE_RAD, SURGE_LIMITS
+    from shipid.records.record import MAX_YAW_RATE_RAD, SURGE_LIMITS
 
     # the slave runs without shipid: the values are repeated there
     assert pythonfmu_slave.MAX_YAW_RATE_RAD == MAX_YAW_RATE_RAD and pythonfmu_slave.SURGE_LIMITS == SURGE_LIMITS

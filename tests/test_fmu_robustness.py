@@ -26,7 +26,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from fmu_models import STATES, Slave, diverging_model, rvr_like_model, svr_model  # noqa: E402
 
 from fmu_builder import build  # noqa: E402
-from shipid.model import ShipModel  # noqa: E402
+from shipid.model.ship_model import ShipModel  # noqa: E402
 
 ERROR = 3
 pytestmark = pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler (cc)")
@@ -167,11 +167,11 @@ def test_wrong_communication_point_and_bad_parameters(built, version):
 @pytest.mark.parametrize("output, offset", [("r", 1.0), ("u", -1.0)], ids=["spins", "astern"])
 def test_diverging_model_is_stopped_where_the_python_model_stops(tmp_path, version, output, offset):
     """A model far outside its envelope spins up (|r| > 2 rad/s after about 2 s) or goes astern:
-    the step that crosses shipid.records.MAX_YAW_RATE_RAD or SURGE_LIMITS is refused with a
+    the step that crosses shipid.records.record.MAX_YAW_RATE_RAD or SURGE_LIMITS is refused with a
     message, as the Python model refuses that sample, and the outputs stay at the last good
     state instead of the host receiving a ship that turns at several rad/s or backs at 10 m/s."""
     from shipid.errors import ModelError
-    from shipid.records import MAX_YAW_RATE_RAD, SURGE_LIMITS
+    from shipid.records.record import MAX_YAW_RATE_RAD, SURGE_LIMITS
 
     header = (Path(build.__code__.co_filename).parent / "csrc" / "shipmodel.h").read_text()
     # one set of limits for the Python model and the C engine
@@ -209,7 +209,7 @@ def test_a_refused_step_reaches_the_user_as_the_fmus_message(tmp_path, capsys):
     from its error state and steps again; the CLI prints one line and exits with status 2. A
     file that is no FMU is refused by name."""
     from shipid.cli import main
-    from shipid.cosim import FMUShip
+    from shipid.autopilot.cosim import FMUShip
     from shipid.errors import ModelError
 
     fmu = build(diverging_model(tmp_path / "diverging.json", "r", 1.0), tmp_path / "DIV.fmu")

@@ -101,7 +101,7 @@ def test_both_backends_validate_clean(fmus, key):
 def test_polynomial_outputs_equal_python_model(fmus, key):
     """States and std outputs of both backends against ShipModel.simulate_rudder (the oracle)."""
     import fmpy
-    from shipid.model import ShipModel
+    from shipid.model.ship_model import ShipModel
 
     model = ShipModel.load(fmus["poly_json"])
     assert [model.expansions[k].n_monomials for k in "uvr"] == [20, 20, 20]
@@ -178,7 +178,7 @@ def test_ill_conditioned_posterior_validates_to_its_roundoff(tmp_path):
     value, which the flat 1e-9 used to report as a problem. The bound that validate() now allows
     (4 m eps |phi|^T |sigma| |phi|) still catches a 0.1 % change of one posterior entry."""
     from fmu_builder.validate import _std_roundoff
-    from shipid.model import ShipModel
+    from shipid.model.ship_model import ShipModel
 
     good = build(MODELS / "kcs_rvm_paper.json", tmp_path / "PAPER.fmu", backend="c", fmi_version=2)
     assert validate(good) == []

@@ -3,7 +3,7 @@
 Every case starts from one small valid model (tests/fmu_models.rvr_like_model, 10 vectors and 2
 monomials per output) and changes one thing. A file that is not a valid model is refused, before
 anything is written, by ``fmu_builder.build`` (C backend, FMI 2 and 3, and the pythonfmu
-backend) and by ``shipid.model.ShipModel.load``, all with the same message naming the field
+backend) and by ``shipid.model.ship_model.ShipModel.load``, all with the same message naming the field
 (shipid_common.model_format is the one validator of both). A name that is legitimate text (quotes, ``*/``,
 ``%n``, trigraphs, non-ASCII, HTML) builds, and the FMU's sources hold it only as the integer
 byte array ``sm_name``. The marker tests put a constructor that would touch a file into every
@@ -37,7 +37,7 @@ from fmu_builder import c_backend  # noqa: E402
 from fmu_builder.model_json import ModelJSONError  # noqa: E402
 from fmu_builder.validate import validate  # noqa: E402
 from shipid.errors import ModelError  # noqa: E402
-from shipid.model import ShipModel  # noqa: E402
+from shipid.model.ship_model import ShipModel  # noqa: E402
 from shipid_common.model_format import MAX_SHIP_NAME  # noqa: E402
 
 needs_cc = pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler (cc)")

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from shipid.errors import RecordError
-from shipid.identify import (
+from shipid.identification.identify import (
     MIN_SAMPLES, TrainingSet, check_records, hyperparameters, identify, per_output, training_set,
 )
 from shipid.tank import run_maneuver
@@ -113,10 +113,10 @@ def test_polynomial_rvr_model_equals_a_direct_fit(kcs_noisy, tmp_path):
     """polynomial_degree reaches the RVR per output (gamma 0: monomials only); the model's
     acceleration is that RVR on the standardised data, de-standardised; CLI and provenance."""
     from shipid.cli import main
-    from shipid.model import ShipModel
-    from shipid.rvr import RVR
+    from shipid.model.ship_model import ShipModel
+    from shipid.regression.rvr import RVR
 
-    from shipid.identify import _standardisation
+    from shipid.identification.identify import _standardisation
 
     model = identify([kcs_noisy], "rvm", gamma=(0.0, 0.1, 0.1), polynomial_degree=(3, 2, 0), every=2)
     ts = training_set([kcs_noisy], every=2)
@@ -195,7 +195,7 @@ def kcs_rvr_paper():
     train, _, tests, truth = ex.make_data(0)
     cutoff = 0.7 * train[0].meta.lpp / float(np.median(train[0].u[:10]))
     ts = training_set(train, window=ex.WINDOWS, every=ex.EVERY, pairing="next", cutoff_period=cutoff)
-    from shipid.identify import model_from_training_set
+    from shipid.identification.identify import model_from_training_set
 
     model = model_from_training_set(ts, "rvm", settings=hyperparameters("rvm", **ex.PAPER_SETTINGS["rvm"]),
                                     integrator="rk4", dt=0.05)
@@ -233,7 +233,7 @@ def kcs_rvr_poly():
     train, _, tests, truth = ex.make_data(0)
     cutoff = 0.7 * train[0].meta.lpp / float(np.median(train[0].u[:10]))
     ts = training_set(train, window=ex.WINDOWS, every=ex.EVERY, pairing="next", cutoff_period=cutoff)
-    from shipid.identify import model_from_training_set
+    from shipid.identification.identify import model_from_training_set
 
     model = model_from_training_set(ts, "rvm", settings=KCS_POLY_SETTINGS, integrator="rk4", dt=0.05)
     return model, ex.score_model(model, tests, truth), ex.PAPER["rvm"]
@@ -260,7 +260,7 @@ def test_kcs_polynomial_rvr(kcs_rvr_poly):
 @pytest.fixture(scope="module")
 def kcs_rvr_refined(kcs_rvr_poly):
     """The polynomial-dictionary RVR refined by output error on its own training samples."""
-    from shipid.refine import refine_output_error
+    from shipid.identification.refine import refine_output_error
 
     ex = _kcs_example()
     model, _, paper = kcs_rvr_poly
@@ -322,7 +322,7 @@ def test_kcs_refined_band_covers_the_tank(kcs_rvr_refined):
 def kcs_rvr_reselected(kcs_rvr_refined):
     """The refined polynomial-dictionary RVR with its basis re-selected (the example's row
     "+ output-error + re-selected x2"; the refinement is its first round)."""
-    from shipid.refine import reselect_and_refine
+    from shipid.identification.refine import reselect_and_refine
 
     ex = _kcs_example()
     refined, _, paper = kcs_rvr_refined
@@ -358,7 +358,7 @@ def test_kcs_reselected_basis(kcs_rvr_poly, kcs_rvr_refined, kcs_rvr_reselected,
     # the saved protocol repeats it: refine_like re-selects as many times, with the options of
     # the saved refinement (checked on the call, not by running the 80 s of the two rounds again:
     # the same call on the same data is the same arithmetic)
-    import shipid.refine as refine
+    import shipid.identification.refine as refine
 
     calls = []
     monkeypatch.setattr(refine, "reselect_and_refine", lambda *a, **kw: calls.append((a, kw)) or again)
@@ -375,7 +375,7 @@ def test_kcs_reselected_basis(kcs_rvr_poly, kcs_rvr_refined, kcs_rvr_reselected,
 def kcs_rvr_averaged(kcs_rvr_refined):
     """The project's KCS model (models/kcs_rvr.json, the example's row "+ output-error averaged
     with 1 re-selection"): the refined RVR averaged with one re-selected refit."""
-    from shipid.refine import reselect_and_refine
+    from shipid.identification.refine import reselect_and_refine
 
     ex = _kcs_example()
     refined, _, paper = kcs_rvr_refined

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from shipid.errors import RecordError
-from shipid.io import FORMATS, detect_format, read_record
-from shipid.records import Record, RecordMeta
+from shipid.records.io import FORMATS, detect_format, read_record
+from shipid.records.record import Record, RecordMeta
 
 HSVA = {
     "HSVA_CPMC_KVLCC2_Z_10_05.dat": "zigzag -10 -5",
@@ -275,7 +275,7 @@ def test_degrees_where_radians_expected(tmp_path, channel, factor, expected):
 
 
 def test_data_folder_from_environment(monkeypatch, tmp_path):
-    from shipid.io.simman import DATA_ENV, simman2008_dir
+    from shipid.records.io.simman import DATA_ENV, simman2008_dir
 
     monkeypatch.setenv(DATA_ENV, str(tmp_path))
     assert simman2008_dir() == tmp_path
@@ -287,7 +287,7 @@ def test_data_folder_from_environment(monkeypatch, tmp_path):
 
 def test_data_folder_beside_the_current_directory(monkeypatch, tmp_path):
     # a regular install (the package outside any checkout), run from a checkout: ../shared
-    import shipid.io.simman as simman
+    import shipid.records.io.simman as simman
 
     installed = tmp_path / "site" / "lib" / "shipid" / "io" / "simman.py"
     monkeypatch.setattr(simman, "__file__", str(installed))

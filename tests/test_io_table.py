@@ -1,4 +1,4 @@
-"""Plain tables of one's own measurements (shipid.io.table, ``shipid convert``): known answers
+"""Plain tables of one's own measurements (shipid.records.io.table, ``shipid convert``): known answers
 from the virtual tank written in other names, units and signs, and every refusal."""
 import json
 import math
@@ -8,8 +8,8 @@ import pytest
 
 from shipid.cli import main
 from shipid.errors import RecordError
-from shipid.io import detect_format, read_record
-from shipid.io.table import read_table
+from shipid.records.io import detect_format, read_record
+from shipid.records.io.table import read_table
 from shipid.tank import run_maneuver
 
 KNOT = 1852.0 / 3600.0

@@ -35,11 +35,11 @@ import pytest
 from sklearn.exceptions import ConvergenceWarning
 
 from shipid.errors import ExtrapolationWarning
-from shipid.identify import model_from_training_set, prepare_record, training_set
-from shipid.io import read_record
-from shipid.metrics import channel_errors, zigzag_metrics
+from shipid.identification.identify import model_from_training_set, prepare_record, training_set
+from shipid.records.io import read_record
+from shipid.evaluation.metrics import channel_errors, zigzag_metrics
 from shipid.numerics import pinned
-from shipid.tuning import holdout_score
+from shipid.identification.tuning import holdout_score
 
 FILES = {
     "HSVA 10/5": "hsva/HSVA_CPMC_KVLCC2_Z_10_05.dat",
@@ -149,7 +149,7 @@ POLY_PARAMS = ("rvr poly", pytest.param("rvr poly+rbf", marks=needs_pinned))
 
 
 def _settings(method, table):
-    from shipid.identify import hyperparameters
+    from shipid.identification.identify import hyperparameters
 
     fixed = {"nu-svr": {"nu": 0.5}, "eps-svr": {"epsilon": 0.01}, "rvm": {}}[method]
     per_output = ("polynomial_degree",) if method == "rvm" else ("C",)
@@ -180,8 +180,8 @@ def model(train, name, records=None):
     """Fit (once per module) one of the recorded settings; ``"<name> oe"``: refined by output
     error on the training records as the example does."""
     if name.endswith(" oe") and name not in _MODELS:
-        from shipid.model import ShipModel
-        from shipid.refine import refine_output_error, refinement_options
+        from shipid.model.ship_model import ShipModel
+        from shipid.identification.refine import refine_output_error, refinement_options
 
         options = refinement_options(ShipModel.load(REFINED_MODEL))
         with warnings.catch_warnings():
@@ -325,7 +325,7 @@ def test_output_error_from_the_measured_start(records, train, holdout):
     of 10 deg heading (10/10 S, 20/10 S) are predicted worse than by the unrefined model, so
     Table 2's three validation rows stay out of reach; the hold-out improves (0.115 -> 0.077 m).
     """
-    from shipid.refine import refine_output_error
+    from shipid.identification.refine import refine_output_error
 
     base = model(train, "rvr poly+rbf")
     with warnings.catch_warnings():

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from shipid.errors import RecordError
-from shipid.io import read_record
-from shipid.metrics import (
+from shipid.records.io import read_record
+from shipid.evaluation.metrics import (
     TurningMetrics,
     ZigzagMetrics,
     channel_errors,
@@ -18,7 +18,7 @@ from shipid.metrics import (
     turning_metrics,
     zigzag_metrics,
 )
-from shipid.records import Record, RecordMeta
+from shipid.records.record import Record, RecordMeta
 
 # DATA.md, "Measured references, computed from these files (IMO definitions)".
 ZIGZAG_REFERENCES = [

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from shipid.errors import ModelError
-from shipid.expansion import KernelExpansion
-from shipid.model import ShipModel, substeps
+from shipid.regression.expansion import KernelExpansion
+from shipid.model.ship_model import ShipModel, substeps
 
 
 def linear(weights_by_input, bias=0.0):

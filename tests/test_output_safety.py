@@ -220,12 +220,12 @@ def test_unreadable_inputs_are_one_line(here, capsys, argv, said):
 def test_os_errors_of_the_work_are_one_line(here, capsys, monkeypatch):
     """An OSError from deep in a command (here a permission error of the record reader) is the
     one line ``<file>: <reason>``, not a traceback; so is fmu-builder's."""
-    import shipid.io
+    import shipid.records.io
 
     def denied(path, *args, **kwargs):
         raise PermissionError(errno.EACCES, "Permission denied", str(path))
 
-    monkeypatch.setattr(shipid.io, "read_record", denied)
+    monkeypatch.setattr(shipid.records.io, "read_record", denied)
     monkeypatch.setattr("shipid.cli.metrics.read_record", denied)
     assert shipid_main(["metrics", "zz10.csv"]) == 2
     assert _one_line(capsys) == "shipid metrics: error: zz10.csv: Permission denied\n"

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from shipid.errors import RecordError
-from shipid.io import read_record
-from shipid.preprocess import (
+from shipid.records.io import read_record
+from shipid.training.preprocess import (
     PAPER_STEP_S,
     Standardiser,
     accelerations,
@@ -17,7 +17,7 @@ from shipid.preprocess import (
     smooth,
     smoothing_spline,
 )
-from shipid.records import Record, RecordMeta
+from shipid.records.record import Record, RecordMeta
 
 
 def _record(t, u, v=None, r=None, lpp=7.0, scale=45.714):

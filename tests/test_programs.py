@@ -7,8 +7,8 @@ import sys
 import numpy as np
 import pytest
 
-from shipid.maneuvers import Maneuver
-from shipid.programs import (Constant, PseudoRandom, Replay, RudderActuator, Turning, Zigzag,
+from shipid.records.maneuvers import Maneuver
+from shipid.rudder import (Constant, PseudoRandom, Replay, RudderActuator, Turning, Zigzag,
                              program_from_maneuver)
 from shipid.tank import SHIPS, run_maneuver, simulate
 
@@ -154,6 +154,6 @@ def test_pseudo_random_is_seeded_and_within_bounds():
 
 
 def test_programs_module_does_not_import_the_tank():
-    code = "import sys, shipid.programs; print(sorted(m for m in sys.modules if m.startswith('shipid.tank')))"
+    code = "import sys, shipid.rudder; print(sorted(m for m in sys.modules if m.startswith('shipid.tank')))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"

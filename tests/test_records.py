@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from shipid.errors import RecordError
-from shipid.maneuvers import Maneuver
-from shipid.preprocess import prepare
-from shipid.records import MIN_JUDGED_TURN_RAD, Record, RecordMeta, check_yaw_rate_units, heading_to_yaw_ratio
-from shipid.scaling import FroudeScaling
+from shipid.records.maneuvers import Maneuver
+from shipid.training.preprocess import prepare
+from shipid.records.record import MIN_JUDGED_TURN_RAD, Record, RecordMeta, check_yaw_rate_units, heading_to_yaw_ratio
+from shipid.records.scaling import FroudeScaling
 
 
 def make_record(n=50, **overrides):

@@ -1,4 +1,4 @@
-"""Output-error refinement (shipid.refine): known answers, the CLI flag, bad input."""
+"""Output-error refinement (shipid.identification.refine): known answers, the CLI flag, bad input."""
 import json
 from dataclasses import replace
 from pathlib import Path
@@ -9,8 +9,8 @@ from sklearn.exceptions import ConvergenceWarning
 
 from shipid.cli import main
 from shipid.errors import DivergenceError, ModelError, RecordError
-from shipid.model import ShipModel
-from shipid.refine import refine_output_error
+from shipid.model.ship_model import ShipModel
+from shipid.identification.refine import refine_output_error
 from shipid.tank import run_maneuver
 
 MODELS = Path(__file__).resolve().parents[1] / "models"
@@ -138,7 +138,7 @@ def test_measured_start_is_held(truth_model):
     # measured 2.8 against 0.14 (largest v weight 10.3)
     assert moved[0] > 10 * moved[1]
     # the option is part of what refine_like repeats
-    from shipid.refine import refinement_options
+    from shipid.identification.refine import refinement_options
 
     assert refinement_options(held)["fit_start"] is False
     assert refinement_options(fitted)["fit_start"] is True
@@ -147,7 +147,7 @@ def test_measured_start_is_held(truth_model):
 def test_residual_training_set_of_the_models_own_records(truth_model):
     """Records made by a model, the model refined on them (it stays the truth): the residual is
     zero, so the inputs are the records' states and the targets the model's own accelerations."""
-    from shipid.refine import residual_training_set
+    from shipid.identification.refine import residual_training_set
 
     records = [_record(truth_model, "zigzag 10 10", 30.0), _record(truth_model, "zigzag -20 -20", 30.0)]
     refined = refine_output_error(truth_model, records, noise_sd=SD, prior=0.0, every=2)
@@ -170,7 +170,7 @@ def test_reselect_and_refine_bookkeeping(truth_model):
     """One round of re-selection: the regression is fitted again (new basis, counted in the
     provenance) and refined. How well it does is a property of data and model class, shown on
     the KCS tank in tests/test_identify.py; here the basis of an RBF truth is not recovered."""
-    from shipid.refine import reselect_and_refine
+    from shipid.identification.refine import reselect_and_refine
 
     records = [_record(truth_model, "zigzag 10 10", 30.0), _record(truth_model, "zigzag -20 -20", 30.0)]
     start = _perturbed(truth_model, 1.05)
@@ -186,7 +186,7 @@ def test_reselect_and_refine_bookkeeping(truth_model):
     assert again.provenance["hyperparameters"] == start.provenance["hyperparameters"]
     # the saved protocol repeats it, arithmetic and all: refine_like re-selects as many times with
     # the saved options (the given noise levels and the solver's limits included)
-    from shipid.refine import refine_like
+    from shipid.identification.refine import refine_like
 
     with pytest.warns(ConvergenceWarning):
         like = refine_like(again, start, records)
@@ -241,7 +241,7 @@ def test_solver_settings_are_checked(truth_model):
 def test_holdout_misfit_known_answers(truth_model):
     """A record the model made: misfit 0; with white noise of known level added: about 1 per
     channel, however far off its first sample is (the start is fitted, not replayed)."""
-    from shipid.refine import holdout_misfit
+    from shipid.identification.refine import holdout_misfit
 
     record = _record(truth_model, "zigzag 15 15", 30.0)
     assert holdout_misfit(truth_model, record, noise_sd=SD)["misfit"] < 1e-12

@@ -10,7 +10,7 @@ from sklearn.exceptions import ConvergenceWarning
 from sklearn.utils.estimator_checks import parametrize_with_checks
 
 from shipid import RVR
-from shipid._rvr_kernel import FastRBF, rbf
+from shipid.regression._rvr_kernel import FastRBF, rbf
 from shipid.errors import ModelError
 
 
@@ -360,7 +360,7 @@ def test_polynomial_expansion_predicts_like_the_estimator():
     # same basis arithmetic in both (np.prod of powers, rbf |a|^2+|b|^2-2ab): round-off only
     assert np.max(np.abs(emean - mean) / np.maximum(np.abs(mean), 1.0)) < 1e-12
     assert np.max(np.abs(estd - std) / std) < 1e-12
-    from shipid.expansion import KernelExpansion
+    from shipid.regression.expansion import KernelExpansion
 
     again = KernelExpansion.from_estimator(model)
     assert np.array_equal(again.monomials, expansion.monomials)

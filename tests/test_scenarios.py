@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from shipid.cli import main as shipid_main
-from shipid.cosim import CosimResult, FMUShip, TankShip
-from shipid.identify import identify
-from shipid.scenarios import (SCENARIOS, LineOfSight, compare_ships, design_from_ship, get_scenario,
+from shipid.autopilot.cosim import CosimResult, FMUShip, TankShip
+from shipid.identification.identify import identify
+from shipid.autopilot.scenarios import (SCENARIOS, LineOfSight, compare_ships, design_from_ship, get_scenario,
                               heading_metrics, run_course_change_comparison, run_scenario,
                               settling_band_deg)
 from shipid.tank import SHIPS, run_maneuver
@@ -150,7 +150,7 @@ def test_line_of_sight_reference_and_switching():
 
 def test_waypoint_following_reaches_the_last_leg():
     """The tank ship under the pole-placement autopilot follows the LOS path within a few L."""
-    from shipid.autopilot import Nomoto, design_pid
+    from shipid.autopilot.design import Nomoto, design_pid
 
     design = design_pid(Nomoto(0.325, 4.15), dt=0.25, rudder_limit=math.radians(20), rudder_rate=KCS.rudder_rate)
     run, m = run_scenario(TankShip("kcs"), design, "waypoints", lpp=KCS.lpp, u0=KCS.u0)

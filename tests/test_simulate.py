@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from shipid.errors import ExtrapolationWarning, ModelError
-from shipid.identify import identify
-from shipid.model import ShipModel
-from shipid.programs import PseudoRandom, RudderActuator, Zigzag
+from shipid.identification.identify import identify
+from shipid.model.ship_model import ShipModel
+from shipid.rudder import PseudoRandom, RudderActuator, Zigzag
 from shipid.tank import run_maneuver
 
 
@@ -155,7 +155,7 @@ def test_divergence_is_an_error_not_a_trajectory():
     of models/kcs_rvr.json keeps a physical speed (measured minimum 0.43 U)."""
     from pathlib import Path
 
-    from shipid.records import MAX_YAW_RATE_RAD
+    from shipid.records.record import MAX_YAW_RATE_RAD
 
     models = Path(__file__).resolve().parents[1] / "models"
     rbf = ShipModel.load(models / "kcs_rvm_tuned.json")

@@ -8,9 +8,9 @@ import pytest
 
 from shipid.cli import main as shipid_main
 from shipid.errors import RecordError
-from shipid.metrics import imo_check, turning_metrics, zigzag_metrics
-from shipid.programs import Constant, PseudoRandom, Replay, Turning, Zigzag
-from shipid.records import Record
+from shipid.evaluation.metrics import imo_check, turning_metrics, zigzag_metrics
+from shipid.rudder import Constant, PseudoRandom, Replay, Turning, Zigzag
+from shipid.records.record import Record
 from shipid.tank import (KCS, SHIPS, SensorNoise, default_duration, estimate_noise, get_ship, run_maneuver,
                          self_propulsion_n, simulate)
 from shipid.tank.mmg import forces, make_derivative, mass_matrix
@@ -451,7 +451,7 @@ def test_estimate_noise_refuses_a_cutoff_above_nyquist_and_a_short_record():
 def test_estimate_noise_on_the_hsva_records(simman_dir):
     # Golden values (examples/tank_reference.py prints them for every HSVA record): the real
     # tank's filtered channels hold 4.5-220 times less noise than SensorNoise's defaults.
-    from shipid.io import read_record
+    from shipid.records.io import read_record
 
     est = estimate_noise(read_record(simman_dir / "hsva" / "HSVA_CPMC_KVLCC2_Z_10_05.dat"))
     golden = {"u": 6.74e-4, "v": 3.52e-4, "r": 1.86e-5, "psi": 5.71e-5, "x": 1.01e-4, "y": 5.44e-5}
@@ -463,7 +463,7 @@ def test_estimate_noise_on_the_hsva_records(simman_dir):
 def test_hsva_noise_is_the_largest_hsva_estimate_rounded_up(simman_dir):
     """shipid.tank.HSVA_NOISE is what its docstring says: per channel the largest estimate over
     the six HSVA records, rounded up (to at most 25 % above it: one or two significant digits)."""
-    from shipid.io import read_record
+    from shipid.records.io import read_record
     from shipid.tank import HSVA_NOISE
 
     estimates = [estimate_noise(read_record(path)) for path in sorted((simman_dir / "hsva").glob("HSVA_*.dat"))]

@@ -4,9 +4,9 @@ import re
 
 import pytest
 
-from shipid.identify import identify
+from shipid.identification.identify import identify
 from shipid.tank import run_maneuver
-from shipid.tuning import (
+from shipid.identification.tuning import (
     Progress, cross_validation_search, dynamic_simulation_search, holdout_score, segment_starts,
 )
 

@@ -1,5 +1,5 @@
 """``shipid autopilot KCS.fmu --course-change 20 --tank kcs``: the FMU and the tank ship under one
-autopilot (:func:`shipid.scenarios.run_comparison`)."""
+autopilot (:func:`shipid.autopilot.scenarios.run_comparison`)."""
 from __future__ import annotations
 
 import json
@@ -7,7 +7,7 @@ import math
 import sys
 
 from shipid.cli._options import finite_float, positive_float
-from shipid.scenarios import RUDDER_LIMIT_DEG, SCENARIOS, get_scenario, run_comparison
+from shipid.autopilot.scenarios import RUDDER_LIMIT_DEG, SCENARIOS, get_scenario, run_comparison
 
 #: Metrics printed in the table (the JSON has all of them).
 TABLE = ("overshoot_deg", "settling_time_s", "rms_heading_error_deg", "max_heading_error_deg",

@@ -30,7 +30,7 @@ def register(subparsers) -> None:
         description="Read a delimited table with a header row (trial logs, tank exports, "
         "spreadsheets) into a shipid record CSV, which every shipid command reads. Channels are "
         "found by name (t/time, u/surge, v/sway, r/yaw rate, psi/heading, delta/rudder, x/north, "
-        "y/east, xdot/ydot earth-fixed, n/rps/rpm; see shipid.io.table), units from the header "
+        "y/east, xdot/ydot earth-fixed, n/rps/rpm; see shipid.records.io.table), units from the header "
         "('psi[deg]', 'u (kn)') or --units; angles and yaw rates must have a declared unit.",
     )
     parser.add_argument("table", help="the table file")
@@ -59,7 +59,7 @@ def register(subparsers) -> None:
 def run(args) -> int:
     """Read the table, write the record, say what was read."""
     from shipid_common.files import check_output
-    from shipid.io.table import read_table
+    from shipid.records.io.table import read_table
 
     check_output(args.output, [args.table])
     record = read_table(args.table, ship=args.ship, lpp=args.lpp, scale=args.scale,

@@ -23,10 +23,10 @@ def register(subparsers):
 def run(args) -> int:
     import sys
 
-    from shipid.evaluate import evaluate, figure_name, summary_table
+    from shipid.evaluation.evaluate import evaluate, figure_name, summary_table
     from shipid_common.files import check_output_folder
-    from shipid.io import read_record
-    from shipid.model import ShipModel
+    from shipid.records.io import read_record
+    from shipid.model.ship_model import ShipModel
 
     if args.plots is not None:
         check_output_folder(args.plots, [args.model, *args.records], option="--plots",

@@ -6,7 +6,7 @@
     shipid fmu-maneuver KCS.fmu --turn -35 [--duration 600] [--json]
 
 The angles are SIMMAN names (``--turn -35`` and ``--zigzag -20 -20`` put the first rudder to
-starboard). The rudder program of :mod:`shipid.programs` reads the FMU's outputs after every
+starboard). The rudder program of :mod:`shipid.rudder` reads the FMU's outputs after every
 communication step, its order goes through the rate-limited steering gear, and the rudder is
 held over each step exactly as ``ShipModel.simulate`` does; so the FMU's maneuver equals the
 Python model's, overshoots included. The library call is :func:`fmu_maneuver`.
@@ -53,10 +53,10 @@ def fmu_maneuver(fmu_path, maneuver, duration: float | None = None, *, dt: float
     """
     import numpy as np
 
-    from shipid.cosim import FMUShip
+    from shipid.autopilot.cosim import FMUShip
     from shipid.errors import ModelError
-    from shipid.model import _check_rudder_angle, _program, _rate_limit, steering_gear
-    from shipid.records import Record, RecordMeta
+    from shipid.model.ship_model import _check_rudder_angle, _program, _rate_limit, steering_gear
+    from shipid.records.record import Record, RecordMeta
 
     fmu_path = Path(fmu_path)
     if not fmu_path.is_file():
@@ -136,7 +136,7 @@ def register(subparsers):
 
 def run(args) -> int:
     from shipid_common.files import check_output
-    from shipid.metrics import maneuver_metrics
+    from shipid.evaluation.metrics import maneuver_metrics
 
     if args.output:
         check_output(args.output, [args.fmu])
@@ -144,7 +144,7 @@ def run(args) -> int:
         name = f"zigzag {args.zigzag[0]:g} {args.zigzag[1]:g}"
     else:
         name = f"turning {args.turn:g}"
-    from shipid.programs import program_from_maneuver
+    from shipid.rudder import program_from_maneuver
 
     program_from_maneuver(name)  # angles beyond any rudder refused, in degrees, before the FMU loads
     if args.duration is not None and args.dt is not None:

@@ -7,7 +7,7 @@ import sys
 from shipid.cli._options import (float_list, fraction, n_jobs, nonnegative_float, nonnegative_int,
                                  per_output, positive_float, positive_int, time_window)
 from shipid.errors import ModelError
-from shipid.identify import METHODS, PAIRINGS
+from shipid.identification.identify import METHODS, PAIRINGS
 
 
 def register(subparsers):
@@ -52,7 +52,7 @@ def register(subparsers):
     p.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://host:port")
     p.add_argument("--refine", action="store_true",
                    help="refine the weights by output error: fit the simulated trajectories of the "
-                        "training records (shipid.refine; best with RVR, whose posterior is the prior)")
+                        "training records (shipid.identification.refine; best with RVR, whose posterior is the prior)")
     p.add_argument("--refine-channels", default="u,v,r,psi",
                    help="measured channels of the output-error misfit, of u,v,r,psi,x,y (default "
                         "u,v,r,psi; add x,y to fit the measured track as well)")
@@ -67,7 +67,7 @@ def register(subparsers):
     p.add_argument("--refine-reselect", type=nonnegative_int, default=0, metavar="N",
                    help="after the refinement, N rounds of fitting the regression again on the "
                         "refined simulation plus the smoothed residual and refining that (implies "
-                        "--refine; shipid.refine.reselect_and_refine)")
+                        "--refine; shipid.identification.refine.reselect_and_refine)")
     p.add_argument("--refine-average", action="store_true",
                    help="with --refine-reselect: average the refined model and the N refits into one "
                         "model (each expansion holds every round's basis), as the KCS model is made")
@@ -78,8 +78,8 @@ def register(subparsers):
 
 def run(args) -> int:
     from shipid_common.files import check_output
-    from shipid.identify import hyperparameters, identify
-    from shipid.io import read_record
+    from shipid.identification.identify import hyperparameters, identify
+    from shipid.records.io import read_record
 
     check_output(args.output, [*args.records, args.holdout])  # before the records are read and fitted
     if args.refine_average and not args.refine_reselect:
@@ -102,7 +102,7 @@ def run(args) -> int:
                    smoothing=args.smoothing, resample_dt=args.resample_dt)
     provenance = {"command": "shipid identify " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["identify"] else None}
     if args.tune:
-        from shipid.tuning import dynamic_simulation_search
+        from shipid.identification.tuning import dynamic_simulation_search
 
         holdout = read_record(args.holdout, format=args.format)
         fixed = {k: v for k, v in hyper.items() if v is not None and k not in ("gamma", "C")}
@@ -121,7 +121,7 @@ def run(args) -> int:
     model = identify(records, method=args.method, integrator=args.integrator, dt=args.dt,
                      provenance=provenance, **hyper, **options)
     if args.refine or args.refine_reselect:
-        from shipid.refine import refine_output_error, reselect_and_refine
+        from shipid.identification.refine import refine_output_error, reselect_and_refine
 
         kwargs = dict(window=options["window"], every=args.every,
                       channels=[c.strip() for c in args.refine_channels.split(",") if c.strip()],
@@ -148,7 +148,7 @@ def run(args) -> int:
         line = (f"{args.output}: {model.ship} at scale {model.scale:g}, {args.method}, "
                 f"{prov['samples']} samples, vectors {vec}, fit {prov['fit_time_s']:.3f} s")
         if prov.get("refinement"):
-            from shipid.refine import describe_refinement
+            from shipid.identification.refine import describe_refinement
 
             line += "; " + describe_refinement(prov["refinement"])
         print(line)

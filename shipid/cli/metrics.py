@@ -4,8 +4,8 @@ from __future__ import annotations
 import json
 import sys
 
-from shipid.io import FORMATS, read_record
-from shipid.metrics import maneuver_metrics
+from shipid.records.io import FORMATS, read_record
+from shipid.evaluation.metrics import maneuver_metrics
 
 
 def register(subparsers) -> None:
@@ -39,7 +39,7 @@ def _num(value, digits=2) -> str:
 
 
 def format_table(rows) -> str:
-    """A fixed-width text table of :func:`~shipid.metrics.maneuver_metrics` rows."""
+    """A fixed-width text table of :func:`~shipid.evaluation.metrics.maneuver_metrics` rows."""
     header = ("file", "maneuver", "overshoots [deg]", "t_init [s]", "advance/L", "transfer/L",
               "tact.D/L", "steady D/L", "T90 [s]", "T180 [s]", "T360 [s]", "IMO")
     lines = []

@@ -38,7 +38,7 @@ def model_section(model) -> list[str]:
     if "tuning" in prov:
         lines += ["", f"Tuning: `{json.dumps(prov['tuning'])}`"]
     if prov.get("refinement"):
-        from shipid.refine import describe_refinement
+        from shipid.identification.refine import describe_refinement
 
         text = describe_refinement(prov["refinement"])
         lines += ["", text[0].upper() + text[1:] + "."]
@@ -53,10 +53,10 @@ def _setting(name: str, value) -> str:
 
 
 def run(args) -> int:
-    from shipid.evaluate import evaluate, figure_name, summary_table
+    from shipid.evaluation.evaluate import evaluate, figure_name, summary_table
     from shipid_common.files import atomic_write, check_output, check_output_folder
-    from shipid.io import read_record
-    from shipid.model import ShipModel
+    from shipid.records.io import read_record
+    from shipid.model.ship_model import ShipModel
 
     out = Path(args.output)
     figures = out.parent / (out.stem + "_figures")

@@ -41,8 +41,8 @@ def run(args) -> int:
 
     from shipid.errors import ExtrapolationWarning, ModelError
     from shipid_common.files import atomic_write, check_output
-    from shipid.metrics import maneuver_metrics
-    from shipid.model import ShipModel
+    from shipid.evaluation.metrics import maneuver_metrics
+    from shipid.model.ship_model import ShipModel
 
     if args.rudder_from and (args.dt is not None or args.rudder_rate is not None):  # ignored before
         raise ModelError("--dt and --rudder-rate are of a closed-loop --maneuver; a replay of "
@@ -61,7 +61,7 @@ def run(args) -> int:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", ExtrapolationWarning)
         if args.rudder_from:
-            from shipid.io import read_record
+            from shipid.records.io import read_record
 
             rudder = read_record(args.rudder_from, format=args.format)
             out = model.simulate(rudder, args.duration, uncertainty=args.band, level=args.level)
@@ -84,7 +84,7 @@ def run(args) -> int:
             with atomic_write(band_path, option="--band") as fh:
                 np.savetxt(fh, np.column_stack(cols), delimiter=",", header=header, comments="")
     if args.plot:
-        from shipid.evaluate import plot_comparison
+        from shipid.evaluation.evaluate import plot_comparison
 
         plot_comparison(record, record, band, path=args.plot, title=f"{model.ship}: {record.meta.maneuver} (model)")
     metrics = maneuver_metrics(record)

@@ -4,7 +4,7 @@ from __future__ import annotations
 import sys
 
 from shipid.cli._options import check_steps, nonnegative_float, nonnegative_int, positive_float
-from shipid.maneuvers import Maneuver
+from shipid.records.maneuvers import Maneuver
 
 
 def register(subparsers) -> None:

@@ -13,8 +13,8 @@ True
 """
 from __future__ import annotations
 
-from shipid.maneuvers import Maneuver
-from shipid.programs import program_from_maneuver
+from shipid.records.maneuvers import Maneuver
+from shipid.rudder import program_from_maneuver
 from shipid.tank.noise import HSVA_NOISE, SensorNoise, add_noise, estimate_noise
 from shipid.tank.ships import KCS, KVLCC2L7, MMGParameters
 from shipid.tank.simulator import SHIPS, SOURCE, check_rudder_angle, get_ship, self_propulsion_n, simulate

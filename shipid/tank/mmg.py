@@ -37,6 +37,8 @@ from dataclasses import dataclass
 
 from shipid.tank.ships import MMGParameters
 
+__all__ = ["Forces", "forces", "make_derivative", "mass_matrix"]
+
 #: Below this speed (m/s per m of length, i.e. U / L) the non-dimensional hull forces are frozen.
 _MIN_SPEED_PER_LENGTH = 1e-3
 

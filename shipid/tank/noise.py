@@ -20,8 +20,10 @@ from scipy.signal import butter, filtfilt, lfilter
 
 from shipid.errors import RecordError
 
+__all__ = ["add_noise", "estimate_noise", "HSVA_NOISE", "MEASURED", "MOTION", "SensorNoise"]
+
 if TYPE_CHECKING:
-    from shipid.records import Record
+    from shipid.records.record import Record
 
 #: Channels that sensors measure, in the order the generator draws them.
 MEASURED = ("u", "v", "r", "psi", "x", "y", "delta")

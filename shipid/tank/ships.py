@@ -26,7 +26,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields, replace
 
-from shipid.scaling import G
+from shipid.records.scaling import G
+
+__all__ = ["DEG", "KCS", "KVLCC2L7", "MMGParameters"]
 
 DEG = math.pi / 180.0
 

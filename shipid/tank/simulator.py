@@ -3,7 +3,7 @@
 Per step ``[t, t + dt]`` the program orders a rudder from the state at ``t`` (an open-loop program,
 ``program.open_loop`` true, is asked for its order at ``t + dt``, so that a replayed rudder series
 is followed without a step of lag), the steering gear
-(:class:`~shipid.programs.RudderActuator`) moves the rudder toward it at its rate limit, and the
+(:class:`~shipid.rudder.RudderActuator`) moves the rudder toward it at its rate limit, and the
 rudder is taken linear in time over the step (its value at ``t``, the mid-point and ``t + dt``
 enter the RK4 stages). The step is :func:`shipid.tank.vessel.rk4_step`, shared with the
 steppable :class:`~shipid.tank.vessel.Vessel`. The propeller turns at a constant ``n``, by
@@ -19,13 +19,17 @@ import numpy as np
 from scipy.optimize import brentq
 
 from shipid.conventions import check_steps
-from shipid.maneuvers import rudder_beyond
-from shipid.programs import PseudoRandom, Replay, RudderActuator
-from shipid.records import Record, RecordMeta
+from shipid.records.maneuvers import rudder_beyond
+from shipid.rudder import PseudoRandom, Replay, RudderActuator
+from shipid.records.record import Record, RecordMeta
 from shipid.tank.mmg import forces, make_derivative
 from shipid.tank.noise import SensorNoise, add_noise
 from shipid.tank.ships import KCS, KVLCC2L7, MMGParameters
 from shipid.tank.vessel import rk4_step
+
+__all__ = ["check_revolutions", "check_rudder_angle", "get_ship", "N_RANGE",
+           "RUDDER_HELD_TOLERANCE_RAD", "self_propulsion_n", "SHIPS", "simulate", "SOURCE",
+           "warn_rudder_held"]
 
 SOURCE = "virtual tank (MMG)"
 
@@ -230,7 +234,7 @@ def simulate(ship, program, duration_s: float, dt: float = 0.01, output_dt: floa
     ship : str, ship dataclass or MMGParameters
         ``"kvlcc2"``, ``"kcs"`` (see :data:`SHIPS`) or a parameter set.
     program : rudder program
-        An object with ``reset(t0, state)`` and ``command(t, state)`` (:mod:`shipid.programs`).
+        An object with ``reset(t0, state)`` and ``command(t, state)`` (:mod:`shipid.rudder`).
         It is reset at t = 0 (the first execute).
     duration_s : float
         Simulated time, s.

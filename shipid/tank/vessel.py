@@ -5,7 +5,7 @@ propeller revolutions, the rudder taken linear in time from ``delta0`` at the st
 ``delta1`` at its end (its value at the start, the mid-point and the end enter the four RK4
 stages). :func:`shipid.tank.simulator.simulate` (whole maneuvers under a rudder program) and
 :class:`Vessel` (a ship advanced interval by interval by an outside master, e.g. the autopilot
-co-simulation of :mod:`shipid.cosim`) both call it.
+co-simulation of :mod:`shipid.autopilot.cosim`) both call it.
 
 Examples
 --------
@@ -21,8 +21,10 @@ import math
 
 import numpy as np
 
-from shipid.programs import RudderActuator
+from shipid.rudder import RudderActuator
 from shipid.tank.mmg import make_derivative
+
+__all__ = ["rk4_step", "RUDDER_MODES", "Vessel"]
 
 #: Rudder models of :meth:`Vessel.advance`.
 RUDDER_MODES = ("hold", "gear")
@@ -118,7 +120,7 @@ class Vessel:
             ``(u, v, r, psi, x, y)``.
         delta : float
             ``rudder="hold"``: the rudder angle held over the interval (the FMU's contract,
-            :mod:`shipid.model`); ``rudder="gear"``: the order the steering gear moves toward.
+            :mod:`shipid.model.ship_model`); ``rudder="gear"``: the order the steering gear moves toward.
         interval : float
             Communication interval, s; split into ``ceil(interval / dt - 1e-9)`` equal RK4 steps.
         rudder : {"hold", "gear"}

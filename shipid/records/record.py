@@ -31,8 +31,12 @@ import numpy as np
 
 from shipid.errors import RecordError
 from shipid_common.files import atomic_write
-from shipid.maneuvers import Maneuver
-from shipid.scaling import FroudeScaling, G
+from shipid.records.maneuvers import Maneuver
+from shipid.records.scaling import FroudeScaling, G
+
+__all__ = ["CHANNELS", "check_yaw_rate_units", "CSV_MAGIC", "heading_to_yaw_ratio",
+           "MAX_NONDIMENSIONAL_YAW_RATE", "MAX_STEP_RATIO", "MAX_YAW_RATE_RAD",
+           "MIN_JUDGED_TURN_RAD", "Record", "RecordMeta", "STATE", "SURGE_LIMITS"]
 
 #: Channels of a record with their SI units, in file order.
 CHANNELS = {
@@ -96,7 +100,7 @@ def check_yaw_rate_units(record: "Record") -> None:
     ``r' = max|r| Lpp / U`` (U the record's top speed) is then 20-80 where a ship's turn gives
     at most about 1.3. Records slower than Froude number 0.05 throughout are not judged (a turn
     on thrusters can be tight there). Judged where measured records enter the training pipeline
-    (:func:`shipid.preprocess.prepare`), not on every Record: a simulation's record is judged by
+    (:func:`shipid.training.preprocess.prepare`), not on every Record: a simulation's record is judged by
     the model's own divergence check.
     """
     top_speed = float(np.max(record.speed))
@@ -207,7 +211,7 @@ class RecordMeta:
 
     @property
     def parsed_maneuver(self) -> Maneuver:
-        """The maneuver name as a :class:`~shipid.maneuvers.Maneuver`."""
+        """The maneuver name as a :class:`~shipid.records.maneuvers.Maneuver`."""
         return Maneuver.parse(self.maneuver)
 
 

@@ -42,6 +42,8 @@ from shipid.errors import ModelError
 from shipid_common.model_format import ESTIMATORS, KERNELS, SCHEMA_VERSION, ModelFormatError, check_expansion
 from shipid_common.model_format import EXPANSION_FORMAT as FORMAT
 
+__all__ = ["average", "KernelExpansion", "SCHEMA"]
+
 _NUMBER = {"type": "number"}
 _VECTOR = {"type": "array", "items": _NUMBER}
 _MATRIX = {"type": "array", "items": _VECTOR}

@@ -1,19 +1,19 @@
-"""Identification: from maneuver records to a :class:`~shipid.model.ShipModel`.
+"""Identification: from maneuver records to a :class:`~shipid.model.ship_model.ShipModel`.
 
 The regressors and targets of SPEC.md section 1: for every selected sample ``n`` of a
 pre-processed record, the inputs are ``(u[n], v[n], r[n], delta[n])`` (or, with the RVM paper's
 pairing ``pairing="next"``, ``(u[n], v[n], r[n], delta[n+1])``) and the targets are the
 accelerations ``(du/dt, dv/dt, dr/dt)`` at ``n``, obtained by differentiating the smoothed speeds
-(:mod:`shipid.preprocess`). One kernel regressor per acceleration (RVR, epsilon-SVR or nu-SVR) is
+(:mod:`shipid.training.preprocess`). One kernel regressor per acceleration (RVR, epsilon-SVR or nu-SVR) is
 fitted on standardised inputs and targets; the standardisation is stored in each
-:class:`~shipid.expansion.KernelExpansion` of the model.
+:class:`~shipid.regression.expansion.KernelExpansion` of the model.
 
 Records of one training set must be of one ship; a record at another scale ratio is converted by
 Froude similarity to the scale of the first record. This module never imports the virtual tank.
 
 Examples
 --------
->>> from shipid.identify import identify                       # doctest: +SKIP
+>>> from shipid.identification.identify import identify                       # doctest: +SKIP
 >>> model = identify(records, method="rvm", gamma=(0.09, 0.08, 0.01))   # doctest: +SKIP
 >>> model.save("models/kcs_rvm.json")                          # doctest: +SKIP
 """
@@ -27,10 +27,16 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from shipid.errors import ModelError, RecordError
-from shipid.expansion import KernelExpansion
-from shipid.model import INPUTS, OUTPUTS, ShipModel
+from shipid.regression.expansion import KernelExpansion
+from shipid.model.ship_model import INPUTS, OUTPUTS, ShipModel
 from shipid.numerics import numerics_provenance
-from shipid.records import Record
+from shipid.records.record import Record
+
+__all__ = ["check_model_dt", "check_records", "check_settings", "DEFAULTS", "fit_expansion",
+           "hyperparameters", "identify", "identify_like", "make_estimator", "MAX_DT_RATIO",
+           "METHODS", "MIN_SAMPLES", "model_from_expansions", "model_from_training_set",
+           "PAIRINGS", "per_output", "prepare_record", "selected_samples", "training_set",
+           "TrainingSet"]
 
 #: Regression methods and the estimator each one fits.
 METHODS = ("rvm", "eps-svr", "nu-svr")
@@ -212,7 +218,7 @@ def prepare_record(record: Record, *, smoothing=None, resample_dt=None, cutoff_p
     Returns ``(record, accelerations)`` where ``record`` has the smoothed speeds on the new time
     base and ``accelerations`` is ``(n_samples, 3)`` of du/dt, dv/dt, dr/dt (SI).
     """
-    from shipid import preprocess
+    from shipid.training import preprocess
 
     return preprocess.prepare(record, smoothing=smoothing, resample_dt=resample_dt,
                               cutoff_period=cutoff_period)
@@ -235,12 +241,12 @@ def training_set(records, *, window=None, every=1, pairing="same", smoothing=Non
         ``"same"``: inputs ``(u, v, r, delta)[n]``; ``"next"``: ``(u, v, r)[n]`` with
         ``delta[n+1]`` (the RVM paper's Eq. 3). Targets are the accelerations at ``n``.
     smoothing : float, optional
-        Smoothing of the cubic spline (passed to :func:`shipid.preprocess.prepare`).
+        Smoothing of the cubic spline (passed to :func:`shipid.training.preprocess.prepare`).
     resample_dt : float, optional
         Resample every record to this step (s) before selecting, as the nu-SVR paper does.
     cutoff_period : float, optional
         Cutoff period of the smoothing spline, s at the first record's scale (default
-        :data:`shipid.preprocess.DEFAULT_CUTOFF_LU` L/U).
+        :data:`shipid.training.preprocess.DEFAULT_CUTOFF_LU` L/U).
 
     Returns
     -------
@@ -392,7 +398,7 @@ def make_estimator(method: str, params: dict, *, rvr_options=None):
     """An unfitted estimator for one output (its settings checked by :func:`check_settings`)."""
     check_settings(method, params)
     if method == "rvm":
-        from shipid.rvr import RVR
+        from shipid.regression.rvr import RVR
 
         # A fixed seed: fits with more candidates than the working set start from a random
         # subset, and an identified model must be reproducible from its provenance.
@@ -438,7 +444,7 @@ def fit_expansion(ts: TrainingSet, output: str, method: str, params: dict, *,
 
     ``standardisation`` = ``(mean, scale)`` of the inputs (before ``u_scale``) replaces the
     training set's own, so that fits on different sets share one input space (and can be
-    averaged: :func:`shipid.expansion.average`)."""
+    averaged: :func:`shipid.regression.expansion.average`)."""
     j = OUTPUTS.index(output)
     x_mean, x_scale = _standardisation(ts.X) if standardisation is None else \
         (np.asarray(standardisation[0], float), np.asarray(standardisation[1], float))
@@ -548,7 +554,7 @@ def identify(records, method: str = "rvm", *, gamma=None, C=None, epsilon=None, 
         Internal step of the model, s; default the sample step of the training records; at most
         :data:`MAX_DT_RATIO` (10) times it.
     rvr_options : dict, optional
-        Extra keyword arguments of :class:`shipid.rvr.RVR` (e.g. ``max_iter``).
+        Extra keyword arguments of :class:`shipid.regression.rvr.RVR` (e.g. ``max_iter``).
     provenance : dict, optional
         Extra facts stored in the model's provenance.
 
@@ -604,7 +610,7 @@ def identify_like(saved: ShipModel, records: dict, *, refine: bool = True,
     model = model_from_training_set(ts, prov["method"], settings=prov["hyperparameters"],
                                     integrator=saved.method, dt=saved.dt, provenance=extra)
     if refine and prov.get("refinement"):
-        from shipid.refine import refine_like
+        from shipid.identification.refine import refine_like
 
         model = refine_like(saved, model, used)
     return model

@@ -8,7 +8,7 @@ sway and one yaw expansion), and every step evaluates each expansion once, on th
 it. The cost is the kernel evaluations alone, without a Python loop per model, so that the full
 ``42^3`` grid of the paper's ranges is scored in minutes.
 
-The stepping is :class:`~shipid.model.ShipModel`'s (its integrator, sub-steps, rudder pairing and
+The stepping is :class:`~shipid.model.ship_model.ShipModel`'s (its integrator, sub-steps, rudder pairing and
 divergence check): :meth:`ModelGrid.model` of a row simulates the same trajectory one model at a
 time. In single precision (``dtype=np.float32``, the default of the searches, about 2x faster)
 the errors agree with the double-precision ones to about 1e-5 relative, enough to rank
@@ -23,8 +23,10 @@ import math
 import numpy as np
 
 from shipid.errors import ModelError
-from shipid.model import OUTPUTS, ShipModel, batch_kinematics
-from shipid.scaling import FroudeScaling
+from shipid.model.ship_model import OUTPUTS, ShipModel, batch_kinematics
+from shipid.records.scaling import FroudeScaling
+
+__all__ = ["ModelGrid"]
 
 
 @dataclasses.dataclass
@@ -59,7 +61,7 @@ class ModelGrid:
                dt: float | None = None) -> "ModelGrid":
         """The grid of expansions fitted on the training set ``ts`` with ``settings`` (one dict
         per candidate of each output), its models stepped by ``integrator`` at ``dt``."""
-        from shipid.identify import model_from_expansions
+        from shipid.identification.identify import model_from_expansions
 
         _check_candidates(candidates)
         first = {o: candidates[o][0] for o in OUTPUTS}
@@ -107,7 +109,7 @@ class ModelGrid:
     def accelerations(self, X, groups, dtype=np.float32, workspace=None) -> np.ndarray:
         """Accelerations ``(n, 3)`` of the inputs ``X`` (n, 4), each output's rows grouped by
         candidate as :func:`_groups` gives them; ``workspace`` as in
-        :meth:`~shipid.expansion.KernelExpansion.predict` (see :meth:`workspace`)."""
+        :meth:`~shipid.regression.expansion.KernelExpansion.predict` (see :meth:`workspace`)."""
         out = np.empty((X.shape[0], 3))
         for j, o in enumerate(OUTPUTS):
             for i, rows in groups[j]:

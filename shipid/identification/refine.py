@@ -1,6 +1,6 @@
 """Output-error refinement: an identified model's weights fitted to whole free-running trajectories.
 
-:func:`shipid.identify.identify` is an *equation-error* fit: it regresses accelerations
+:func:`shipid.identification.identify.identify` is an *equation-error* fit: it regresses accelerations
 differentiated from measured speeds. With sensor noise those targets must be smoothed first, and
 the smoothing that removes the noise also flattens the short peaks of the accelerations, so the
 fitted model loses too little speed in a zigzag's swings; the noise that remains in the inputs
@@ -52,11 +52,15 @@ from scipy.optimize import least_squares
 from sklearn.exceptions import ConvergenceWarning
 
 from shipid.errors import DivergenceError, ModelError, RecordError
-from shipid.expansion import average
-from shipid.identify import (_per_record, check_records, model_from_training_set, prepare_record,
+from shipid.regression.expansion import average
+from shipid.identification.identify import (_per_record, check_records, model_from_training_set, prepare_record,
                              selected_samples, training_set)
-from shipid.model import OUTPUTS, ShipModel
-from shipid.preprocess import default_cutoff_period, smoothing_spline
+from shipid.model.ship_model import OUTPUTS, ShipModel
+from shipid.training.preprocess import default_cutoff_period, smoothing_spline
+
+__all__ = ["average_models", "CHANNELS", "describe_refinement", "holdout_misfit", "refine_like",
+           "refine_output_error", "refinement_options", "reselect_and_refine",
+           "residual_training_set"]
 
 #: Channels of the misfit that may be chosen, as state indices.
 CHANNELS = {"u": 0, "v": 1, "r": 2, "psi": 3, "x": 4, "y": 5}
@@ -271,7 +275,7 @@ def refine_output_error(model: ShipModel, records, *, window=None, every=1,
     records : sequence of Record
         Training records of the model's ship (other scales are converted by Froude similarity).
     window, every
-        The samples whose misfit counts, as in :func:`shipid.identify.training_set` (one for all
+        The samples whose misfit counts, as in :func:`shipid.identification.identify.training_set` (one for all
         records or one per record); each record is simulated from its first selected sample.
     channels : sequence of {"u", "v", "r", "psi", "x", "y"}
         Measured channels of the misfit. The track (x, y; its start is then fitted per record as
@@ -289,7 +293,7 @@ def refine_output_error(model: ShipModel, records, *, window=None, every=1,
         Weight of the equation-error posterior as a prior (1: as fitted; 0: none).
     cutoff_period : float, optional
         Cutoff period (s) of the splines that estimate the noise (default as in
-        :func:`shipid.preprocess.prepare`).
+        :func:`shipid.training.preprocess.prepare`).
     max_nfev : int
         Most evaluations of the trajectories' misfit.
     tol : float
@@ -425,7 +429,7 @@ def residual_training_set(model: ShipModel, records, *, window=None, every=1,
 
     The spline's bias (it flattens short acceleration peaks) now acts on the small residual
     only, not on the whole signal, and the inputs carry no sensor noise. The samples (window,
-    every, pairing) are those of :func:`shipid.identify.training_set`, whose other facts
+    every, pairing) are those of :func:`shipid.identification.identify.training_set`, whose other facts
     (sources, rudder, initial state) the set keeps.
     """
     starts = (model.provenance.get("refinement") or {}).get("initial_states")
@@ -530,7 +534,7 @@ def reselect_and_refine(model: ShipModel, records, *, reselections: int = 2, win
 
 def average_models(models) -> ShipModel:
     """The equal-weight average of models of one ship whose expansions share their input
-    standardisation (:func:`shipid.expansion.average` per output): one model, whose
+    standardisation (:func:`shipid.regression.expansion.average` per output): one model, whose
     accelerations are the mean of the members', exported like any other. The first member's
     settings, envelope and provenance are kept."""
     models = list(models)

@@ -8,7 +8,7 @@ The grid is over ``C`` and ``gamma`` for the SVRs (``nu`` or ``epsilon`` fixed) 
 ``gamma`` alone for the RVR. With ``mode="shared"`` one setting serves the three outputs; with
 ``mode="coordinate"`` the shared optimum is then refined output by output (the others held);
 with ``mode="product"`` every combination of per-output settings is scored (``G^3`` models of a
-``G``-point grid, from ``3 G`` fits, simulated together by :class:`shipid.model_grid.ModelGrid`).
+``G``-point grid, from ``3 G`` fits, simulated together by :class:`shipid.model.grid.ModelGrid`).
 
 Cross-validation (:func:`cross_validation_search`) scores the one-step error of each output on
 ``cv`` contiguous folds, as the paper compares it with; it tends to pick large ``gamma``.
@@ -16,7 +16,7 @@ Cross-validation (:func:`cross_validation_search`) scores the one-step error of 
 Parallel execution uses joblib (``n_jobs``); ``scheduler="tcp://host:8786"`` sends the same jobs
 to a Dask cluster through joblib's ``"dask"`` backend (needs ``distributed``)::
 
-    from shipid.tuning import dynamic_simulation_search
+    from shipid.identification.tuning import dynamic_simulation_search
     result = dynamic_simulation_search(train, holdout, method="nu-svr",
                                        scheduler="tcp://10.0.0.5:8786", progress=True)
 
@@ -34,12 +34,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from shipid.errors import DivergenceError, ModelError, RecordError
-from shipid.identify import (
+from shipid.identification.identify import (
     OUTPUTS, TrainingSet, check_model_dt, check_settings, fit_expansion, hyperparameters,
     model_from_training_set, prepare_record, training_set,
 )
-from shipid.model import check_integrator
-from shipid.records import Record
+from shipid.model.ship_model import check_integrator
+from shipid.records.record import Record
+
+__all__ = ["connect_scheduler", "cross_validation_search", "DEFAULT_C_GRID", "DEFAULT_GAMMA_GRID",
+           "displacement_score", "dynamic_simulation_search", "holdout_score", "holdout_segments",
+           "MODES", "PRODUCT_CHUNK", "PRODUCT_RESCORE", "product_scores", "product_search",
+           "Progress", "run_jobs", "SCHEDULER_TIMEOUT_S", "SearchResult", "segment_starts"]
 
 #: Default grids in the standardised space (targets of unit variance: C up to |mean +- 5 std| = 5).
 DEFAULT_C_GRID = (0.5, 1.0, 2.0, 3.0, 4.0, 5.0)
@@ -80,7 +85,7 @@ class SearchResult:
         A product search's every combination: ``{"settings": {"u": [...], ...}`` (the
         candidates of each output), ``"combinations"`` (P, 3) indices into them, ``"scores"``
         (P,) their screened (single-precision) scores and ``"grid"`` the
-        :class:`~shipid.model_grid.ModelGrid` of the fitted candidates (``grid.model(combination)``
+        :class:`~shipid.model.grid.ModelGrid` of the fitted candidates (``grid.model(combination)``
         is any of the models without a refit)}.
     """
 
@@ -171,7 +176,7 @@ def holdout_score(model, holdout: Record, *, k: int = 5, horizon_s: float | None
 def product_scores(grid, holdout: Record, combinations, *, k: int = 5, horizon_s: float | None = None,
                    dtype=np.float32) -> np.ndarray:
     """:func:`holdout_score` of the models of ``combinations`` (P, 3) of a
-    :class:`~shipid.model_grid.ModelGrid`, simulated together (``inf`` where one diverges)."""
+    :class:`~shipid.model.grid.ModelGrid`, simulated together (``inf`` where one diverges)."""
     model = grid.template
     # replayed at the models' scale (as ShipModel.simulate does), scored at the record's
     parts = [model.at_own_scale(p) for p in holdout_segments(holdout, k, horizon_s)]
@@ -356,7 +361,7 @@ def _check_same_ship(holdout: Record, ts: TrainingSet) -> None:
 
 
 def _grid(method, C_grid, gamma_grid, grid=None, base=None):
-    """The candidate settings; each checked (:func:`~shipid.identify.check_settings`) with the
+    """The candidate settings; each checked (:func:`~shipid.identification.identify.check_settings`) with the
     fixed settings ``base`` (per output) before any fit, so that a bad grid value is refused
     rather than scored as a diverged candidate."""
     if grid is not None:
@@ -392,7 +397,7 @@ def dynamic_simulation_search(train, holdout: Record, method: str = "nu-svr", *,
     ----------
     train : sequence of Record, Record or TrainingSet
         Training records (pre-processed and selected with ``training_options``, see
-        :func:`shipid.identify.training_set`) or a ready training set.
+        :func:`shipid.identification.identify.training_set`) or a ready training set.
     holdout : Record
         Hold-out maneuver of the same ship (any scale; smoothed like the training records).
     method : {"rvm", "eps-svr", "nu-svr"}
@@ -506,7 +511,7 @@ def product_search(ts: TrainingSet, holdout: Record, method: str, settings: list
 
     Each output is fitted once at each of the ``G`` candidate ``settings`` (``3 G`` fits); the
     ``G^3`` models made of them are simulated together on the hold-out segments
-    (:class:`~shipid.model_grid.ModelGrid`, in chunks of :data:`PRODUCT_CHUNK` combinations,
+    (:class:`~shipid.model.grid.ModelGrid`, in chunks of :data:`PRODUCT_CHUNK` combinations,
     the chunks run as the jobs of :func:`run_jobs`). Their scores in ``dtype`` rank them; the
     ``rescore`` best are scored again one model at a time in double precision by
     :func:`holdout_score`, and the best of those is the result.
@@ -523,7 +528,7 @@ def product_search(ts: TrainingSet, holdout: Record, method: str, settings: list
         Expansions with more vectors are left out of the combinations.
     Other parameters as in :func:`dynamic_simulation_search`.
     """
-    from shipid.model_grid import ModelGrid
+    from shipid.model.grid import ModelGrid
 
     start = time.perf_counter()
     if not settings:

@@ -43,8 +43,8 @@ from pathlib import Path
 
 import numpy as np
 
-from shipid.autopilot import HeadingAutopilot
-from shipid.cosim import CosimResult, run_closed_loop
+from shipid.autopilot.design import HeadingAutopilot
+from shipid.autopilot.cosim import CosimResult, run_closed_loop
 from shipid_common.files import atomic_write
 
 DEG = math.pi / 180.0
@@ -222,7 +222,7 @@ def run_scenario(ship, design, scenario, *, lpp: float, u0: float, state0=None,
 
     Parameters
     ----------
-    ship : ship adapter (:mod:`shipid.cosim`)
+    ship : ship adapter (:mod:`shipid.autopilot.cosim`)
     design : AutopilotDesign
         Its step ``dt`` is the master's communication step.
     scenario : Scenario or str
@@ -231,7 +231,7 @@ def run_scenario(ship, design, scenario, *, lpp: float, u0: float, state0=None,
     state0 : sequence of 6 floats, optional
         Default straight running at ``u0`` on heading 0 at the origin.
     delay : {0, 1}
-        See :func:`shipid.cosim.run_closed_loop`.
+        See :func:`shipid.autopilot.cosim.run_closed_loop`.
 
     Returns
     -------
@@ -313,13 +313,13 @@ def zigzag_record(ship, *, step: float, delta_deg: float = 20.0, duration: float
                   rudder_rate: float, label: str = "zigzag"):
     """An open-loop ``delta/delta`` zigzag (starboard first) of any ship adapter, as a Record.
 
-    The rudder program (:class:`shipid.programs.Zigzag`) and steering gear
-    (:class:`~shipid.programs.RudderActuator`) run at the master step ``step``, the rudder held over
-    each interval: the input :func:`shipid.autopilot.fit_nomoto` needs. The adapters do not report
+    The rudder program (:class:`shipid.rudder.Zigzag`) and steering gear
+    (:class:`~shipid.rudder.RudderActuator`) run at the master step ``step``, the rudder held over
+    each interval: the input :func:`shipid.autopilot.design.fit_nomoto` needs. The adapters do not report
     the propeller, so channel ``n`` is 0 (not recorded).
     """
-    from shipid.programs import RudderActuator, Zigzag
-    from shipid.records import Record, RecordMeta
+    from shipid.rudder import RudderActuator, Zigzag
+    from shipid.records.record import Record, RecordMeta
 
     program = Zigzag(math.radians(delta_deg), math.radians(delta_deg), starboard_first=True)
     gear = RudderActuator(rudder_rate, math.radians(35.0))
@@ -336,7 +336,7 @@ def zigzag_record(ship, *, step: float, delta_deg: float = 20.0, duration: float
         s = np.asarray(ship.step(t, delta, step), dtype=float)
         delta = nxt
     a = np.array(rows)
-    meta = RecordMeta(ship=getattr(ship, "label", "ship"), lpp=1.0, source="shipid.cosim",
+    meta = RecordMeta(ship=getattr(ship, "label", "ship"), lpp=1.0, source="shipid.autopilot.cosim",
                       maneuver=program.maneuver.name, rudder_convention="mmg")
     return Record(t=np.arange(n + 1) * step, u=a[:, 0], v=a[:, 1], r=a[:, 2], psi=a[:, 3],
                   x=a[:, 4], y=a[:, 5], delta=a[:, 6], n=np.zeros(n + 1), meta=meta, name=label)
@@ -347,14 +347,14 @@ def design_from_ship(ship, *, step: float, lpp: float, u0: float, rudder_rate: f
     """The autopilot for a ship: Nomoto fit of its 20/20 zigzag, then :func:`design_pid`.
 
     The zigzag runs 40 L/U0 through the adapter itself (for the identified FMU: the design needs
-    nothing but the model under test). Extra keywords go to :func:`shipid.autopilot.design_pid`.
+    nothing but the model under test). Extra keywords go to :func:`shipid.autopilot.design.design_pid`.
 
     Returns
     -------
     (AutopilotDesign, Record)
         The design and the zigzag it was fitted on.
     """
-    from shipid.autopilot import design_pid, fit_nomoto
+    from shipid.autopilot.design import design_pid, fit_nomoto
 
     record = zigzag_record(ship, step=step, delta_deg=zigzag_deg, duration=40.0 * lpp / u0,
                            state0=(u0, 0.0, 0.0, 0.0, 0.0, 0.0), rudder_rate=rudder_rate)
@@ -477,7 +477,7 @@ def run_comparison(fmu_path, tank: str = "kcs", scenarios=("course-change-20",),
     out_dir : str or Path, optional
         Where to write one figure per scenario (``autopilot_<scenario>.png``).
     delay : {0, 1}
-        See :func:`shipid.cosim.run_closed_loop`.
+        See :func:`shipid.autopilot.cosim.run_closed_loop`.
 
     Returns
     -------
@@ -487,7 +487,7 @@ def run_comparison(fmu_path, tank: str = "kcs", scenarios=("course-change-20",),
         "bode_figure": path}`` in SI units and degrees; the figures, and the Bode plot of the
         loop with its margins, only with ``out_dir``.
     """
-    from shipid.cosim import FMUShip, TankShip
+    from shipid.autopilot.cosim import FMUShip, TankShip
 
     p, lpp, u0 = _tank_units(tank)
     fmu = FMUShip(fmu_path)

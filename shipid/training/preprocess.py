@@ -3,7 +3,7 @@
 The nu-SVR identification of Wang et al. (Ocean Eng. 2020) smooths the measured speeds with a
 cubic smoothing spline, interpolates linearly to a fixed step of 0.15 s, takes accelerations by
 differentiating the smoothed speeds, and standardises every input and output. This module holds
-those steps as functions of a :class:`~shipid.records.Record`.
+those steps as functions of a :class:`~shipid.records.record.Record`.
 
 Choice of smoothing
 -------------------
@@ -27,7 +27,7 @@ import numpy as np
 from scipy.interpolate import make_interp_spline, make_smoothing_spline
 
 from shipid.errors import RecordError
-from shipid.records import CHANNELS, Record, check_yaw_rate_units
+from shipid.records.record import CHANNELS, Record, check_yaw_rate_units
 
 __all__ = [
     "DEFAULT_CUTOFF_LU",
@@ -221,7 +221,7 @@ def prepare(record: Record, *, smoothing=None, cutoff_period: float | None = Non
     ------
     RecordError
         A yaw rate that looks like deg/s by its nondimensional size
-        (:func:`shipid.records.check_yaw_rate_units`).
+        (:func:`shipid.records.record.check_yaw_rate_units`).
     """
     check_yaw_rate_units(record)
     splines = _splines(record, SPEEDS, smoothing, cutoff_period)

@@ -27,9 +27,14 @@ from pathlib import Path
 import numpy as np
 
 from shipid.errors import RecordError
-from shipid.io._text import BOM, body_speeds, check_time, parse_table
-from shipid.maneuvers import Maneuver
-from shipid.records import Record, RecordMeta
+from shipid.records.io._text import BOM, body_speeds, check_time, parse_table
+from shipid.records.maneuvers import Maneuver
+from shipid.records.record import Record, RecordMeta
+
+__all__ = ["DATA_ENV", "HSVA_COLUMNS", "HSVA_HEADER_LINES", "HSVA_LPP", "hsva_maneuver",
+           "HSVA_UNITS", "KVLCC2_SCALE", "looks_like_hsva", "looks_like_marin", "MARIN_COLUMNS",
+           "MARIN_LPP", "marin_maneuver", "MARIN_MODEL_DT", "MARIN_UNITS", "read_hsva",
+           "read_marin", "simman2008_dir"]
 
 #: Scale ratio of the KVLCC2 models tested at HSVA and MARIN.
 KVLCC2_SCALE = 45.714
@@ -152,7 +157,7 @@ def _record(path: Path, t, x, y, psi_deg, xdot, ydot, r_degs, delta_deg, n_rps, 
 
 
 def read_hsva(path: str | Path) -> Record:
-    """Read an HSVA CPMC KVLCC2 file (model scale) into a :class:`~shipid.records.Record`.
+    """Read an HSVA CPMC KVLCC2 file (model scale) into a :class:`~shipid.records.record.Record`.
 
     Parameters
     ----------
@@ -187,7 +192,7 @@ def read_hsva(path: str | Path) -> Record:
 
 
 def read_marin(path: str | Path) -> Record:
-    """Read a MARIN free-running KVLCC2 file (full scale) into a :class:`~shipid.records.Record`.
+    """Read a MARIN free-running KVLCC2 file (full scale) into a :class:`~shipid.records.record.Record`.
 
     Time is rebuilt as ``i * 0.02 * sqrt(45.714)`` s (the printed column has three significant
     digits); the printed time is still checked to be non-decreasing and to agree with the

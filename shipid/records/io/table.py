@@ -1,7 +1,7 @@
 """A user's own measurements as a plain table: a header row, then rows of numbers.
 
 Trials logs, tank exports and spreadsheets carry the channels under their own names and units,
-and none of the facts a :class:`~shipid.records.Record` needs (ship, Lpp, scale, rudder sign).
+and none of the facts a :class:`~shipid.records.record.Record` needs (ship, Lpp, scale, rudder sign).
 :func:`read_table` takes those facts as arguments, finds the channels by name (or by the
 ``columns`` mapping), converts the units that the header or ``units`` declares, and returns a
 record in SI units and the MMG convention; ``shipid convert`` writes it as a shipid CSV, which
@@ -49,8 +49,11 @@ import numpy as np
 from scipy.integrate import cumulative_trapezoid
 
 from shipid.errors import RecordError
-from shipid.io._text import body_speeds, check_time, earth_velocities, parse_table
-from shipid.records import Record, RecordMeta
+from shipid.records.io._text import body_speeds, check_time, earth_velocities, parse_table
+from shipid.records.record import Record, RecordMeta
+
+__all__ = ["ALIASES", "aliases", "DEFAULT_UNITS", "DIRECTIONS", "FRAMES", "KINDS", "read_table",
+           "UNITS"]
 
 #: Accepted header names of each channel (compared without case, spaces, "_" and "-").
 ALIASES = {
@@ -245,7 +248,7 @@ def read_table(path, *, ship: str, lpp: float, scale: float = 1.0, rudder_conven
         missing.append("u and v (or xdot and ydot)")
     if missing:
         raise RecordError(f"{path}: no column for {', '.join(missing)}; the header is {names} "
-                          f"(name them as in shipid.io.table.ALIASES or pass columns=)")
+                          f"(name them as in shipid.records.io.table.ALIASES or pass columns=)")
     # only the channels' fields must be numbers: a table may carry a clock time or a comment
     order = sorted(found, key=lambda c: found[c][0])
     unit_names = [""] * len(names)

@@ -1,8 +1,8 @@
-"""Kernel blocks for :class:`shipid.rvr.RVR` (private).
+"""Kernel blocks for :class:`shipid.regression.rvr.RVR` (private).
 
 A kernel here is a function ``k(A, B) -> (len(A), len(B))`` evaluated on blocks of rows, so that
 no caller ever needs the full ``N x N`` matrix. The RBF block uses exactly the arithmetic of
-:meth:`shipid.expansion.KernelExpansion.design` (``|a|^2 + |b|^2 - 2 a.b``, clipped at 0), so
+:meth:`shipid.regression.expansion.KernelExpansion.design` (``|a|^2 + |b|^2 - 2 a.b``, clipped at 0), so
 that an RVR and its expansion agree to round-off.
 """
 from __future__ import annotations

@@ -10,6 +10,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+__all__ = ["KINDS", "Maneuver", "rudder_beyond"]
+
 KINDS = ("zigzag", "turning", "replay", "prbs", "straight", "other")
 
 

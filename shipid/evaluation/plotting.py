@@ -13,7 +13,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from shipid_common.files import atomic_write
-from shipid.records import Record
+from shipid.records.record import Record
 
 __all__ = ["plot_record", "save_record_plot"]
 

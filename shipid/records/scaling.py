@@ -9,6 +9,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+__all__ = ["FroudeScaling", "G"]
+
 #: Standard gravity, m/s^2 (Froude numbers U / sqrt(g L)).
 G = 9.80665
 

@@ -23,10 +23,10 @@ Model JSON (``ShipModel.save`` / ``ShipModel.load``)::
      "initial_state": {"u0", "v0", "r0", "psi0", "x0", "y0"},
      "provenance": {...}}
 
-where ``expansion`` is the format of :mod:`shipid.expansion`.
+where ``expansion`` is the format of :mod:`shipid.regression.expansion`.
 
 Whole maneuvers (:meth:`ShipModel.simulate`): closed-loop rudder programs of
-:mod:`shipid.programs`, replays of a record's rudder (a record at another scale is converted by
+:mod:`shipid.rudder`, replays of a record's rudder (a record at another scale is converted by
 Froude similarity), an uncertainty band from the RVR posterior (sampling), and an
 :class:`~shipid.errors.ExtrapolationWarning` when the inputs leave the training envelope. The
 provenance key ``"pairing"`` (``"same"`` or ``"next"``) says which rudder sample the regressors were
@@ -45,11 +45,14 @@ import numpy as np
 from shipid._jsonfile import read_json, write_checked_json
 from shipid.conventions import check_steps
 from shipid.errors import DivergenceError, ExtrapolationWarning, ModelError
-from shipid.expansion import KernelExpansion
-from shipid.records import MAX_YAW_RATE_RAD, SURGE_LIMITS
+from shipid.regression.expansion import KernelExpansion
+from shipid.records.record import MAX_YAW_RATE_RAD, SURGE_LIMITS
 # the model format's constants are defined once, in the validator shared with fmu_builder
 from shipid_common.model_format import (FORMAT, INITIAL_STATE, INPUTS, INTEGRATORS, OUTPUTS, SCHEMA_VERSION,
                            ModelFormatError, check_model)
+
+__all__ = ["batch_kinematics", "check_integrator", "CORRELATION_LU", "power_table", "ShipModel",
+           "STATE_CHANNELS", "steering_gear", "substeps", "UncertaintyBand"]
 #: Correlation time of the band's model-error process, in units of L / u0 (see ShipModel.simulate).
 CORRELATION_LU = 0.25
 
@@ -241,7 +244,7 @@ class ShipModel:
 
     def reference_speed(self, state0=None) -> float:
         """The speed that the divergence check of a simulation from ``state0`` scales
-        :data:`~shipid.records.SURGE_LIMITS` by, m/s: the largest of the training envelope's u,
+        :data:`~shipid.records.record.SURGE_LIMITS` by, m/s: the largest of the training envelope's u,
         the model's u0 and the start's u."""
         high = float(self.envelope_high[0])
         start = abs(float(self.state_vector(state0)[0])) if state0 is not None else 0.0
@@ -249,8 +252,8 @@ class ShipModel:
 
     def diverged(self, S, u_ref: float) -> np.ndarray:
         """True for the states ``S`` (one, or ``(n, 6)``) of a diverged simulation: non-finite, a
-        yaw rate beyond :data:`~shipid.records.MAX_YAW_RATE_RAD`, or a surge speed outside
-        :data:`~shipid.records.SURGE_LIMITS` times ``u_ref`` (see :meth:`reference_speed`)."""
+        yaw rate beyond :data:`~shipid.records.record.MAX_YAW_RATE_RAD`, or a surge speed outside
+        :data:`~shipid.records.record.SURGE_LIMITS` times ``u_ref`` (see :meth:`reference_speed`)."""
         S = np.asarray(S, dtype=float)
         low, high = SURGE_LIMITS
         with np.errstate(invalid="ignore"):
@@ -316,11 +319,11 @@ class ShipModel:
         rudder : program, maneuver name, Record or (t, delta)
             What drives the rudder:
 
-            - a rudder program of :mod:`shipid.programs` (an object with ``reset(t0, state)`` and
+            - a rudder program of :mod:`shipid.rudder` (an object with ``reset(t0, state)`` and
               ``command(t, state)``) or a maneuver name such as ``"zigzag 20 20"`` or
               ``"turning -35"`` (SIMMAN sign): closed loop on the simulated state, the ordered
               rudder passed through a rate-limited actuator;
-            - a :class:`~shipid.records.Record`: replay of its rudder from its first state, on its
+            - a :class:`~shipid.records.record.Record`: replay of its rudder from its first state, on its
               time base; a record of the same ship at another scale is converted by Froude
               similarity and the prediction is returned at the record's scale;
             - a pair ``(t, delta)`` of arrays (s, rad, MMG sign, model scale): replay.
@@ -373,7 +376,7 @@ class ShipModel:
         persists over a maneuver's time scale instead of averaging out step by step); where
         ``1/beta`` is mostly sensor noise of the targets this makes the band conservative.
         """
-        from shipid.records import Record
+        from shipid.records.record import Record
 
         if isinstance(rudder, Record):
             return self._simulate_record(rudder, duration, state0=state0, uncertainty=uncertainty, tau=correlation_time,
@@ -439,7 +442,7 @@ class ShipModel:
     def _run(self, t, s0, *, replay, program, maneuver, uncertainty, level, n_samples, seed,
              out_scale, warn, margin, n_channel, actuator=None, source="shipid model simulation",
              tau=None):
-        from shipid.records import Record, RecordMeta
+        from shipid.records.record import Record, RecordMeta
 
         next_rudder = self.pairing == "next"
         u_ref = self.reference_speed(s0)
@@ -755,7 +758,7 @@ class UncertaintyBand:
 
     def froude_scaled(self, from_scale: float, to_scale: float) -> "UncertaintyBand":
         """The band at another scale ratio (Froude similarity, as :meth:`Record.froude_scaled`)."""
-        from shipid.scaling import FroudeScaling
+        from shipid.records.scaling import FroudeScaling
 
         f = FroudeScaling(from_scale, to_scale)
         factors = np.array([f.speed(1.0), f.speed(1.0), f.rate(1.0), 1.0, f.length(1.0), f.length(1.0)])
@@ -773,7 +776,7 @@ def _rate_limit(current: float, command: float, max_step: float) -> float:
 def _check_rudder_angle(name: str, limit: float) -> None:
     """Refuse a zigzag or turn whose rudder angle is beyond the actuator's ``limit`` (rad): it
     would be sailed at the limit under the name of a maneuver that was not ("turning 50")."""
-    from shipid.maneuvers import rudder_beyond
+    from shipid.records.maneuvers import rudder_beyond
 
     beyond = rudder_beyond(name, limit)
     if beyond is not None:
@@ -784,14 +787,14 @@ def _check_rudder_angle(name: str, limit: float) -> None:
 
 def _program(rudder):
     """A rudder program and its maneuver name from a program object or a maneuver name."""
-    from shipid.maneuvers import Maneuver
+    from shipid.records.maneuvers import Maneuver
 
     if hasattr(rudder, "command") and hasattr(rudder, "reset"):
         name = getattr(rudder, "maneuver", None)
         name = getattr(name, "name", name) or type(rudder).__name__.lower()
         return rudder, str(name)
     if isinstance(rudder, (str, Maneuver)):
-        from shipid.programs import program_from_maneuver
+        from shipid.rudder import program_from_maneuver
 
         maneuver = Maneuver.parse(rudder) if isinstance(rudder, str) else rudder
         return program_from_maneuver(maneuver), maneuver.name

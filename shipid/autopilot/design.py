@@ -26,7 +26,10 @@ import control
 import numpy as np
 
 from shipid_common.files import atomic_write
-from shipid.records import Record
+from shipid.records.record import Record
+
+__all__ = ["AutopilotDesign", "design_pid", "fit_nomoto", "HeadingAutopilot",
+           "MAX_RUDDER_LIMIT_RAD", "MAX_RUDDER_RATE_RAD_S", "Nomoto"]
 
 #: Largest rudder limit (rad) and rudder rate (rad/s) a design accepts: 90 deg and 90 deg/s. A
 #: rudder turns at most 35-45 deg either side, and steering gears turn it at 2.3 deg/s at full

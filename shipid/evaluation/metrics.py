@@ -22,7 +22,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from shipid.errors import RecordError
-from shipid.records import Record
+from shipid.records.record import Record
 
 __all__ = [
     "ZigzagMetrics",
@@ -716,7 +716,7 @@ def channel_errors(measured: Record, predicted: Record, channels=("u", "v", "r",
         Where their times differ, ``predicted`` is interpolated linearly onto the times of
         ``measured`` that lie within its span.
     channels : sequence of str, default ("u", "v", "r", "psi")
-        Channel names of :data:`shipid.records.CHANNELS`, in SI units (rad, rad/s).
+        Channel names of :data:`shipid.records.record.CHANNELS`, in SI units (rad, rad/s).
 
     Returns
     -------
@@ -729,7 +729,7 @@ def channel_errors(measured: Record, predicted: Record, channels=("u", "v", "r",
         If the records are of different ships or scales (convert one with ``froude_scaled``),
         do not overlap in time (fewer than 2 common samples), or a channel is unknown.
     """
-    from shipid.records import CHANNELS
+    from shipid.records.record import CHANNELS
 
     a, b = measured.meta, predicted.meta
     if a.ship.lower() != b.ship.lower() or not math.isclose(a.scale, b.scale, rel_tol=1e-9):

@@ -14,14 +14,17 @@ import numpy as np
 
 from shipid.errors import ExtrapolationWarning, RecordError
 from shipid_common.files import atomic_write
-from shipid.records import Record
+from shipid.records.record import Record
+
+__all__ = ["ERROR_CHANNELS", "evaluate", "evaluate_record", "figure_name", "plot_comparison",
+           "summary_table"]
 
 #: Channels whose errors are reported (SI units: m/s, m/s, rad/s, rad).
 ERROR_CHANNELS = ("u", "v", "r", "psi")
 
 
 def _metrics(record: Record) -> dict:
-    from shipid.metrics import maneuver_metrics
+    from shipid.evaluation.metrics import maneuver_metrics
 
     try:
         return maneuver_metrics(record)
@@ -55,7 +58,7 @@ def evaluate_record(model, record: Record, *, uncertainty: bool | None = None, l
     prediction : Record
     band : UncertaintyBand or None
     """
-    from shipid.metrics import channel_errors
+    from shipid.evaluation.metrics import channel_errors
 
     if uncertainty is None:
         uncertainty = all(e.has_variance for e in model.expansions.values())

@@ -30,7 +30,7 @@ import math
 
 import numpy as np
 
-from shipid.maneuvers import Maneuver
+from shipid.records.maneuvers import Maneuver
 
 __all__ = [
     "RudderActuator",
@@ -267,7 +267,7 @@ class Replay:
 
     @classmethod
     def from_record(cls, record) -> "Replay":
-        """The rudder of a :class:`~shipid.records.Record`."""
+        """The rudder of a :class:`~shipid.records.record.Record`."""
         return cls(record.t, record.delta)
 
     @property

@@ -19,13 +19,13 @@ from sklearn.utils import check_random_state
 from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from shipid._rvr_kernel import Kernel
-from shipid._rvr_solver import BETA_MAX, BETA_MIN, FastSBL, monomial_columns, monomial_exponents
+from shipid.regression._rvr_kernel import Kernel
+from shipid.regression._rvr_solver import BETA_MAX, BETA_MIN, FastSBL, monomial_columns, monomial_exponents
 from shipid.errors import ModelError
 
 __all__ = ["RVR"]
 
-logger = logging.getLogger("shipid.rvr")
+logger = logging.getLogger("shipid.regression.rvr")
 
 
 class RVR(RegressorMixin, BaseEstimator):
@@ -165,7 +165,7 @@ class RVR(RegressorMixin, BaseEstimator):
     Examples
     --------
     >>> import numpy as np
-    >>> from shipid.rvr import RVR
+    >>> from shipid.regression.rvr import RVR
     >>> rng = np.random.default_rng(0)
     >>> x = np.linspace(-20.0, 20.0, 101)[:, None]
     >>> y = np.sinc(x[:, 0] / np.pi) + rng.normal(0.0, 0.1, 101)
@@ -419,7 +419,7 @@ class RVR(RegressorMixin, BaseEstimator):
 
     # ------------------------------------------------------------------ export
     def to_expansion(self, input_mean=None, input_scale=None, output_mean=0.0, output_scale=1.0):
-        """This fitted RVR as a portable :class:`~shipid.expansion.KernelExpansion`.
+        """This fitted RVR as a portable :class:`~shipid.regression.expansion.KernelExpansion`.
 
         The RVR must have been fitted on standardised inputs ``(x - input_mean) / input_scale``
         and targets ``(y - output_mean) / output_scale``; the expansion then predicts raw ``y``
@@ -442,7 +442,7 @@ class RVR(RegressorMixin, BaseEstimator):
         ModelError
             For a multi-output fit (pick one of ``estimators_``) or a callable kernel.
         """
-        from shipid.expansion import KernelExpansion
+        from shipid.regression.expansion import KernelExpansion
 
         check_is_fitted(self)
         if hasattr(self, "estimators_"):

@@ -9,7 +9,7 @@ loop runs the identified model as an FMU, the virtual tank's MMG ship and the Py
 
 Adapters: :class:`FMUShip` (an FMI 2 or 3 co-simulation FMU through fmpy's ``FMU2Slave`` /
 ``FMU3Slave``, instantiated once and reset between runs), :class:`TankShip` (the tank's MMG ship,
-:class:`shipid.tank.vessel.Vessel`) and :class:`ModelShip` (:meth:`shipid.model.ShipModel.advance`).
+:class:`shipid.tank.vessel.Vessel`) and :class:`ModelShip` (:meth:`shipid.model.ship_model.ShipModel.advance`).
 
 One communication step of the master, at ``t_k = k H``:
 
@@ -20,7 +20,7 @@ One communication step of the master, at ``t_k = k H``:
    order computed from the measurements at ``t_{k-1}`` (``delay=1``: what a Jacobi master such
    as libcosim or ecos does with a controller FMU, whose output only changes in its ``doStep``);
 4. the plant input ``delta_k + d(t_k)``: the disturbance ``d`` is an equivalent rudder offset,
-   so any ship with only a ``delta`` input takes it (see :mod:`shipid.scenarios`);
+   so any ship with only a ``delta`` input takes it (see :mod:`shipid.autopilot.scenarios`);
 5. ``state_{k+1} = ship.step(t_k, delta_k + d(t_k), H)``.
 """
 from __future__ import annotations
@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from shipid.autopilot import HeadingAutopilot
+from shipid.autopilot.design import HeadingAutopilot
 from shipid.conventions import check_steps
 from shipid.errors import DivergenceError, ModelError
 

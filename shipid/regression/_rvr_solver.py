@@ -36,9 +36,9 @@ from scipy import linalg
 from scipy.linalg import blas
 from threadpoolctl import threadpool_info, threadpool_limits
 
-from shipid._rvr_kernel import FastRBF, rbf
+from shipid.regression._rvr_kernel import FastRBF, rbf
 
-logger = logging.getLogger("shipid.rvr")
+logger = logging.getLogger("shipid.regression.rvr")
 
 BIAS = -1
 #: Cap on alpha (standardised units): a bias the evidence would prune is held here instead.
@@ -66,7 +66,7 @@ class SolverResult:
 
 def monomial_columns(X: np.ndarray, exponents: np.ndarray) -> np.ndarray:
     """``prod_j X[:, j] ** exponents[p, j]`` for every monomial ``p``, shape ``(len(X), P)``, with
-    the arithmetic of :meth:`shipid.expansion.KernelExpansion.design`."""
+    the arithmetic of :meth:`shipid.regression.expansion.KernelExpansion.design`."""
     return np.prod(X[:, None, :] ** exponents[None, :, :], axis=2)
 
 

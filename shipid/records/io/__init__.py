@@ -1,20 +1,20 @@
 """Reading maneuver records from files: shipid CSV and the SIMMAN 2008 KVLCC2 tank files.
 
-:func:`read_record` reads any supported format into a :class:`~shipid.records.Record`, either
+:func:`read_record` reads any supported format into a :class:`~shipid.records.record.Record`, either
 named or detected from the file's first lines. Nothing downstream knows which format a record
 came from.
 
 Formats
 -------
 ``"shipid-csv"``
-    The CSV written by :meth:`Record.to_csv <shipid.records.Record.to_csv>`.
+    The CSV written by :meth:`Record.to_csv <shipid.records.record.Record.to_csv>`.
 ``"hsva"``
     SIMMAN 2008 HSVA CPMC KVLCC2 free-running tests (model scale 1:45.714).
 ``"marin"``
     SIMMAN 2008 MARIN free-running KVLCC2 tests (full scale).
 
 A plain table of one's own measurements (any column names and units) needs the facts a record
-carries besides its numbers (ship, Lpp, scale, rudder sign): :func:`~shipid.io.table.read_table`
+carries besides its numbers (ship, Lpp, scale, rudder sign): :func:`~shipid.records.io.table.read_table`
 takes them as arguments, and ``shipid convert`` writes the table as a shipid CSV.
 """
 from __future__ import annotations
@@ -22,10 +22,10 @@ from __future__ import annotations
 from pathlib import Path
 
 from shipid.errors import RecordError
-from shipid.io._text import BOM
-from shipid.io.simman import looks_like_hsva, looks_like_marin, read_hsva, read_marin
-from shipid.io.table import read_table
-from shipid.records import CSV_MAGIC, Record
+from shipid.records.io._text import BOM
+from shipid.records.io.simman import looks_like_hsva, looks_like_marin, read_hsva, read_marin
+from shipid.records.io.table import read_table
+from shipid.records.record import CSV_MAGIC, Record
 
 __all__ = ["FORMATS", "detect_format", "read_record", "read_hsva", "read_marin", "read_table"]
 
@@ -107,7 +107,7 @@ def read_record(path: str | Path, format: str | None = None) -> Record:
     RecordError
         If the format is unknown, or the file is not what its format expects (wrong number of
         columns, non-monotonic time, a time gap beyond
-        :data:`~shipid.records.MAX_STEP_RATIO` median steps, NaN, degrees where radians are
+        :data:`~shipid.records.record.MAX_STEP_RATIO` median steps, NaN, degrees where radians are
         expected, a shipid CSV of another version, ...). Every message names the file. A UTF-8
         byte order mark before the first line (spreadsheets write one) is skipped.
     FileNotFoundError
@@ -115,7 +115,7 @@ def read_record(path: str | Path, format: str | None = None) -> Record:
 
     Examples
     --------
-    >>> from shipid.io import read_record                               # doctest: +SKIP
+    >>> from shipid.records.io import read_record                               # doctest: +SKIP
     >>> rec = read_record("MARIN_FREE_KVLCC2_zz_-20_m.dat")              # doctest: +SKIP
     >>> rec.meta.maneuver, rec.meta.lpp                                  # doctest: +SKIP
     ('zigzag -20 -20', 320.0)

@@ -1,0 +1,28 @@
+"""Evaluation: IMO MSC.137(76) zigzag and turning metrics and prediction scores
+(``metrics``), a model judged against records (``evaluate``), and plots.
+
+The function ``evaluate`` is not re-exported here, where its module of the same name stands: import
+it from ``shipid.evaluation.evaluate``.
+"""
+from shipid._lazy import exports
+
+__all__, __getattr__, __dir__ = exports(__name__, {
+    "ERROR_CHANNELS": "evaluate",
+    "evaluate_record": "evaluate",
+    "figure_name": "evaluate",
+    "plot_comparison": "evaluate",
+    "summary_table": "evaluate",
+    "approach_speed": "metrics",
+    "channel_errors": "metrics",
+    "full_scale_l_over_v": "metrics",
+    "imo_check": "metrics",
+    "ImoCriterion": "metrics",
+    "maneuver_metrics": "metrics",
+    "rudder_execute_time": "metrics",
+    "turning_metrics": "metrics",
+    "TurningMetrics": "metrics",
+    "zigzag_metrics": "metrics",
+    "ZigzagMetrics": "metrics",
+    "plot_record": "plotting",
+    "save_record_plot": "plotting",
+})

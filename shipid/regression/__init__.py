@@ -1,0 +1,12 @@
+"""The regressors: :class:`RVR` (Tipping & Faul's fast sequential sparse Bayesian
+learning, with predictive variance) and its solver, and :class:`KernelExpansion`, the one portable
+shape of a trained RVR, SVR or NuSVR (centres, structured terms, weights, scalers, variance).
+"""
+from shipid._lazy import exports
+
+__all__, __getattr__, __dir__ = exports(__name__, {
+    "average": "expansion",
+    "KernelExpansion": "expansion",
+    "SCHEMA": "expansion",
+    "RVR": "rvr",
+})
