@@ -12,6 +12,7 @@ import pkgutil
 import sys
 from pathlib import Path
 
+from shipid import __version__
 from shipid.errors import ModelError, RecordError
 from shipid_common.files import describe_os_error
 
@@ -24,6 +25,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="shipid",
         description="Identify sparse ship maneuvering models from free-running records.",
     )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     subparsers = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for info in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
         if info.name.startswith("_"):

@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import copy
 import math
+import reprlib
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -148,6 +149,15 @@ class ShipModel:
     envelope_high: np.ndarray | None = None
     initial_state: dict = field(default_factory=dict)
     provenance: dict = field(default_factory=dict)
+
+    def __repr__(self) -> str:
+        """One line (the dataclass repr printed every expansion's arrays): ship and scale, each
+        output's estimator with its vector and monomial counts, and the integrator."""
+        scale = "full scale" if self.scale == 1 else f"1:{self.scale:g}"
+        parts = ", ".join(f"{name} {e.estimator} {e.n_vectors}+{e.n_monomials}"
+                          for name, e in self.expansions.items())
+        return (f"ShipModel({reprlib.repr(self.ship)} {scale}, vectors+monomials {parts}, "
+                f"{self.method} at {self.dt:g} s)")
 
     def __post_init__(self):
         if set(self.expansions) != set(OUTPUTS):

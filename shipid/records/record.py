@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import json
 import math
+import reprlib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -52,6 +53,10 @@ CHANNELS = {
 }
 STATE = ("u", "v", "r", "psi", "x", "y")
 CSV_MAGIC = "# shipid-record 1"
+
+#: Cuts a record's name in its repr (a file path, a tank label) to 60 characters.
+_SHORT = reprlib.Repr()
+_SHORT.maxstring = 60
 
 #: Rudder angles beyond this (rad) cannot be radians: 90 deg.
 _MAX_RUDDER_RAD = math.pi / 2
@@ -328,6 +333,14 @@ class Record:
             )
 
     # ------------------------------------------------------------------ basic facts
+    def __repr__(self) -> str:
+        """One line (the dataclass repr printed every sample): maneuver, ship and scale, samples
+        and time span, and the name; long texts are cut (:mod:`reprlib`)."""
+        scale = "full scale" if self.meta.scale == 1 else f"1:{self.meta.scale:g}"
+        name = f", name={_SHORT.repr(self.name)}" if self.name else ""
+        return (f"Record({reprlib.repr(self.meta.maneuver)}, {reprlib.repr(self.meta.ship)} {scale}, "
+                f"{len(self)} samples over {self.t[-1] - self.t[0]:.4g} s{name})")
+
     def __len__(self) -> int:
         return self.t.size
 

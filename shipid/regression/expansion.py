@@ -178,6 +178,14 @@ class KernelExpansion:
         object.__setattr__(self, "bias", float(self.bias))
 
     # ------------------------------------------------------------------ facts
+    def __repr__(self) -> str:
+        """One line (the dataclass repr printed every centre and the covariance): estimator,
+        kernel, and the counts of vectors, monomials and inputs (estimator and kernel are names
+        from fixed lists, checked in ``__post_init__``)."""
+        kernel = f"rbf gamma {self.gamma:g}" if self.kernel == "rbf" else self.kernel
+        return (f"KernelExpansion({self.estimator}, {kernel}, {self.n_vectors} vectors, "
+                f"{self.n_monomials} monomials, {self.n_features} inputs)")
+
     @property
     def n_features(self) -> int:
         """Number of raw inputs d."""
