@@ -4,8 +4,8 @@ Fits the u regressor of the KVLCC2 training set (HSVA 10/5 + 30/5 at 0.15 s, sta
 gamma 0.1, every candidate in the working set) in child processes that differ only in
 ``OPENBLAS_CORETYPE``, and prints the relevance vectors and log evidence of each; then, with the
 pinned kernels, re-identifies a saved KCS model (``models/kcs_rvr.json``, or ``--model``) from its
-provenance and prints how far its weights land from the saved ones (shipid/numerics.py, README
-"Reproducible numerics"); the saved models were made with two OpenBLAS threads, and one thread
+provenance and prints how far its weights land from the saved ones (shipid/numerics.py,
+docs/numerics.md); the saved models were made with two OpenBLAS threads, and one thread
 (``OPENBLAS_NUM_THREADS=1``) lands 1.4e-6 of the largest weight away (the averaged KCS model).
 
 Usage::
