@@ -1,0 +1,100 @@
+"""The README's tour runs verbatim: its commands, read from the fenced block under "## Tour" in
+README.md, are run one by one in an empty folder (the venv's scripts first on PATH, no shell), and
+each must exit 0 and write the file its ``-o`` names, holding what the README says it holds."""
+import os
+import re
+import shlex
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import shipid
+
+ROOT = Path(__file__).resolve().parents[1]
+README = ROOT / "README.md"
+
+
+def tour_commands(text: str) -> list[list[str]]:
+    """The argument lists of the ``sh`` block under the ``## Tour`` heading of ``text`` (comments
+    dropped; each line one command, since the block uses no shell syntax)."""
+    section = re.search(r"^## Tour\n(.*?)(?=^## |\Z)", text, re.MULTILINE | re.DOTALL)
+    if section is None:
+        raise AssertionError("README.md: no '## Tour' heading")
+    block = re.search(r"^```sh\n(.*?)^```", section.group(1), re.MULTILINE | re.DOTALL)
+    if block is None:
+        raise AssertionError("README.md: no ```sh block under '## Tour'")
+    commands = [shlex.split(line, comments=True) for line in block.group(1).splitlines()]
+    return [argv for argv in commands if argv]
+
+
+def test_tour_commands_are_parsed():
+    text = "## Tour\n\nintro\n\n```sh\nshipid tank -o a.csv  # note\n\nfmu-builder build a -o b\n```\n## Next\n```sh\nno\n```\n"
+    assert tour_commands(text) == [["shipid", "tank", "-o", "a.csv"], ["fmu-builder", "build", "a", "-o", "b"]]
+
+
+@pytest.fixture(scope="module")
+def tour(tmp_path_factory):
+    """Runs the tour; returns the folder and, per command, its argv, exit status, output."""
+    folder = tmp_path_factory.mktemp("tour")
+    env = dict(os.environ, PATH=f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}")
+    runs = []
+    for argv in tour_commands(README.read_text(encoding="utf-8")):
+        output = folder / argv[argv.index("-o") + 1]
+        assert not output.exists(), f"{output.name} exists before {' '.join(argv)}"
+        done = subprocess.run(argv, cwd=folder, env=env, capture_output=True, text=True, timeout=300)
+        assert done.returncode == 0, f"{' '.join(argv)} exited {done.returncode}: {done.stderr}"
+        assert output.is_file() and output.stat().st_size > 0, f"{' '.join(argv)} wrote no {output.name}"
+        runs.append((argv, done))
+    return folder, runs
+
+
+def test_five_commands_from_nothing_to_an_fmu(tour):
+    folder, runs = tour
+    assert [argv[:2] for argv, _ in runs] == [["shipid", "tank"], ["shipid", "identify"],
+                                             ["shipid", "simulate"], ["fmu-builder", "build"],
+                                             ["shipid", "fmu-maneuver"]]
+    assert sorted(p.name for p in folder.iterdir()) == sorted(
+        ["zz20.csv", "kcs.json", "pred.csv", "KCS.fmu", "fmu_zz20.csv"])
+    # each command says what it wrote
+    assert runs[0][1].stdout.startswith("zz20.csv: KCS zigzag -20 -20, 601 samples over 60 s")
+    assert runs[1][1].stdout.startswith("kcs.json: KCS at scale 37.89, rvm, 601 samples")
+    assert runs[2][1].stdout.startswith("zigzag 20 20: 601 samples, 60 s")
+    assert runs[3][1].stdout == "wrote KCS.fmu (c backend, FMI 2.0)\n"
+    assert runs[4][1].stdout.startswith("zigzag -20 -20: 601 samples, 60 s")
+
+
+def test_the_files_hold_what_the_readme_says(tour):
+    folder, _ = tour
+    record = shipid.read_record(folder / "zz20.csv")
+    assert (record.meta.ship, record.meta.scale, record.meta.maneuver) == ("KCS", 37.89, "zigzag -20 -20")
+    assert (len(record), record.meta.extra["seed"]) == (601, 1)
+    assert record.t[-1] == pytest.approx(60.0)
+
+    model = shipid.ShipModel.load(folder / "kcs.json")
+    assert (model.ship, model.scale) == ("KCS", 37.89)
+    assert {name: e.estimator for name, e in model.expansions.items()} == {"u": "RVR", "v": "RVR", "r": "RVR"}
+    assert [model.expansions[k].gamma for k in "uvr"] == pytest.approx([0.1, 0.03, 0.03])
+
+    prediction = shipid.read_record(folder / "pred.csv")
+    assert (prediction.meta.maneuver, len(prediction)) == ("zigzag 20 20", 601)
+    # 20/20 starts to port: in the MMG convention a negative rudder, then a heading to port
+    assert prediction.delta[20] == pytest.approx(-np.radians(20.0))
+    assert np.degrees(prediction.psi[100]) < -20.0
+
+    with zipfile.ZipFile(folder / "KCS.fmu") as fmu:
+        description = fmu.read("modelDescription.xml").decode()
+        assert 'fmiVersion="2.0"' in description
+        assert fmu.read("resources/model.json") == (folder / "kcs.json").read_bytes()
+
+    # the FMU's zigzag is the Python model's
+    steered = shipid.read_record(folder / "fmu_zz20.csv")
+    python = model.simulate("zigzag -20 -20", 60.0)
+    assert len(steered) == len(python) == 601
+    for channel in ("u", "v", "r", "psi", "x", "y", "delta"):
+        got, want = getattr(steered, channel), getattr(python, channel)
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-9 * max(1.0, np.abs(want).max()),
+                                   err_msg=channel)
