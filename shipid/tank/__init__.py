@@ -16,8 +16,10 @@ from __future__ import annotations
 from shipid.records.maneuvers import Maneuver
 from shipid.rudder import program_from_maneuver
 from shipid.tank.noise import HSVA_NOISE, SensorNoise, add_noise, estimate_noise
-from shipid.tank.ships import KCS, KVLCC2L7, MMGParameters
-from shipid.tank.simulator import SHIPS, SOURCE, check_rudder_angle, get_ship, self_propulsion_n, simulate
+from shipid.tank.parameters import MMGParameters
+from shipid.tank.propulsion import self_propulsion_n
+from shipid.tank.ships import KCS, KVLCC2L7, SHIPS, get_ship
+from shipid.tank.simulator import SOURCE, check_rudder_angle, simulate
 
 __all__ = [
     "HSVA_NOISE",
@@ -87,7 +89,7 @@ def run_maneuver(ship_name, maneuver_name, duration_s: float | None = None, nois
     state0 : sequence of 6 floats, optional
     n : float, optional
         Propeller revolutions, 1/s, not rpm (default: self-propulsion point); see
-        :func:`shipid.tank.simulator.check_revolutions`.
+        :func:`shipid.tank.propulsion.check_revolutions`.
 
     Returns
     -------

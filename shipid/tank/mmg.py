@@ -35,7 +35,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from shipid.tank.ships import MMGParameters
+from shipid.tank.parameters import MMGParameters
 
 __all__ = ["Forces", "forces", "make_derivative", "mass_matrix"]
 

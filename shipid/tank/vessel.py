@@ -23,6 +23,8 @@ import numpy as np
 
 from shipid.rudder import RudderActuator
 from shipid.tank.mmg import make_derivative
+from shipid.tank.propulsion import check_revolutions, self_propulsion_n
+from shipid.tank.ships import get_ship
 
 __all__ = ["rk4_step", "RUDDER_MODES", "Vessel"]
 
@@ -74,7 +76,7 @@ class Vessel:
         ``"kvlcc2"``, ``"kcs"`` or a parameter set (see :func:`shipid.tank.get_ship`).
     n : float, optional
         Propeller revolutions, 1/s (not rpm); default the self-propulsion point at ``u0``. A
-        given ``n`` is checked by :func:`shipid.tank.simulator.check_revolutions`.
+        given ``n`` is checked by :func:`shipid.tank.propulsion.check_revolutions`.
     u0 : float, optional
         Approach speed, m/s; default the ship's.
     dt : float
@@ -90,8 +92,6 @@ class Vessel:
     """
 
     def __init__(self, ship, *, n: float | None = None, u0: float | None = None, dt: float = 0.01):
-        from shipid.tank.simulator import check_revolutions, get_ship, self_propulsion_n
-
         self.ship = get_ship(ship)
         if not (dt > 0 and math.isfinite(dt)):
             raise ValueError(f"dt must be a positive step in s, got {dt!r}")
