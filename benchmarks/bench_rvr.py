@@ -99,7 +99,7 @@ def _sources_digest(cls) -> str:
 
     folder = Path(inspect.getfile(cls)).parent
     digest = hashlib.sha256()
-    for name in ("rvr.py", "_rvr_solver.py", "_rvr_kernel.py"):
+    for name in ("rvr.py", "_rvr_solver.py", "_rvr_posterior.py", "_rvr_kernel.py"):
         path = folder / name
         if path.exists():
             digest.update(path.read_bytes())
@@ -226,7 +226,8 @@ def skip_reason(name: str, n: int, done: dict, timeout: float = 600.0) -> str:
 
 # ----------------------------------------------------------------------------- run
 
-RVR_SOURCES = ("shipid/regression/rvr.py", "shipid/regression/_rvr_solver.py", "shipid/regression/_rvr_kernel.py")
+RVR_SOURCES = ("shipid/regression/rvr.py", "shipid/regression/_rvr_solver.py",
+               "shipid/regression/_rvr_posterior.py", "shipid/regression/_rvr_kernel.py")
 
 
 def rvr_sources_note() -> str:

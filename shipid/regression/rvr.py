@@ -20,7 +20,8 @@ from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from shipid.regression._rvr_kernel import Kernel
-from shipid.regression._rvr_solver import BETA_MAX, BETA_MIN, FastSBL, monomial_columns, monomial_exponents
+from shipid.regression._rvr_posterior import BETA_MAX, BETA_MIN, monomial_columns, monomial_exponents
+from shipid.regression._rvr_solver import FastSBL
 from shipid.errors import ModelError
 
 __all__ = ["RVR"]

@@ -1,0 +1,336 @@
+"""The posterior of the fast sequential sparse Bayesian learning on its working set (Tipping &
+Faul 2003), the state that :class:`shipid.regression._rvr_solver.FastSBL` drives.
+
+For the candidates of the working set ``W`` (bias first, then monomials, then kernels) the Gram
+matrix ``Phi_W^T Phi_W`` and ``Phi_W^T t`` are kept; for the active set the posterior covariance
+``Sigma``, mean ``mu`` and the sparsity and quality factors ``S``, ``Q`` of every working-set
+member. :class:`WorkingSetPosterior` computes them from scratch, gives the exact gain in log
+marginal likelihood of re-estimating, deleting or adding each member, applies an action by the
+rank-one formulas of Tipping & Faul's appendix, and updates the noise precision ``beta`` (MacKay,
+kept only if it raises the evidence). The basis columns (bias, monomials, kernels) are built here
+too. The arithmetic is the solver's own, moved here unchanged.
+"""
+from __future__ import annotations
+
+import contextlib
+import logging
+import math
+
+import numpy as np
+from scipy import linalg
+from scipy.linalg import blas
+from threadpoolctl import threadpool_limits
+
+from shipid.regression._rvr_kernel import rbf
+
+__all__ = ["ALPHA_MAX", "BETA_MAX", "BETA_MIN", "BIAS", "inverse_spd", "LOG_2PI",
+           "monomial_columns", "monomial_exponents", "WorkingSetPosterior"]
+
+logger = logging.getLogger("shipid.regression.rvr")
+
+BIAS = -1
+#: Cap on alpha (standardised units): a bias the evidence would prune is held here instead.
+ALPHA_MAX = 1e12
+#: Bounds on beta (standardised targets of unit RMS): noise std between 1e-6 and 1e3.
+BETA_MIN, BETA_MAX = 1e-6, 1e12
+LOG_2PI = math.log(2.0 * math.pi)
+
+
+def monomial_columns(X: np.ndarray, exponents: np.ndarray) -> np.ndarray:
+    """``prod_j X[:, j] ** exponents[p, j]`` for every monomial ``p``, shape ``(len(X), P)``, with
+    the arithmetic of :meth:`shipid.regression.expansion.KernelExpansion.design`."""
+    return np.prod(X[:, None, :] ** exponents[None, :, :], axis=2)
+
+
+def monomial_exponents(n_features: int, degree: int) -> np.ndarray:
+    """Exponents of every monomial of total degree 1..``degree`` in ``n_features`` variables,
+    by degree then in the order of :class:`sklearn.preprocessing.PolynomialFeatures`."""
+    from itertools import combinations_with_replacement
+
+    rows = []
+    for k in range(1, degree + 1):
+        for combo in combinations_with_replacement(range(n_features), k):
+            e = np.zeros(n_features, dtype=np.intp)
+            for j in combo:
+                e[j] += 1
+            rows.append(e)
+    return np.array(rows, dtype=np.intp).reshape(-1, n_features)
+
+
+def inverse_spd(H: np.ndarray):
+    """``(H^-1, log|H|)`` of a symmetric positive definite matrix, robustly.
+
+    The matrix is first scaled to unit diagonal (alphas and kernel Gram entries differ by many
+    orders of magnitude); Cholesky is tried, then Cholesky with a growing jitter, then a clipped
+    eigendecomposition.
+    """
+    d = np.sqrt(np.diag(H))
+    Hs = H / d[:, None] / d[None, :]
+    logd = 2.0 * np.sum(np.log(d))
+    eye = np.eye(len(H))
+    for jitter in (0.0, 1e-12, 1e-10, 1e-8, 1e-6):
+        try:
+            c, lower = linalg.cho_factor(Hs + jitter * eye if jitter else Hs, lower=True,
+                                         check_finite=False)
+        except linalg.LinAlgError:
+            continue
+        if not np.all(np.diag(c) > 0):
+            continue
+        inv = linalg.cho_solve((c, lower), eye, check_finite=False)
+        logdet = 2.0 * np.sum(np.log(np.diag(c)))
+        if jitter:
+            logger.debug("Cholesky needed a jitter of %g", jitter)
+        break
+    else:
+        w, V = np.linalg.eigh(Hs)
+        w = np.maximum(w, 1e-12 * max(w.max(), 1.0))
+        inv = (V / w) @ V.T
+        logdet = float(np.sum(np.log(w)))
+        logger.debug("Cholesky failed; eigendecomposition used")
+    inv = inv / d[:, None] / d[None, :]
+    inv = 0.5 * (inv + inv.T)
+    return inv, logdet + logd
+
+
+class WorkingSetPosterior:
+    """The working set's basis, Gram matrix and posterior, with the exact gains and the rank-one
+    actions (see the module docstring).
+
+    A base of :class:`~shipid.regression._rvr_solver.FastSBL`, whose constructor sets the data
+    (``kernel``, ``X``, ``centres``, ``monomials``, ``n_mono``, ``t``, ``tt``, ``N``, ``beta``,
+    ``fix_beta``, ``block``) these methods read.
+    """
+
+    # ------------------------------------------------------------------ basis columns
+    def columns(self, ids: np.ndarray, rows=slice(None)) -> np.ndarray:
+        """Basis columns for candidate ``ids`` over the sample ``rows``: the bias (``-1``) a column
+        of ones, ids below ``n_mono`` monomials, the others kernel columns."""
+        Xr = self.X[rows]
+        out = np.empty((Xr.shape[0], len(ids)))
+        kern = ids >= self.n_mono
+        # sorted ids put the kernels last: an RBF block is then written in place, not copied
+        k0 = len(ids) - int(np.sum(kern))
+        if k0 < len(ids) and self.kernel.name == "rbf" and kern[k0:].all():
+            rbf(Xr, self.centres[ids[k0:] - self.n_mono], self.kernel.gamma, out=out[:, k0:])
+        elif kern.any():
+            out[:, kern] = self.kernel(Xr, self.centres[ids[kern] - self.n_mono])
+        out[:, ids == BIAS] = 1.0
+        mono = (ids >= 0) & (ids < self.n_mono)
+        if mono.any():
+            out[:, mono] = monomial_columns(Xr, self.monomials[ids[mono]])
+        return out
+
+    def _row_chunks(self, width: int):
+        step = max(1, (self.block * 8192) // max(width, 1))
+        for start in range(0, self.N, step):
+            yield slice(start, min(start + step, self.N))
+
+    def gram(self, ids: np.ndarray):
+        """``Phi_W^T Phi_W`` and ``Phi_W^T t`` of the working set, rows computed in blocks."""
+        G = np.zeros((len(ids), len(ids)))
+        b = np.zeros(len(ids))
+        with self._wide():
+            for rows in self._row_chunks(len(ids)):
+                Kr = self.columns(ids, rows)
+                # G += Kr^T Kr (upper triangle only, half the flops of a product)
+                G = blas.dsyrk(1.0, Kr, beta=1.0, c=G, trans=1, lower=0, overwrite_c=1)
+                b += Kr.T @ self.t[rows]
+        G = np.triu(G) + np.triu(G, 1).T
+        return G, b
+
+    # ------------------------------------------------------------------ working set
+    def set_working_set(self, ids: np.ndarray):
+        """Make ``ids`` (bias first, containing the active set) the working set."""
+        old = getattr(self, "W", None)
+        # sorted: bias first, then monomials, then kernels (contiguous blocks for `columns`)
+        self.W = np.sort(np.asarray(ids, dtype=np.intp))
+        self.G, self.b = self.gram(self.W)
+        self.diagG = np.diag(self.G).copy()
+        pos = {int(p): i for i, p in enumerate(self.W)}
+        if old is not None:
+            # carry the active set over (Sigma order unchanged)
+            alpha_act = self.alpha[self.act]
+            self.act = np.array([pos[int(old[i])] for i in self.act], dtype=np.intp)
+            alpha = np.full(len(self.W), np.inf)
+            alpha[self.act] = alpha_act
+            self.alpha = alpha
+        self.pos = pos
+        if old is not None:
+            self._build_GA()
+
+    @property
+    def alpha_act(self) -> np.ndarray:
+        return self.alpha[self.act]
+
+    def _build_GA(self):
+        """Rows ``G[act, :]`` (= ``(Phi_W^T Phi_A)^T``), kept contiguous for the updates."""
+        M = len(self.act)
+        self.GA = np.empty((max(16, 2 * M), len(self.W)))
+        self.GA[:M] = self.G[self.act]
+
+    # ------------------------------------------------------------------ full (re)computation
+    def recompute(self):
+        """Sigma, mu, S, Q and the log evidence from scratch for the current active set and beta."""
+        a = self.act
+        beta = self.beta
+        GA = self.GA[: len(a)]
+        H = beta * GA[:, a] + np.diag(self.alpha[a])
+        self.Sigma, self.logdetH = inverse_spd(H)
+        self.mu = beta * (self.Sigma @ self.b[a])
+        Z = self.Sigma @ GA
+        Z *= GA
+        self.S = beta * self.diagG - beta**2 * Z.sum(axis=0)
+        self.Q = beta * self.b - beta * (self.mu @ GA)
+        self.logml = self.closed_form()
+
+    def residual_sq(self) -> float:
+        """``||t - Phi mu||^2``: from the Gram matrix (O(M^2)) unless that cancels badly, then
+        from the stored active columns (O(N M))."""
+        a = self.act
+        ee = self.tt - 2.0 * float(self.mu @ self.b[a]) + float(self.mu @ (self.GA[: len(a)][:, a] @ self.mu))
+        if ee > 1e-6 * self.tt:
+            return ee
+        e = self.t - self.PhiA[:, : len(a)] @ self.mu
+        return float(e @ e)
+
+    def closed_form(self, ee=None) -> float:
+        """Log marginal likelihood at the current alphas and beta (needs a fresh ``recompute``)."""
+        a = self.act
+        if ee is None:
+            ee = self.residual_sq()
+        alpha = self.alpha[a]
+        return -0.5 * (
+            self.N * LOG_2PI - self.N * math.log(self.beta) - float(np.sum(np.log(alpha)))
+            + self.logdetH + self.beta * ee + float(self.mu @ (alpha * self.mu))
+        )
+
+    # ------------------------------------------------------------------ actions
+    def gains(self):
+        """For every working-set member: the best new 1/alpha and its exact gain in L."""
+        S, Q = self.S, self.Q
+        active = np.zeros(len(self.W), dtype=bool)
+        active[self.act] = True
+        s = S.copy()
+        q = Q.copy()
+        inv_old = np.zeros(len(self.W))
+        al = self.alpha[active]
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            den = np.maximum(al - S[active], 1e-300)
+            s[active] = al * S[active] / den
+            q[active] = al * Q[active] / den
+            inv_old[active] = 1.0 / al
+            theta = q * q - s
+            good = (theta > 0) & (s > 0)
+            inv_new = np.where(good, theta / np.where(good, s * s, 1.0), 0.0)
+            inv_new = np.maximum(inv_new, np.where(good, 1.0 / ALPHA_MAX, 0.0))
+            bias = self.act[0]
+            if not good[bias]:
+                inv_new[bias] = 1.0 / ALPHA_MAX
+            d = inv_new - inv_old
+            Sd = S * d
+            gain = 0.5 * (Q * Q * d / (1.0 + Sd) - np.log1p(Sd))
+        gain[~np.isfinite(gain)] = 0.0
+        gain[d == 0.0] = 0.0
+        return inv_new, gain, active
+
+    def apply(self, i: int, inv_new: float, active: bool):
+        """Apply the action at working-set position ``i`` (rank-one updates)."""
+        beta = self.beta
+        a = self.act
+        M = len(a)
+        GA = self.GA[:M]
+        if active and inv_new > 0.0:                       # re-estimate
+            j = int(np.flatnonzero(a == i)[0])
+            a_old = self.alpha[i]
+            a_new = 1.0 / inv_new
+            Sj = self.Sigma[:, j].copy()
+            kappa = (a_new - a_old) / (self.Sigma[j, j] * (a_new - a_old) + 1.0)
+            mu_j = self.mu[j]
+            self.Sigma -= kappa * np.outer(Sj, Sj)
+            self.mu -= kappa * mu_j * Sj
+            v = beta * (Sj @ GA)
+            self.S += kappa * v * v
+            self.Q += kappa * mu_j * v
+            self.alpha[i] = a_new
+            return "re-estimate"
+        if active:                                           # delete
+            j = int(np.flatnonzero(a == i)[0])
+            Sj = self.Sigma[:, j].copy()
+            sjj = Sj[j]
+            mu_j = self.mu[j]
+            v = beta * (Sj @ GA)
+            self.S += v * v / sjj
+            self.Q += (mu_j / sjj) * v
+            self.Sigma -= np.outer(Sj, Sj) / sjj
+            self.mu -= (mu_j / sjj) * Sj
+            # the last basis function takes the deleted one's place: O(N) on the stored columns
+            order = np.arange(M - 1)
+            if j < M - 1:
+                order[j] = M - 1
+                self.PhiA[:, j] = self.PhiA[:, M - 1]
+                self.GA[j] = self.GA[M - 1]
+            self.Sigma = self.Sigma[np.ix_(order, order)]
+            self.mu = self.mu[order]
+            self.act = a[order]
+            self.alpha[i] = np.inf
+            return "delete"
+        # add
+        alpha_i = 1.0 / inv_new
+        sii = 1.0 / (alpha_i + self.S[i])
+        mu_i = sii * self.Q[i]
+        u = beta * (self.Sigma @ GA[:, i])
+        w = beta * (self.G[i] - u @ GA)
+        Sig = np.empty((M + 1, M + 1))
+        Sig[:M, :M] = self.Sigma + sii * np.outer(u, u)
+        Sig[:M, M] = -sii * u
+        Sig[M, :M] = -sii * u
+        Sig[M, M] = sii
+        self.Sigma = Sig
+        self.mu = np.append(self.mu - mu_i * u, mu_i)
+        self.S -= sii * w * w
+        self.Q -= mu_i * w
+        self.act = np.append(a, i)
+        self.alpha[i] = alpha_i
+        self._append_column(self.W[i])
+        if M + 1 > self.GA.shape[0]:
+            grown = np.empty((2 * (M + 1), len(self.W)))
+            grown[:M] = self.GA[:M]
+            self.GA = grown
+        self.GA[M] = self.G[i]
+        return "add"
+
+    def _append_column(self, cand: int):
+        M = len(self.act)
+        if M > self.PhiA.shape[1]:
+            grown = np.empty((self.N, max(2 * self.PhiA.shape[1], M)))
+            grown[:, : M - 1] = self.PhiA[:, : M - 1]
+            self.PhiA = grown
+        self.PhiA[:, M - 1] = self.columns(np.array([cand]))[:, 0]
+
+    # ------------------------------------------------------------------ noise
+    def update_beta(self) -> float:
+        """MacKay's update of beta, kept only if it raises L (with backtracking). Returns gain."""
+        if self.fix_beta:
+            return 0.0
+        ee = self.residual_sq()
+        gamma = 1.0 - self.alpha_act * np.diag(self.Sigma)
+        dof = max(self.N - float(np.sum(gamma)), 1e-12 * self.N)
+        beta_new = dof / ee if ee > 0 else BETA_MAX
+        beta_new = float(np.clip(beta_new, BETA_MIN, BETA_MAX))
+        old = (self.beta, self.Sigma, self.mu, self.S, self.Q, self.logdetH, self.logml)
+        for _ in range(8):
+            if abs(math.log(beta_new / old[0])) < 1e-10:
+                break
+            self.beta = beta_new
+            self.recompute()
+            if self.logml >= old[6]:
+                return self.logml - old[6]
+            beta_new = math.sqrt(beta_new * old[0])
+        self.beta, self.Sigma, self.mu, self.S, self.Q, self.logdetH, self.logml = old
+        return 0.0
+
+    def _wide(self):
+        """Context restoring the caller's BLAS threads for a large blocked pass."""
+        if getattr(self, "_blas_threads", 1) <= 1:
+            return contextlib.nullcontext()
+        return threadpool_limits(limits=self._blas_threads, user_api="blas")
