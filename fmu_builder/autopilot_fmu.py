@@ -1,7 +1,7 @@
 """The heading autopilot as a small native FMI 2.0 co-simulation FMU.
 
 The discrete PID of ``shipid.autopilot.design.HeadingAutopilot`` (same arithmetic, same order, no fused
-multiply-add) compiled from ``autopilot_fmu.c``: a C FMU needs no Python inside the importer
+multiply-add) compiled from ``csrc/autopilot/autopilot_fmu.c``: a C FMU needs no Python inside the importer
 (a pythonfmu autopilot would need the host's libpython inside libcosim or ecos).
 
 Variables (value references): inputs ``psi_ref`` (0), ``psi`` (1), ``r`` (2); outputs ``delta``
@@ -25,10 +25,10 @@ import tempfile
 from pathlib import Path
 from xml.sax.saxutils import escape
 
-from fmu_builder.c_backend import INCLUDE, compile_shared, model_identifier_for, write_archive
+from fmu_builder.c_backend import compile_shared, model_identifier_for, write_archive
+from fmu_builder.c_layout import AUTOPILOT, fmi_headers
 
-HERE = Path(__file__).resolve().parent
-SOURCE = HERE / "autopilot_fmu.c"
+SOURCE = AUTOPILOT / "autopilot_fmu.c"
 #: (name, value reference, causality, unit, description)
 VARIABLES = (
     ("psi_ref", 0, "input", "rad", "heading reference (MMG: clockwise from x, north)"),
@@ -141,8 +141,8 @@ def build_autopilot(out_fmu, gains=None, *, cc: str | None = None) -> Path:
         numbers = ", ".join(repr(values[n]) for n in PARAMETERS)
         header = f'#define AP_GUID "{guid}"\n#define AP_PARAMETERS {numbers}\n'
         (src / SOURCE.name).write_text(header + code.decode("ascii"), encoding="ascii")
-        for name in ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"):
-            shutil.copy2(INCLUDE / "fmi2" / name, src / name)
+        for name, path in fmi_headers(2).items():
+            shutil.copy2(path, src / name)
         binaries = root / "binaries" / "linux64"
         binaries.mkdir(parents=True)
         compile_shared([src / SOURCE.name], src, binaries / f"{ident}.so", cc=cc)

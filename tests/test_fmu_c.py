@@ -132,7 +132,7 @@ def test_archive_layout(built, version):
     glue = f"sources/fmi{version}_glue.c"
     headers = ({"fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"} if version == 2
                else {"fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h"})
-    assert {binary, glue, "sources/shipmodel.c", "sources/shipmodel.h", "sources/model_data.c",
+    assert {binary, glue, "sources/shipmodel.c", "sources/shipmodel.h", "sources/sm_vr.h", "sources/model_data.c",
             "modelDescription.xml", "resources/model.json", "documentation/index.html"} <= names
     assert {f"sources/{h}" for h in headers} <= names
     assert resources == Path(model_json).read_text()  # the model JSON ships unchanged

@@ -173,7 +173,7 @@ def test_diverging_model_is_stopped_where_the_python_model_stops(tmp_path, versi
     from shipid.errors import ModelError
     from shipid.records.record import MAX_YAW_RATE_RAD, SURGE_LIMITS
 
-    header = (Path(build.__code__.co_filename).parent / "csrc" / "shipmodel.h").read_text()
+    header = (Path(build.__code__.co_filename).parent / "csrc" / "ship" / "shipmodel.h").read_text()
     # one set of limits for the Python model and the C engine
     assert f"#define SM_MAX_YAW_RATE {MAX_YAW_RATE_RAD!r}" in header
     assert f"#define SM_SURGE_LOW ({SURGE_LIMITS[0]!r})" in header and f"#define SM_SURGE_HIGH {SURGE_LIMITS[1]!r}" in header

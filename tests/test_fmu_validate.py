@@ -177,7 +177,7 @@ def test_ill_conditioned_posterior_validates_to_its_roundoff(tmp_path):
     variance, so the C loops and numpy's einsum agree on std_dr only to 1.1e-8 of its largest
     value, which the flat 1e-9 used to report as a problem. The bound that validate() now allows
     (4 m eps |phi|^T |sigma| |phi|) still catches a 0.1 % change of one posterior entry."""
-    from fmu_builder.validate import _std_roundoff
+    from fmu_builder.oracle import std_roundoff
     from shipid.model.ship_model import ShipModel
 
     good = build(MODELS / "kcs_rvm_paper.json", tmp_path / "PAPER.fmu", backend="c", fmi_version=2)
@@ -188,7 +188,7 @@ def test_ill_conditioned_posterior_validates_to_its_roundoff(tmp_path):
     point = np.column_stack([states[:, :3], np.concatenate([delta[:1], delta[:-1]])])
     e = model.expansions["r"]
     std = e.predict(point, return_std=True)[1]
-    bound = _std_roundoff(e, point, std) / std.max()
+    bound = std_roundoff(e, point, std) / std.max()
     # measured 1.12e-5 at the worst point, against the 1.12e-8 the two evaluations differ by
     assert 1e-6 < bound.max() < 1e-4
 
@@ -330,3 +330,28 @@ def test_cli_refuses_to_load_an_edited_fmu_unless_trusted(fmus, tmp_path, capsys
     assert len(out) == 1 and out[0].startswith("sources/shipmodel.c: ") and out[0].endswith("the binary is not loaded")
     assert main(["validate", "--trusted", str(broken)]) == 0
     assert capsys.readouterr().out.strip() == f"{broken}: valid"
+
+
+# ---------------------------------------------------------------------- the oracle in a child process
+def test_fmu_builder_runs_the_oracle_in_a_child_process(fmus, monkeypatch):
+    """fmu_builder imports nothing of shipid (tests/test_import_graph.py reads the imports); step (d)
+    runs the Python model in a child process, as a user would. A child without shipid is one
+    problem of step (d), named "oracle"; the binary is still checked (no value-reference problem)."""
+    from fmu_builder import oracle
+
+    assert "from shipid.model.ship_model import ShipModel" in oracle.ORACLE_CODE
+    # sys.modules["shipid"] = None makes every import of shipid fail, as in a Python without it
+    monkeypatch.setattr(oracle, "ORACLE_CODE", "import sys; sys.modules['shipid'] = None\n" + oracle.ORACLE_CODE)
+    assert validate(fmus["py2"]) == [Problem(
+        "oracle", "shipid is not importable in a child process (No module named 'shipid.errors'; 'shipid' is "
+                  "not a package); expected shipid installed, to compare the outputs with the Python model")]
+
+
+def test_a_model_that_shipid_refuses_is_a_problem_of_the_model_json(fmus, tmp_path):
+    """The oracle child reports shipid's own message for a model file it refuses."""
+    bad = tmp_path / "bad.json"
+    data = json.loads(Path(fmus["svr_json"]).read_text())
+    data["integrator"]["dt"] = -1.0
+    bad.write_text(json.dumps(data))
+    assert validate(fmus["py2"], model_json=bad) == [
+        Problem("model JSON", f"{bad}: integrator.dt -1.0, expected a positive step in s")]

@@ -267,7 +267,7 @@ def test_name_reaches_the_sources_only_as_bytes(named, key, version):
     name = NAMES[key]
     fmu = named[key, version]
     sources = sources_of(fmu)
-    assert "sources/model_data.c" in sources and len(sources) == (7 if version == 2 else 8)
+    assert "sources/model_data.c" in sources and len(sources) == (8 if version == 2 else 9)
     for file, text in sources.items():
         assert name not in text, file
     assert name_bytes(sources["sources/model_data.c"]) == name

@@ -44,18 +44,10 @@
 #define SM_SURGE_LOW (-0.1)
 #define SM_SURGE_HIGH 2.0
 
-/* Value references (shared by the FMI 2 and FMI 3 descriptions). */
-enum {
-    SM_VR_DELTA = 0,
-    SM_VR_U = 1, SM_VR_V = 2, SM_VR_R = 3, SM_VR_PSI = 4, SM_VR_X = 5, SM_VR_Y = 6,
-    SM_VR_U0 = 7, SM_VR_V0 = 8, SM_VR_R0 = 9, SM_VR_PSI0 = 10, SM_VR_X0 = 11, SM_VR_Y0 = 12,
-    SM_VR_DT = 13,
-    SM_VR_STD_DU = 14, SM_VR_STD_DV = 15, SM_VR_STD_DR = 16,
-    SM_VR_INTEGRATOR = 17,
-    SM_VR_OUT_OF_ENVELOPE = 18,
-    SM_VR_TIME = 19,
-    SM_N_VR = 20
-};
+/* Value references (shared by the FMI 2 and FMI 3 descriptions): SM_VR_<NAME>, SM_N_VR and the
+ * names, types and kinds of the variables, generated from fmu_builder.ship_variables.TABLE, the
+ * one table the model description is also generated from. */
+#include "sm_vr.h"
 
 enum { SM_KERNEL_RBF = 0, SM_KERNEL_LINEAR = 1 };
 enum { SM_EULER = 0, SM_RK4 = 1 };

@@ -10,16 +10,9 @@
 enum { T_REAL = 'R', T_INT = 'I', T_BOOL = 'B' };
 enum { K_INPUT = 1, K_OUTPUT = 2, K_PARAMETER = 3, K_INDEPENDENT = 4 };
 
-static const char *const sm_names[SM_N_VR] = {
-    "delta", "u", "v", "r", "psi", "x", "y", "u0", "v0", "r0", "psi0", "x0", "y0", "dt",
-    "std_du", "std_dv", "std_dr", "integrator", "out_of_envelope", "time"};
-static const char sm_types[SM_N_VR] = {
-    T_REAL, T_REAL, T_REAL, T_REAL, T_REAL, T_REAL, T_REAL, T_REAL, T_REAL, T_REAL,
-    T_REAL, T_REAL, T_REAL, T_REAL, T_REAL, T_REAL, T_REAL, T_INT, T_BOOL, T_REAL};
-static const char sm_kinds[SM_N_VR] = {
-    K_INPUT, K_OUTPUT, K_OUTPUT, K_OUTPUT, K_OUTPUT, K_OUTPUT, K_OUTPUT,
-    K_PARAMETER, K_PARAMETER, K_PARAMETER, K_PARAMETER, K_PARAMETER, K_PARAMETER,
-    K_PARAMETER, K_OUTPUT, K_OUTPUT, K_OUTPUT, K_PARAMETER, K_OUTPUT, K_INDEPENDENT};
+static const char *const sm_names[SM_N_VR] = SM_VR_NAMES;
+static const char sm_types[SM_N_VR] = SM_VR_TYPES;
+static const char sm_kinds[SM_N_VR] = SM_VR_KINDS;
 
 static const char *mode_name(int mode)
 {

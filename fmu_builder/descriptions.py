@@ -1,0 +1,156 @@
+"""The XML and HTML of a ship FMU: ``modelDescription.xml`` (FMI 2 and 3),
+``sources/buildDescription.xml`` (FMI 3) and ``documentation/index.html``.
+
+The variables come from the one table :data:`fmu_builder.ship_variables.TABLE`; the texts from
+the model file are escaped (the ship's name, the provenance), everything else is generated.
+"""
+from __future__ import annotations
+
+import html
+import json
+from datetime import datetime, timezone
+from xml.sax.saxutils import quoteattr
+
+from fmu_builder.c_layout import check_identifier, template
+from fmu_builder.model_json import OUTPUTS, ModelData
+from fmu_builder.ship_variables import STATE_UNITS, Variable, variables
+
+__all__ = ["GENERATION_TOOL", "UNITS", "render_build_description", "render_documentation",
+           "render_model_description"]
+
+GENERATION_TOOL = "shipid fmu_builder (C backend)"
+
+
+def _xml_number(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    return repr(float(value))
+
+
+def _variable_xml(var: Variable, fmi_version: int) -> str:
+    attrs = [f"name={quoteattr(var.name)}", f'valueReference="{var.vr}"',
+             f"description={quoteattr(var.description)}", f'causality="{var.causality}"',
+             f'variability="{var.variability}"']
+    if var.initial is not None and var.causality != "input":
+        attrs.append(f'initial="{var.initial}"')
+    type_attrs = []
+    if var.unit:
+        type_attrs.append(f'unit="{var.unit}"')
+    if var.min is not None:
+        type_attrs.append(f'min="{_xml_number(var.min)}"')
+    if var.max is not None:
+        type_attrs.append(f'max="{_xml_number(var.max)}"')
+    if var.start is not None:
+        start = var.start
+        if var.type == "Boolean":
+            start = bool(start)
+        type_attrs.append(f'start="{_xml_number(start)}"')
+    if fmi_version == 2:
+        inner = f"<{var.type}" + "".join(" " + a for a in type_attrs) + "/>"
+        return ("    <ScalarVariable " + " ".join(attrs) + ">\n      " + inner
+                + "\n    </ScalarVariable>")
+    tag = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean"}[var.type]
+    return f"    <{tag} " + " ".join(attrs + type_attrs) + "/>"
+
+
+UNITS = {
+    "m": {"m": 1}, "s": {"s": 1}, "m/s": {"m": 1, "s": -1}, "m/s2": {"m": 1, "s": -2},
+    "rad": {"rad": 1}, "rad/s": {"s": -1, "rad": 1}, "rad/s2": {"s": -2, "rad": 1},
+}
+
+
+def _unit_definitions(used: list[str]) -> str:
+    rows = ["  <UnitDefinitions>"]
+    for name in UNITS:
+        if name in used:
+            base = " ".join(f'{k}="{v}"' for k, v in UNITS[name].items())
+            rows.append(f'    <Unit name="{name}">\n      <BaseUnit {base}/>\n    </Unit>')
+    rows.append("  </UnitDefinitions>")
+    return "\n".join(rows)
+
+
+def render_model_description(model: ModelData, fmi_version: int, model_identifier: str,
+                             source_files: list[str], stop_time: float = 100.0) -> str:
+    """The ``modelDescription.xml`` text for FMI ``fmi_version`` (2 or 3)."""
+    check_identifier(model_identifier)
+    vars_ = variables(model, fmi_version)
+    outputs = [v for v in vars_ if v.causality == "output"]
+    # Direct feedthrough: the state outputs u ... y depend on no input within a step (they are
+    # states); the predictive std and the envelope flag are functions of the current delta.
+    if fmi_version == 2:
+        index = {v.vr: i + 1 for i, v in enumerate(vars_)}  # 1-based positions
+        delta = index[0]
+
+        def deps(v):
+            if v.name in STATE_UNITS:
+                return ' dependencies=""'
+            return f' dependencies="{delta}" dependenciesKind="dependent"'
+
+        out_xml = "\n".join(f'      <Unknown index="{index[v.vr]}"{deps(v)}/>' for v in outputs)
+        init_xml = "\n".join(f'      <Unknown index="{index[v.vr]}"/>' for v in outputs)
+        files = "\n".join(f'      <File name="{f}"/>' for f in source_files)
+    else:
+        def deps(v):
+            if v.name in STATE_UNITS:
+                return ' dependencies=""'
+            return ' dependencies="0" dependenciesKind="dependent"'
+
+        out_xml = "\n".join(f'    <Output valueReference="{v.vr}"{deps(v)}/>' for v in outputs)
+        init_xml = "\n".join(f'    <InitialUnknown valueReference="{v.vr}"/>' for v in outputs)
+        files = ""
+    poly = (" with polynomial terms" if any(model.expansions[k].n_monomials for k in OUTPUTS)
+            else "")
+    description = (f"3-DOF maneuvering model of {model.ship} (Lpp {model.lpp:g} m, scale "
+                   f"1:{model.scale:g}) identified by shipid: kernel expansions of the "
+                   f"accelerations{poly}, {model.method} integration")
+    text = template(f"modelDescription{fmi_version}.xml.in").substitute(
+        model_name=html.escape(model.ship, quote=True),
+        token=model.token,
+        description=html.escape(description, quote=True),
+        generation_tool=GENERATION_TOOL,
+        date=datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
+        model_identifier=model_identifier,
+        source_files=files,
+        unit_definitions=_unit_definitions([v.unit for v in vars_ if v.unit]),
+        stop_time=_xml_number(float(stop_time)),
+        step_size=_xml_number(model.dt),
+        variables="\n".join(_variable_xml(v, fmi_version) for v in vars_),
+        outputs=out_xml,
+        initial_unknowns=init_xml,
+    )
+    return text
+
+
+def render_build_description(model_identifier: str, source_files: list[str]) -> str:
+    """``sources/buildDescription.xml`` (FMI 3)."""
+    check_identifier(model_identifier)
+    files = "\n".join(f'      <SourceFile name="{f}"/>' for f in source_files)
+    return template("buildDescription.xml.in").substitute(model_identifier=model_identifier,
+                                                           source_files=files)
+
+
+def render_documentation(model: ModelData, fmi_version: int) -> str:
+    """``documentation/index.html``: variables, units and provenance."""
+    rows = "\n".join(
+        f"<tr><td>{html.escape(v.name)}</td><td>{v.vr}</td><td>{v.causality}</td>"
+        f"<td>{html.escape(v.unit or '-')}</td><td>{html.escape(v.description)}</td></tr>"
+        for v in variables(model, fmi_version))
+    e = model.expansions
+    return template("index.html.in").substitute(
+        model_name=html.escape(model.ship),
+        fmi_version=f"{fmi_version}.0",
+        variable_rows=rows,
+        lpp=_xml_number(model.lpp),
+        scale=f"{model.scale:g}",
+        vectors=", ".join(str(e[k].n_vectors) for k in OUTPUTS) + (
+            "; monomials " + ", ".join(str(e[k].n_monomials) for k in OUTPUTS)
+            if any(e[k].n_monomials for k in OUTPUTS) else ""),
+        estimators=html.escape(", ".join(e[k].estimator or "?" for k in OUTPUTS)),
+        envelope=html.escape(f"low {model.envelope_low}, high {model.envelope_high}"),
+        method=model.method,
+        dt=_xml_number(model.dt),
+        sha256=model.sha256,
+        provenance=html.escape(json.dumps(model.provenance, indent=1, default=str)),
+    )

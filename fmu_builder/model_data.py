@@ -1,0 +1,129 @@
+"""``model_data.c``: a model's numbers as C arrays, from the template ``templates/model_data.c.in``.
+
+Only numbers reach the C source: every double is written as its shortest exact decimal (``repr``),
+every integer is checked to be a C int, and the ship's name is written as the decimal values of
+its UTF-8 bytes; no text of the model file becomes code.
+"""
+from __future__ import annotations
+
+import math
+import re
+
+from fmu_builder.c_layout import template
+from fmu_builder.errors import FMUBuildError
+from fmu_builder.model_json import INITIAL_STATE, OUTPUTS, ModelData
+
+__all__ = ["INTEGRATOR_CODE", "KERNEL_CODE", "render_model_data"]
+
+#: The C engine's codes of the kernels and integrators (csrc/ship/shipmodel.h).
+KERNEL_CODE = {"rbf": 0, "linear": 1}
+INTEGRATOR_CODE = {"euler": 0, "rk4": 1}
+
+_C_DOUBLE = re.compile(r"-?[0-9]+(\.[0-9]+)?(e[-+]?[0-9]+)?")
+
+
+def _c_double(value: float) -> str:
+    """A C double literal that parses back to exactly ``value`` (repr is the shortest round trip).
+
+    Only a float (or int) reaches here, and only digits, a sign, a point and an exponent leave
+    (``INFINITY`` for the envelope's unbounded sides); anything else is a bug and raises.
+    """
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise FMUBuildError(f"a number for the C source: expected a float, got {type(value).__name__}")
+    value = float(value)
+    if value == math.inf:
+        return "INFINITY"
+    if value == -math.inf:
+        return "-INFINITY"
+    text = repr(value)
+    if "e" not in text and "." not in text:
+        text += ".0"
+    if not _C_DOUBLE.fullmatch(text):
+        raise FMUBuildError(f"a number for the C source: expected a finite float, got {text}")
+    return text
+
+
+def _c_array(name: str, values: list) -> str:
+    if not values:
+        values = [0.0]  # C has no empty arrays; n_vectors = 0 keeps it unread
+    body = ",\n    ".join(", ".join(_c_double(v) for v in values[i:i + 4])
+                          for i in range(0, len(values), 4))
+    return f"static const double {name}[{len(values)}] = {{\n    {body}\n}};\n"
+
+
+def _c_int(value) -> str:
+    if isinstance(value, bool) or not isinstance(value, int) or not -2**31 < value < 2**31:
+        raise FMUBuildError(f"an integer for the C source: expected a C int, got {value!r}")
+    return str(value)
+
+
+def _c_int_array(name: str, values: list) -> str:
+    if not values:
+        values = [0]  # C has no empty arrays; n_monomials = 0 keeps it unread
+    body = ",\n    ".join(", ".join(_c_int(v) for v in values[i:i + 4])
+                          for i in range(0, len(values), 4))
+    return f"static const int {name}[{len(values)}] = {{\n    {body}\n}};\n"
+
+
+def _c_bytes(text: str) -> tuple[int, str]:
+    """``text`` as the body of a C ``unsigned char`` array: its UTF-8 bytes and a final 0, as
+    decimal numbers, 16 a line. No character of ``text`` reaches the C source."""
+    data = list(text.encode("utf-8")) + [0]
+    lines = (", ".join(str(b) for b in data[i:i + 16]) for i in range(0, len(data), 16))
+    return len(data), ",\n    ".join(lines)
+
+
+def render_model_data(model: ModelData) -> str:
+    """The C source ``model_data.c`` holding the model's numbers."""
+    arrays, inits = [], []
+    for name in OUTPUTS:
+        e = model.expansions[name]
+        centres = [c for row in e.centres for c in row]
+        # the comment holds generated names and counts only, no text of the model file
+        arrays.append(f"/* d{name}/dt: {e.n_vectors} vectors, {('rbf', 'linear')[KERNEL_CODE[e.kernel]]} "
+                      f"kernel, {e.n_monomials} monomials */\n")
+        arrays.append(_c_array(f"{name}_centres", centres))
+        arrays.append(_c_array(f"{name}_weights", e.weights))
+        arrays.append(_c_array(f"{name}_input_mean", e.input_mean))
+        arrays.append(_c_array(f"{name}_input_scale", e.input_scale))
+        if e.has_variance:
+            arrays.append(_c_array(f"{name}_sigma", [s for row in e.sigma for s in row]))
+        if e.n_monomials:
+            arrays.append(_c_int_array(f"{name}_monomials", [x for row in e.monomials for x in row]))
+            arrays.append(_c_array(f"{name}_monomial_weights", e.monomial_weights))
+        arrays.append("\n")
+        inits.append(
+            "        {{ {m}, {kernel}, {gamma}, {n}_centres, {n}_weights, {bias}, {n}_input_mean, "
+            "{n}_input_scale, {om}, {os}, {hv}, {nv}, {sig},\n"
+            "          {p}, {pe}, {mono}, {mw} }}".format(
+                m=_c_int(e.n_vectors), kernel=KERNEL_CODE[e.kernel], gamma=_c_double(e.gamma),
+                n=name, bias=_c_double(e.bias), om=_c_double(e.output_mean),
+                os=_c_double(e.output_scale), hv=1 if e.has_variance else 0,
+                nv=_c_double(e.noise_variance if e.has_variance else 0.0),
+                sig=f"{name}_sigma" if e.has_variance else "NULL",
+                p=_c_int(e.n_monomials), pe=_c_int(e.max_exponent),
+                mono=f"{name}_monomials" if e.n_monomials else "NULL",
+                mw=f"{name}_monomial_weights" if e.n_monomials else "NULL"))
+    name_size, name_bytes = _c_bytes(model.ship)
+    if not re.fullmatch(r"[0-9a-f]{64}", model.sha256):
+        raise FMUBuildError(f"sha256 {model.sha256!r}: expected 64 hex digits")
+    return template("model_data.c.in").substitute(
+        name_size=name_size,
+        name_bytes=name_bytes,
+        sha256=model.sha256,
+        token=model.token,
+        arrays="".join(arrays),
+        expansions=",\n".join(inits),
+        envelope_low=", ".join(_c_double(v) for v in model.envelope_low),
+        envelope_high=", ".join(_c_double(v) for v in model.envelope_high),
+        integrator=INTEGRATOR_CODE[model.method],
+        dt=_c_double(model.dt),
+        initial_state=", ".join(_c_double(model.initial_state[k]) for k in INITIAL_STATE),
+        max_vectors=_c_int(model.max_basis - 1),
+        max_exponent=_c_int(max(e.max_exponent for e in model.expansions.values())),
+        shared_standardisation=int(all(
+            model.expansions[k].input_mean == model.expansions["u"].input_mean
+            and model.expansions[k].input_scale == model.expansions["u"].input_scale
+            for k in OUTPUTS)),
+    )
+

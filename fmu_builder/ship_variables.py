@@ -1,0 +1,125 @@
+"""The variables of the ship FMU: the one table of names, value references, types and causalities.
+
+Everything that names a variable of the ship unit comes from :data:`TABLE`: the model
+descriptions (FMI 2 and 3), the documentation page, and the C header ``sm_vr.h`` that
+:func:`render_vr_header` generates at build time (the value references, the count and the names,
+types and kinds the engine checks a call against). The header is shipped in ``sources/`` with
+the other sources, so that a rebuild from ``sources/`` alone compiles.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = ["ACC_UNITS", "STATE_TEXT", "STATE_UNITS", "TABLE", "VR_HEADER", "Variable", "render_vr_header",
+           "variables"]
+
+#: The generated header of the value references (``sources/sm_vr.h``).
+VR_HEADER = "sm_vr.h"
+
+STATE_UNITS = {"u": "m/s", "v": "m/s", "r": "rad/s", "psi": "rad", "x": "m", "y": "m"}
+STATE_TEXT = {
+    "u": "surge velocity (forward)", "v": "sway velocity (to starboard)",
+    "r": "yaw rate (clockwise seen from above)", "psi": "heading (clockwise from north)",
+    "x": "position north (earth frame)", "y": "position east (earth frame)",
+}
+ACC_UNITS = {"u": "m/s2", "v": "m/s2", "r": "rad/s2"}
+_STD = {"std_du": "u", "std_dv": "v", "std_dr": "r"}
+
+#: (name, value reference, type, causality, variability, unit), in the order of the model
+#: description; ``time`` (the FMI 3 independent variable) comes first in FMI 3.
+TABLE = (
+    ("delta", 0, "Real", "input", "continuous", "rad"),
+    *((name, 1 + k, "Real", "output", "continuous", unit) for k, (name, unit) in enumerate(STATE_UNITS.items())),
+    *((name + "0", 7 + k, "Real", "parameter", "fixed", unit)
+      for k, (name, unit) in enumerate(STATE_UNITS.items())),
+    ("dt", 13, "Real", "parameter", "fixed", "s"),
+    *((name, 14 + k, "Real", "output", "continuous", ACC_UNITS[key]) for k, (name, key) in enumerate(_STD.items())),
+    ("integrator", 17, "Integer", "parameter", "fixed", None),
+    ("out_of_envelope", 18, "Boolean", "output", "discrete", None),
+    ("time", 19, "Real", "independent", "continuous", "s"),
+)
+
+
+@dataclass(frozen=True)
+class Variable:
+    """One model variable, shared by the FMI 2 and FMI 3 descriptions (and ``sm_vr.h``)."""
+
+    name: str
+    vr: int
+    type: str              # "Real", "Integer", "Boolean"
+    causality: str         # "input", "output", "parameter", "independent"
+    variability: str       # "continuous", "discrete", "fixed"
+    unit: str | None
+    description: str
+    start: object = None   # value for inputs and parameters
+    initial: str | None = None
+    min: object = None
+    max: object = None
+
+
+def _details(name: str, model) -> dict:
+    """The model-dependent part of a variable: its description, start value, initial, bounds."""
+    if name == "delta":
+        return dict(description="rudder angle, MMG sign: positive turns to starboard", start=0.0)
+    if name in STATE_TEXT:
+        return dict(description=STATE_TEXT[name], initial="calculated")
+    if name[:-1] in STATE_TEXT:
+        return dict(description=f"initial {STATE_TEXT[name[:-1]]}", start=model.initial_state[name],
+                    initial="exact")
+    if name == "dt":
+        return dict(description="internal integration step; a communication interval H takes "
+                                "ceil(H/dt - 1e-9) equal sub-steps", start=model.dt, initial="exact", min=0.0)
+    if name in _STD:
+        has = model.expansions[_STD[name]].has_variance
+        return dict(description=f"predictive standard deviation of d{_STD[name]}/dt (RVR)"
+                                + ("" if has else "; always 0: this expansion has no variance"),
+                    initial="calculated")
+    if name == "integrator":
+        return dict(description="integrator: 0 explicit Euler, 1 classical RK4",
+                    start=0 if model.method == "euler" else 1, initial="exact", min=0, max=1)
+    if name == "out_of_envelope":
+        return dict(description="true while (u, v, r, delta) lie outside the training range",
+                    initial="calculated")
+    return dict(description="simulation time")
+
+
+def variables(model, fmi_version: int) -> list[Variable]:
+    """The model variables in the order of the model description (from :data:`TABLE`).
+
+    Parameters
+    ----------
+    model : fmu_builder.model_json.ModelData
+        Its initial state, ``dt``, integrator and variances give the start values and descriptions.
+    fmi_version : {2, 3}
+        FMI 3 declares the independent variable ``time`` first; FMI 2 has none.
+    """
+    out = [Variable(name, vr, type_, causality, variability, unit, **_details(name, model))
+           for name, vr, type_, causality, variability, unit in TABLE if causality != "independent"]
+    if fmi_version == 3:
+        name, vr, type_, causality, variability, unit = TABLE[-1]
+        out.insert(0, Variable(name, vr, type_, causality, variability, unit, **_details(name, model)))
+    return out
+
+
+_C_TYPE = {"Real": "T_REAL", "Integer": "T_INT", "Boolean": "T_BOOL"}
+_C_KIND = {"input": "K_INPUT", "output": "K_OUTPUT", "parameter": "K_PARAMETER", "independent": "K_INDEPENDENT"}
+
+
+def render_vr_header() -> str:
+    """The text of ``sm_vr.h``: ``SM_VR_<NAME>`` for every variable of :data:`TABLE`, ``SM_N_VR``,
+    and the initialisers ``SM_VR_NAMES``, ``SM_VR_TYPES``, ``SM_VR_KINDS`` (indexed by value
+    reference) of the tables the engine checks every get and set against."""
+    rows = sorted(TABLE, key=lambda row: row[1])
+    if [row[1] for row in rows] != list(range(len(rows))):
+        raise ValueError(f"value references {[row[1] for row in rows]}: expected 0 .. {len(rows) - 1}, each once")
+    lines = ["/* sm_vr.h: the value references of the ship unit, generated by fmu_builder.ship_variables",
+             " * from its one table of variables (the model description is generated from the same table).",
+             " * Do not edit: a rebuild of fmu_builder writes it again. */",
+             "#ifndef SM_VR_H", "#define SM_VR_H", ""]
+    lines += [f"#define SM_VR_{name.upper()} {vr}" for name, vr, *_ in rows]
+    lines += [f"#define SM_N_VR {len(rows)}", ""]
+    lines.append("#define SM_VR_NAMES { " + ", ".join(f'"{row[0]}"' for row in rows) + " }")
+    lines.append("#define SM_VR_TYPES { " + ", ".join(_C_TYPE[row[2]] for row in rows) + " }")
+    lines.append("#define SM_VR_KINDS { " + ", ".join(_C_KIND[row[3]] for row in rows) + " }")
+    lines += ["", "#endif /* SM_VR_H */", ""]
+    return "\n".join(lines)
