@@ -1,4 +1,13 @@
-"""Limits that every simulation in shipid keeps, defined once.
+"""The conventions of shipid, defined once: the state and channel names, their units, and the
+limits that every simulation keeps.
+
+The state of every simulation is :data:`STATE` ``(u, v, r, psi, x, y)``: surge and sway speed
+(m/s), yaw rate (rad/s), heading (rad), north and east position (m), in the MMG axes (rudder
+``delta`` positive turns the ship to starboard). A model's regressors take :data:`INPUTS`
+``(u, v, r, delta)`` and predict the accelerations of :data:`OUTPUTS` ``(u, v, r)``
+(``du/dt``, ``dv/dt`` in m/s^2, ``dr/dt`` in rad/s^2); the model JSON's validator
+(:mod:`shipid_common.model_format`, which fmu_builder shares and which may not import shipid)
+holds the input and output names, and they are imported from it here.
 
 :data:`MAX_STEPS` bounds the time steps of one simulation (a model's, the virtual tank's or a
 co-simulation's): a step of 1e-9 s or a duration of 1e12 s is a mistake of units, not a
@@ -10,8 +19,17 @@ from __future__ import annotations
 import math
 
 from shipid.errors import ModelError
+from shipid_common.model_format import INITIAL_STATE, INPUTS, OUTPUTS
 
-__all__ = ["MAX_STEPS", "check_steps"]
+__all__ = ["INITIAL_STATE", "INPUTS", "MAX_STEPS", "OUTPUTS", "STATE", "STATE_UNITS", "UNITS",
+           "check_steps"]
+
+#: The state of every simulation, in this order (MMG axes).
+STATE = ("u", "v", "r", "psi", "x", "y")
+#: SI unit of each state channel.
+STATE_UNITS = {"u": "m/s", "v": "m/s", "r": "rad/s", "psi": "rad", "x": "m", "y": "m"}
+#: SI unit of every channel of a record and a model: the states, the rudder and the propeller.
+UNITS = {**STATE_UNITS, "delta": "rad", "n": "1/s", "t": "s"}
 
 #: Most time steps one simulation may take (10 million): a Python simulation steps some 10^5 times
 #: a second, so more is a mistake of units (``--dt 1e-9``, ``--duration 1e12``), not a maneuver.

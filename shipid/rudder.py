@@ -10,7 +10,7 @@ The ordered rudder goes through a :class:`RudderActuator` (rate and angle limits
 rudder angle. A program whose order depends on time only says so with ``open_loop = True``; a
 simulator may then sample its order at the end of each step, so that the rudder follows a
 replayed series without a step of lag (the virtual tank does). Both the virtual tank and an identified ``ShipModel`` use these programs, so this
-module depends on nothing else of shipid but the maneuver names.
+module depends on nothing else of shipid but the maneuver names (and the errors).
 
 Examples
 --------
@@ -30,7 +30,8 @@ import math
 
 import numpy as np
 
-from shipid.records.maneuvers import Maneuver
+from shipid.errors import ModelError
+from shipid.records.maneuvers import Maneuver, rudder_beyond
 
 __all__ = [
     "RudderActuator",
@@ -40,6 +41,9 @@ __all__ = [
     "PseudoRandom",
     "Constant",
     "program_from_maneuver",
+    "steering_gear",
+    "check_rudder_angle",
+    "as_program",
 ]
 
 
@@ -79,8 +83,18 @@ class RudderActuator:
         if self.limit_rad == 0:
             raise ValueError("limit_rad must be positive, got 0")
 
-    def step(self, delta: float, command: float, dt: float) -> float:
-        """The rudder angle after ``dt`` seconds from ``delta``, moving toward ``command`` (rad)."""
+    def step(self, delta, command, dt: float):
+        """The rudder angle after ``dt`` seconds from ``delta``, moving toward ``command`` (rad).
+
+        This is the only rate limiter of shipid (the virtual tank, every simulation of
+        :mod:`shipid.model.stepping` and the co-simulations call it). ``delta`` and ``command``
+        may be arrays (one rudder per row of a batch): the same comparisons, element by element.
+        """
+        if np.ndim(delta) or np.ndim(command):
+            target = np.minimum(np.maximum(command, -self.limit_rad), self.limit_rad)
+            reach = self.rate_rad_s * dt
+            up, down = delta + reach, delta - reach
+            return np.where(target > up, up, np.where(target < down, down, target))
         target = min(max(command, -self.limit_rad), self.limit_rad)
         reach = self.rate_rad_s * dt
         if target > delta + reach:
@@ -433,3 +447,61 @@ def program_from_maneuver(maneuver, pull_out_after_s: float | None = None):
         f"no rudder program for maneuver kind {m.kind!r}; expected 'zigzag', 'turning' or "
         "'straight' (use Replay or PseudoRandom for replay/prbs)"
     )
+
+
+# ------------------------------------------------------------------------------ steering of a model
+def steering_gear(provenance, rate=None, limit=None) -> tuple[float, float]:
+    """Rudder rate (rad/s) and limit (rad) of a model's closed-loop simulation: as given, else the
+    training records' (``provenance["rudder"]`` of a model JSON); a stored limit is raised to
+    35 deg, so that a model trained on 20 deg zigzags still turns at 35 deg. A given limit is used
+    as it is.
+
+    Raises
+    ------
+    ModelError
+        For a rate or limit that is not a positive angle (rate), in (0, pi/2] (limit), or no
+        rate given for a model that stores none.
+    """
+    info = provenance.get("rudder", {}) if isinstance(provenance, dict) else {}
+    if rate is None:
+        rate = info.get("rate_rad_s")
+        if rate is None or not rate > 0:
+            raise ModelError("rudder_rate: this model stores no rudder rate (provenance['rudder']); "
+                             "pass rudder_rate in rad/s")
+    elif not (math.isfinite(rate) and rate > 0):
+        raise ModelError(f"rudder_rate {rate!r}; expected a positive rudder rate in rad/s")
+    if limit is None:
+        limit = max(float(info.get("limit_rad", math.radians(35.0))), math.radians(35.0))
+    elif not (math.isfinite(limit) and 0 < limit <= math.pi / 2):
+        raise ModelError(f"rudder_limit {limit!r}; expected a rudder limit in rad, in (0, pi/2] "
+                         "(35 deg = 0.611)")
+    return float(rate), float(limit)
+
+
+def check_rudder_angle(name: str, limit: float) -> None:
+    """Refuse a zigzag or turn whose rudder angle is beyond the actuator's ``limit`` (rad): it
+    would be sailed at the limit under the name of a maneuver that was not ("turning 50")."""
+    beyond = rudder_beyond(name, limit)
+    if beyond is not None:
+        raise ModelError(f"maneuver {beyond.name!r} orders {abs(beyond.delta0_deg):g} deg of rudder; expected "
+                         f"at most the rudder limit of {math.degrees(limit):g} deg (pass rudder_limit in rad "
+                         "for a steering gear that turns further)")
+
+
+def as_program(rudder):
+    """A rudder program and its maneuver name from a program object or a maneuver name.
+
+    Raises
+    ------
+    ModelError
+        For anything else (the message lists what a simulation accepts).
+    """
+    if hasattr(rudder, "command") and hasattr(rudder, "reset"):
+        name = getattr(rudder, "maneuver", None)
+        name = getattr(name, "name", name) or type(rudder).__name__.lower()
+        return rudder, str(name)
+    if isinstance(rudder, (str, Maneuver)):
+        maneuver = Maneuver.parse(rudder) if isinstance(rudder, str) else rudder
+        return program_from_maneuver(maneuver), maneuver.name
+    raise ModelError(f"rudder: a {type(rudder).__name__}; expected a rudder program, a maneuver name, "
+                     "a Record or a (t, delta) pair")

@@ -1,5 +1,6 @@
 """The autopilot: a heading PID designed on a Nomoto model with python-control (``design``), the
-co-simulation master that steers a ship (tank, model or FMU) with it (``cosim``), and the
+co-simulation master that steers a ship (tank, model or FMU) with it (``cosim``), closed-loop
+maneuvers of an exported FMU (``fmu_maneuver``), and the
 scenarios and guidance of the course-keeping studies (``scenarios``).
 """
 from shipid._lazy import exports
@@ -11,6 +12,7 @@ __all__, __getattr__, __dir__ = exports(__name__, {
     "run_closed_loop": "cosim",
     "STATES": "cosim",
     "TankShip": "cosim",
+    "fmu_maneuver": "fmu_maneuver",
     "AutopilotDesign": "design",
     "design_pid": "design",
     "fit_nomoto": "design",

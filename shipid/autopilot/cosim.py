@@ -30,14 +30,15 @@ import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from shipid.autopilot.design import HeadingAutopilot
-from shipid.conventions import check_steps
+from shipid.conventions import STATE as STATES, check_steps
 from shipid.errors import DivergenceError, ModelError
 
-STATES = ("u", "v", "r", "psi", "x", "y")
+if TYPE_CHECKING:  # an annotation only: python-control is imported by the design, when used
+    from shipid.autopilot.design import HeadingAutopilot
 
 
 def _state6(state0, where: str) -> np.ndarray:

@@ -315,27 +315,23 @@ def zigzag_record(ship, *, step: float, delta_deg: float = 20.0, duration: float
 
     The rudder program (:class:`shipid.rudder.Zigzag`) and steering gear
     (:class:`~shipid.rudder.RudderActuator`) run at the master step ``step``, the rudder held over
-    each interval: the input :func:`shipid.autopilot.design.fit_nomoto` needs. The adapters do not report
-    the propeller, so channel ``n`` is 0 (not recorded).
+    each interval (:func:`shipid.model.stepping.run`): the input
+    :func:`shipid.autopilot.design.fit_nomoto` needs. The adapters do not report the propeller, so
+    channel ``n`` is 0 (not recorded).
     """
-    from shipid.rudder import RudderActuator, Zigzag
+    from shipid.model import stepping
     from shipid.records.record import Record, RecordMeta
+    from shipid.rudder import RudderActuator, Zigzag
 
     program = Zigzag(math.radians(delta_deg), math.radians(delta_deg), starboard_first=True)
     gear = RudderActuator(rudder_rate, math.radians(35.0))
-    s = np.asarray(ship.reset(state0), dtype=float)
-    program.reset(0.0, s)
+    s0 = np.asarray(ship.reset(state0), dtype=float)
     n = int(round(duration / step))
-    rows, delta = [], 0.0
-    for k in range(n + 1):
-        t = k * step
-        rows.append((*s, delta))
-        if k == n:
-            break
-        nxt = gear.step(delta, program.command(t, s), step)
-        s = np.asarray(ship.step(t, delta, step), dtype=float)
-        delta = nxt
-    a = np.array(rows)
+    # the adapter judges its own divergence (ModelShip raises DivergenceError, an FMU refuses)
+    run = stepping.run(lambda s, delta, h, t_k, rows: np.asarray(ship.step(t_k, delta, h), dtype=float),
+                       np.arange(n + 1) * step, s0, program=program, actuator=gear,
+                       steps=np.full(n, float(step)))
+    a = np.column_stack([run.states, run.deltas])
     meta = RecordMeta(ship=getattr(ship, "label", "ship"), lpp=1.0, source="shipid.autopilot.cosim",
                       maneuver=program.maneuver.name, rudder_convention="mmg")
     return Record(t=np.arange(n + 1) * step, u=a[:, 0], v=a[:, 1], r=a[:, 2], psi=a[:, 3],

@@ -78,7 +78,8 @@ def run(args) -> int:
     if args.output:
         record.to_csv(args.output)
         if band is not None:
-            names = ("u", "v", "r", "psi", "x", "y")
+            from shipid.conventions import STATE as names
+
             header = "t[s]," + ",".join(f"{n}_low,{n}_high" for n in names)
             cols = [band.t] + [c for j in range(6) for c in (band.lower[:, j], band.upper[:, j])]
             with atomic_write(band_path, option="--band") as fh:

@@ -8,8 +8,8 @@ sway and one yaw expansion), and every step evaluates each expansion once, on th
 it. The cost is the kernel evaluations alone, without a Python loop per model, so that the full
 ``42^3`` grid of the paper's ranges is scored in minutes.
 
-The stepping is :class:`~shipid.model.ship_model.ShipModel`'s (its integrator, sub-steps, rudder pairing and
-divergence check): :meth:`ModelGrid.model` of a row simulates the same trajectory one model at a
+The stepping is :func:`shipid.model.stepping.run` with :class:`~shipid.model.ship_model.ShipModel`'s
+integrator and sub-steps (the rudder pairing and divergence check of every simulation): :meth:`ModelGrid.model` of a row simulates the same trajectory one model at a
 time. In single precision (``dtype=np.float32``, the default of the searches, about 2x faster)
 the errors agree with the double-precision ones to about 1e-5 relative, enough to rank
 candidates; a search re-scores its best ones exactly.
@@ -23,7 +23,9 @@ import math
 import numpy as np
 
 from shipid.errors import ModelError
-from shipid.model.ship_model import OUTPUTS, ShipModel, batch_kinematics
+from shipid.conventions import OUTPUTS
+from shipid.model import stepping
+from shipid.model.ship_model import ShipModel, batch_kinematics
 from shipid.records.scaling import FroudeScaling
 
 __all__ = ["ModelGrid"]
@@ -163,35 +165,28 @@ class ModelGrid:
         seg = np.repeat(np.arange(n_seg), len(combos))
         rows_combo = np.tile(combos, (n_seg, 1))
         u_ref = np.array([model.reference_speed(reference[s, 0]) for s in range(n_seg)])[seg]
-        S = reference[seg, 0].copy()
         sse = np.zeros((len(seg), 6))
-        alive = np.arange(len(seg))
-        next_rudder = model.pairing == "next"
-
         workspace = self.workspace(len(seg), dtype)
+        cache = {"rows": None, "groups": None}
 
         def derivatives(states, held, groups):
             X = np.column_stack([states[:, 0], states[:, 1], states[:, 2], held])
             return batch_kinematics(states, self.accelerations(X, groups, dtype, workspace))
 
-        wild = model.diverged(S, u_ref)  # ShipModel.simulate judges the start too
-        if wild.any():
-            sse[wild] = math.inf
-            alive, S = alive[~wild], S[~wild]
-        groups = _groups(rows_combo[alive])
-        with np.errstate(over="ignore", invalid="ignore"):
-            for k in range(n_t - 1 if alive.size else 0):
-                held = delta[seg[alive], k + 1 if next_rudder else k]
-                S = model._integrate(derivatives, S, steps[k], held, groups)
-                wild = model.diverged(S, u_ref[alive])
-                sse[alive] += np.where(wild[:, None], 0.0, (S - reference[seg[alive], k + 1]) ** 2)
-                if wild.any():
-                    sse[alive[wild]] = math.inf
-                    keep = ~wild
-                    alive, S = alive[keep], S[keep]
-                    groups = _groups(rows_combo[alive])
-                    if not alive.size:
-                        break
+        def advance(S, held, h, t_k, rows):
+            if cache["rows"] is not rows:  # the engine passes a new array when rows stop
+                cache["rows"], cache["groups"] = rows, _groups(rows_combo[rows])
+            return model._integrate(derivatives, S, h, held, cache["groups"])
+
+        def observe(k, rows, S, wild):
+            sse[rows] += np.where(wild[:, None], 0.0, (S - reference[seg[rows], k]) ** 2)
+
+        # ShipModel.simulate's divergence check, the start judged too; a diverged row stops
+        run = stepping.run(advance, np.concatenate([[0.0], np.cumsum(steps)]), reference[seg, 0],
+                           rudder=delta, rudder_of=seg, steps=steps, pairing=model.pairing,
+                           u_ref=u_ref, on_divergence="mark", store=False, observe=observe,
+                           compact=True)
+        sse[run.first_diverged >= 0] = math.inf
         return sse.reshape(n_seg, len(combos), 6)
 
 

@@ -10,7 +10,8 @@ and the kinematics ``psi' = r``, ``x' = u cos psi - v sin psi``, ``y' = u sin ps
 Time stepping (the contract every FMU reproduces to round-off): over an interval ``[t_k, t_k+1]``
 the rudder is held at ``delta_k`` and the state advances by ``n = ceil(H / h - 1e-9)`` equal
 sub-steps of ``H / n`` with the model's integrator (``"euler"`` or ``"rk4"``), where ``H`` is the
-interval and ``h`` the model's internal step.
+interval and ``h`` the model's internal step (:meth:`ShipModel.advance`; the rest of the contract,
+rudder pairing, steering gear and divergence, is :mod:`shipid.model.stepping`'s).
 
 Model JSON (``ShipModel.save`` / ``ShipModel.load``)::
 
@@ -25,37 +26,31 @@ Model JSON (``ShipModel.save`` / ``ShipModel.load``)::
 
 where ``expansion`` is the format of :mod:`shipid.regression.expansion`.
 
-Whole maneuvers (:meth:`ShipModel.simulate`): closed-loop rudder programs of
-:mod:`shipid.rudder`, replays of a record's rudder (a record at another scale is converted by
-Froude similarity), an uncertainty band from the RVR posterior (sampling), and an
-:class:`~shipid.errors.ExtrapolationWarning` when the inputs leave the training envelope. The
+Whole maneuvers (:meth:`ShipModel.simulate`, :mod:`shipid.model.prediction`): closed-loop rudder
+programs of :mod:`shipid.rudder` or replays of a record's rudder, stepped by
+:mod:`shipid.model.stepping`, with the uncertainty band of :mod:`shipid.model.uncertainty`. The
 provenance key ``"pairing"`` (``"same"`` or ``"next"``) says which rudder sample the regressors were
 trained with; ``"rudder"`` holds the actuator (``rate_rad_s``, ``limit_rad``) of the training records.
 """
 from __future__ import annotations
 
-import copy
 import math
 import reprlib
-import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from shipid._jsonfile import read_json, write_checked_json
-from shipid.conventions import check_steps
-from shipid.errors import DivergenceError, ExtrapolationWarning, ModelError
+from shipid.errors import ModelError
+from shipid.model import stepping
 from shipid.regression.expansion import KernelExpansion
-from shipid.records.record import MAX_YAW_RATE_RAD, SURGE_LIMITS
+from shipid.rudder import steering_gear
 # the model format's constants are defined once, in the validator shared with fmu_builder
 from shipid_common.model_format import (FORMAT, INITIAL_STATE, INPUTS, INTEGRATORS, OUTPUTS, SCHEMA_VERSION,
                            ModelFormatError, check_model)
 
-__all__ = ["batch_kinematics", "check_integrator", "CORRELATION_LU", "power_table", "ShipModel",
-           "STATE_CHANNELS", "steering_gear", "substeps", "UncertaintyBand"]
-#: Correlation time of the band's model-error process, in units of L / u0 (see ShipModel.simulate).
-CORRELATION_LU = 0.25
+__all__ = ["batch_kinematics", "check_integrator", "power_table", "ShipModel", "substeps"]
 
 
 #: Column index of each input, for gathering from a power table.
@@ -91,26 +86,6 @@ def check_integrator(method: str, dt) -> None:
 def substeps(interval: float, h: float) -> int:
     """Number of equal internal steps for a communication interval (see the module docstring)."""
     return max(1, math.ceil(interval / h - 1e-9))
-
-
-def steering_gear(provenance, rate=None, limit=None) -> tuple[float, float]:
-    """Rudder rate (rad/s) and limit (rad) of a closed-loop simulation: as given, else the
-    training records' (``provenance["rudder"]``); a stored limit is raised to 35 deg, so that a
-    model trained on 20 deg zigzags still turns at 35 deg. A given limit is used as it is."""
-    info = provenance.get("rudder", {}) if isinstance(provenance, dict) else {}
-    if rate is None:
-        rate = info.get("rate_rad_s")
-        if rate is None or not rate > 0:
-            raise ModelError("rudder_rate: this model stores no rudder rate (provenance['rudder']); "
-                             "pass rudder_rate in rad/s")
-    elif not (math.isfinite(rate) and rate > 0):
-        raise ModelError(f"rudder_rate {rate!r}; expected a positive rudder rate in rad/s")
-    if limit is None:
-        limit = max(float(info.get("limit_rad", math.radians(35.0))), math.radians(35.0))
-    elif not (math.isfinite(limit) and 0 < limit <= math.pi / 2):
-        raise ModelError(f"rudder_limit {limit!r}; expected a rudder limit in rad, in (0, pi/2] "
-                         "(35 deg = 0.611)")
-    return float(rate), float(limit)
 
 
 @dataclass(eq=False)
@@ -236,6 +211,10 @@ class ShipModel:
             raise ModelError(f"interval {interval!r}; expected a positive time in s")
         return self._integrate(self.derivatives, s, interval, delta)
 
+    def _advance(self, state, delta: float, interval: float, t=None, rows=None) -> np.ndarray:
+        """:meth:`advance` as :func:`shipid.model.stepping.run` calls it."""
+        return self.advance(state, delta, interval)
+
     def _integrate(self, f, s, interval: float, *args):
         """``s`` after ``interval`` seconds of ``ds/dt = f(s, *args)`` by the model's integrator
         and sub-steps (one state or a batch of them: ``f`` decides)."""
@@ -264,11 +243,7 @@ class ShipModel:
         """True for the states ``S`` (one, or ``(n, 6)``) of a diverged simulation: non-finite, a
         yaw rate beyond :data:`~shipid.records.record.MAX_YAW_RATE_RAD`, or a surge speed outside
         :data:`~shipid.records.record.SURGE_LIMITS` times ``u_ref`` (see :meth:`reference_speed`)."""
-        S = np.asarray(S, dtype=float)
-        low, high = SURGE_LIMITS
-        with np.errstate(invalid="ignore"):
-            return (~np.all(np.isfinite(S), axis=-1) | (np.abs(S[..., 2]) > MAX_YAW_RATE_RAD)
-                    | (S[..., 0] < low * u_ref) | (S[..., 0] > high * u_ref))
+        return stepping.diverged(S, u_ref)
 
     def outside_envelope(self, state, delta: float) -> bool:
         """True when (u, v, r, delta) leaves the training range."""
@@ -286,13 +261,7 @@ class ShipModel:
             raise ModelError("t must be strictly increasing")
         if not np.all(np.isfinite(delta)):
             raise ModelError("delta holds NaN or infinity; expected finite rudder angles in rad")
-        s = self.state_vector(state0)
-        out = np.empty((t.size, 6))
-        out[0] = s
-        for k in range(t.size - 1):
-            s = self.advance(s, delta[k], t[k + 1] - t[k])
-            out[k + 1] = s
-        return out
+        return stepping.run(self._advance, t, self.state_vector(state0), rudder=delta).states
 
     def state_vector(self, state0=None) -> np.ndarray:
         """The initial 6-state from a dict (``u0``...), a sequence, or the model's default."""
@@ -322,104 +291,14 @@ class ShipModel:
                  uncertainty: bool = False, level: float = 0.95, n_samples: int = 200,
                  seed: int | None = 0, scale: float | None = None, warn: bool = True,
                  envelope_margin: float = 0.05, correlation_time: float | None = None):
-        """Free-running simulation of a whole maneuver.
+        """Free-running simulation of a whole maneuver: :func:`shipid.model.prediction.simulate`
+        of this model (its parameters, returns and notes)."""
+        from shipid.model.prediction import simulate
 
-        Parameters
-        ----------
-        rudder : program, maneuver name, Record or (t, delta)
-            What drives the rudder:
-
-            - a rudder program of :mod:`shipid.rudder` (an object with ``reset(t0, state)`` and
-              ``command(t, state)``) or a maneuver name such as ``"zigzag 20 20"`` or
-              ``"turning -35"`` (SIMMAN sign): closed loop on the simulated state, the ordered
-              rudder passed through a rate-limited actuator;
-            - a :class:`~shipid.records.record.Record`: replay of its rudder from its first state, on its
-              time base; a record of the same ship at another scale is converted by Froude
-              similarity and the prediction is returned at the record's scale;
-            - a pair ``(t, delta)`` of arrays (s, rad, MMG sign, model scale): replay.
-        duration : float, optional
-            Simulated time, s; required for programs; for replays it cuts the record short.
-        dt : float, optional
-            Output step of a closed-loop simulation, s (default: the model's ``dt``).
-        state0 : dict or sequence of 6, optional
-            Initial state; default the record's first sample for replays, else the model's.
-        rudder_rate, rudder_limit : float, optional
-            Actuator of closed-loop simulations, rad/s and rad; default the training records'
-            (``provenance["rudder"]``).
-        delta0 : float
-            Rudder angle at the start of a closed-loop simulation, rad.
-        uncertainty : bool
-            Also return the uncertainty band (RVR models only; see Notes).
-        level : float
-            Probability of the central band, e.g. 0.95.
-        n_samples : int
-            Posterior samples of the band.
-        correlation_time : float, optional
-            Correlation time of the model-error process of the band, s (default
-            ``CORRELATION_LU * L / u0``).
-        seed : int or None
-            Seed of the posterior sampling.
-        scale : float, optional
-            Scale ratio of the returned record (default: the record's for replays of a record,
-            else the model's).
-        warn : bool
-            Issue an :class:`~shipid.errors.ExtrapolationWarning` when the inputs (u, v, r, delta)
-            leave the training envelope by more than ``envelope_margin`` of its width.
-
-        Returns
-        -------
-        Record, or (Record, UncertaintyBand) with ``uncertainty=True``
-
-        Notes
-        -----
-        The rudder of interval ``[t_k, t_k+1]`` is held at ``delta_k`` (the contract of
-        :meth:`simulate_rudder`); for a model trained with ``pairing="next"`` it is
-        ``delta_k+1``, as the regressors were fitted.
-
-        The band propagates the RVR posterior by sampling: ``n_samples`` weight vectors
-        ``[bias, weights]`` are drawn from ``N(mu, Sigma)`` of each output, every sampled model is
-        simulated with the same rudder program, and the band is the central ``level`` interval
-        of the sampled trajectories at every step. The residual variance ``1/beta`` of each
-        output is carried as a model error: every sampled model gets an acceleration offset
-        ``sqrt(1/beta) xi(t)`` with ``xi`` a unit Ornstein-Uhlenbeck process of correlation time
-        ``CORRELATION_LU * L / u0`` (a misfit of a smooth regression is a smooth function of the state, so it
-        persists over a maneuver's time scale instead of averaging out step by step); where
-        ``1/beta`` is mostly sensor noise of the targets this makes the band conservative.
-        """
-        from shipid.records.record import Record
-
-        if isinstance(rudder, Record):
-            return self._simulate_record(rudder, duration, state0=state0, uncertainty=uncertainty, tau=correlation_time,
-                                         level=level, n_samples=n_samples, seed=seed,
-                                         scale=scale, warn=warn, envelope_margin=envelope_margin)
-        if isinstance(rudder, tuple) and len(rudder) == 2:
-            t = np.asarray(rudder[0], dtype=float)
-            delta = np.asarray(rudder[1], dtype=float)
-            if t.ndim != 1 or t.size < 2 or delta.shape != t.shape:
-                raise ModelError(f"rudder (t, delta): shapes {t.shape} and {delta.shape}; expected two 1-D "
-                                 "arrays of the same length, at least 2 samples")
-            if duration is not None:
-                keep = t <= t[0] + duration + 1e-9
-                t, delta = t[keep], delta[keep]
-            return self._run(t, self.state_vector(state0), replay=delta, program=None,
-                             maneuver="replay", uncertainty=uncertainty, level=level, tau=correlation_time,
-                             n_samples=n_samples, seed=seed, out_scale=scale, warn=warn,
-                             margin=envelope_margin, n_channel=None)
-        program, maneuver = _program(rudder)
-        if duration is None or not duration > 0:
-            raise ModelError(f"duration: a closed-loop simulation needs a positive duration in s, got {duration!r}")
-        step = float(dt if dt is not None else self.dt)
-        if not (math.isfinite(step) and step > 0):
-            raise ModelError(f"dt {dt!r}; expected a positive output step in s")
-        check_steps(duration, step, "dt", unit_step=self.dt)
-        n = max(1, int(round(duration / step)))
-        t = t0 + step * np.arange(n + 1)
-        rate, limit = self._actuator(rudder_rate, rudder_limit)
-        _check_rudder_angle(maneuver, limit)
-        return self._run(t, self.state_vector(state0), replay=None, program=program,
-                         maneuver=maneuver, actuator=(rate, limit, float(delta0)), tau=correlation_time,
-                         uncertainty=uncertainty, level=level, n_samples=n_samples, seed=seed,
-                         out_scale=scale, warn=warn, margin=envelope_margin, n_channel=None)
+        return simulate(self, rudder, duration, dt=dt, state0=state0, t0=t0, rudder_rate=rudder_rate,
+                        rudder_limit=rudder_limit, delta0=delta0, uncertainty=uncertainty, level=level,
+                        n_samples=n_samples, seed=seed, scale=scale, warn=warn,
+                        envelope_margin=envelope_margin, correlation_time=correlation_time)
 
     def _actuator(self, rate, limit):
         return steering_gear(self.provenance, rate, limit)
@@ -432,105 +311,6 @@ class ShipModel:
         if math.isclose(record.meta.scale, self.scale, rel_tol=1e-9):
             return record
         return record.froude_scaled(self.scale)
-
-    def _simulate_record(self, record, duration, *, state0, uncertainty, level, n_samples, seed,
-                         scale, warn, envelope_margin, tau=None):
-        own_scale = record.meta.scale
-        rec = self.at_own_scale(record)
-        t, delta = rec.t, rec.delta
-        if duration is not None:
-            keep = t <= t[0] + duration + 1e-9
-            t, delta = t[keep], delta[keep]
-        s0 = rec.state()[0] if state0 is None else self.state_vector(state0)
-        result = self._run(t, s0, replay=delta, program=None, maneuver=rec.meta.maneuver,
-                           uncertainty=uncertainty, level=level, n_samples=n_samples, seed=seed,
-                           out_scale=own_scale if scale is None else scale, warn=warn,
-                           margin=envelope_margin, n_channel=rec.n[: t.size], tau=tau,
-                           source=f"shipid model replay of {record.label}")
-        return result
-
-    def _run(self, t, s0, *, replay, program, maneuver, uncertainty, level, n_samples, seed,
-             out_scale, warn, margin, n_channel, actuator=None, source="shipid model simulation",
-             tau=None):
-        from shipid.records.record import Record, RecordMeta
-
-        next_rudder = self.pairing == "next"
-        u_ref = self.reference_speed(s0)
-        u_low, u_high = SURGE_LIMITS[0] * u_ref, SURGE_LIMITS[1] * u_ref
-        steps = np.diff(t)
-        if np.any(steps <= 0):
-            raise ModelError("t must be strictly increasing")
-        if replay is not None and not np.all(np.isfinite(replay)):
-            raise ModelError("delta holds NaN or infinity; expected finite rudder angles in rad")
-        states = np.empty((t.size, 6))
-        deltas = np.empty(t.size)
-        states[0] = s0
-        violations = np.zeros(4, bool)
-        first = None
-        width = self.envelope_high - self.envelope_low
-        low = self.envelope_low - margin * np.where(np.isfinite(width), width, 0.0)
-        high = self.envelope_high + margin * np.where(np.isfinite(width), width, 0.0)
-        if program is not None:
-            rate, limit, d = actuator
-            program.reset(float(t[0]), states[0].copy())
-            deltas[0] = d
-        else:
-            deltas[:] = replay
-        s = states[0]
-        # a diverging model overflows: reported below as a ModelError, not as a RuntimeWarning
-        with np.errstate(over="ignore", invalid="ignore"):
-            for k in range(t.size - 1):
-                h = steps[k]
-                if program is not None:
-                    cmd = float(np.clip(program.command(float(t[k]), s.copy()), -limit, limit))
-                    deltas[k + 1] = _rate_limit(deltas[k], cmd, rate * h)
-                held = deltas[k + 1] if next_rudder else deltas[k]
-                x = np.array([s[0], s[1], s[2], held])
-                out = (x < low) | (x > high)
-                if out.any():
-                    if first is None:
-                        first = (float(t[k]), x.copy())
-                    violations |= out
-                s = self.advance(s, held, h)
-                states[k + 1] = s
-                # self.diverged(s, u_ref) in scalar arithmetic (a NaN fails every comparison)
-                if not (abs(s[2]) <= MAX_YAW_RATE_RAD and u_low <= s[0] <= u_high
-                        and all(math.isfinite(x) for x in s[1:])):
-                    states[k + 2:] = np.nan  # diverged: reported below with its time
-                    break
-        wild = self.diverged(states, u_ref)
-        if wild.any():
-            bad = int(np.flatnonzero(wild)[0])
-            low, high = SURGE_LIMITS
-            raise DivergenceError(f"the simulation diverged at t = {t[bad]:g} s (u, v, r = "
-                             f"{', '.join(f'{x:.4g}' for x in states[bad, :3])}; expected finite values, "
-                             f"|r| <= {MAX_YAW_RATE_RAD:g} rad/s and u within [{low:g}, {high:g}] x "
-                             f"{u_ref:.4g} m/s); the model is far outside its training envelope")
-        if warn and first is not None:
-            names = [INPUTS[j] for j in np.flatnonzero(violations)]
-            tk, x = first
-            detail = ", ".join(
-                f"{INPUTS[j]} = {x[j]:.4g} outside [{self.envelope_low[j]:.4g}, {self.envelope_high[j]:.4g}]"
-                for j in range(4) if x[j] < low[j] or x[j] > high[j])
-            warnings.warn(f"{maneuver}: inputs {names} leave the training envelope (first at t = {tk:g} s: "
-                          f"{detail}); the model extrapolates", ExtrapolationWarning, stacklevel=3)
-        meta = RecordMeta(ship=self.ship, lpp=self.lpp, scale=self.scale, source=source,
-                          maneuver=maneuver, rudder_convention="mmg",
-                          extra={"model_method": self.provenance.get("method", ""),
-                                 "integrator": self.method, "dt": self.dt, "pairing": self.pairing})
-        n = np.zeros(t.size) if n_channel is None else np.asarray(n_channel, float)
-        record = Record(t=t, u=states[:, 0], v=states[:, 1], r=states[:, 2], psi=states[:, 3],
-                        x=states[:, 4], y=states[:, 5], delta=deltas, n=n, meta=meta,
-                        name=f"prediction: {maneuver}")
-        band = None
-        if uncertainty:
-            band = self._band(t, s0, deltas if program is None else None, program, actuator,
-                              level=level, n_samples=n_samples, seed=seed, correlation_time=tau)
-        if out_scale is not None and not math.isclose(out_scale, self.scale, rel_tol=1e-9):
-            record = record.froude_scaled(out_scale)
-            if band is not None:
-                band = band.froude_scaled(self.scale, out_scale)
-        return (record, band) if uncertainty else record
 
     # ------------------------------------------------------------------ uncertainty band
     def posterior_samples(self, n_samples: int, seed=None) -> dict:
@@ -618,52 +398,6 @@ class ShipModel:
         the interval."""
         return self._integrate(self._batch_derivatives, S, interval, delta, self.pack_weights(W), offset)
 
-    def _band(self, t, s0, replay, program, actuator, *, level, n_samples, seed, correlation_time=None):
-        if not 0 < level < 1:
-            raise ModelError(f"level must be a probability in (0, 1), got {level!r}")
-        if int(n_samples) != n_samples or n_samples < 2:
-            raise ModelError(f"n_samples {n_samples!r}; expected a whole number of sampled models, at least 2")
-        W = self.pack_weights(self.posterior_samples(n_samples, seed))
-        n_s = int(n_samples)
-        rng = np.random.default_rng(None if seed is None else seed + 1)
-        sd = np.array([self.expansions[o].output_scale * math.sqrt(self.expansions[o].noise_variance)
-                       for o in OUTPUTS])
-        if correlation_time is None:
-            u0 = abs(float(s0[0])) or 1.0
-            correlation_time = CORRELATION_LU * self.lpp / u0
-        xi = rng.standard_normal((n_s, 3))
-        S = np.tile(np.asarray(s0, float), (n_s, 1))
-        traj = np.empty((t.size, n_s, 6))
-        traj[0] = S
-        next_rudder = self.pairing == "next"
-        if program is not None:
-            rate, limit, d = actuator
-            programs = [copy.deepcopy(program) for _ in range(n_s)]
-            for p in programs:
-                p.reset(float(t[0]), S[0].copy())
-            current = np.full(n_s, d)
-        for k in range(t.size - 1):
-            H = t[k + 1] - t[k]
-            if program is not None:
-                cmd = np.array([np.clip(p.command(float(t[k]), S[i].copy()), -limit, limit)
-                                for i, p in enumerate(programs)])
-                nxt = current + np.clip(cmd - current, -rate * H, rate * H)
-                held = nxt if next_rudder else current
-                current = nxt
-            else:
-                held = np.full(n_s, replay[k + 1] if next_rudder else replay[k])
-            S = self.advance_batch(S, held, W, H, xi * sd)
-            a = math.exp(-H / correlation_time)
-            xi = a * xi + math.sqrt(1.0 - a * a) * rng.standard_normal(xi.shape)
-            traj[k + 1] = S
-        q = 0.5 * (1.0 - level)
-        with np.errstate(invalid="ignore"):
-            lower = np.nanquantile(traj, q, axis=1)
-            upper = np.nanquantile(traj, 1.0 - q, axis=1)
-        return UncertaintyBand(t=np.asarray(t, float).copy(), lower=lower, upper=upper,
-                               level=float(level), n_samples=n_s,
-                               method=f"posterior sampling + model error (tau {correlation_time:.3g} s)")
-
     # ------------------------------------------------------------------ JSON
     def to_dict(self) -> dict:
         """The JSON-ready dictionary of the model format (module docstring)."""
@@ -731,82 +465,3 @@ def _none_to_inf(values, fill):
     if values is None:
         return None
     return np.array([fill if v is None else float(v) for v in values])
-
-
-@dataclass(eq=False)
-class UncertaintyBand:
-    """Per-step band of a simulated maneuver (central ``level`` interval of sampled models).
-
-    Attributes
-    ----------
-    t : ndarray (n,)
-        Times, s.
-    lower, upper : ndarray (n, 6)
-        Bounds of the state ``(u, v, r, psi, x, y)`` (SI units).
-    level : float
-    n_samples : int
-    method : str
-    """
-
-    t: np.ndarray
-    lower: np.ndarray
-    upper: np.ndarray
-    level: float = 0.95
-    n_samples: int = 0
-    method: str = "posterior sampling"
-
-    def channel(self, name: str) -> tuple[np.ndarray, np.ndarray]:
-        """``(lower, upper)`` of one state channel (``"u"``, ..., ``"y"``)."""
-        j = STATE_CHANNELS.index(name)
-        return self.lower[:, j], self.upper[:, j]
-
-    def covers(self, name: str, t, values) -> np.ndarray:
-        """Boolean per sample: ``values`` at times ``t`` inside the band of channel ``name``."""
-        lo, hi = self.channel(name)
-        t = np.asarray(t, float)
-        return (np.asarray(values) >= np.interp(t, self.t, lo)) & (np.asarray(values) <= np.interp(t, self.t, hi))
-
-    def froude_scaled(self, from_scale: float, to_scale: float) -> "UncertaintyBand":
-        """The band at another scale ratio (Froude similarity, as :meth:`Record.froude_scaled`)."""
-        from shipid.records.scaling import FroudeScaling
-
-        f = FroudeScaling(from_scale, to_scale)
-        factors = np.array([f.speed(1.0), f.speed(1.0), f.rate(1.0), 1.0, f.length(1.0), f.length(1.0)])
-        return UncertaintyBand(t=f.time(self.t), lower=self.lower * factors, upper=self.upper * factors,
-                               level=self.level, n_samples=self.n_samples, method=self.method)
-
-
-STATE_CHANNELS = ("u", "v", "r", "psi", "x", "y")
-
-
-def _rate_limit(current: float, command: float, max_step: float) -> float:
-    return current + min(max(command - current, -max_step), max_step)
-
-
-def _check_rudder_angle(name: str, limit: float) -> None:
-    """Refuse a zigzag or turn whose rudder angle is beyond the actuator's ``limit`` (rad): it
-    would be sailed at the limit under the name of a maneuver that was not ("turning 50")."""
-    from shipid.records.maneuvers import rudder_beyond
-
-    beyond = rudder_beyond(name, limit)
-    if beyond is not None:
-        raise ModelError(f"maneuver {beyond.name!r} orders {abs(beyond.delta0_deg):g} deg of rudder; expected "
-                         f"at most the rudder limit of {math.degrees(limit):g} deg (pass rudder_limit in rad "
-                         "for a steering gear that turns further)")
-
-
-def _program(rudder):
-    """A rudder program and its maneuver name from a program object or a maneuver name."""
-    from shipid.records.maneuvers import Maneuver
-
-    if hasattr(rudder, "command") and hasattr(rudder, "reset"):
-        name = getattr(rudder, "maneuver", None)
-        name = getattr(name, "name", name) or type(rudder).__name__.lower()
-        return rudder, str(name)
-    if isinstance(rudder, (str, Maneuver)):
-        from shipid.rudder import program_from_maneuver
-
-        maneuver = Maneuver.parse(rudder) if isinstance(rudder, str) else rudder
-        return program_from_maneuver(maneuver), maneuver.name
-    raise ModelError(f"rudder: a {type(rudder).__name__}; expected a rudder program, a maneuver name, "
-                     "a Record or a (t, delta) pair")

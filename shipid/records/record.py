@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from shipid.conventions import STATE
 from shipid.errors import RecordError
 from shipid_common.files import atomic_write
 from shipid.records.maneuvers import Maneuver
@@ -51,7 +52,6 @@ CHANNELS = {
     "delta": "rad",
     "n": "1/s",
 }
-STATE = ("u", "v", "r", "psi", "x", "y")
 CSV_MAGIC = "# shipid-record 1"
 
 #: Cuts a record's name in its repr (a file path, a tank label) to 60 characters.

@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy.signal import butter, filtfilt, lfilter
 
+from shipid.conventions import STATE
 from shipid.errors import RecordError
 
 __all__ = ["add_noise", "estimate_noise", "HSVA_NOISE", "MEASURED", "MOTION", "SensorNoise"]
@@ -26,7 +27,7 @@ if TYPE_CHECKING:
     from shipid.records.record import Record
 
 #: Channels that sensors measure, in the order the generator draws them.
-MEASURED = ("u", "v", "r", "psi", "x", "y", "delta")
+MEASURED = STATE + ("delta",)
 #: The motion channels among them: what :func:`estimate_noise` measures (not the rudder).
 MOTION = MEASURED[:-1]
 

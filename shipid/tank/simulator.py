@@ -18,6 +18,7 @@ import warnings
 import numpy as np
 
 from shipid.conventions import check_steps
+from shipid.errors import DivergenceError
 from shipid.records.maneuvers import rudder_beyond
 from shipid.rudder import PseudoRandom, Replay, RudderActuator
 from shipid.records.record import Record, RecordMeta
@@ -203,7 +204,8 @@ def simulate(ship, program, duration_s: float, dt: float = 0.01, output_dt: floa
         u, v, r, psi, x, y = rk4_step(f, u, v, r, psi, x, y, delta, d1, h)
         delta = d1
         if not (abs(u) < 1e6 and abs(r) < 1e3):
-            raise FloatingPointError(f"{p.name}: the simulation diverged at t = {t:g} s (u = {u!r}, r = {r!r})")
+            raise DivergenceError(f"{p.name}: the simulation diverged at t = {t:g} s (u = {u!r}, r = {r!r}); "
+                                  "expected |u| < 1e6 m/s and |r| < 1e3 rad/s")
 
     meta = RecordMeta(
         ship=p.name,

@@ -21,6 +21,7 @@ import math
 
 import numpy as np
 
+from shipid.errors import DivergenceError
 from shipid.rudder import RudderActuator
 from shipid.tank.mmg import make_derivative
 from shipid.tank.propulsion import check_revolutions, self_propulsion_n
@@ -147,7 +148,8 @@ class Vessel:
             u, v, r, psi, x, y = rk4_step(f, u, v, r, psi, x, y, d0, d1, h)
             d0 = d1
         if not (abs(u) < 1e6 and abs(r) < 1e3):
-            raise FloatingPointError(f"{self.ship.name}: the ship diverged (u = {u!r}, r = {r!r})")
+            raise DivergenceError(f"{self.ship.name}: the ship diverged (u = {u!r}, r = {r!r}; expected "
+                                  "|u| < 1e6 m/s and |r| < 1e3 rad/s)")
         self.last_delta = d0
         return np.array([u, v, r, psi, x, y])
 

@@ -1,0 +1,118 @@
+"""Closed-loop maneuvers of an exported FMU (FMI 2 or 3 co-simulation, through fmpy).
+
+The rudder program of :mod:`shipid.rudder` reads the FMU's outputs after every communication
+step, its order goes through the steering gear, and the rudder is held over each step, all by
+the one engine (:func:`shipid.model.stepping.run`) that steps
+:meth:`~shipid.model.ship_model.ShipModel.simulate`; so the FMU's maneuver equals the Python
+model's, overshoots included. ``shipid fmu-maneuver`` is the command line of
+:func:`fmu_maneuver`.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from shipid.autopilot.cosim import FMUShip
+from shipid.conventions import STATE, check_steps
+from shipid.errors import ModelError
+from shipid.model import stepping
+from shipid.rudder import RudderActuator, as_program, check_rudder_angle, steering_gear
+
+__all__ = ["fmu_maneuver"]
+
+
+def _reference_speed(info: dict, s0) -> float:
+    """:meth:`ShipModel.reference_speed` from the FMU's model JSON: the largest of the start's u,
+    the model's u0 and the training envelope's u (what is known of them)."""
+    high = ((info.get("envelope") or {}).get("high") or [None])[0]
+    u0 = (info.get("initial_state") or {}).get("u0", 0.0)
+    known = [abs(float(s0[0])), abs(float(u0))] + ([float(high)] if high is not None else [])
+    return max(x for x in known if math.isfinite(x))
+
+
+def fmu_maneuver(fmu_path, maneuver, duration: float | None = None, *, dt: float | None = None,
+                 rudder_rate: float | None = None, rudder_limit: float | None = None,
+                 state0: dict | None = None, delta0: float = 0.0):
+    """Run a closed-loop maneuver with an FMU (FMI 2 or 3 co-simulation) through fmpy.
+
+    Parameters
+    ----------
+    fmu_path : str or Path
+        A shipid FMU (input ``delta``, outputs ``u v r psi x y``).
+    maneuver : str, Maneuver or rudder program
+        ``"zigzag 20 20"``, ``"turning -35"`` (SIMMAN sign), or an object with
+        ``reset(t0, state)`` and ``command(t, state)``.
+    duration : float, optional
+        Simulated time, s (default 25 L / u0 from the FMU's model JSON).
+    dt : float, optional
+        Communication step, s (default: the FMU's DefaultExperiment step).
+    rudder_rate, rudder_limit : float, optional
+        Steering gear, rad/s and rad (default: the training records', from the FMU's model JSON;
+        the limit is at least 35 deg).
+    state0 : dict, optional
+        Initial state parameters ``u0 ... y0`` set before initialization.
+    delta0 : float
+        Rudder angle at the start, rad.
+
+    Returns
+    -------
+    Record
+        The maneuver in the MMG convention at the model's scale.
+
+    Raises
+    ------
+    DivergenceError
+        Where the FMU's states diverge (the check of :meth:`ShipModel.simulate`).
+    ModelError
+        For an FMU that is not a shipid ship, an unknown ``state0`` key or a bad setting.
+    """
+    from shipid.records.record import Record, RecordMeta
+
+    fmu_path = Path(fmu_path)
+    if not fmu_path.is_file():
+        raise FileNotFoundError(f"{fmu_path}: no such FMU")
+    try:
+        ship = FMUShip(fmu_path, instance_name="fmu_maneuver")
+    except ValueError as err:
+        raise ModelError(f"{fmu_path}: {err}") from None
+    try:
+        md = ship.md
+        info = ship.model_info
+        provenance = info.get("provenance") or {}
+        program, name = as_program(maneuver)
+        lpp = float(info.get("lpp_m", 1.0))
+        s0 = ship.default_state()
+        names = [n + "0" for n in STATE]
+        for key, value in (state0 or {}).items():
+            if key not in names:
+                raise ModelError(f"state0: unknown parameter {key!r}; expected {', '.join(names)}")
+            s0[names.index(key)] = float(value)
+        if duration is None:
+            duration = 25.0 * lpp / max(abs(s0[0]), 1e-6)
+        if not duration > 0:
+            raise ModelError(f"duration: expected a positive time in s, got {duration!r}")
+        step = float(dt if dt is not None else (md.defaultExperiment.stepSize or 0.1))
+        check_steps(duration, step)
+        try:
+            rate, limit = steering_gear(provenance, rudder_rate, rudder_limit)
+        except ModelError as err:
+            raise ModelError(f"{err} (shipid fmu-maneuver --rudder-rate, in deg/s)") from None
+        check_rudder_angle(name, limit)
+        n = max(1, int(round(duration / step)))
+        t = step * np.arange(n + 1)
+        start = ship.reset(s0)
+        run = stepping.run(lambda s, delta, h, t_k, rows: ship.step(t_k, delta, h), t, start,
+                           program=program, actuator=RudderActuator(rate, limit), delta0=float(delta0),
+                           pairing=str(provenance.get("pairing", "same")),
+                           u_ref=_reference_speed(info, start))
+    finally:
+        ship.close()
+    states = run.states
+    meta = RecordMeta(ship=str(info.get("ship", md.modelName)), lpp=lpp,
+                      scale=float(info.get("scale", 1.0)), source=f"FMU {fmu_path.name} (fmpy)",
+                      maneuver=name, rudder_convention="mmg")
+    return Record(t=t, u=states[:, 0], v=states[:, 1], r=states[:, 2], psi=states[:, 3],
+                  x=states[:, 4], y=states[:, 5], delta=run.deltas, n=np.zeros(t.size), meta=meta,
+                  name=f"FMU: {name}")
