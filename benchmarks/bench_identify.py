@@ -14,7 +14,7 @@ Work measured, each in a child process on one thread (see benchmarks/README.md):
 
 Row ``rvm + output-error``: the project's KCS model (``models/kcs_rvr.json``): the RVR with the
 polynomial dictionary and that model's settings, then refined by output error on the same
-training samples (:func:`shipid.identification.identify.identify_like`); "identify" is its training set
+training samples (:func:`shipid.identification.pipeline.identify_like`); "identify" is its training set
 (smoothing splines, a few ms), fit and refinement.
 """
 from __future__ import annotations
@@ -44,7 +44,7 @@ def _records():
 
 
 def _training_set():
-    from shipid.identification.identify import training_set
+    from shipid.training.sets import training_set
 
     return training_set(_records(), window=[(0.0, 72.85), (0.0, 84.35)], every=[4, 3], pairing="next")
 
@@ -53,7 +53,7 @@ def _refined_model():
     """Identify and refine like the saved KCS model; returns (model, seconds)."""
     from pathlib import Path
 
-    from shipid.identification.identify import identify_like
+    from shipid.identification.pipeline import identify_like
     from shipid.model.ship_model import ShipModel
 
     saved = ShipModel.load(Path(__file__).resolve().parents[1] / SAVED_MODEL)
@@ -69,7 +69,8 @@ def job(method: str, work: str) -> dict:
 
     import numpy as np
 
-    from shipid.identification.identify import hyperparameters, make_estimator, model_from_training_set
+    from shipid.identification.identify import model_from_training_set
+    from shipid.regression.estimators import hyperparameters, make_estimator
 
     warnings.simplefilter("ignore")
     if method == REFINED:

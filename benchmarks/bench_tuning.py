@@ -5,10 +5,10 @@ on the HSVA 10/5 and 30/5 at 0.15 s, 2,501 samples; hold-out the 20/5, 5 segment
 nu-SVR expansions of about 1,260 support vectors each, fitted at C in (1, 5) x gamma in
 (0.01, 0.05, 0.2) for each output (18 fits, not timed), and the 216 models made of them scored:
 
-- ``batch float32``: :func:`shipid.identification.tuning.product_scores` in single precision (the product
+- ``batch float32``: :func:`shipid.identification.holdout.product_scores` in single precision (the product
   search's screening), all 216 models as one batch;
 - ``batch float64``: the same in double precision;
-- ``one at a time``: :func:`shipid.identification.tuning.holdout_score` of each model (its own
+- ``one at a time``: :func:`shipid.identification.holdout.holdout_score` of each model (its own
   ``ShipModel.simulate``, as the shared and coordinate searches score), 24 models spread over
   the 216.
 
@@ -34,12 +34,13 @@ def job(work: str, n_models: int) -> dict:
 
     import numpy as np
 
-    from shipid.identification.identify import fit_expansion, prepare_record, training_set
+    from shipid.identification.identify import fit_expansion
+    from shipid.training.sets import prepare_record, training_set
     from shipid.records.io import read_record
     from shipid.records.io.simman import simman2008_dir
     from shipid.model.ship_model import OUTPUTS
     from shipid.model.grid import ModelGrid
-    from shipid.identification.tuning import holdout_score, product_scores
+    from shipid.identification.holdout import holdout_score, product_scores
 
     warnings.simplefilter("ignore")
     hsva = simman2008_dir() / "hsva"

@@ -35,7 +35,7 @@ import json, sys
 sys.path.insert(0, {examples!r})
 import numpy as np
 import kvlcc2_nusvr_paper as K
-from shipid.identification.identify import training_set
+from shipid.training.sets import training_set
 from shipid.numerics import blas_architectures
 from shipid.training.preprocess import PAPER_STEP_S
 from shipid.regression.rvr import RVR
@@ -53,7 +53,7 @@ import json, sys
 sys.path.insert(0, {examples!r})
 import numpy as np
 import kcs_rvm_paper as ex
-from shipid.identification.identify import identify_like
+from shipid.identification.pipeline import identify_like
 from shipid.model.ship_model import ShipModel
 saved = ShipModel.load({model!r})
 train = ex.make_data(0)[0]

@@ -3,7 +3,7 @@
 For every noise seed the RVM paper's KCS protocol (``examples/kcs_rvm_paper.py``: 465 samples of
 the noisy -10/-10 and -20/-20 zigzags, state n with rudder n+1, RK4 0.05 s) is identified with the
 settings and spline cutoff of the saved KCS model (``models/kcs_rvr.json``, found by its
-hold-out search on seed 0; not re-tuned per seed, :func:`shipid.identification.identify.identify_like`), then
+hold-out search on seed 0; not re-tuned per seed, :func:`shipid.identification.pipeline.identify_like`), then
 refined by output error (:mod:`shipid.identification.refine`) on the same training samples with the saved
 model's refinement options (``--channels`` replaces its channels), and then its basis is
 re-selected (:func:`shipid.identification.refine.reselect_and_refine`, ``RESELECTIONS`` rounds of the KCS
@@ -29,10 +29,11 @@ import importlib.util
 import json
 from pathlib import Path
 
-from shipid.identification.identify import identify_like, prepare_record
+from shipid.identification.pipeline import identify_like
+from shipid.training.sets import prepare_record
 from shipid.model.ship_model import ShipModel
 from shipid.identification.refine import holdout_misfit, refine_output_error, refinement_options, reselect_and_refine
-from shipid.identification.tuning import holdout_score
+from shipid.identification.holdout import holdout_score
 
 ROOT = Path(__file__).resolve().parents[1]
 

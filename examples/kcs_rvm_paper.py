@@ -54,10 +54,14 @@ from pathlib import Path
 import numpy as np
 
 from shipid.errors import ExtrapolationWarning, ModelError, RecordError
-from shipid.identification.identify import hyperparameters, model_from_training_set, prepare_record, training_set
-from shipid.evaluation.metrics import channel_errors, turning_metrics, zigzag_metrics
+from shipid.identification.identify import model_from_training_set
+from shipid.regression.estimators import hyperparameters
+from shipid.training.sets import prepare_record, training_set
+from shipid.evaluation.scores import channel_errors
+from shipid.evaluation.turning import turning_metrics
+from shipid.evaluation.zigzag import zigzag_metrics
 from shipid.identification.refine import refine_output_error, reselect_and_refine
-from shipid.identification.tuning import holdout_score
+from shipid.identification.holdout import holdout_score
 from shipid.tank import HSVA_NOISE, SensorNoise, run_maneuver
 
 PAPER_SETTINGS = {

@@ -30,7 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
-from shipid.identification.identify import fit_expansion, model_from_training_set, training_set
+from shipid.identification.identify import fit_expansion, model_from_training_set
+from shipid.training.sets import training_set
 from shipid.model.ship_model import ShipModel
 from shipid.tank import get_ship, run_maneuver
 from shipid.tank.mmg import make_derivative

@@ -56,7 +56,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import kvlcc2_nusvr_paper as protocol  # noqa: E402  (the protocol's records, settings, scoring)
 
 from shipid.errors import DivergenceError  # noqa: E402
-from shipid.identification.identify import hyperparameters, prepare_record, training_set  # noqa: E402
+from shipid.regression.estimators import hyperparameters  # noqa: E402
+from shipid.training.sets import prepare_record, training_set  # noqa: E402
 from shipid.model.ship_model import ShipModel  # noqa: E402
 from shipid.identification.refine import refine_output_error  # noqa: E402
 

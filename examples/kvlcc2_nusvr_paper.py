@@ -63,14 +63,20 @@ import numpy as np
 from sklearn.exceptions import ConvergenceWarning
 
 from shipid.errors import ExtrapolationWarning, ModelError, RecordError
-from shipid.identification.identify import OUTPUTS, hyperparameters, model_from_training_set, prepare_record, training_set
+from shipid.identification.identify import model_from_training_set
+from shipid.regression.estimators import hyperparameters
+from shipid.training.sets import prepare_record, training_set
+from shipid_common.model_format import OUTPUTS
 from shipid.records.io import read_record
 from shipid.records.io.simman import simman2008_dir
-from shipid.evaluation.metrics import channel_errors, turning_metrics, zigzag_metrics
+from shipid.evaluation.scores import channel_errors
+from shipid.evaluation.turning import turning_metrics
+from shipid.evaluation.zigzag import zigzag_metrics
 from shipid.model.ship_model import ShipModel
 from shipid.training.preprocess import PAPER_STEP_S
 from shipid.identification.refine import refine_output_error
-from shipid.identification.tuning import cross_validation_search, dynamic_simulation_search, holdout_score
+from shipid.identification.holdout import holdout_score
+from shipid.identification.tuning import cross_validation_search, dynamic_simulation_search
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_DATA = simman2008_dir()

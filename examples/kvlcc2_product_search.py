@@ -41,9 +41,11 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import kvlcc2_nusvr_paper as protocol  # noqa: E402  (the protocol's records, settings, scoring)
 
-from shipid.identification.identify import hyperparameters, prepare_record, training_set  # noqa: E402
+from shipid.regression.estimators import hyperparameters  # noqa: E402
+from shipid.training.sets import prepare_record, training_set  # noqa: E402
 from shipid.model.ship_model import ShipModel  # noqa: E402
-from shipid.identification.tuning import dynamic_simulation_search, run_jobs  # noqa: E402
+from shipid.identification.jobs import run_jobs  # noqa: E402
+from shipid.identification.tuning import dynamic_simulation_search  # noqa: E402
 
 ROOT = protocol.ROOT
 TABLE2_ROWS = ("HSVA 10/10 S", "HSVA 15/5", "HSVA 20/10 S")

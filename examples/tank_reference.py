@@ -20,7 +20,9 @@ from pathlib import Path
 
 from shipid.records.io import read_record
 from shipid.records.io.simman import simman2008_dir
-from shipid.evaluation.metrics import imo_check, turning_metrics, zigzag_metrics
+from shipid.evaluation.metrics import imo_check
+from shipid.evaluation.turning import turning_metrics
+from shipid.evaluation.zigzag import zigzag_metrics
 from shipid.tank import SHIPS, SensorNoise, estimate_noise, run_maneuver, self_propulsion_n
 from shipid.tank.noise import MOTION
 

@@ -106,7 +106,7 @@ def saved_model_path(method: str) -> Path | None:
 def identification(out: Path, records: dict) -> tuple[dict, list[str]]:
     """Stage 2: identify the three regressors and predict the test maneuvers."""
     from shipid.evaluation.evaluate import evaluate_record
-    from shipid.identification.identify import identify_like
+    from shipid.identification.pipeline import identify_like
     from shipid.model.ship_model import ShipModel
 
     models, rows, figures = {}, [], []
@@ -168,7 +168,8 @@ def fmu_stage(out: Path, model) -> tuple[Path, list[str]]:
     from fmu_builder.validate import validate
 
     from shipid.cli.fmu_maneuver import fmu_maneuver
-    from shipid.evaluation.metrics import turning_metrics, zigzag_metrics
+    from shipid.evaluation.turning import turning_metrics
+    from shipid.evaluation.zigzag import zigzag_metrics
 
     model_json = out / "kcs_rvm.json"
     start = time.perf_counter()

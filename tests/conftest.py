@@ -22,7 +22,7 @@ def simman_dir() -> Path:
 def tuning_data():
     """A KCS training set (the noisy -10/-10 and -20/-20 tank zigzags, 60 s, every 4th sample)
     and a noisy -15/-15 hold-out zigzag of 50 s: the tuning tests' small problem."""
-    from shipid.identification.identify import training_set
+    from shipid.training.sets import training_set
     from shipid.tank import run_maneuver
 
     train = [run_maneuver("kcs", "zigzag -10 -10", 60.0, noise=True, seed=1),

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from shipid.identification import tuning
+from shipid.identification import jobs
 from shipid.cli import build_parser, main
 from shipid.records.io import read_record
 from shipid.records.io._text import earth_velocities
@@ -132,7 +132,7 @@ CASES = [
 
 @pytest.mark.parametrize("name, argv, expected", CASES, ids=[c[0] for c in CASES])
 def test_bad_input_is_one_line_and_exit_2(name, argv, expected, inputs, tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(tuning, "SCHEDULER_TIMEOUT_S", 0.5)
+    monkeypatch.setattr(jobs, "SCHEDULER_TIMEOUT_S", 0.5)
     out = tmp_path / "out.file"
     argv = [a.format(out=out, **inputs) for a in argv]
     start = time.perf_counter()
@@ -180,7 +180,8 @@ def test_the_library_refuses_the_same_values(inputs):
     """The Python calls behind the commands refuse the values themselves, before any fit (a bad
     grid value or n_jobs was scored as a diverged candidate; u_scale 0 became 1.0)."""
     from shipid.errors import ModelError, RecordError
-    from shipid.identification.identify import identify, make_estimator
+    from shipid.identification.identify import identify
+    from shipid.regression.estimators import make_estimator
     from shipid.identification.tuning import dynamic_simulation_search
 
     rec = read_record(inputs["rec"])

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from shipid.errors import RecordError
-from shipid.identification.identify import (
-    MIN_SAMPLES, TrainingSet, check_records, hyperparameters, identify, per_output, training_set,
-)
+from shipid.identification.identify import identify
+from shipid.regression.estimators import hyperparameters, per_output
+from shipid.training.sets import check_records, MIN_SAMPLES, training_set, TrainingSet
 from shipid.tank import run_maneuver
 
 

@@ -35,11 +35,13 @@ import pytest
 from sklearn.exceptions import ConvergenceWarning
 
 from shipid.errors import ExtrapolationWarning
-from shipid.identification.identify import model_from_training_set, prepare_record, training_set
+from shipid.identification.identify import model_from_training_set
+from shipid.training.sets import prepare_record, training_set
 from shipid.records.io import read_record
-from shipid.evaluation.metrics import channel_errors, zigzag_metrics
+from shipid.evaluation.scores import channel_errors
+from shipid.evaluation.zigzag import zigzag_metrics
 from shipid.numerics import pinned
-from shipid.identification.tuning import holdout_score
+from shipid.identification.holdout import holdout_score
 
 FILES = {
     "HSVA 10/5": "hsva/HSVA_CPMC_KVLCC2_Z_10_05.dat",
@@ -149,7 +151,7 @@ POLY_PARAMS = ("rvr poly", pytest.param("rvr poly+rbf", marks=needs_pinned))
 
 
 def _settings(method, table):
-    from shipid.identification.identify import hyperparameters
+    from shipid.regression.estimators import hyperparameters
 
     fixed = {"nu-svr": {"nu": 0.5}, "eps-svr": {"epsilon": 0.01}, "rvm": {}}[method]
     per_output = ("polynomial_degree",) if method == "rvm" else ("C",)

@@ -7,17 +7,11 @@ import pytest
 
 from shipid.errors import RecordError
 from shipid.records.io import read_record
-from shipid.evaluation.metrics import (
-    TurningMetrics,
-    ZigzagMetrics,
-    channel_errors,
-    full_scale_l_over_v,
-    imo_check,
-    maneuver_metrics,
-    rudder_execute_time,
-    turning_metrics,
-    zigzag_metrics,
-)
+from shipid.evaluation.events import rudder_execute_time
+from shipid.evaluation.metrics import full_scale_l_over_v, imo_check, maneuver_metrics
+from shipid.evaluation.scores import channel_errors
+from shipid.evaluation.turning import turning_metrics, TurningMetrics
+from shipid.evaluation.zigzag import zigzag_metrics, ZigzagMetrics
 from shipid.records.record import Record, RecordMeta
 
 # DATA.md, "Measured references, computed from these files (IMO definitions)".

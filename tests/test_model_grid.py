@@ -6,12 +6,14 @@ import numpy as np
 import pytest
 
 from shipid.errors import ModelError
-from shipid.evaluation.metrics import channel_errors
-from shipid.identification.identify import fit_expansion, prepare_record
+from shipid.evaluation.scores import channel_errors
+from shipid.identification.identify import fit_expansion
+from shipid.training.sets import prepare_record
 from shipid.model.ship_model import OUTPUTS
 from shipid.model.grid import ModelGrid
 from shipid.tank import run_maneuver
-from shipid.identification.tuning import dynamic_simulation_search, holdout_score, product_scores
+from shipid.identification.holdout import holdout_score, product_scores
+from shipid.identification.tuning import dynamic_simulation_search
 
 SETTINGS = ({"C": 1.0, "gamma": 0.05, "nu": 0.5}, {"C": 5.0, "gamma": 0.2, "nu": 0.5})
 SEGMENTS = dict(k=3, horizon_s=10.0)

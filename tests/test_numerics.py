@@ -28,7 +28,8 @@ def test_blas_architectures_names_the_loaded_openblas():
 
 
 def test_a_fitted_model_records_its_numerics():
-    from shipid.identification.identify import model_from_training_set, training_set
+    from shipid.identification.identify import model_from_training_set
+    from shipid.training.sets import training_set
     from shipid.tank import run_maneuver
 
     ts = training_set([run_maneuver("kcs", "zigzag -10 -10", 30.0)])

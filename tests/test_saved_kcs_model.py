@@ -13,7 +13,7 @@ from test_identify import _kcs_example
 def test_identify_like_reproduces_the_saved_kcs_model():
     """models/kcs_rvr.json re-identified from its provenance (protocol, settings, refinement) on
     the same tank records gives the same model."""
-    from shipid.identification.identify import identify_like
+    from shipid.identification.pipeline import identify_like
     from shipid.model.ship_model import ShipModel
     from shipid.identification.refine import refine_like
 

@@ -8,7 +8,9 @@ import pytest
 
 from shipid.cli import main as shipid_main
 from shipid.errors import RecordError
-from shipid.evaluation.metrics import imo_check, turning_metrics, zigzag_metrics
+from shipid.evaluation.metrics import imo_check
+from shipid.evaluation.turning import turning_metrics
+from shipid.evaluation.zigzag import zigzag_metrics
 from shipid.rudder import Constant, PseudoRandom, Replay, Turning, Zigzag
 from shipid.records.record import Record
 from shipid.tank import (KCS, SHIPS, SensorNoise, default_duration, estimate_noise, get_ship, run_maneuver,

@@ -6,9 +6,9 @@ import pytest
 
 from shipid.identification.identify import identify
 from shipid.tank import run_maneuver
-from shipid.identification.tuning import (
-    Progress, cross_validation_search, dynamic_simulation_search, holdout_score, segment_starts,
-)
+from shipid.identification.holdout import holdout_score, segment_starts
+from shipid.identification.jobs import Progress
+from shipid.identification.tuning import cross_validation_search, dynamic_simulation_search
 
 
 def test_segment_starts_and_progress():

@@ -7,7 +7,8 @@ import sys
 from shipid.cli._options import (float_list, fraction, n_jobs, nonnegative_float, nonnegative_int,
                                  per_output, positive_float, positive_int, time_window)
 from shipid.errors import ModelError
-from shipid.identification.identify import METHODS, PAIRINGS
+from shipid.regression.estimators import METHODS
+from shipid.training.sets import PAIRINGS
 
 
 def register(subparsers):
@@ -78,8 +79,9 @@ def register(subparsers):
 
 def run(args) -> int:
     from shipid_common.files import check_output
-    from shipid.identification.identify import hyperparameters, identify
+    from shipid.identification.pipeline import identify_pipeline
     from shipid.records.io import read_record
+    from shipid.regression.estimators import hyperparameters
 
     check_output(args.output, [*args.records, args.holdout])  # before the records are read and fitted
     if args.refine_average and not args.refine_reselect:
@@ -93,46 +95,27 @@ def run(args) -> int:
     if args.tune and (args.gamma is not None or args.C is not None):
         raise ModelError("--gamma and --C are searched by --tune; give their candidates as "
                          "--gamma-grid and --C-grid")
-    hyper = dict(gamma=args.gamma, C=args.C, epsilon=args.epsilon, nu=args.nu,
-                 noise_variance=args.noise_variance, u_scale=args.u_scale,
-                 polynomial_degree=args.polynomial_degree)
-    hyperparameters(args.method, **hyper)  # the method's settings checked before any record is read
+    settings = dict(gamma=args.gamma, C=args.C, epsilon=args.epsilon, nu=args.nu,
+                    noise_variance=args.noise_variance, u_scale=args.u_scale,
+                    polynomial_degree=args.polynomial_degree)
+    hyperparameters(args.method, **settings)  # the method's settings checked before any record is read
     records = [read_record(path, format=args.format) for path in args.records]
-    options = dict(window=args.window, every=args.every, pairing=args.pairing,
-                   smoothing=args.smoothing, resample_dt=args.resample_dt)
-    provenance = {"command": "shipid identify " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["identify"] else None}
-    if args.tune:
-        from shipid.identification.tuning import dynamic_simulation_search
-
-        holdout = read_record(args.holdout, format=args.format)
-        fixed = {k: v for k, v in hyper.items() if v is not None and k not in ("gamma", "C")}
-        result = dynamic_simulation_search(
-            records, holdout, method=args.method,
-            C_grid=args.C_grid, gamma_grid=args.gamma_grid,
-            fixed=fixed, mode=args.tune_mode, k=args.k, integrator=args.integrator, dt=args.dt,
-            n_jobs=args.n_jobs, scheduler=args.scheduler, progress=True,
-            training_options=options)
-        hyper = {name: {o: s.get(name) for o, s in result.best.items()}
-                 for name in ("gamma", "C", "epsilon", "nu", "noise_variance", "u_scale",
-                              "polynomial_degree")}
-        hyper = {k: v for k, v in hyper.items() if any(x is not None for x in v.values())}
-        provenance["tuning"] = result.to_dict()
-        provenance["tuning"]["holdout"] = holdout.label
-    model = identify(records, method=args.method, integrator=args.integrator, dt=args.dt,
-                     provenance=provenance, **hyper, **options)
-    if args.refine or args.refine_reselect:
-        from shipid.identification.refine import refine_output_error, reselect_and_refine
-
-        kwargs = dict(window=options["window"], every=args.every,
-                      channels=[c.strip() for c in args.refine_channels.split(",") if c.strip()],
+    holdout = read_record(args.holdout, format=args.format) if args.tune else None
+    tuning = dict(C_grid=args.C_grid, gamma_grid=args.gamma_grid, mode=args.tune_mode, k=args.k,
+                  n_jobs=args.n_jobs, scheduler=args.scheduler, progress=True) if args.tune else None
+    refinement = dict(channels=[c.strip() for c in args.refine_channels.split(",") if c.strip()],
                       prior=args.refine_prior,
                       noise_sd="misfit" if args.refine_noise == "misfit" else None,
-                      fit_start=args.refine_start == "fitted")
-        if args.refine_reselect:
-            model = reselect_and_refine(model, records, reselections=args.refine_reselect,
-                                        average=args.refine_average, **kwargs)
-        else:
-            model = refine_output_error(model, records, **kwargs)
+                      fit_start=args.refine_start == "fitted") \
+        if args.refine or args.refine_reselect else None
+    provenance = {"command": "shipid identify " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["identify"] else None}
+    model = identify_pipeline(
+        records, args.method, settings=settings,
+        training=dict(window=args.window, every=args.every, pairing=args.pairing,
+                      smoothing=args.smoothing, resample_dt=args.resample_dt),
+        integrator=args.integrator, dt=args.dt, holdout=holdout, tuning=tuning,
+        refinement=refinement, reselections=args.refine_reselect, average=args.refine_average,
+        provenance=provenance)
     model.save(args.output)
     prov = model.provenance
     summary = {"model": args.output, "ship": model.ship, "scale": model.scale,

@@ -1,5 +1,6 @@
-"""Evaluation: IMO MSC.137(76) zigzag and turning metrics and prediction scores
-(``metrics``), a model judged against records (``evaluate``), and plots.
+"""Evaluation: zigzag and turning metrics (``zigzag``, ``turning``, measured from the events of
+``events``), the IMO MSC.137(76) criteria and the metrics summary (``metrics``), prediction
+scores (``scores``), a model judged against records (``evaluate``), and plots.
 
 The function ``evaluate`` is not re-exported here, where its module of the same name stands: import
 it from ``shipid.evaluation.evaluate``.
@@ -12,17 +13,17 @@ __all__, __getattr__, __dir__ = exports(__name__, {
     "figure_name": "evaluate",
     "plot_comparison": "evaluate",
     "summary_table": "evaluate",
-    "approach_speed": "metrics",
-    "channel_errors": "metrics",
+    "approach_speed": "events",
+    "channel_errors": "scores",
     "full_scale_l_over_v": "metrics",
     "imo_check": "metrics",
     "ImoCriterion": "metrics",
     "maneuver_metrics": "metrics",
-    "rudder_execute_time": "metrics",
-    "turning_metrics": "metrics",
-    "TurningMetrics": "metrics",
-    "zigzag_metrics": "metrics",
-    "ZigzagMetrics": "metrics",
+    "rudder_execute_time": "events",
+    "turning_metrics": "turning",
+    "TurningMetrics": "turning",
+    "zigzag_metrics": "zigzag",
+    "ZigzagMetrics": "zigzag",
     "plot_record": "plotting",
     "save_record_plot": "plotting",
 })

@@ -58,7 +58,7 @@ def evaluate_record(model, record: Record, *, uncertainty: bool | None = None, l
     prediction : Record
     band : UncertaintyBand or None
     """
-    from shipid.evaluation.metrics import channel_errors
+    from shipid.evaluation.scores import channel_errors
 
     if uncertainty is None:
         uncertainty = all(e.has_variance for e in model.expansions.values())

@@ -1,7 +1,9 @@
-"""Identification: a :class:`~shipid.model.ShipModel` from records (``identify``: the
-training set, the three regressors), output-error refinement and re-selection (``refine``), and
-hyperparameter tuning by dynamic-simulation hold-out or cross-validation, on joblib or Dask
-(``tuning``).
+"""Identification: a :class:`~shipid.model.ShipModel` from records (``identify``: the three
+regressors fitted on the training set), output-error refinement and re-selection (``refine``),
+hyperparameter tuning by dynamic-simulation hold-out or cross-validation (``tuning``) with its
+hold-out score (``holdout``) and its jobs on joblib or Dask (``jobs``), and the pipeline of these
+as one call (``pipeline``: what ``shipid identify`` runs, and ``identify_like``, which repeats a
+saved model's).
 
 The function ``identify`` is not re-exported here, where its module of the same name stands: import
 it from ``shipid.identification.identify`` or from ``shipid``.
@@ -10,24 +12,25 @@ from shipid._lazy import exports
 
 __all__, __getattr__, __dir__ = exports(__name__, {
     "check_model_dt": "identify",
-    "check_records": "identify",
-    "check_settings": "identify",
-    "DEFAULTS": "identify",
     "fit_expansion": "identify",
-    "hyperparameters": "identify",
-    "identify_like": "identify",
-    "make_estimator": "identify",
     "MAX_DT_RATIO": "identify",
-    "METHODS": "identify",
-    "MIN_SAMPLES": "identify",
     "model_from_expansions": "identify",
     "model_from_training_set": "identify",
-    "PAIRINGS": "identify",
-    "per_output": "identify",
-    "prepare_record": "identify",
-    "selected_samples": "identify",
-    "training_set": "identify",
-    "TrainingSet": "identify",
+    "check_starting_points": "holdout",
+    "displacement_score": "holdout",
+    "holdout_score": "holdout",
+    "holdout_segments": "holdout",
+    "product_scores": "holdout",
+    "segment_starts": "holdout",
+    "check_n_jobs": "jobs",
+    "connect_scheduler": "jobs",
+    "Progress": "jobs",
+    "run_jobs": "jobs",
+    "SCHEDULER_TIMEOUT_S": "jobs",
+    "identify_like": "pipeline",
+    "identify_pipeline": "pipeline",
+    "SETTINGS": "pipeline",
+    "TRAINING_OPTIONS": "pipeline",
     "average_models": "refine",
     "CHANNELS": "refine",
     "describe_refinement": "refine",
@@ -37,22 +40,13 @@ __all__, __getattr__, __dir__ = exports(__name__, {
     "refinement_options": "refine",
     "reselect_and_refine": "refine",
     "residual_training_set": "refine",
-    "connect_scheduler": "tuning",
     "cross_validation_search": "tuning",
     "DEFAULT_C_GRID": "tuning",
     "DEFAULT_GAMMA_GRID": "tuning",
-    "displacement_score": "tuning",
     "dynamic_simulation_search": "tuning",
-    "holdout_score": "tuning",
-    "holdout_segments": "tuning",
     "MODES": "tuning",
     "PRODUCT_CHUNK": "tuning",
     "PRODUCT_RESCORE": "tuning",
-    "product_scores": "tuning",
     "product_search": "tuning",
-    "Progress": "tuning",
-    "run_jobs": "tuning",
-    "SCHEDULER_TIMEOUT_S": "tuning",
     "SearchResult": "tuning",
-    "segment_starts": "tuning",
 })

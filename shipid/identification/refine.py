@@ -53,8 +53,8 @@ from sklearn.exceptions import ConvergenceWarning
 
 from shipid.errors import DivergenceError, ModelError, RecordError
 from shipid.regression.expansion import average
-from shipid.identification.identify import (_per_record, check_records, model_from_training_set, prepare_record,
-                             selected_samples, training_set)
+from shipid.identification.identify import model_from_training_set
+from shipid.training.sets import _per_record, check_records, prepare_record, selected_samples, training_set
 from shipid.model.ship_model import OUTPUTS, ShipModel
 from shipid.training.preprocess import default_cutoff_period, smoothing_spline
 

@@ -13,8 +13,10 @@ with ``mode="product"`` every combination of per-output settings is scored (``G^
 Cross-validation (:func:`cross_validation_search`) scores the one-step error of each output on
 ``cv`` contiguous folds, as the paper compares it with; it tends to pick large ``gamma``.
 
-Parallel execution uses joblib (``n_jobs``); ``scheduler="tcp://host:8786"`` sends the same jobs
-to a Dask cluster through joblib's ``"dask"`` backend (needs ``distributed``)::
+The hold-out score is :func:`shipid.identification.holdout.holdout_score`. The candidates run as
+jobs (:func:`shipid.identification.jobs.run_jobs`) on joblib (``n_jobs``);
+``scheduler="tcp://host:8786"`` sends the same jobs to a Dask cluster through joblib's ``"dask"``
+backend (needs ``distributed``)::
 
     from shipid.identification.tuning import dynamic_simulation_search
     result = dynamic_simulation_search(train, holdout, method="nu-svr",
@@ -24,27 +26,27 @@ to a Dask cluster through joblib's ``"dask"`` backend (needs ``distributed``)::
 """
 from __future__ import annotations
 
-import contextlib
 import itertools
 import math
-import sys
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from shipid.errors import DivergenceError, ModelError, RecordError
-from shipid.identification.identify import (
-    OUTPUTS, TrainingSet, check_model_dt, check_settings, fit_expansion, hyperparameters,
-    model_from_training_set, prepare_record, training_set,
-)
+from shipid.errors import ModelError
+from shipid.identification.holdout import (check_starting_points, holdout_score, holdout_segments,
+                                           product_scores)
+from shipid.identification.identify import check_model_dt, fit_expansion, model_from_training_set
+from shipid.identification.jobs import check_n_jobs, connect_scheduler, run_jobs
 from shipid.model.ship_model import check_integrator
 from shipid.records.record import Record
+from shipid.regression.estimators import check_settings, hyperparameters
+from shipid.training.sets import TrainingSet, prepare_record, training_set
+from shipid_common.model_format import OUTPUTS
 
-__all__ = ["connect_scheduler", "cross_validation_search", "DEFAULT_C_GRID", "DEFAULT_GAMMA_GRID",
-           "displacement_score", "dynamic_simulation_search", "holdout_score", "holdout_segments",
-           "MODES", "PRODUCT_CHUNK", "PRODUCT_RESCORE", "product_scores", "product_search",
-           "Progress", "run_jobs", "SCHEDULER_TIMEOUT_S", "SearchResult", "segment_starts"]
+__all__ = ["cross_validation_search", "DEFAULT_C_GRID", "DEFAULT_GAMMA_GRID",
+           "dynamic_simulation_search", "MODES", "PRODUCT_CHUNK", "PRODUCT_RESCORE",
+           "product_search", "SearchResult"]
 
 #: Default grids in the standardised space (targets of unit variance: C up to |mean +- 5 std| = 5).
 DEFAULT_C_GRID = (0.5, 1.0, 2.0, 3.0, 4.0, 5.0)
@@ -56,10 +58,8 @@ MODES = ("shared", "coordinate", "product")
 #: precision (80 MB in double).
 PRODUCT_CHUNK = 2000
 #: Best screened combinations of a product search re-scored exactly (double precision, one
-#: model at a time through :func:`holdout_score`).
+#: model at a time through :func:`~shipid.identification.holdout.holdout_score`).
 PRODUCT_RESCORE = 10
-#: Seconds a search waits for a Dask scheduler before saying it cannot be reached.
-SCHEDULER_TIMEOUT_S = 3.0
 
 
 @dataclass
@@ -106,97 +106,7 @@ class SearchResult:
                 "elapsed_s": self.elapsed_s}
 
 
-# ---------------------------------------------------------------------------- scoring
-def _check_starting_points(k) -> None:
-    if int(k) != k or k < 1:
-        raise ValueError(f"k must be a positive number of starting points, got {k!r}")
-
-
-def _check_n_jobs(n_jobs) -> None:
-    if isinstance(n_jobs, bool) or int(n_jobs) != n_jobs or not (n_jobs == -1 or n_jobs >= 1):
-        raise ValueError(f"n_jobs {n_jobs!r}; expected -1 (all cores) or a positive number of workers")
-
-
-def segment_starts(n_samples: int, k: int, length: int) -> np.ndarray:
-    """``k`` evenly spaced start indices leaving room for segments of ``length`` samples."""
-    _check_starting_points(k)
-    last = n_samples - length - 1
-    if last < 0:
-        raise RecordError(f"hold-out record has {n_samples} samples, fewer than one segment of {length + 1}")
-    return np.unique(np.linspace(0, last, k).round().astype(int))
-
-
-def holdout_segments(holdout: Record, k: int = 5, horizon_s: float | None = None) -> list:
-    """The ``k`` segments of a hold-out record that :func:`holdout_score` simulates, each
-    ``horizon_s`` seconds long (default: the record's duration divided by ``k``, at least 10
-    samples), evenly spaced."""
-    _check_starting_points(k)  # before the horizon divides by it
-    if horizon_s is not None and not (math.isfinite(horizon_s) and horizon_s > 0):
-        raise ValueError(f"horizon_s {horizon_s!r}; expected a positive time in s")
-    t = holdout.t
-    if horizon_s is None:
-        horizon_s = (t[-1] - t[0]) / k
-    length = max(10, int(round(horizon_s / holdout.dt)))
-    length = min(length, len(holdout) - 1)
-    return [holdout._take(slice(i, i + length + 1)) for i in segment_starts(len(holdout), k, length)]
-
-
-def displacement_score(sse_x, sse_y, n: int):
-    """A segment's score from the sums of squared errors of x and y over its ``n`` samples:
-    the mean of the two RMSE."""
-    return 0.5 * (np.sqrt(sse_x / n) + np.sqrt(sse_y / n))
-
-
-def holdout_score(model, holdout: Record, *, k: int = 5, horizon_s: float | None = None) -> float:
-    """Mean RMSE of the displacements x, y (m) over ``k`` simulated segments of a record.
-
-    Each segment (:func:`holdout_segments`) starts from the record's state at its start and
-    replays the record's rudder; the RMSE of x and of y over the segment are averaged, then over
-    the segments. A simulation that diverges scores ``inf``.
-    """
-    import warnings
-
-    from shipid.errors import ExtrapolationWarning
-
-    scores = []
-    for part in holdout_segments(holdout, k, horizon_s):
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", ExtrapolationWarning)
-                pred = model.simulate(part, warn=False)
-        except DivergenceError:  # scored; any other ModelError (another ship) is the caller's
-            return math.inf
-        ex = pred.x - part.x
-        ey = pred.y - part.y
-        scores.append(displacement_score(np.sum(ex**2), np.sum(ey**2), ex.size))
-    value = float(np.mean(scores))
-    return value if math.isfinite(value) else math.inf
-
-
-def product_scores(grid, holdout: Record, combinations, *, k: int = 5, horizon_s: float | None = None,
-                   dtype=np.float32) -> np.ndarray:
-    """:func:`holdout_score` of the models of ``combinations`` (P, 3) of a
-    :class:`~shipid.model.grid.ModelGrid`, simulated together (``inf`` where one diverges)."""
-    model = grid.template
-    # replayed at the models' scale (as ShipModel.simulate does), scored at the record's
-    parts = [model.at_own_scale(p) for p in holdout_segments(holdout, k, horizon_s)]
-    length_ratio = model.scale / holdout.meta.scale
-    steps = [np.diff(p.t) for p in parts]
-    # segments on one time base (to rounding: a resampled record's steps differ by 1e-14) run as
-    # one batch on the first one's steps, otherwise one at a time
-    same = all(s.shape == steps[0].shape and np.allclose(s, steps[0], rtol=1e-9, atol=0) for s in steps)
-    batches = [(steps[0], parts)] if same else [(s, [p]) for s, p in zip(steps, parts)]
-    scores = []
-    for batch_steps, batch in batches:
-        sse = grid.replay_errors(batch_steps, np.array([p.delta for p in batch]),
-                                 np.array([p.state() for p in batch]), combinations, dtype=dtype)
-        n = len(batch[0])
-        scores += list(length_ratio * displacement_score(sse[:, :, 4], sse[:, :, 5], n))
-    with np.errstate(invalid="ignore"):
-        value = np.mean(scores, axis=0)
-    return np.where(np.isfinite(value), value, math.inf)
-
-
+# ---------------------------------------------------------------------------- candidates
 def _score_candidate(ts, holdout, method, settings, k, horizon_s, integrator, dt, rvr_options,
                      max_vectors=None):
     """Fit one candidate and score it on the hold-out record (a joblib job)."""
@@ -211,7 +121,7 @@ def _score_candidate(ts, holdout, method, settings, k, horizon_s, integrator, dt
             if max_vectors is not None and max(e.n_vectors for e in model.expansions.values()) > max_vectors:
                 return math.inf, time.perf_counter() - start
             score = holdout_score(model, holdout, k=k, horizon_s=horizon_s)
-    except (ValueError, np.linalg.LinAlgError, FloatingPointError):
+    except (ValueError, np.linalg.LinAlgError):  # a DivergenceError is a ValueError
         score = math.inf
     return score, time.perf_counter() - start
 
@@ -224,7 +134,7 @@ def _fit_candidate(ts, output, method, params, rvr_options):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             return fit_expansion(ts, output, method, params, rvr_options=rvr_options)
-    except (ValueError, np.linalg.LinAlgError, FloatingPointError):
+    except (ValueError, np.linalg.LinAlgError):  # a DivergenceError is a ValueError
         return None
 
 
@@ -254,97 +164,6 @@ def _cv_candidate(ts, output, method, params, cv, rvr_options):
     return float(np.mean(errors))
 
 
-# ---------------------------------------------------------------------------- parallel plumbing
-class Progress:
-    """A one-line text progress bar (``[#####.....] 12/40 3.1 s``) on a stream."""
-
-    def __init__(self, total: int, label: str = "search", stream=None, width: int = 30):
-        self.total, self.label, self.width = int(total), label, width
-        self.stream = stream if stream is not None else sys.stderr
-        self.done = 0
-        self.start = time.perf_counter()
-
-    def update(self, n: int = 1) -> None:
-        self.done += n
-        filled = int(self.width * self.done / max(1, self.total))
-        self.stream.write(f"\r{self.label} [{'#' * filled}{'.' * (self.width - filled)}] "
-                          f"{self.done}/{self.total} {time.perf_counter() - self.start:.1f} s")
-        if self.done >= self.total:
-            self.stream.write("\n")
-        self.stream.flush()
-
-
-def connect_scheduler(address: str, timeout: float | None = None):
-    """A ``distributed.Client`` of the Dask scheduler at ``address``.
-
-    Parameters
-    ----------
-    address : str
-        E.g. ``"tcp://10.0.0.5:8786"``.
-    timeout : float, optional
-        Seconds to wait (default :data:`SCHEDULER_TIMEOUT_S`).
-
-    Raises
-    ------
-    ConnectionError
-        When no scheduler answers at ``address`` within ``timeout`` (or the address is not one).
-    ValueError
-        When the package ``distributed`` is not installed.
-    """
-    try:
-        from distributed import Client
-    except ImportError:
-        raise ValueError(f"scheduler {address!r}: running on a Dask cluster needs the package "
-                         "'distributed' (pip install distributed)") from None
-    timeout = SCHEDULER_TIMEOUT_S if timeout is None else timeout
-    try:
-        return Client(address, timeout=timeout)
-    except (OSError, ValueError, TypeError) as err:
-        raise ConnectionError(f"cannot reach the Dask scheduler at {address} within {timeout:g} s: "
-                              f"{err}") from None
-
-
-@contextlib.contextmanager
-def _backend(scheduler):
-    """joblib's default backend, or the Dask backend on the cluster at ``scheduler`` (an address
-    or a ``distributed.Client``)."""
-    if scheduler is None:
-        yield
-        return
-    import joblib
-
-    client = connect_scheduler(scheduler) if isinstance(scheduler, str) else scheduler
-    try:
-        with joblib.parallel_config(backend="dask"):
-            yield
-    finally:
-        if client is not scheduler:
-            client.close()
-
-
-def run_jobs(function, jobs, *, n_jobs=1, scheduler=None, progress=False, label="search"):
-    """Run ``function(*job)`` for every job (joblib, or Dask with a scheduler address);
-    results in job order."""
-    from joblib import Parallel, delayed
-
-    _check_n_jobs(n_jobs)
-    jobs = list(jobs)
-    bar = Progress(len(jobs), label) if progress else None
-    results = [None] * len(jobs)
-    with _backend(scheduler):
-        parallel = Parallel(n_jobs=n_jobs if scheduler is None else -1, return_as="generator")
-        tasks = (delayed(_indexed)(i, function, job) for i, job in enumerate(jobs))
-        for i, value in parallel(tasks):
-            results[i] = value
-            if bar:
-                bar.update()
-    return results
-
-
-def _indexed(i, function, job):
-    return i, function(*job)
-
-
 # ---------------------------------------------------------------------------- searches
 def _as_training_set(train, options) -> TrainingSet:
     if isinstance(train, TrainingSet):
@@ -361,7 +180,7 @@ def _check_same_ship(holdout: Record, ts: TrainingSet) -> None:
 
 
 def _grid(method, C_grid, gamma_grid, grid=None, base=None):
-    """The candidate settings; each checked (:func:`~shipid.identification.identify.check_settings`) with the
+    """The candidate settings; each checked (:func:`~shipid.regression.estimators.check_settings`) with the
     fixed settings ``base`` (per output) before any fit, so that a bad grid value is refused
     rather than scored as a diverged candidate."""
     if grid is not None:
@@ -397,7 +216,7 @@ def dynamic_simulation_search(train, holdout: Record, method: str = "nu-svr", *,
     ----------
     train : sequence of Record, Record or TrainingSet
         Training records (pre-processed and selected with ``training_options``, see
-        :func:`shipid.identification.identify.training_set`) or a ready training set.
+        :func:`shipid.training.sets.training_set`) or a ready training set.
     holdout : Record
         Hold-out maneuver of the same ship (any scale; smoothed like the training records).
     method : {"rvm", "eps-svr", "nu-svr"}
@@ -424,8 +243,9 @@ def dynamic_simulation_search(train, holdout: Record, method: str = "nu-svr", *,
         joblib workers (``-1``: all cores, else a positive count).
     scheduler : str or distributed.Client, optional
         Dask scheduler address (``"tcp://host:8786"``): run the candidates on that cluster. An
-        address is connected to before any fit, waiting :data:`SCHEDULER_TIMEOUT_S`;
-        :func:`connect_scheduler` says when it cannot be reached.
+        address is connected to before any fit, waiting
+        :data:`~shipid.identification.jobs.SCHEDULER_TIMEOUT_S`;
+        :func:`~shipid.identification.jobs.connect_scheduler` says when it cannot be reached.
     progress : bool
         Progress bar on standard error.
 
@@ -438,8 +258,8 @@ def dynamic_simulation_search(train, holdout: Record, method: str = "nu-svr", *,
         raise ValueError(f"mode {mode!r}; expected one of {MODES}")
     start = time.perf_counter()
     # every argument is checked before the records are prepared and the first fit
-    _check_starting_points(k)
-    _check_n_jobs(n_jobs)
+    check_starting_points(k)
+    check_n_jobs(n_jobs)
     base = hyperparameters(method, **(fixed or {}))
     grid = _grid(method, C_grid, gamma_grid, grid, base)
     client = connect_scheduler(scheduler) if isinstance(scheduler, str) else scheduler
@@ -512,9 +332,9 @@ def product_search(ts: TrainingSet, holdout: Record, method: str, settings: list
     Each output is fitted once at each of the ``G`` candidate ``settings`` (``3 G`` fits); the
     ``G^3`` models made of them are simulated together on the hold-out segments
     (:class:`~shipid.model.grid.ModelGrid`, in chunks of :data:`PRODUCT_CHUNK` combinations,
-    the chunks run as the jobs of :func:`run_jobs`). Their scores in ``dtype`` rank them; the
+    the chunks run as the jobs of :func:`~shipid.identification.jobs.run_jobs`). Their scores in ``dtype`` rank them; the
     ``rescore`` best are scored again one model at a time in double precision by
-    :func:`holdout_score`, and the best of those is the result.
+    :func:`~shipid.identification.holdout.holdout_score`, and the best of those is the result.
 
     Parameters
     ----------
@@ -589,7 +409,7 @@ def cross_validation_search(train, method: str = "nu-svr", *, C_grid=None, gamma
     per-output mean squared error in standardised target units.
     """
     start = time.perf_counter()
-    _check_n_jobs(n_jobs)
+    check_n_jobs(n_jobs)
     base = hyperparameters(method, **(fixed or {}))
     grid = _grid(method, C_grid, gamma_grid, grid, base)
     ts = _as_training_set(train, dict(training_options or {}))
