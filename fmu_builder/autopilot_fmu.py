@@ -1,8 +1,9 @@
 """The heading autopilot as a small native FMI 2.0 co-simulation FMU.
 
 The discrete PID of ``shipid.autopilot.design.HeadingAutopilot`` (same arithmetic, same order, no fused
-multiply-add) compiled from ``csrc/autopilot/autopilot_fmu.c``: a C FMU needs no Python inside the importer
-(a pythonfmu autopilot would need the host's libpython inside libcosim or ecos).
+multiply-add) compiled from ``csrc/autopilot/autopilot_fmu.c``, a unit of the shared FMI 2 glue
+(``csrc/common/``, the glue of the ship FMU too): a C FMU needs no Python inside the importer (a
+pythonfmu autopilot would need the host's libpython inside libcosim or ecos).
 
 Variables (value references): inputs ``psi_ref`` (0), ``psi`` (1), ``r`` (2); outputs ``delta``
 (3, the rudder order) and ``integral`` (4); parameters ``Kp`` (5), ``Ki`` (6), ``Kd`` (7), ``dt``
@@ -20,13 +21,12 @@ import hashlib
 import json
 import math
 import numbers
-import shutil
 import tempfile
 from pathlib import Path
 from xml.sax.saxutils import escape
 
 from fmu_builder.c_backend import compile_shared, model_identifier_for, write_archive
-from fmu_builder.c_layout import AUTOPILOT, fmi_headers
+from fmu_builder.c_layout import AUTOPILOT, GLUE, UNIT_INTERFACE, common_sources
 
 SOURCE = AUTOPILOT / "autopilot_fmu.c"
 #: (name, value reference, causality, unit, description)
@@ -131,7 +131,9 @@ def build_autopilot(out_fmu, gains=None, *, cc: str | None = None) -> Path:
     ident = model_identifier_for(out_fmu)
     values = _parameters(gains)
     code = SOURCE.read_bytes()
-    digest = hashlib.sha256(code + json.dumps(values, sort_keys=True).encode()).hexdigest()
+    common = {name: path.read_bytes() for name, path in common_sources(2).items()}
+    shipped = b"".join(common[name] for name in sorted(common)) + code
+    digest = hashlib.sha256(shipped + json.dumps(values, sort_keys=True).encode()).hexdigest()
     guid = "{%s-%s-%s-%s-%s}" % (digest[:8], digest[8:12], digest[12:16], digest[16:20], digest[20:32])
     with tempfile.TemporaryDirectory(prefix="autopilot_fmu_") as tmp:
         root = Path(tmp)
@@ -141,11 +143,12 @@ def build_autopilot(out_fmu, gains=None, *, cc: str | None = None) -> Path:
         numbers = ", ".join(repr(values[n]) for n in PARAMETERS)
         header = f'#define AP_GUID "{guid}"\n#define AP_PARAMETERS {numbers}\n'
         (src / SOURCE.name).write_text(header + code.decode("ascii"), encoding="ascii")
-        for name, path in fmi_headers(2).items():
-            shutil.copy2(path, src / name)
+        for name, data in common.items():
+            (src / name).write_bytes(data)
         binaries = root / "binaries" / "linux64"
         binaries.mkdir(parents=True)
-        compile_shared([src / SOURCE.name], src, binaries / f"{ident}.so", cc=cc)
+        c_files = [*GLUE[2], *(n for n in UNIT_INTERFACE if n.endswith(".c")), SOURCE.name]
+        compile_shared([src / name for name in c_files], src, binaries / f"{ident}.so", cc=cc)
         (root / "modelDescription.xml").write_text(render_model_description(ident, guid, values),
                                                    encoding="utf-8")
         write_archive(root, out_fmu)

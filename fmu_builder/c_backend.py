@@ -3,8 +3,8 @@
 The model's numbers are written as ``static const double`` arrays into ``model_data.c``
 (:mod:`fmu_builder.model_data`) and the value references into ``sm_vr.h``
 (:mod:`fmu_builder.ship_variables`, the table the model description is generated from too); the
-ship engine (``csrc/ship/``) and the FMI glue (``csrc/common/fmi2_glue.c`` or ``fmi3_glue.c``) are
-shared by every model and copied unchanged (:mod:`fmu_builder.c_layout`). The system C compiler
+ship engine (``csrc/ship/``, the unit) and the FMI glue (``csrc/common/``, shared with every other
+unit) are copied unchanged (:mod:`fmu_builder.c_layout`). The system C compiler
 builds the shared library, and the FMU archive holds::
 
     modelDescription.xml
@@ -26,7 +26,7 @@ import zipfile
 from pathlib import Path
 
 from shipid_common.files import atomic_write
-from fmu_builder.c_layout import CFLAGS, COMMON, GLUE, SHIP, check_identifier, fmi_headers
+from fmu_builder.c_layout import CFLAGS, GLUE, SHIP, check_identifier, common_sources
 from fmu_builder.descriptions import (GENERATION_TOOL, render_build_description, render_documentation,
                                       render_model_description)
 from fmu_builder.errors import FMUBuildError
@@ -40,13 +40,14 @@ __all__ = ["CFLAGS", "FMI_VERSIONS", "FMUBuildError", "GENERATION_TOOL", "Variab
            "variables", "write_archive"]
 
 FMI_VERSIONS = (2, 3)
-#: The ship engine's files (``csrc/ship/``), copied unchanged into ``sources/``.
-ENGINE_FILES = ("shipmodel.h", "shipmodel.c")
+#: The ship unit's files (``csrc/ship/``), copied unchanged into ``sources/``: C files, then headers.
+ENGINE_SOURCES = ("ship_unit.c", "shipmodel.c", "ship_numerics.c")
+ENGINE_FILES = ENGINE_SOURCES + ("shipmodel.h",)
 
 
 def compiled_sources(fmi_version: int) -> list[str]:
     """The C files of ``sources/`` that the binary is compiled from, in the order of the build."""
-    return [GLUE[fmi_version], "shipmodel.c", "model_data.c"]
+    return [*GLUE[fmi_version], "fmu_common.c", *ENGINE_SOURCES, "model_data.c"]
 
 
 def c_sources(model: ModelData, fmi_version: int, model_identifier: str) -> dict[str, bytes]:
@@ -54,9 +55,8 @@ def c_sources(model: ModelData, fmi_version: int, model_identifier: str) -> dict
 
     :mod:`fmu_builder.provenance` compares an FMU with this, so the two never drift apart.
     """
-    files = {GLUE[fmi_version]: (COMMON / GLUE[fmi_version]).read_bytes()}
+    files = {name: path.read_bytes() for name, path in common_sources(fmi_version).items()}
     files.update({name: (SHIP / name).read_bytes() for name in ENGINE_FILES})
-    files.update({name: path.read_bytes() for name, path in fmi_headers(fmi_version).items()})
     files[VR_HEADER] = render_vr_header().encode("utf-8")
     files["model_data.c"] = render_model_data(model).encode("utf-8")
     if fmi_version == 3:

@@ -2,9 +2,10 @@
 
 ::
 
-    csrc/common/      the FMI 2 and FMI 3 glue (fmi2_glue.c, fmi3_glue.c)
-    csrc/ship/        the ship engine (a mirror of shipid's stepping) and its instance API
-    csrc/autopilot/   the heading autopilot unit
+    csrc/common/      the FMI 2 and FMI 3 glue and fmu_unit.h, the interface a unit implements
+                      for it (with its helpers, fmu_common.c); shared by every generated unit
+    csrc/ship/        the ship engine (a mirror of shipid's stepping) and its unit (ship_unit.c)
+    csrc/autopilot/   the heading autopilot unit, on the same FMI 2 glue
     include/fmi2, include/fmi3    the vendored FMI headers
     templates/        model_data.c, the model descriptions, buildDescription.xml, index.html
 
@@ -19,8 +20,8 @@ from string import Template
 
 from fmu_builder.errors import FMUBuildError
 
-__all__ = ["AUTOPILOT", "CFLAGS", "COMMON", "CSRC", "GLUE", "HEADERS", "INCLUDE", "SHIP", "TEMPLATES",
-           "check_identifier", "fmi_headers", "template"]
+__all__ = ["AUTOPILOT", "CFLAGS", "COMMON", "CSRC", "GLUE", "GLUE_HEADERS", "HEADERS", "INCLUDE", "SHIP",
+           "TEMPLATES", "UNIT_INTERFACE", "check_identifier", "common_sources", "fmi_headers", "template"]
 
 HERE = Path(__file__).resolve().parent
 CSRC = HERE / "csrc"
@@ -35,8 +36,11 @@ HEADERS = {
     2: ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"),
     3: ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h"),
 }
-#: The shared FMI glue of each FMI version (in ``csrc/common/``).
-GLUE = {2: "fmi2_glue.c", 3: "fmi3_glue.c"}
+#: The shared FMI glue of each FMI version (in ``csrc/common/``): its C files, then its headers.
+GLUE = {2: ("fmi2_glue.c",), 3: ("fmi3_glue.c", "fmi3_values.c")}
+GLUE_HEADERS = {2: (), 3: ("fmi3_glue.h",)}
+#: What every unit links with the glue (in ``csrc/common/``): the unit interface and its helpers.
+UNIT_INTERFACE = ("fmu_unit.h", "fmu_common.c")
 #: compiler flags: C99, optimised, position independent, only the FMI symbols exported, no FMA
 #: contraction (keeps the arithmetic identical to the Python model's).
 CFLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-ffp-contract=off",
@@ -46,6 +50,13 @@ CFLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-ffp-co
 def fmi_headers(fmi_version: int) -> dict[str, Path]:
     """The FMI headers of ``fmi_version``: the name in ``sources/`` -> the vendored file."""
     return {name: INCLUDE / f"fmi{fmi_version}" / name for name in HEADERS[fmi_version]}
+
+
+def common_sources(fmi_version: int) -> dict[str, Path]:
+    """What every unit of FMI ``fmi_version`` ships from ``csrc/common/`` and ``include/``: the
+    glue, the unit interface and the FMI headers (name in ``sources/`` -> file)."""
+    names = GLUE[fmi_version] + GLUE_HEADERS[fmi_version] + UNIT_INTERFACE
+    return {**{name: COMMON / name for name in names}, **fmi_headers(fmi_version)}
 
 
 def template(name: str) -> Template:

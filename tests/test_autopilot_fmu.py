@@ -154,6 +154,32 @@ def test_autopilot_fmu_refuses_bad_calls_without_crashing(fmus):
     assert delta > 0
 
 
+def test_autopilot_is_a_unit_of_the_ships_fmi2_glue(fmus):
+    """The autopilot ships the same FMI 2 glue as the ship FMU (csrc/common), byte for byte."""
+    import zipfile
+
+    from fmu_builder.c_layout import COMMON
+
+    with zipfile.ZipFile(fmus["autopilot"]) as pilot, zipfile.ZipFile(fmus["ship"]) as ship:
+        for name in ("fmi2_glue.c", "fmu_common.c", "fmu_unit.h"):
+            assert pilot.read(f"sources/{name}") == ship.read(f"sources/{name}") == (COMMON / name).read_bytes()
+
+
+def test_autopilot_state_rolls_back_exactly_through_the_shared_glue(fmus):
+    """Get, serialize, deserialize and set FMU state (the glue's snapshots): stepping on from a
+    restored state repeats the same orders, bit for bit."""
+    pilot = Pilot(fmus["autopilot"])
+    for k in range(5):
+        pilot.step(k * H, 0.5, 0.0, 0.01)
+    state = pilot.fmu.getFMUstate()
+    blob = pilot.fmu.serializeFMUstate(state)
+    first = [tuple(pilot.step((5 + k) * H, 0.5, 0.1 * k, 0.01)) for k in range(5)]
+    pilot.fmu.setFMUstate(pilot.fmu.deSerializeFMUstate(blob))
+    again = [tuple(pilot.step((5 + k) * H, 0.5, 0.1 * k, 0.01)) for k in range(5)]
+    assert again == first and first[0] != first[-1]
+    pilot.fmu.freeFMUstate(state)
+
+
 def test_pythonfmu_ship_in_both_systems(fmus, design):
     """The ship as a pythonfmu FMU: it runs inside libcosim and Ecos here because the host is a
     Python process (its libpython is loaded); the C autopilot FMU needs no Python at all."""

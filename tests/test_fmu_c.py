@@ -142,6 +142,27 @@ def test_archive_layout(built, version):
 
 
 @pytest.mark.parametrize("version", [2, 3])
+def test_value_references_come_from_one_table(built, version):
+    """The model description and the C header sm_vr.h (generated into sources/) are written from
+    the one table fmu_builder.ship_variables.TABLE: every variable's #define is its valueReference,
+    and shipmodel.h hard-codes none."""
+    import re
+
+    from fmu_builder.c_layout import SHIP
+
+    _, fmu, _ = built["rvr", version]
+    md = fmpy.read_model_description(str(fmu))
+    with zipfile.ZipFile(fmu) as zf:
+        header = zf.read("sources/sm_vr.h").decode()
+    defines = {name.lower(): int(vr) for name, vr in re.findall(r"#define SM_VR_([A-Z0-9_]+) ([0-9]+)", header)}
+    described = {v.name: v.valueReference for v in md.modelVariables}
+    assert described == {k: v for k, v in defines.items() if k in described}
+    assert set(defines) - set(described) == ({"time"} if version == 2 else set())  # FMI 2 has no time
+    assert f"#define SM_N_VR {len(defines)}" in header and len(defines) == 20
+    assert "SM_VR_DELTA = 0" not in (SHIP / "shipmodel.h").read_text()
+
+
+@pytest.mark.parametrize("version", [2, 3])
 def test_only_fmi_symbols_are_exported(built, version):
     if shutil.which("nm") is None:
         pytest.skip("nm (binutils) not available")
@@ -562,7 +583,7 @@ def test_write_rudder_csv_round_trip(tmp_path):
 @pytest.mark.parametrize("maneuver", ["zigzag 20 20", "turning -35"])
 def test_fmu_maneuver_equals_python_closed_loop(built, version, maneuver):
     """``shipid fmu-maneuver``: the same program, gear and hold as ShipModel.simulate."""
-    from shipid.cli.fmu_maneuver import fmu_maneuver
+    from shipid.autopilot.maneuvers import fmu_maneuver
     from shipid.evaluation.metrics import maneuver_metrics
 
     model_json, fmu, _ = built["rvr", version]

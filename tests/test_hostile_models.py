@@ -267,7 +267,7 @@ def test_name_reaches_the_sources_only_as_bytes(named, key, version):
     name = NAMES[key]
     fmu = named[key, version]
     sources = sources_of(fmu)
-    assert "sources/model_data.c" in sources and len(sources) == (8 if version == 2 else 9)
+    assert "sources/model_data.c" in sources and len(sources) == (12 if version == 2 else 15)
     for file, text in sources.items():
         assert name not in text, file
     assert name_bytes(sources["sources/model_data.c"]) == name
@@ -385,8 +385,8 @@ def test_hand_made_hostile_fmu_is_not_loaded(marked, tmp_path):
     with open(src / "model_data.c", "a", encoding="utf-8") as f:
         f.write(f'\n#include <stdlib.h>\n{payload(marker)}\n')
     (so,) = (unzip / "binaries" / "linux64").glob("*.so")
-    subprocess.run(["cc", *c_backend.CFLAGS, f"-I{src}", "-o", str(so), str(src / "fmi2_glue.c"),
-                    str(src / "shipmodel.c"), str(src / "model_data.c"), "-lm"], check=True)
+    subprocess.run(["cc", *c_backend.CFLAGS, f"-I{src}", "-o", str(so),
+                    *[str(src / name) for name in c_backend.compiled_sources(2)], "-lm"], check=True)
     hostile = tmp_path / "HOSTILE.fmu"
     with zipfile.ZipFile(hostile, "w", zipfile.ZIP_DEFLATED) as zf:
         for path in sorted(unzip.rglob("*")):

@@ -1,4 +1,5 @@
-/* autopilot_fmu.c: the shipid heading autopilot (discrete PID) as an FMI 2.0 co-simulation FMU.
+/* autopilot_fmu.c: the shipid heading autopilot (discrete PID) as a unit of the shared FMI 2.0
+ * co-simulation glue (fmu_unit.h, csrc/common/fmi2_glue.c).
  *
  * The same arithmetic, in the same order, as shipid.autopilot.HeadingAutopilot.update:
  *
@@ -12,16 +13,15 @@
  * is the new order at the end of the step (a Jacobi master applies it over the next interval).
  * The communication step must equal the parameter `dt` (the design step).
  *
- * Every entry point checks its arguments and the call order and logs what it expected; nothing an
- * importer does crashes it. Compiled with -ffp-contract=off so that no multiply-add is fused.
+ * The glue checks every entry point's arguments; the unit checks its value references and values
+ * and logs what it expected. A refused get, set or step returns fmi2Error and changes nothing:
+ * the controller keeps its state and the next call may succeed. Compiled with -ffp-contract=off
+ * so that no multiply-add is fused.
  */
 #include <math.h>
-#include <stdarg.h>
-#include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
 
-#include "fmi2Functions.h"
+#include "fmu_unit.h"
 
 /* 2 math.pi as Python rounds it */
 #define TWO_PI 6.283185307179586
@@ -32,20 +32,6 @@
 
 enum { VR_PSI_REF, VR_PSI, VR_R, VR_DELTA, VR_INTEGRAL, VR_KP, VR_KI, VR_KD, VR_DT, VR_LIMIT,
        VR_RATE, VR_DELTA0, N_VR };
-enum { MODE_INSTANTIATED, MODE_INIT, MODE_STEP, MODE_TERMINATED, MODE_ERROR };
-
-typedef struct {
-    double v[N_VR];
-    double time;
-} ApState;
-
-typedef struct {
-    ApState s;
-    int mode;
-    char name[128];
-    fmi2CallbackFunctions cb;
-    int logging_on;
-} ApInstance;
 
 /* Start values: inputs, outputs, then the parameters Kp Ki Kd dt rudder_limit rudder_rate delta0
  * (the builder defines AP_PARAMETERS with the design's numbers, as in the model description). */
@@ -54,280 +40,155 @@ typedef struct {
 #endif
 static const double START[N_VR] = {0.0, 0.0, 0.0, 0.0, 0.0, AP_PARAMETERS};
 
-static void logf_(ApInstance *a, fmi2Status status, const char *fmt, ...)
+typedef struct {
+    int mode;
+    double time;
+    double v[N_VR];
+} ap_state;
+
+struct fu_unit {
+    fu_core core;
+    ap_state s;
+};
+
+static int fail(fu_unit *u, const char *fname, const char *what)
 {
-    char msg[512];
-    va_list args;
-    if (a == NULL || a->cb.logger == NULL) return;
-    if (status == fmi2OK && !a->logging_on) return;
-    va_start(args, fmt);
-    vsnprintf(msg, sizeof msg, fmt, args);
-    va_end(args);
-    /* the FMI 2 logger reads the message as a printf format: escape '%' */
-    for (char *p = msg; *p; ++p)
-        if (*p == '%') *p = ' ';
-    a->cb.logger(a->cb.componentEnvironment, a->name, status, "logStatusError", msg);
+    fu_logf(&u->core, FU_ERROR, "logStatusError", "%s: %s", fname, what);
+    return FU_ERROR;
 }
 
-#define CHECK_INSTANCE(c, fn) \
-    ApInstance *a = (ApInstance *)(c); \
-    if (a == NULL) return fmi2Error;
+static int is_parameter(unsigned int vr) { return vr >= VR_KP && vr < N_VR; }
+static int is_input(unsigned int vr) { return vr <= VR_R; }
 
-static fmi2Status fail(ApInstance *a, const char *fn, const char *what)
+const char *fu_token(void) { return AP_GUID; }
+size_t fu_unit_size(void) { return sizeof(struct fu_unit); }
+fu_core *fu_core_of(fu_unit *u) { return &u->core; }
+double fu_time(const fu_unit *u) { return u->s.time; }
+
+void fu_reset(fu_unit *u)
 {
-    logf_(a, fmi2Error, "%s: %s", fn, what);
-    return fmi2Error;
+    memcpy(u->s.v, START, sizeof START);
+    u->s.time = 0.0;
+    u->s.mode = FU_MODE_INSTANTIATED;
 }
 
-static int is_parameter(fmi2ValueReference vr) { return vr >= VR_KP && vr < N_VR; }
-static int is_input(fmi2ValueReference vr) { return vr <= VR_R; }
-
-const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
-const char *fmi2GetVersion(void) { return fmi2Version; }
-
-fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
-                               const fmi2String categories[])
+void fu_init(fu_unit *u, fu_log_fn log, void *owner, int has_time_variable)
 {
-    CHECK_INSTANCE(c, "fmi2SetDebugLogging");
-    (void)nCategories; (void)categories;
-    a->logging_on = loggingOn ? 1 : 0;
-    return fmi2OK;
+    (void)has_time_variable;
+    memset(u, 0, sizeof(*u));
+    u->core.mode = &u->s.mode;
+    u->core.log = log;
+    u->core.owner = owner;
+    fu_reset(u);
 }
 
-fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
-                              fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
-                              fmi2Boolean visible, fmi2Boolean loggingOn)
+int fu_enter_init(fu_unit *u, double start_time, const char *fname)
 {
-    ApInstance *a;
-    (void)fmuResourceLocation; (void)visible;
-    if (functions == NULL) return NULL;
-    a = (ApInstance *)calloc(1, sizeof(ApInstance));
-    if (a == NULL) return NULL;
-    a->cb = *functions;
-    a->logging_on = loggingOn ? 1 : 0;
-    snprintf(a->name, sizeof a->name, "%s", instanceName ? instanceName : "autopilot");
-    if (fmuType != fmi2CoSimulation) {
-        fail(a, "fmi2Instantiate", "fmuType: expected fmi2CoSimulation (this FMU has no model exchange)");
-        free(a);
-        return NULL;
-    }
-    if (fmuGUID == NULL || strcmp(fmuGUID, AP_GUID) != 0) {
-        logf_(a, fmi2Error, "fmi2Instantiate: wrong GUID %s, expected %s", fmuGUID ? fmuGUID : "(null)", AP_GUID);
-        free(a);
-        return NULL;
-    }
-    memcpy(a->s.v, START, sizeof START);
-    a->mode = MODE_INSTANTIATED;
-    return a;
+    if (u->s.mode != FU_MODE_INSTANTIATED) return fail(u, fname, "expected the instantiated state");
+    if (!isfinite(start_time)) return fail(u, fname, "startTime: expected a finite time");
+    u->s.time = start_time;
+    u->s.mode = FU_MODE_INIT;
+    return FU_OK;
 }
 
-void fmi2FreeInstance(fmi2Component c)
+static int check_parameters(fu_unit *u, const char *fname)
 {
-    if (c != NULL) free(c);
-}
-
-fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
-                               fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime)
-{
-    CHECK_INSTANCE(c, "fmi2SetupExperiment");
-    (void)toleranceDefined; (void)tolerance; (void)stopTimeDefined; (void)stopTime;
-    if (a->mode != MODE_INSTANTIATED) return fail(a, "fmi2SetupExperiment", "expected the instantiated state");
-    if (!isfinite(startTime)) return fail(a, "fmi2SetupExperiment", "startTime: expected a finite time");
-    a->s.time = startTime;
-    return fmi2OK;
-}
-
-static fmi2Status check_parameters(ApInstance *a, const char *fn)
-{
-    const double *v = a->s.v;
-    if (!(v[VR_DT] > 0 && isfinite(v[VR_DT]))) return fail(a, fn, "dt: expected a positive step in s");
+    const double *v = u->s.v;
+    if (!(v[VR_DT] > 0 && isfinite(v[VR_DT]))) return fail(u, fname, "dt: expected a positive step in s");
     if (!(v[VR_LIMIT] > 0 && v[VR_LIMIT] <= 1.5707963267948966))
-        return fail(a, fn, "rudder_limit: expected a rudder angle in (0, pi/2] rad");
-    if (!(v[VR_RATE] > 0 && isfinite(v[VR_RATE]))) return fail(a, fn, "rudder_rate: expected a positive rate in rad/s");
-    if (!(fabs(v[VR_DELTA0]) <= v[VR_LIMIT])) return fail(a, fn, "delta0: expected |delta0| <= rudder_limit");
-    return fmi2OK;
+        return fail(u, fname, "rudder_limit: expected a rudder angle in (0, pi/2] rad");
+    if (!(v[VR_RATE] > 0 && isfinite(v[VR_RATE]))) return fail(u, fname, "rudder_rate: expected a positive rate in rad/s");
+    if (!(fabs(v[VR_DELTA0]) <= v[VR_LIMIT])) return fail(u, fname, "delta0: expected |delta0| <= rudder_limit");
+    return FU_OK;
 }
 
-fmi2Status fmi2EnterInitializationMode(fmi2Component c)
+int fu_exit_init(fu_unit *u, const char *fname)
 {
-    CHECK_INSTANCE(c, "fmi2EnterInitializationMode");
-    if (a->mode != MODE_INSTANTIATED) return fail(a, "fmi2EnterInitializationMode", "expected the instantiated state");
-    a->mode = MODE_INIT;
-    return fmi2OK;
+    if (u->s.mode != FU_MODE_INIT) return fail(u, fname, "expected initialization mode");
+    if (check_parameters(u, fname) != FU_OK) return fu_fail(&u->core, FU_ERROR);
+    u->s.v[VR_DELTA] = u->s.v[VR_DELTA0];
+    u->s.v[VR_INTEGRAL] = 0.0;
+    u->s.mode = FU_MODE_STEP;
+    return FU_OK;
 }
 
-fmi2Status fmi2ExitInitializationMode(fmi2Component c)
+int fu_terminate(fu_unit *u, const char *fname)
 {
-    CHECK_INSTANCE(c, "fmi2ExitInitializationMode");
-    if (a->mode != MODE_INIT) return fail(a, "fmi2ExitInitializationMode", "expected initialization mode");
-    if (check_parameters(a, "fmi2ExitInitializationMode") != fmi2OK) {
-        a->mode = MODE_ERROR;
-        return fmi2Error;
-    }
-    a->s.v[VR_DELTA] = a->s.v[VR_DELTA0];
-    a->s.v[VR_INTEGRAL] = 0.0;
-    a->mode = MODE_STEP;
-    return fmi2OK;
+    if (u->s.mode != FU_MODE_STEP && u->s.mode != FU_MODE_ERROR) return fail(u, fname, "expected step mode");
+    u->s.mode = FU_MODE_TERMINATED;
+    return FU_OK;
 }
 
-fmi2Status fmi2Terminate(fmi2Component c)
+static int check_refs(fu_unit *u, const unsigned int vr[], size_t nvr, const void *values, const char *fname)
 {
-    CHECK_INSTANCE(c, "fmi2Terminate");
-    if (a->mode != MODE_STEP && a->mode != MODE_ERROR) return fail(a, "fmi2Terminate", "expected step mode");
-    a->mode = MODE_TERMINATED;
-    return fmi2OK;
-}
-
-fmi2Status fmi2Reset(fmi2Component c)
-{
-    CHECK_INSTANCE(c, "fmi2Reset");
-    memcpy(a->s.v, START, sizeof START);
-    a->s.time = 0.0;
-    a->mode = MODE_INSTANTIATED;
-    return fmi2OK;
-}
-
-static fmi2Status check_refs(ApInstance *a, const char *fn, const fmi2ValueReference vr[], size_t nvr,
-                             const void *values)
-{
-    if (nvr > 0 && (vr == NULL || values == NULL)) return fail(a, fn, "NULL value reference or value array");
-    for (size_t i = 0; i < nvr; ++i)
+    size_t i;
+    if (fu_check_arrays(&u->core, vr, nvr, values, fname) != FU_OK) return FU_ERROR;
+    for (i = 0; i < nvr; ++i)
         if (vr[i] >= N_VR) {
-            logf_(a, fmi2Error, "%s: unknown value reference %u, expected 0 .. %d", fn, (unsigned)vr[i], N_VR - 1);
-            return fmi2Error;
+            fu_logf(&u->core, FU_ERROR, "logStatusError", "%s: unknown value reference %u, expected 0 .. %d", fname,
+                    vr[i], N_VR - 1);
+            return FU_ERROR;
         }
-    return fmi2OK;
+    return FU_OK;
 }
 
-fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[])
+int fu_get_real(fu_unit *u, const unsigned int vr[], size_t nvr, double value[], const char *fname)
 {
-    CHECK_INSTANCE(c, "fmi2GetReal");
-    if (check_refs(a, "fmi2GetReal", vr, nvr, value) != fmi2OK) return fmi2Error;
-    for (size_t i = 0; i < nvr; ++i) value[i] = a->s.v[vr[i]];
-    return fmi2OK;
+    size_t i;
+    if (check_refs(u, vr, nvr, value, fname) != FU_OK) return FU_ERROR;
+    for (i = 0; i < nvr; ++i) value[i] = u->s.v[vr[i]];
+    return FU_OK;
 }
 
-fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[])
+int fu_set_real(fu_unit *u, const unsigned int vr[], size_t nvr, const double value[], const char *fname)
 {
-    CHECK_INSTANCE(c, "fmi2SetReal");
-    if (check_refs(a, "fmi2SetReal", vr, nvr, value) != fmi2OK) return fmi2Error;
-    for (size_t i = 0; i < nvr; ++i) {
+    size_t i;
+    if (check_refs(u, vr, nvr, value, fname) != FU_OK) return FU_ERROR;
+    for (i = 0; i < nvr; ++i) {
         if (vr[i] == VR_DELTA || vr[i] == VR_INTEGRAL)
-            return fail(a, "fmi2SetReal", "delta and integral are outputs: they cannot be set");
-        if (is_parameter(vr[i]) && a->mode != MODE_INSTANTIATED && a->mode != MODE_INIT)
-            return fail(a, "fmi2SetReal", "parameters are fixed after initialization");
+            return fail(u, fname, "delta and integral are outputs: they cannot be set");
+        if (is_parameter(vr[i]) && u->s.mode != FU_MODE_INSTANTIATED && u->s.mode != FU_MODE_INIT)
+            return fail(u, fname, "parameters are fixed after initialization");
         if (!isfinite(value[i])) {
-            logf_(a, fmi2Error, "fmi2SetReal: %s value reference %u is NaN or infinite; expected a finite value",
-                  is_input(vr[i]) ? "input" : "parameter", (unsigned)vr[i]);
-            return fmi2Error;
+            fu_logf(&u->core, FU_ERROR, "logStatusError",
+                    "%s: %s value reference %u is NaN or infinite; expected a finite value", fname,
+                    is_input(vr[i]) ? "input" : "parameter", vr[i]);
+            return FU_ERROR;
         }
     }
-    for (size_t i = 0; i < nvr; ++i) a->s.v[vr[i]] = value[i];
-    return fmi2OK;
+    for (i = 0; i < nvr; ++i) u->s.v[vr[i]] = value[i];
+    return FU_OK;
 }
 
-static fmi2Status no_such(ApInstance *a, const char *fn, size_t nvr)
+/* The autopilot has Real variables only. */
+static int no_such(fu_unit *u, size_t nvr, const char *fname)
 {
-    if (nvr == 0) return fmi2OK;
-    return fail(a, fn, "this FMU has no variable of this type");
+    if (nvr == 0) return FU_OK;
+    return fail(u, fname, "this FMU has no variable of this type");
 }
 
-fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[])
-{ CHECK_INSTANCE(c, ""); (void)vr; (void)value; return no_such(a, "fmi2GetInteger", nvr); }
-fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[])
-{ CHECK_INSTANCE(c, ""); (void)vr; (void)value; return no_such(a, "fmi2GetBoolean", nvr); }
-fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[])
-{ CHECK_INSTANCE(c, ""); (void)vr; (void)value; return no_such(a, "fmi2GetString", nvr); }
-fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[])
-{ CHECK_INSTANCE(c, ""); (void)vr; (void)value; return no_such(a, "fmi2SetInteger", nvr); }
-fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[])
-{ CHECK_INSTANCE(c, ""); (void)vr; (void)value; return no_such(a, "fmi2SetBoolean", nvr); }
-fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[])
-{ CHECK_INSTANCE(c, ""); (void)vr; (void)value; return no_such(a, "fmi2SetString", nvr); }
-
-fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state)
+int fu_set_int(fu_unit *u, const unsigned int vr[], size_t nvr, const int value[], const char *fname)
 {
-    CHECK_INSTANCE(c, "fmi2GetFMUstate");
-    if (state == NULL) return fail(a, "fmi2GetFMUstate", "NULL state pointer");
-    if (*state == NULL) *state = calloc(1, sizeof(ApState));
-    if (*state == NULL) return fail(a, "fmi2GetFMUstate", "out of memory");
-    memcpy(*state, &a->s, sizeof(ApState));
-    return fmi2OK;
+    (void)vr; (void)value;
+    return no_such(u, nvr, fname);
 }
 
-fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state)
+int fu_get_int(fu_unit *u, const unsigned int vr[], size_t nvr, int value[], const char *fname)
 {
-    CHECK_INSTANCE(c, "fmi2SetFMUstate");
-    if (state == NULL) return fail(a, "fmi2SetFMUstate", "NULL state");
-    memcpy(&a->s, state, sizeof(ApState));
-    if (a->mode == MODE_ERROR) a->mode = MODE_STEP;
-    return fmi2OK;
+    (void)vr; (void)value;
+    return no_such(u, nvr, fname);
 }
 
-fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state)
+int fu_set_bool(fu_unit *u, const unsigned int vr[], size_t nvr, const int value[], const char *fname)
 {
-    CHECK_INSTANCE(c, "fmi2FreeFMUstate");
-    if (state != NULL && *state != NULL) {
-        free(*state);
-        *state = NULL;
-    }
-    return fmi2OK;
+    (void)vr; (void)value;
+    return no_such(u, nvr, fname);
 }
 
-fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size)
+int fu_get_bool(fu_unit *u, const unsigned int vr[], size_t nvr, int value[], const char *fname)
 {
-    CHECK_INSTANCE(c, "fmi2SerializedFMUstateSize");
-    (void)state;
-    if (size == NULL) return fail(a, "fmi2SerializedFMUstateSize", "NULL size pointer");
-    *size = sizeof(ApState);
-    return fmi2OK;
-}
-
-fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[], size_t size)
-{
-    CHECK_INSTANCE(c, "fmi2SerializeFMUstate");
-    if (state == NULL || bytes == NULL || size < sizeof(ApState))
-        return fail(a, "fmi2SerializeFMUstate", "expected a state and a buffer of fmi2SerializedFMUstateSize bytes");
-    memcpy(bytes, state, sizeof(ApState));
-    return fmi2OK;
-}
-
-fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size, fmi2FMUstate *state)
-{
-    CHECK_INSTANCE(c, "fmi2DeSerializeFMUstate");
-    if (bytes == NULL || state == NULL || size != sizeof(ApState))
-        return fail(a, "fmi2DeSerializeFMUstate", "expected a buffer of fmi2SerializedFMUstateSize bytes");
-    if (*state == NULL) *state = calloc(1, sizeof(ApState));
-    if (*state == NULL) return fail(a, "fmi2DeSerializeFMUstate", "out of memory");
-    memcpy(*state, bytes, sizeof(ApState));
-    return fmi2OK;
-}
-
-fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[], size_t nUnknown,
-                                        const fmi2ValueReference vKnown_ref[], size_t nKnown,
-                                        const fmi2Real dvKnown[], fmi2Real dvUnknown[])
-{
-    CHECK_INSTANCE(c, "");
-    (void)vUnknown_ref; (void)nUnknown; (void)vKnown_ref; (void)nKnown; (void)dvKnown; (void)dvUnknown;
-    return fail(a, "fmi2GetDirectionalDerivative", "not provided (providesDirectionalDerivative=false)");
-}
-
-fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                       const fmi2Integer order[], const fmi2Real value[])
-{
-    CHECK_INSTANCE(c, "");
-    (void)vr; (void)order; (void)value;
-    if (nvr == 0) return fmi2OK;
-    return fail(a, "fmi2SetRealInputDerivatives", "not supported (canInterpolateInputs=false)");
-}
-
-fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                        const fmi2Integer order[], fmi2Real value[])
-{
-    CHECK_INSTANCE(c, "");
-    (void)vr; (void)order; (void)value;
-    if (nvr == 0) return fmi2OK;
-    return fail(a, "fmi2GetRealOutputDerivatives", "not supported (maxOutputDerivativeOrder=0)");
+    (void)vr; (void)value;
+    return no_such(u, nvr, fname);
 }
 
 static double clamp(double x, double lo, double hi)
@@ -337,21 +198,17 @@ static double clamp(double x, double lo, double hi)
     return y > hi ? hi : y;
 }
 
-fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
-                      fmi2Boolean noSetFMUStatePriorToCurrentPoint)
+int fu_do_step(fu_unit *u, double t, double H, const char *fname)
 {
-    CHECK_INSTANCE(c, "fmi2DoStep");
-    (void)noSetFMUStatePriorToCurrentPoint;
-    double *v = a->s.v;
-    if (a->mode != MODE_STEP) return fail(a, "fmi2DoStep", "expected step mode (after fmi2ExitInitializationMode)");
-    if (!(communicationStepSize > 0 && isfinite(communicationStepSize)))
-        return fail(a, "fmi2DoStep", "communicationStepSize: expected a positive finite step");
-    if (fabs(communicationStepSize - v[VR_DT]) > 1e-9 * v[VR_DT]) {
-        logf_(a, fmi2Error, "fmi2DoStep: step %.17g s, expected the design step dt = %.17g s",
-              communicationStepSize, v[VR_DT]);
-        return fmi2Error;
+    double *v = u->s.v;
+    if (u->s.mode != FU_MODE_STEP) return fail(u, fname, "expected step mode (after fmi2ExitInitializationMode)");
+    if (!(H > 0 && isfinite(H))) return fail(u, fname, "communicationStepSize: expected a positive finite step");
+    if (fabs(H - v[VR_DT]) > 1e-9 * v[VR_DT]) {
+        fu_logf(&u->core, FU_ERROR, "logStatusError", "%s: step %.17g s, expected the design step dt = %.17g s",
+                fname, H, v[VR_DT]);
+        return FU_ERROR;
     }
-    if (!isfinite(currentCommunicationPoint)) return fail(a, "fmi2DoStep", "currentCommunicationPoint: expected a finite time");
+    if (!isfinite(t)) return fail(u, fname, "currentCommunicationPoint: expected a finite time");
     {
         const double dt = v[VR_DT];
         const double error = remainder(v[VR_PSI_REF] - v[VR_PSI], TWO_PI);
@@ -362,31 +219,32 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
         if (!(saturated && error * unlimited > 0)) v[VR_INTEGRAL] += error * dt;
         v[VR_DELTA] = clamp(limited, v[VR_DELTA] - step, v[VR_DELTA] + step);
     }
-    a->s.time = currentCommunicationPoint + communicationStepSize;
-    return fmi2OK;
+    u->s.time = t + H;
+    return FU_OK;
 }
 
-fmi2Status fmi2CancelStep(fmi2Component c)
-{
-    CHECK_INSTANCE(c, "");
-    return fail(a, "fmi2CancelStep", "doStep is synchronous: nothing to cancel");
-}
+size_t fu_state_size(void) { return sizeof(ap_state); }
+void fu_save_state(const fu_unit *u, void *dst) { memcpy(dst, &u->s, sizeof(ap_state)); }
+void fu_load_state(fu_unit *u, const void *src) { memcpy(&u->s, src, sizeof(ap_state)); }
 
-fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value)
-{ CHECK_INSTANCE(c, ""); (void)s; (void)value; return fail(a, "fmi2GetStatus", "doStep is synchronous: no status"); }
-fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value)
+int fu_check_state(fu_unit *u, const void *src, const char *fname)
 {
-    CHECK_INSTANCE(c, "");
-    if (s == fmi2LastSuccessfulTime && value != NULL) { *value = a->s.time; return fmi2OK; }
-    return fail(a, "fmi2GetRealStatus", "only fmi2LastSuccessfulTime");
+    ap_state st;
+    int k;
+    memcpy(&st, src, sizeof(st));
+    if (st.mode != FU_MODE_INSTANTIATED && st.mode != FU_MODE_INIT && st.mode != FU_MODE_STEP &&
+        st.mode != FU_MODE_TERMINATED && st.mode != FU_MODE_ERROR) {
+        fu_logf(&u->core, FU_ERROR, "logStatusError",
+                "%s: the serialized state has mode %d, expected 1, 2, 4, 8 or 16", fname, st.mode);
+        return FU_ERROR;
+    }
+    for (k = 0; k < N_VR; k++)
+        if (!isfinite(st.v[k])) {
+            fu_logf(&u->core, FU_ERROR, "logStatusError",
+                    "%s: the serialized state holds value reference %d = %g; expected finite values", fname, k,
+                    st.v[k]);
+            return FU_ERROR;
+        }
+    if (!isfinite(st.time)) return fail(u, fname, "the serialized state holds a non-finite time");
+    return FU_OK;
 }
-fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value)
-{ CHECK_INSTANCE(c, ""); (void)s; (void)value; return fail(a, "fmi2GetIntegerStatus", "no integer status"); }
-fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value)
-{
-    CHECK_INSTANCE(c, "");
-    if (s == fmi2Terminated && value != NULL) { *value = fmi2False; return fmi2OK; }
-    return fail(a, "fmi2GetBooleanStatus", "only fmi2Terminated");
-}
-fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value)
-{ CHECK_INSTANCE(c, ""); (void)s; (void)value; return fail(a, "fmi2GetStringStatus", "no string status"); }

@@ -21,6 +21,8 @@
 
 #include <stddef.h>
 
+#include "fmu_unit.h"
+
 /* Nothing of the engine is exported from the shared library, whatever the build flags: two
  * different models loaded into one process never see each other's sm_model_data. */
 #if defined(__GNUC__) && !defined(_WIN32)
@@ -52,18 +54,16 @@
 enum { SM_KERNEL_RBF = 0, SM_KERNEL_LINEAR = 1 };
 enum { SM_EULER = 0, SM_RK4 = 1 };
 
-/* Life-cycle modes; a bit each so that a call can name the modes that allow it. */
-enum {
-    SM_MODE_INSTANTIATED = 1,
-    SM_MODE_INIT = 2,
-    SM_MODE_STEP = 4,
-    SM_MODE_TERMINATED = 8,
-    SM_MODE_ERROR = 16,
-    SM_MODE_ANY = 31
-};
-
-/* Status codes, numerically equal to fmi2Status / fmi3Status. */
-enum { SM_OK = 0, SM_WARNING = 1, SM_DISCARD = 2, SM_ERROR = 3, SM_FATAL = 4 };
+/* Life-cycle modes and status codes: those of every unit (fmu_unit.h). */
+#define SM_MODE_INSTANTIATED FU_MODE_INSTANTIATED
+#define SM_MODE_INIT FU_MODE_INIT
+#define SM_MODE_STEP FU_MODE_STEP
+#define SM_MODE_TERMINATED FU_MODE_TERMINATED
+#define SM_MODE_ERROR FU_MODE_ERROR
+#define SM_MODE_ANY FU_MODE_ANY
+#define SM_OK FU_OK
+#define SM_WARNING FU_WARNING
+#define SM_ERROR FU_ERROR
 
 typedef struct {
     int n_vectors;
@@ -117,27 +117,13 @@ typedef struct {
     double start[SM_N_STATES];
 } sm_state;
 
-struct sm_instance;
-typedef void (*sm_log_fn)(struct sm_instance *inst, int status, const char *category,
-                          const char *message);
-
 typedef struct sm_instance {
     const sm_model *model;
     sm_state s;
     double *work;               /* max_vectors + 1 doubles, phi of the predictive variance */
-    sm_log_fn log;              /* set by the FMI glue; NULL = silent */
-    void *owner;                /* the glue's instance */
+    fu_core core;               /* mode (&s.mode), logger and owner: set by the FMI glue */
     int has_time_variable;      /* FMI 3 declares the independent variable `time` */
-    char message[512];
 } sm_instance;
-
-/* Serialised FMU state: a fixed layout with a magic and the model's token. */
-#define SM_MAGIC "shipid-state-1"
-typedef struct {
-    char magic[16];
-    char token[64];
-    sm_state s;
-} sm_snapshot;
 
 /* ------------------------------------------------------------------ numerics */
 double sm_expansion_predict(const sm_expansion *e, const double x[SM_N_INPUTS]);
@@ -156,11 +142,10 @@ int sm_outside_envelope(const sm_model *m, const double s[SM_N_STATES], double d
  * SM_* status. `fname` is the FMI function name used in messages. */
 void sm_instance_init(sm_instance *inst, const sm_model *m, double *work);
 void sm_reset(sm_instance *inst);
-void sm_logf(sm_instance *inst, int status, const char *category, const char *fmt, ...);
-/* SM_OK when inst->s.mode is one of `allowed`; otherwise logs and returns SM_ERROR. */
-int sm_require_mode(sm_instance *inst, int allowed, const char *fname);
-/* Marks the instance as failed after an error (FMI error state) and passes the status on. */
-int sm_fail(sm_instance *inst, int status);
+/* Logging, the error state and the call-order check of every unit (fmu_unit.h). */
+#define sm_logf(inst, ...) fu_logf(&(inst)->core, __VA_ARGS__)
+#define sm_fail(inst, status) fu_fail(&(inst)->core, (status))
+#define sm_require_mode(inst, allowed, fname) fu_require_mode(&(inst)->core, (allowed), (fname))
 
 int sm_set_real(sm_instance *inst, const unsigned int vr[], size_t nvr, const double value[],
                 const char *fname);
@@ -179,10 +164,8 @@ int sm_enter_init(sm_instance *inst, double start_time, const char *fname);
 int sm_exit_init(sm_instance *inst, const char *fname);
 int sm_do_step(sm_instance *inst, double t, double H, const char *fname);
 
-int sm_serialize(sm_instance *inst, const sm_state *st, unsigned char *buf, size_t size,
-                 const char *fname);
-int sm_deserialize(sm_instance *inst, const unsigned char *buf, size_t size, sm_state *st,
-                   const char *fname);
+/* SM_OK when `st` is a state this model can load (a deserialized FMU state); logs otherwise. */
+int sm_check_state(sm_instance *inst, const sm_state *st, const char *fname);
 
 #if defined(__GNUC__) && !defined(_WIN32)
 #pragma GCC visibility pop

@@ -1,0 +1,141 @@
+/* fmu_common.c: the helpers of fmu_unit.h, shared by the FMI glue and every unit. */
+#include "fmu_unit.h"
+
+#include <stdarg.h>
+#include <stdio.h>
+#include <string.h>
+
+void fu_logf(fu_core *c, int status, const char *category, const char *fmt, ...)
+{
+    va_list ap;
+    if (c == NULL || c->log == NULL) return;
+    va_start(ap, fmt);
+    vsnprintf(c->message, sizeof(c->message), fmt, ap);
+    va_end(ap);
+    c->log(c->owner, status, category, c->message);
+}
+
+int fu_fail(fu_core *c, int status)
+{
+    if (status >= FU_ERROR) *c->mode = FU_MODE_ERROR;
+    return status;
+}
+
+const char *fu_mode_name(int mode)
+{
+    switch (mode) {
+    case FU_MODE_INSTANTIATED: return "instantiated";
+    case FU_MODE_INIT: return "initialization mode";
+    case FU_MODE_STEP: return "step mode";
+    case FU_MODE_TERMINATED: return "terminated";
+    case FU_MODE_ERROR: return "error";
+    default: return "unknown";
+    }
+}
+
+int fu_require_mode(fu_core *c, int allowed, const char *fname)
+{
+    char expected[160];
+    int bit, first = 1;
+    if (*c->mode & allowed) return FU_OK;
+    expected[0] = '\0';
+    for (bit = 1; bit < FU_MODE_ANY; bit <<= 1) {
+        if (allowed & bit) {
+            if (!first) strncat(expected, " or ", sizeof(expected) - strlen(expected) - 1);
+            strncat(expected, fu_mode_name(bit), sizeof(expected) - strlen(expected) - 1);
+            first = 0;
+        }
+    }
+    fu_logf(c, FU_ERROR, "logStatusError", "%s: illegal call sequence: the instance is in %s, expected %s",
+            fname, fu_mode_name(*c->mode), expected);
+    return fu_fail(c, FU_ERROR);
+}
+
+int fu_check_arrays(fu_core *c, const void *vr, size_t nvr, const void *value, const char *fname)
+{
+    if (nvr > 0 && vr == NULL) {
+        fu_logf(c, FU_ERROR, "logStatusError", "%s: vr is NULL, expected an array of %lu value references",
+                fname, (unsigned long)nvr);
+        return FU_ERROR;
+    }
+    if (nvr > 0 && value == NULL) {
+        fu_logf(c, FU_ERROR, "logStatusError", "%s: value is NULL, expected an array of %lu values", fname,
+                (unsigned long)nvr);
+        return FU_ERROR;
+    }
+    return FU_OK;
+}
+
+/* ------------------------------------------------------------------ snapshots */
+size_t fu_snapshot_size(void) { return offsetof(fu_snapshot, state) + fu_state_size(); }
+
+void fu_snapshot_init(fu_snapshot *snap)
+{
+    memset(snap, 0, fu_snapshot_size());
+    strncpy(snap->magic, FU_MAGIC, sizeof(snap->magic) - 1);
+    strncpy(snap->token, fu_token(), sizeof(snap->token) - 1);
+}
+
+fu_snapshot *fu_snapshot_check(fu_unit *u, void *state, const char *getter, const char *fname)
+{
+    fu_snapshot *snap = (fu_snapshot *)state;
+    fu_core *c = fu_core_of(u);
+    if (snap == NULL) {
+        fu_logf(c, FU_ERROR, "logStatusError", "%s: %s is NULL, expected a state from %s", fname,
+                strncmp(getter, "fmi2", 4) == 0 ? "FMUstate" : "FMUState", getter);
+        return NULL;
+    }
+    if (strncmp(snap->magic, FU_MAGIC, sizeof(snap->magic)) != 0 ||
+        strncmp(snap->token, fu_token(), sizeof(snap->token)) != 0) {
+        fu_logf(c, FU_ERROR, "logStatusError", "%s: %s was not made by this model's %s", fname,
+                strncmp(getter, "fmi2", 4) == 0 ? "FMUstate" : "FMUState", getter);
+        return NULL;
+    }
+    return snap;
+}
+
+int fu_serialize(fu_unit *u, const fu_snapshot *snap, unsigned char *buf, size_t size, const char *fname)
+{
+    fu_core *c = fu_core_of(u);
+    if (snap == NULL || buf == NULL) {
+        fu_logf(c, FU_ERROR, "logStatusError", "%s: %s is NULL, expected a valid pointer", fname,
+                snap == NULL ? "FMUstate" : "serializedState");
+        return fu_fail(c, FU_ERROR);
+    }
+    if (size < fu_snapshot_size()) {
+        fu_logf(c, FU_ERROR, "logStatusError", "%s: size = %lu, expected at least %lu bytes", fname,
+                (unsigned long)size, (unsigned long)fu_snapshot_size());
+        return fu_fail(c, FU_ERROR);
+    }
+    memcpy(buf, snap, fu_snapshot_size());
+    return FU_OK;
+}
+
+int fu_check_serialized(fu_unit *u, const unsigned char *buf, size_t size, const char *fname)
+{
+    fu_core *c = fu_core_of(u);
+    char magic[16], token[64], expected[64];
+    if (buf == NULL) {
+        fu_logf(c, FU_ERROR, "logStatusError", "%s: serializedState is NULL, expected a valid pointer", fname);
+        return fu_fail(c, FU_ERROR);
+    }
+    if (size != fu_snapshot_size()) {
+        fu_logf(c, FU_ERROR, "logStatusError", "%s: size = %lu bytes, expected %lu", fname, (unsigned long)size,
+                (unsigned long)fu_snapshot_size());
+        return fu_fail(c, FU_ERROR);
+    }
+    memcpy(magic, buf + offsetof(fu_snapshot, magic), sizeof(magic));
+    memcpy(token, buf + offsetof(fu_snapshot, token), sizeof(token));
+    magic[sizeof(magic) - 1] = '\0';
+    token[sizeof(token) - 1] = '\0';
+    memset(expected, 0, sizeof(expected));
+    strncpy(expected, fu_token(), sizeof(expected) - 1);
+    if (strcmp(magic, FU_MAGIC) != 0 || strcmp(token, expected) != 0) {
+        fu_logf(c, FU_ERROR, "logStatusError",
+                "%s: the serialized state is not from this model (magic '%s', token '%s'; expected '%s', '%s')",
+                fname, magic, token, FU_MAGIC, expected);
+        return fu_fail(c, FU_ERROR);
+    }
+    if (fu_check_state(u, buf + offsetof(fu_snapshot, state), fname) != FU_OK) return fu_fail(c, FU_ERROR);
+    return FU_OK;
+}
