@@ -4,7 +4,11 @@
 >>> build("kcs_model.json", "KCS.fmu")                # native C, FMI 2.0   # doctest: +SKIP
 >>> build("kcs_model.json", "KCS3.fmu", fmi_version=3)                      # doctest: +SKIP
 
-fmu_builder reads the model JSON file only; it never imports shipid's internals.
+fmu_builder reads the model JSON file only and imports nothing of shipid (the model format and
+the file helpers it shares with shipid are in shipid_common); ``validate`` compares an FMU with
+the Python model by running shipid in a child process, as a user would. The C sources are laid
+out as :mod:`fmu_builder.c_layout` describes: the FMI glue shared by every unit, the ship, the
+autopilot.
 """
 from __future__ import annotations
 
