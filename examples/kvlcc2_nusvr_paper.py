@@ -66,7 +66,7 @@ from shipid.errors import ExtrapolationWarning, ModelError, RecordError
 from shipid.identification.identify import model_from_training_set
 from shipid.regression.estimators import hyperparameters
 from shipid.training.sets import prepare_record, training_set
-from shipid_common.model_format import OUTPUTS
+from shipid.conventions import OUTPUTS
 from shipid.records.io import read_record
 from shipid.records.io.simman import simman2008_dir
 from shipid.evaluation.scores import channel_errors

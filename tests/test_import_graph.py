@@ -60,8 +60,8 @@ PENDING = {
     "fmu_builder.oracle": "fmu_builder/oracle.py (new: the oracle <-> validate cycle)",
     "shipid.autopilot.scenarios": "shipid/autopilot/scenarios.py (537 lines: its stepping moves to "
                                   "the one stepper)",
-    "shipid.demo": "shipid/demo.py imports shipid.cli.fmu_maneuver and fmu_builder (issue 20: the "
-                   "library never imports the CLI)",
+    "shipid.demo": "shipid/demo.py imports fmu_builder (ARCHITECTURE.md: shipid never imports "
+                   "fmu_builder; the demo may run it as a user would, in a child process)",
     "shipid.model.grid": "shipid/model/grid.py: ModelGrid.fitted imports "
                          "shipid.identification.identify.model_from_expansions (a model built from "
                          "a training set belongs with the model)",

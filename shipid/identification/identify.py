@@ -22,10 +22,11 @@ import time
 
 import numpy as np
 
+from shipid.conventions import OUTPUTS
 from shipid.errors import ModelError
 from shipid.regression.estimators import check_settings, hyperparameters, make_estimator
 from shipid.regression.expansion import KernelExpansion
-from shipid.model.ship_model import OUTPUTS, ShipModel
+from shipid.model.ship_model import ShipModel
 from shipid.numerics import numerics_provenance
 from shipid.training.sets import TrainingSet, training_set
 

@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from shipid.conventions import OUTPUTS
 from shipid.errors import ModelError
 from shipid.identification.holdout import (check_starting_points, holdout_score, holdout_segments,
                                            product_scores)
@@ -42,7 +43,6 @@ from shipid.model.ship_model import check_integrator
 from shipid.records.record import Record
 from shipid.regression.estimators import check_settings, hyperparameters
 from shipid.training.sets import TrainingSet, prepare_record, training_set
-from shipid_common.model_format import OUTPUTS
 
 __all__ = ["cross_validation_search", "DEFAULT_C_GRID", "DEFAULT_GAMMA_GRID",
            "dynamic_simulation_search", "MODES", "PRODUCT_CHUNK", "PRODUCT_RESCORE",

@@ -20,8 +20,8 @@ import math
 
 import numpy as np
 
+from shipid.conventions import OUTPUTS
 from shipid.errors import ModelError
-from shipid_common.model_format import OUTPUTS
 
 __all__ = ["check_settings", "DEFAULTS", "hyperparameters", "make_estimator", "METHODS",
            "per_output"]

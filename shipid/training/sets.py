@@ -22,9 +22,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from shipid.conventions import INPUTS, OUTPUTS
 from shipid.errors import RecordError
 from shipid.records.record import Record
-from shipid_common.model_format import INPUTS, OUTPUTS
 
 __all__ = ["check_records", "MIN_SAMPLES", "PAIRINGS", "prepare_record", "selected_samples",
            "training_set", "TrainingSet"]
