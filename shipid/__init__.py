@@ -6,10 +6,10 @@ The pipeline, one subpackage a step (imports point down this list only)::
     records        Record, its checks, maneuver names, Froude scaling, file readers (io)
     rudder         rudder programs (zigzag, turning, replay) and the rate-limited actuator
     tank           the virtual tank: MMG simulators with published coefficients
-    training       preprocessing of records into training samples
-    regression     RVR and its solver, KernelExpansion
+    training       preprocessing of records and the (X, y) training sets
+    regression     RVR and its solver, the estimator factory, KernelExpansion
     model          ShipModel, ModelGrid
-    identification identify, output-error refinement, tuning
+    identification identify, output-error refinement, tuning and its jobs, the pipeline
     evaluation     IMO metrics, prediction scores, reports, plots
     autopilot      heading autopilot design, co-simulation, scenarios
     cli            the ``shipid`` command (thin: parse, call, print)
