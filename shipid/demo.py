@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from shipid.conventions import STATE
 from shipid.errors import ExtrapolationWarning, ModelError, RecordError
 from shipid_common.files import atomic_write
 from shipid.evaluation.metrics import maneuver_metrics
@@ -167,7 +168,7 @@ def fmu_stage(out: Path, model) -> tuple[Path, list[str]]:
     import fmu_builder
     from fmu_builder.validate import validate
 
-    from shipid.cli.fmu_maneuver import fmu_maneuver
+    from shipid.autopilot.maneuvers import fmu_maneuver
     from shipid.evaluation.turning import turning_metrics
     from shipid.evaluation.zigzag import zigzag_metrics
 
@@ -183,7 +184,7 @@ def fmu_stage(out: Path, model) -> tuple[Path, list[str]]:
             by_fmu = fmu_maneuver(fmu, name)
             by_python = model.simulate(name, float(by_fmu.t[-1]), dt=by_fmu.dt)
         diff = max(float(np.max(np.abs(getattr(by_fmu, c) - getattr(by_python, c))))
-                   for c in ("u", "v", "r", "psi", "x", "y"))
+                   for c in STATE)
         if name.startswith("zigzag"):
             a, b = zigzag_metrics(by_fmu).overshoots_deg[:2], zigzag_metrics(by_python).overshoots_deg[:2]
             text = f"overshoots {a[0]:.3f} / {a[1]:.3f} deg (Python model {b[0]:.3f} / {b[1]:.3f})"

@@ -454,14 +454,8 @@ def steering_gear(provenance, rate=None, limit=None) -> tuple[float, float]:
     """Rudder rate (rad/s) and limit (rad) of a model's closed-loop simulation: as given, else the
     training records' (``provenance["rudder"]`` of a model JSON); a stored limit is raised to
     35 deg, so that a model trained on 20 deg zigzags still turns at 35 deg. A given limit is used
-    as it is.
-
-    Raises
-    ------
-    ModelError
-        For a rate or limit that is not a positive angle (rate), in (0, pi/2] (limit), or no
-        rate given for a model that stores none.
-    """
+    as it is. A ModelError for a rate that is not positive (or none given or stored) and a
+    limit outside (0, pi/2]."""
     info = provenance.get("rudder", {}) if isinstance(provenance, dict) else {}
     if rate is None:
         rate = info.get("rate_rad_s")
@@ -489,13 +483,8 @@ def check_rudder_angle(name: str, limit: float) -> None:
 
 
 def as_program(rudder):
-    """A rudder program and its maneuver name from a program object or a maneuver name.
-
-    Raises
-    ------
-    ModelError
-        For anything else (the message lists what a simulation accepts).
-    """
+    """A rudder program and its maneuver name from a program object or a maneuver name (a
+    ModelError for anything else, listing what a simulation accepts)."""
     if hasattr(rudder, "command") and hasattr(rudder, "reset"):
         name = getattr(rudder, "maneuver", None)
         name = getattr(name, "name", name) or type(rudder).__name__.lower()

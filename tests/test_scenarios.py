@@ -10,8 +10,9 @@ import pytest
 
 from shipid.cli import main as shipid_main
 from shipid.autopilot.cosim import CosimResult, FMUShip, TankShip
+from shipid.autopilot.maneuvers import design_from_ship
 from shipid.identification.identify import identify
-from shipid.autopilot.scenarios import (SCENARIOS, LineOfSight, compare_ships, design_from_ship, get_scenario,
+from shipid.autopilot.scenarios import (SCENARIOS, LineOfSight, compare_ships, get_scenario,
                               heading_metrics, run_course_change_comparison, run_scenario,
                               settling_band_deg)
 from shipid.tank import SHIPS, run_maneuver

@@ -1,6 +1,6 @@
 """The autopilot: a heading PID designed on a Nomoto model with python-control (``design``), the
-co-simulation master that steers a ship (tank, model or FMU) with it (``cosim``), closed-loop
-maneuvers of an exported FMU (``fmu_maneuver``), and the
+co-simulation master that steers a ship (tank, model or FMU) with it (``cosim``), the zigzag of
+any ship adapter and the closed-loop maneuvers of an exported FMU (``maneuvers``), and the
 scenarios and guidance of the course-keeping studies (``scenarios``).
 """
 from shipid._lazy import exports
@@ -12,7 +12,7 @@ __all__, __getattr__, __dir__ = exports(__name__, {
     "run_closed_loop": "cosim",
     "STATES": "cosim",
     "TankShip": "cosim",
-    "fmu_maneuver": "fmu_maneuver",
+    "fmu_maneuver": "maneuvers",
     "AutopilotDesign": "design",
     "design_pid": "design",
     "fit_nomoto": "design",
@@ -21,12 +21,12 @@ __all__, __getattr__, __dir__ = exports(__name__, {
     "MAX_RUDDER_RATE_RAD_S": "design",
     "Nomoto": "design",
     "compare_ships": "scenarios",
-    "design_from_ship": "scenarios",
+    "design_from_ship": "maneuvers",
     "get_scenario": "scenarios",
     "heading_metrics": "scenarios",
     "LineOfSight": "scenarios",
     "plot_runs": "scenarios",
-    "RUDDER_LIMIT_DEG": "scenarios",
+    "RUDDER_LIMIT_DEG": "maneuvers",
     "run_comparison": "scenarios",
     "run_course_change_comparison": "scenarios",
     "run_scenario": "scenarios",
@@ -34,5 +34,5 @@ __all__, __getattr__, __dir__ = exports(__name__, {
     "SCENARIOS": "scenarios",
     "SETTLING_BAND": "scenarios",
     "settling_band_deg": "scenarios",
-    "zigzag_record": "scenarios",
+    "zigzag_record": "maneuvers",
 })

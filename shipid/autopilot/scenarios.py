@@ -45,6 +45,7 @@ import numpy as np
 
 from shipid.autopilot.design import HeadingAutopilot
 from shipid.autopilot.cosim import CosimResult, run_closed_loop
+from shipid.autopilot.maneuvers import RUDDER_LIMIT_DEG, design_from_ship
 from shipid_common.files import atomic_write
 
 DEG = math.pi / 180.0
@@ -305,58 +306,6 @@ def heading_metrics(result: CosimResult, scenario=None) -> dict:
 
 
 # ------------------------------------------------------------------------------ design and comparison
-#: Default rudder limit of the autopilot, deg: inside the 20/20 zigzags the models are trained on.
-RUDDER_LIMIT_DEG = 20.0
-
-
-def zigzag_record(ship, *, step: float, delta_deg: float = 20.0, duration: float, state0,
-                  rudder_rate: float, label: str = "zigzag"):
-    """An open-loop ``delta/delta`` zigzag (starboard first) of any ship adapter, as a Record.
-
-    The rudder program (:class:`shipid.rudder.Zigzag`) and steering gear
-    (:class:`~shipid.rudder.RudderActuator`) run at the master step ``step``, the rudder held over
-    each interval (:func:`shipid.model.stepping.run`): the input
-    :func:`shipid.autopilot.design.fit_nomoto` needs. The adapters do not report the propeller, so
-    channel ``n`` is 0 (not recorded).
-    """
-    from shipid.model import stepping
-    from shipid.records.record import Record, RecordMeta
-    from shipid.rudder import RudderActuator, Zigzag
-
-    program = Zigzag(math.radians(delta_deg), math.radians(delta_deg), starboard_first=True)
-    gear = RudderActuator(rudder_rate, math.radians(35.0))
-    s0 = np.asarray(ship.reset(state0), dtype=float)
-    n = int(round(duration / step))
-    # the adapter judges its own divergence (ModelShip raises DivergenceError, an FMU refuses)
-    run = stepping.run(lambda s, delta, h, t_k, rows: np.asarray(ship.step(t_k, delta, h), dtype=float),
-                       np.arange(n + 1) * step, s0, program=program, actuator=gear,
-                       steps=np.full(n, float(step)))
-    a = np.column_stack([run.states, run.deltas])
-    meta = RecordMeta(ship=getattr(ship, "label", "ship"), lpp=1.0, source="shipid.autopilot.cosim",
-                      maneuver=program.maneuver.name, rudder_convention="mmg")
-    return Record(t=np.arange(n + 1) * step, u=a[:, 0], v=a[:, 1], r=a[:, 2], psi=a[:, 3],
-                  x=a[:, 4], y=a[:, 5], delta=a[:, 6], n=np.zeros(n + 1), meta=meta, name=label)
-
-
-def design_from_ship(ship, *, step: float, lpp: float, u0: float, rudder_rate: float,
-                     rudder_limit_deg: float = RUDDER_LIMIT_DEG, zigzag_deg: float = 20.0, **design):
-    """The autopilot for a ship: Nomoto fit of its 20/20 zigzag, then :func:`design_pid`.
-
-    The zigzag runs 40 L/U0 through the adapter itself (for the identified FMU: the design needs
-    nothing but the model under test). Extra keywords go to :func:`shipid.autopilot.design.design_pid`.
-
-    Returns
-    -------
-    (AutopilotDesign, Record)
-        The design and the zigzag it was fitted on.
-    """
-    from shipid.autopilot.design import design_pid, fit_nomoto
-
-    record = zigzag_record(ship, step=step, delta_deg=zigzag_deg, duration=40.0 * lpp / u0,
-                           state0=(u0, 0.0, 0.0, 0.0, 0.0, 0.0), rudder_rate=rudder_rate)
-    nomoto = fit_nomoto(record)
-    return design_pid(nomoto, dt=step, rudder_limit=math.radians(rudder_limit_deg),
-                      rudder_rate=rudder_rate, **design), record
 
 
 def compare_ships(ships: dict, design, scenarios, *, lpp: float, u0: float, delay: int = 0) -> dict:
@@ -457,7 +406,7 @@ def run_comparison(fmu_path, tank: str = "kcs", scenarios=("course-change-20",),
     """The identified FMU and the tank ship under one autopilot, over a list of scenarios.
 
     The autopilot is designed once, from a Nomoto fit of a 20/20 zigzag of the **identified
-    FMU** (:func:`design_from_ship`), with the tank ship's rudder rate and a rudder limit of
+    FMU** (:func:`shipid.autopilot.maneuvers.design_from_ship`), with the tank ship's rudder rate and a rudder limit of
     ``rudder_limit_deg``; both ships start in straight running at the tank ship's ``u0``.
 
     Parameters
@@ -529,5 +478,5 @@ def run_course_change_comparison(fmu_path, tank: str = "kcs", course_change_deg:
 
 
 __all__ = ["LineOfSight", "RUDDER_LIMIT_DEG", "SCENARIOS", "SETTLING_BAND", "Scenario", "compare_ships",
-           "design_from_ship", "get_scenario", "heading_metrics", "plot_runs", "run_comparison",
-           "run_course_change_comparison", "run_scenario", "settling_band_deg", "zigzag_record"]
+           "get_scenario", "heading_metrics", "plot_runs", "run_comparison",
+           "run_course_change_comparison", "run_scenario", "settling_band_deg"]

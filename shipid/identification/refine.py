@@ -55,7 +55,9 @@ from shipid.errors import DivergenceError, ModelError, RecordError
 from shipid.regression.expansion import average
 from shipid.identification.identify import model_from_training_set
 from shipid.training.sets import _per_record, check_records, prepare_record, selected_samples, training_set
-from shipid.model.ship_model import OUTPUTS, ShipModel
+from shipid.conventions import OUTPUTS, STATE
+from shipid.model import stepping
+from shipid.model.ship_model import ShipModel
 from shipid.training.preprocess import default_cutoff_period, smoothing_spline
 
 __all__ = ["average_models", "CHANNELS", "describe_refinement", "holdout_misfit", "refine_like",
@@ -63,7 +65,7 @@ __all__ = ["average_models", "CHANNELS", "describe_refinement", "holdout_misfit"
            "residual_training_set"]
 
 #: Channels of the misfit that may be chosen, as state indices.
-CHANNELS = {"u": 0, "v": 1, "r": 2, "psi": 3, "x": 4, "y": 5}
+CHANNELS = {name: j for j, name in enumerate(STATE)}
 #: Channels whose noise is estimated from second differences: the spline does not smooth them.
 _INTEGRATED = ("psi", "x", "y")
 #: Misfit given to every sample of a simulation that diverged (in noise standard deviations).
@@ -127,7 +129,6 @@ class _Problem:
         # initial states fitted per record: (u, v, r, psi), and (x, y) when the track is measured;
         # none when every record starts from its first selected sample as measured
         self.n_initial = (6 if {"x", "y"} & set(channels) else 4) if fit_start else 0
-        self.next_rudder = model.pairing == "next"
         self.blocks = []
         start = 0
         for name in OUTPUTS:
@@ -172,7 +173,7 @@ class _Problem:
         offset = self.n_weights + self.n_initial * k
         S0 = np.tile(run["s0"], (n, 1))
         S0[:, :self.n_initial] = Theta[:, offset:offset + self.n_initial]
-        traj = _simulate_batch(self.model, run["t"], run["delta"], S0, W, self.next_rudder)
+        traj = _simulate_batch(self.model, run["t"], run["delta"], S0, W)
         sim = traj[run["at"]][:, :, self.channels]                  # (n_at, n, channels)
         res = (sim - run["measured"][:, None, :]) / run["scale"]
         res = np.moveaxis(res, 1, 0).reshape(n, -1)
@@ -235,21 +236,19 @@ class _Problem:
         return ((rows[1:] - rows[0]) / steps[:, None]).T
 
 
-def _simulate_batch(model: ShipModel, t, delta, S0, W, next_rudder):
-    """States ``(len(t), n, 6)`` of ``n`` weight sets replaying the rudder ``delta``."""
-    S = np.array(S0, dtype=float)
+def _simulate_batch(model: ShipModel, t, delta, S0, W):
+    """States ``(len(t), n, 6)`` of ``n`` weight sets replaying the rudder ``delta``; a diverged
+    row is NaN from there on (:func:`shipid.model.stepping.run`, policy ``"mark"``; the start is
+    the refinement's parameter, not judged)."""
     W = model.pack_weights(W)
-    traj = np.empty((t.size,) + S.shape)
-    traj[0] = S
-    u_ref = max(model.reference_speed(), float(np.max(np.abs(S[:, 0]))))
-    for k in range(t.size - 1):
-        held = np.full(S.shape[0], delta[k + 1] if next_rudder else delta[k])
-        S = model.advance_batch(S, held, W, t[k + 1] - t[k])
-        wild = model.diverged(S, u_ref)
-        if wild.any():
-            S[wild] = np.nan
-        traj[k + 1] = S
-    return traj
+    S0 = np.array(S0, dtype=float)
+    u_ref = max(model.reference_speed(), float(np.max(np.abs(S0[:, 0]))))
+
+    def advance(S, held, h, t_k, rows):
+        return model.advance_batch(S, held, W, h)
+
+    return stepping.run(advance, t, S0, rudder=delta, pairing=model.pairing, u_ref=u_ref,
+                        on_divergence="mark", check_start=False).states
 
 
 def _covariance(J):
@@ -453,7 +452,7 @@ def residual_training_set(model: ShipModel, records, *, window=None, every=1,
         s0 = rec.state()[first].copy()
         fitted = np.asarray(starts[rec.label], dtype=float)
         s0[:fitted.size] = fitted
-        sim = _simulate_batch(model, t, delta, s0[None, :], W, next_rudder)[:, 0, :3]
+        sim = _simulate_batch(model, t, delta, s0[None, :], W)[:, 0, :3]
         if not np.all(np.isfinite(sim)):
             raise ModelError(f"{rec.label}: the refined model's simulation diverges")
         cutoff = cutoff_period if cutoff_period is not None else default_cutoff_period(rec)

@@ -1,6 +1,10 @@
-"""Closed-loop maneuvers of an exported FMU (FMI 2 or 3 co-simulation, through fmpy).
+"""Whole maneuvers of a ship adapter or an exported FMU, stepped by the one engine.
 
-The rudder program of :mod:`shipid.rudder` reads the FMU's outputs after every communication
+:func:`zigzag_record` sails a zigzag with any ship adapter of :mod:`shipid.autopilot.cosim` (the
+model, the tank or an FMU): the record an autopilot design fits its Nomoto model on
+(:func:`design_from_ship`).
+:func:`fmu_maneuver` runs a closed-loop maneuver with an exported FMU (FMI 2 or 3
+co-simulation, through fmpy): the rudder program of :mod:`shipid.rudder` reads the FMU's outputs after every communication
 step, its order goes through the steering gear, and the rudder is held over each step, all by
 the one engine (:func:`shipid.model.stepping.run`) that steps
 :meth:`~shipid.model.ship_model.ShipModel.simulate`; so the FMU's maneuver equals the Python
@@ -18,9 +22,12 @@ from shipid.autopilot.cosim import FMUShip
 from shipid.conventions import STATE, check_steps
 from shipid.errors import ModelError
 from shipid.model import stepping
-from shipid.rudder import RudderActuator, as_program, check_rudder_angle, steering_gear
+from shipid.rudder import RudderActuator, Zigzag, as_program, check_rudder_angle, steering_gear
 
-__all__ = ["fmu_maneuver"]
+__all__ = ["design_from_ship", "fmu_maneuver", "RUDDER_LIMIT_DEG", "zigzag_record"]
+
+#: Default rudder limit of the autopilot, deg: inside the 20/20 zigzags the models are trained on.
+RUDDER_LIMIT_DEG = 20.0
 
 
 def _reference_speed(info: dict, s0) -> float:
@@ -116,3 +123,51 @@ def fmu_maneuver(fmu_path, maneuver, duration: float | None = None, *, dt: float
     return Record(t=t, u=states[:, 0], v=states[:, 1], r=states[:, 2], psi=states[:, 3],
                   x=states[:, 4], y=states[:, 5], delta=run.deltas, n=np.zeros(t.size), meta=meta,
                   name=f"FMU: {name}")
+
+
+def zigzag_record(ship, *, step: float, delta_deg: float = 20.0, duration: float, state0,
+                  rudder_rate: float, label: str = "zigzag"):
+    """An open-loop ``delta/delta`` zigzag (starboard first) of any ship adapter, as a Record.
+
+    The rudder program (:class:`shipid.rudder.Zigzag`) and steering gear
+    (:class:`~shipid.rudder.RudderActuator`) run at the master step ``step``, the rudder held over
+    each interval (:func:`shipid.model.stepping.run`): the input
+    :func:`shipid.autopilot.design.fit_nomoto` needs. The adapters do not report the propeller, so
+    channel ``n`` is 0 (not recorded).
+    """
+    from shipid.records.record import Record, RecordMeta
+
+    program = Zigzag(math.radians(delta_deg), math.radians(delta_deg), starboard_first=True)
+    gear = RudderActuator(rudder_rate, math.radians(35.0))
+    s0 = np.asarray(ship.reset(state0), dtype=float)
+    n = int(round(duration / step))
+    # the adapter judges its own divergence (ModelShip raises DivergenceError, an FMU refuses)
+    run = stepping.run(lambda s, delta, h, t_k, rows: np.asarray(ship.step(t_k, delta, h), dtype=float),
+                       np.arange(n + 1) * step, s0, program=program, actuator=gear,
+                       steps=np.full(n, float(step)))
+    a = np.column_stack([run.states, run.deltas])
+    meta = RecordMeta(ship=getattr(ship, "label", "ship"), lpp=1.0, source="shipid.autopilot.cosim",
+                      maneuver=program.maneuver.name, rudder_convention="mmg")
+    return Record(t=np.arange(n + 1) * step, u=a[:, 0], v=a[:, 1], r=a[:, 2], psi=a[:, 3],
+                  x=a[:, 4], y=a[:, 5], delta=a[:, 6], n=np.zeros(n + 1), meta=meta, name=label)
+
+
+def design_from_ship(ship, *, step: float, lpp: float, u0: float, rudder_rate: float,
+                     rudder_limit_deg: float = RUDDER_LIMIT_DEG, zigzag_deg: float = 20.0, **design):
+    """The autopilot for a ship: Nomoto fit of its 20/20 zigzag, then :func:`design_pid`.
+
+    The zigzag runs 40 L/U0 through the adapter itself (for the identified FMU: the design needs
+    nothing but the model under test). Extra keywords go to :func:`shipid.autopilot.design.design_pid`.
+
+    Returns
+    -------
+    (AutopilotDesign, Record)
+        The design and the zigzag it was fitted on.
+    """
+    from shipid.autopilot.design import design_pid, fit_nomoto  # python-control: loaded when used
+
+    record = zigzag_record(ship, step=step, delta_deg=zigzag_deg, duration=40.0 * lpp / u0,
+                           state0=(u0, 0.0, 0.0, 0.0, 0.0, 0.0), rudder_rate=rudder_rate)
+    nomoto = fit_nomoto(record)
+    return design_pid(nomoto, dt=step, rudder_limit=math.radians(rudder_limit_deg),
+                      rudder_rate=rudder_rate, **design), record
