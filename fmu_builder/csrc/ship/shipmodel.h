@@ -12,6 +12,9 @@
  * and over a communication interval H the rudder is held and the state advances by
  * n = ceil(H / dt - 1e-9) equal sub-steps of H / n (explicit Euler or classical RK4).
  *
+ * The numerics are in ship_numerics.c, the instance API in shipmodel.c; ship_unit.c makes the
+ * engine a unit of the shared FMI glue (fmu_unit.h).
+ *
  * The engine holds no global state: every instance owns an sm_instance. Nothing here logs from
  * the hot path (sm_do_step) except the first envelope warning, and nothing allocates after
  * sm_instance_init.
