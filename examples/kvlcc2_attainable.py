@@ -35,7 +35,7 @@ regularised one).
 Writes ``--out`` (default ``reports/kvlcc2_attainable``): ``README.md`` (the table) and
 ``results.json``. About 12 min on 2 cores (the richer basis's fit and refinement on the three is most of it).
 
-Run (the pinned BLAS kernels of the README's "Reproducible numerics")::
+Run (the pinned BLAS kernels of docs/numerics.md)::
 
     make kvlcc2-attainable
 """

@@ -22,7 +22,7 @@ Writes ``--out`` (default ``reports/kvlcc2_product``): ``README.md``, ``results.
 16 min on 2 cores (run of 2026-12-18 20:38 UTC: the search 10 min, the batch replays of the 0.05 s
 Table 2 records and the validations 6 min); ``--quick --top 200 --sample 200`` about 2.5 min.
 
-Run (the pinned BLAS kernels of the README's "Reproducible numerics")::
+Run (the pinned BLAS kernels of docs/numerics.md)::
 
     make kvlcc2-product
 """
