@@ -6,7 +6,7 @@ settings and spline cutoff of the saved KCS model (``models/kcs_rvr.json``, foun
 hold-out search on seed 0; not re-tuned per seed, :func:`shipid.identification.pipeline.identify_like`), then
 refined by output error (:mod:`shipid.identification.refine`) on the same training samples with the saved
 model's refinement options (``--channels`` replaces its channels), and then its basis is
-re-selected (:func:`shipid.identification.refine.reselect_and_refine`, ``RESELECTIONS`` rounds of the KCS
+re-selected (:func:`shipid.identification.reselect.reselect_and_refine`, ``RESELECTIONS`` rounds of the KCS
 example), and averaged with ``AVERAGED_RESELECTIONS`` re-selection (``average=True``: the
 project's KCS model). All four are scored on the 20/20 zigzag and the -35 turn of that seed against the
 record and the noise-free tank, and the two refined ones on the hold-out -15/-15 zigzag as the
@@ -32,7 +32,8 @@ from pathlib import Path
 from shipid.identification.pipeline import identify_like
 from shipid.training.sets import prepare_record
 from shipid.model.ship_model import ShipModel
-from shipid.identification.refine import holdout_misfit, refine_output_error, refinement_options, reselect_and_refine
+from shipid.identification.refine import holdout_misfit, refine_output_error
+from shipid.identification.reselect import refinement_options, reselect_and_refine
 from shipid.identification.holdout import holdout_score
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -22,7 +22,7 @@ Abkowitz-like polynomial part, 34 candidates; ``polynomial_degree=3``): one with
 and the one with the better hold-out score is refined by output error (its weights fitted to
 the simulated trajectories and track of the same training samples, :mod:`shipid.identification.refine`; row
 "... + output-error"). It is also refined with the basis re-selected twice
-(:func:`shipid.identification.refine.reselect_and_refine`: the regression fitted again on targets from the
+(:func:`shipid.identification.reselect.reselect_and_refine`: the regression fitted again on targets from the
 refined simulation plus the smoothed residual, then refined again; row "... + re-selected"),
 and the refined model is averaged with one re-selected refit (``average=True``: both bases in
 one expansion per output, the weights halved; row "... averaged ..."): a sparse basis chosen
@@ -60,7 +60,8 @@ from shipid.training.sets import prepare_record, training_set
 from shipid.evaluation.scores import channel_errors
 from shipid.evaluation.turning import turning_metrics
 from shipid.evaluation.zigzag import zigzag_metrics
-from shipid.identification.refine import refine_output_error, reselect_and_refine
+from shipid.identification.refine import refine_output_error
+from shipid.identification.reselect import reselect_and_refine
 from shipid.identification.holdout import holdout_score
 from shipid.tank import HSVA_NOISE, SensorNoise, run_maneuver
 
@@ -80,7 +81,7 @@ PAPER = {
 }
 WINDOWS = [(0.0, 72.85), (0.0, 84.35)]
 EVERY = [4, 3]
-#: Rounds of re-selection of the refined model's basis (shipid.identification.refine.reselect_and_refine).
+#: Rounds of re-selection of the refined model's basis (shipid.identification.reselect.reselect_and_refine).
 RESELECTIONS = 2
 #: Re-selections whose refined models are averaged with the refined one (average=True): the
 #: project's KCS model.

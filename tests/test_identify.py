@@ -322,7 +322,7 @@ def test_kcs_refined_band_covers_the_tank(kcs_rvr_refined):
 def kcs_rvr_reselected(kcs_rvr_refined):
     """The refined polynomial-dictionary RVR with its basis re-selected (the example's row
     "+ output-error + re-selected x2"; the refinement is its first round)."""
-    from shipid.identification.refine import reselect_and_refine
+    from shipid.identification.reselect import reselect_and_refine
 
     ex = _kcs_example()
     refined, _, paper = kcs_rvr_refined
@@ -358,16 +358,16 @@ def test_kcs_reselected_basis(kcs_rvr_poly, kcs_rvr_refined, kcs_rvr_reselected,
     # the saved protocol repeats it: refine_like re-selects as many times, with the options of
     # the saved refinement (checked on the call, not by running the 80 s of the two rounds again:
     # the same call on the same data is the same arithmetic)
-    import shipid.identification.refine as refine
+    import shipid.identification.reselect as reselect
 
     calls = []
-    monkeypatch.setattr(refine, "reselect_and_refine", lambda *a, **kw: calls.append((a, kw)) or again)
+    monkeypatch.setattr(reselect, "reselect_and_refine", lambda *a, **kw: calls.append((a, kw)) or again)
     ex = _kcs_example()
     train, _, _, _ = ex.make_data(0)
-    assert refine.refine_like(again, kcs_rvr_poly[0], train) is again
+    assert reselect.refine_like(again, kcs_rvr_poly[0], train) is again
     (args, kwargs), = calls
     assert args[0] is kcs_rvr_poly[0] and args[1] is train
-    assert kwargs == {"reselections": 2, "average": False, **refine.refinement_options(again)}
+    assert kwargs == {"reselections": 2, "average": False, **reselect.refinement_options(again)}
     assert kwargs["channels"] == list(ex.REFINE_CHANNELS) and kwargs["every"] == ex.EVERY
 
 
@@ -375,7 +375,7 @@ def test_kcs_reselected_basis(kcs_rvr_poly, kcs_rvr_refined, kcs_rvr_reselected,
 def kcs_rvr_averaged(kcs_rvr_refined):
     """The project's KCS model (models/kcs_rvr.json, the example's row "+ output-error averaged
     with 1 re-selection"): the refined RVR averaged with one re-selected refit."""
-    from shipid.identification.refine import reselect_and_refine
+    from shipid.identification.reselect import reselect_and_refine
 
     ex = _kcs_example()
     refined, _, paper = kcs_rvr_refined

@@ -183,8 +183,9 @@ def model(train, name, records=None):
     error on the training records as the example does."""
     if name.endswith(" oe") and name not in _MODELS:
         from shipid.model.ship_model import ShipModel
-        from shipid.identification.refine import refine_output_error, refinement_options
+        from shipid.identification.refine import refine_output_error
 
+        from shipid.identification.reselect import refinement_options
         options = refinement_options(ShipModel.load(REFINED_MODEL))
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ConvergenceWarning)

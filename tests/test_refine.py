@@ -138,7 +138,7 @@ def test_measured_start_is_held(truth_model):
     # measured 2.8 against 0.14 (largest v weight 10.3)
     assert moved[0] > 10 * moved[1]
     # the option is part of what refine_like repeats
-    from shipid.identification.refine import refinement_options
+    from shipid.identification.reselect import refinement_options
 
     assert refinement_options(held)["fit_start"] is False
     assert refinement_options(fitted)["fit_start"] is True
@@ -147,7 +147,7 @@ def test_measured_start_is_held(truth_model):
 def test_residual_training_set_of_the_models_own_records(truth_model):
     """Records made by a model, the model refined on them (it stays the truth): the residual is
     zero, so the inputs are the records' states and the targets the model's own accelerations."""
-    from shipid.identification.refine import residual_training_set
+    from shipid.identification.reselect import residual_training_set
 
     records = [_record(truth_model, "zigzag 10 10", 30.0), _record(truth_model, "zigzag -20 -20", 30.0)]
     refined = refine_output_error(truth_model, records, noise_sd=SD, prior=0.0, every=2)
@@ -170,7 +170,7 @@ def test_reselect_and_refine_bookkeeping(truth_model):
     """One round of re-selection: the regression is fitted again (new basis, counted in the
     provenance) and refined. How well it does is a property of data and model class, shown on
     the KCS tank in tests/test_identify.py; here the basis of an RBF truth is not recovered."""
-    from shipid.identification.refine import reselect_and_refine
+    from shipid.identification.reselect import reselect_and_refine
 
     records = [_record(truth_model, "zigzag 10 10", 30.0), _record(truth_model, "zigzag -20 -20", 30.0)]
     start = _perturbed(truth_model, 1.05)
@@ -186,7 +186,7 @@ def test_reselect_and_refine_bookkeeping(truth_model):
     assert again.provenance["hyperparameters"] == start.provenance["hyperparameters"]
     # the saved protocol repeats it, arithmetic and all: refine_like re-selects as many times with
     # the saved options (the given noise levels and the solver's limits included)
-    from shipid.identification.refine import refine_like
+    from shipid.identification.reselect import refine_like
 
     with pytest.warns(ConvergenceWarning):
         like = refine_like(again, start, records)

@@ -15,7 +15,7 @@ def test_identify_like_reproduces_the_saved_kcs_model():
     the same tank records gives the same model."""
     from shipid.identification.pipeline import identify_like
     from shipid.model.ship_model import ShipModel
-    from shipid.identification.refine import refine_like
+    from shipid.identification.reselect import refine_like
 
     saved = ShipModel.load(Path(__file__).resolve().parents[1] / "models" / "kcs_rvr.json")
     train, _, _, _ = _kcs_example().make_data(0)

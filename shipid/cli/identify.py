@@ -68,7 +68,7 @@ def register(subparsers):
     p.add_argument("--refine-reselect", type=nonnegative_int, default=0, metavar="N",
                    help="after the refinement, N rounds of fitting the regression again on the "
                         "refined simulation plus the smoothed residual and refining that (implies "
-                        "--refine; shipid.identification.refine.reselect_and_refine)")
+                        "--refine; shipid.identification.reselect.reselect_and_refine)")
     p.add_argument("--refine-average", action="store_true",
                    help="with --refine-reselect: average the refined model and the N refits into one "
                         "model (each expansion holds every round's basis), as the KCS model is made")
@@ -131,7 +131,7 @@ def run(args) -> int:
         line = (f"{args.output}: {model.ship} at scale {model.scale:g}, {args.method}, "
                 f"{prov['samples']} samples, vectors {vec}, fit {prov['fit_time_s']:.3f} s")
         if prov.get("refinement"):
-            from shipid.identification.refine import describe_refinement
+            from shipid.identification.reselect import describe_refinement
 
             line += "; " + describe_refinement(prov["refinement"])
         print(line)

@@ -38,7 +38,7 @@ def model_section(model) -> list[str]:
     if "tuning" in prov:
         lines += ["", f"Tuning: `{json.dumps(prov['tuning'])}`"]
     if prov.get("refinement"):
-        from shipid.identification.refine import describe_refinement
+        from shipid.identification.reselect import describe_refinement
 
         text = describe_refinement(prov["refinement"])
         lines += ["", text[0].upper() + text[1:] + "."]

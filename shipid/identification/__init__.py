@@ -1,5 +1,6 @@
 """Identification: a :class:`~shipid.model.ShipModel` from records (``identify``: the three
-regressors fitted on the training set), output-error refinement and re-selection (``refine``),
+regressors fitted on the training set), output-error refinement (``refine``) and re-selection of
+the basis, averaging and repeating a saved refinement (``reselect``),
 hyperparameter tuning by dynamic-simulation hold-out or cross-validation (``tuning``) with its
 hold-out score (``holdout``) and its jobs on joblib or Dask (``jobs``), and the pipeline of these
 as one call (``pipeline``: what ``shipid identify`` runs, and ``identify_like``, which repeats a
@@ -31,15 +32,15 @@ __all__, __getattr__, __dir__ = exports(__name__, {
     "identify_pipeline": "pipeline",
     "SETTINGS": "pipeline",
     "TRAINING_OPTIONS": "pipeline",
-    "average_models": "refine",
+    "average_models": "reselect",
     "CHANNELS": "refine",
-    "describe_refinement": "refine",
+    "describe_refinement": "reselect",
     "holdout_misfit": "refine",
-    "refine_like": "refine",
+    "refine_like": "reselect",
     "refine_output_error": "refine",
-    "refinement_options": "refine",
-    "reselect_and_refine": "refine",
-    "residual_training_set": "refine",
+    "refinement_options": "reselect",
+    "reselect_and_refine": "reselect",
+    "residual_training_set": "reselect",
     "cross_validation_search": "tuning",
     "DEFAULT_C_GRID": "tuning",
     "DEFAULT_GAMMA_GRID": "tuning",

@@ -19,7 +19,8 @@ from __future__ import annotations
 
 from shipid.errors import RecordError
 from shipid.identification.identify import identify, model_from_training_set
-from shipid.identification.refine import refine_like, refine_output_error, reselect_and_refine
+from shipid.identification.refine import refine_output_error
+from shipid.identification.reselect import refine_like, reselect_and_refine
 from shipid.model.ship_model import ShipModel
 from shipid.records.record import Record
 from shipid.training.sets import training_set
@@ -69,7 +70,7 @@ def identify_pipeline(records, method: str = "rvm", *, settings=None, training=N
         None (default) none.
     reselections : int
         Rounds of re-selection of the basis after the refinement
-        (:func:`~shipid.identification.refine.reselect_and_refine`); implies a refinement.
+        (:func:`~shipid.identification.reselect.reselect_and_refine`); implies a refinement.
     average : bool
         With ``reselections``: the average of the refined model and its refits.
     provenance : dict, optional
