@@ -343,12 +343,12 @@ def test_output_error_from_the_measured_start(records, train, holdout):
     for maneuver, paper in PAPER_TABLE2_TRAINING.items():
         _, got = full_scale_rmse(refined, records[maneuver])
         _, before = full_scale_rmse(base, records[maneuver])
-        # golden values (README: 10/5 0.012 / 0.013 / 0.0058), 2 % as above
+        # golden values (docs/kvlcc2_nusvr_paper.md: 10/5 0.012 / 0.013 / 0.0058), 2 % as above
         assert got == pytest.approx(MEASURED_START_RMSE[maneuver], rel=0.02), maneuver
         assert all(g <= p for g, p in zip(got, paper)), f"{maneuver}: {got} vs paper {paper}"
         assert all(g < b for g, b in zip(got, before)), f"{maneuver}: {got} vs unrefined {before}"
     _, got = full_scale_rmse(refined, records["HSVA 10/10 S"])
-    # worse where it extrapolates: README's 10/10 S surge 0.012 -> 0.045 m/s
+    # worse where it extrapolates: docs/kvlcc2_nusvr_paper.md: 10/10 S surge 0.012 -> 0.045 m/s
     assert got[0] == pytest.approx(MEASURED_START_RMSE["HSVA 10/10 S"][0], rel=0.02)
     assert got[0] > RESULTS["rvr poly+rbf"]["rmse"]["HSVA 10/10 S"][0]
 
