@@ -20,6 +20,8 @@ from __future__ import annotations
 
 import logging
 import math
+import subprocess
+import sys
 import time
 import warnings
 from pathlib import Path
@@ -163,20 +165,30 @@ def identification(out: Path, records: dict) -> tuple[dict, list[str]]:
 
 
 # ---------------------------------------------------------------------------------- stage 3
-def fmu_stage(out: Path, model) -> tuple[Path, list[str]]:
-    """Stage 3: build, validate and maneuver the C FMU of the RVR model."""
-    import fmu_builder
-    from fmu_builder.validate import validate
+def _fmu_builder(*args: str, check: bool = True) -> list[str]:
+    """Run ``fmu-builder ARGS`` in a child process; returns the problems ``validate`` printed (its
+    lines but the final verdict). A failed build raises RuntimeError with the command's message."""
+    proc = subprocess.run([sys.executable, "-m", "fmu_builder.cli", *args], capture_output=True, text=True)
+    if check and proc.returncode != 0:
+        raise RuntimeError(f"fmu-builder {args[0]} failed (exit {proc.returncode}): {proc.stderr.strip()}")
+    return [line for line in proc.stdout.splitlines() if line and not line.endswith(": valid")]
 
+
+def fmu_stage(out: Path, model) -> tuple[Path, list[str]]:
+    """Stage 3: build, validate and maneuver the C FMU of the RVR model.
+
+    The FMU is built and validated by the ``fmu-builder`` command in a child process, as a user
+    would (shipid never imports fmu_builder: the model JSON is their one contract)."""
     from shipid.autopilot.maneuvers import fmu_maneuver
     from shipid.evaluation.turning import turning_metrics
     from shipid.evaluation.zigzag import zigzag_metrics
 
     model_json = out / "kcs_rvm.json"
     start = time.perf_counter()
-    fmu = fmu_builder.build(model_json, out / "KCS.fmu", backend="c", fmi_version=2)
+    fmu = out / "KCS.fmu"
+    _fmu_builder("build", str(model_json), "-o", str(fmu), "--backend", "c", "--fmi-version", "2")
     build_s = time.perf_counter() - start
-    problems = validate(fmu, model_json)
+    problems = _fmu_builder("validate", str(fmu), "--model", str(model_json), check=False)
     rows = []
     for name in ("zigzag 20 20", "turning -35"):
         with warnings.catch_warnings():
@@ -197,7 +209,7 @@ def fmu_stage(out: Path, model) -> tuple[Path, list[str]]:
     lines = [
         "## 3. The RVR model as a native C FMU (FMI 2.0 co-simulation)",
         "",
-        f"`fmu_builder.build` wrote `KCS.fmu` in {build_s:.2f} s. Validation (fmpy, fmutool, value "
+        f"`fmu-builder build` wrote `KCS.fmu` in {build_s:.2f} s. Validation (fmpy, fmutool, value "
         f"references, outputs vs the Python model): "
         + ("no problems." if not problems else f"{len(problems)} problems: " + "; ".join(map(str, problems))),
         "",

@@ -52,25 +52,6 @@ LONG_MODULES = {
                              "(issue 20 item 4 added the repr)",
 }
 
-# Checks that fail today because of files other helpers are changing in parallel (issue 20):
-# the lead removes these marks when their work lands. Keys are the offending modules.
-PENDING = {
-    "fmu_builder.validate": "fmu_builder/validate.py imports shipid.model (issue 20: fmu_builder "
-                            "reads the model JSON only)",
-    "fmu_builder.oracle": "fmu_builder/oracle.py (new: the oracle <-> validate cycle)",
-    "shipid.autopilot.scenarios": "shipid/autopilot/scenarios.py (537 lines: its stepping moves to "
-                                  "the one stepper)",
-    "shipid.demo": "shipid/demo.py imports fmu_builder (ARCHITECTURE.md: shipid never imports "
-                   "fmu_builder; the demo may run it as a user would, in a child process)",
-    "shipid.model.grid": "shipid/model/grid.py: ModelGrid.fitted imports "
-                         "shipid.identification.identify.model_from_expansions (a model built from "
-                         "a training set belongs with the model)",
-    "shipid.identification.refine": "shipid/identification/refine.py (624 lines: its "
-                                    "simulation moves to the one stepper)",
-    "shipid.model.ship_model": "shipid/model/ship_model.py (802 lines: the stepping engine "
-                               "moves out)",
-    "shipid.rudder": "shipid/rudder.py (507 lines: the one rate limiter lands in it)",
-}
 
 
 def _module_name(path: Path) -> str:
@@ -226,16 +207,6 @@ def _cycle_path(graph, group) -> list[str]:
     raise AssertionError(f"no cycle through {start}")  # pragma: no cover
 
 
-def _pending(offenders, check):
-    """``check`` as a pytest param, xfail while every one of ``offenders`` is a file another
-    helper is changing (one offender outside ``PENDING`` makes it fail)."""
-    offenders = set(offenders)
-    pending = bool(offenders) and offenders <= PENDING.keys()
-    reasons = [PENDING[name] for name in sorted(offenders) if name in PENDING]
-    marks = [pytest.mark.xfail(strict=False, reason="; ".join(reasons))] if pending else []
-    return pytest.param(check, marks=marks, id=check)
-
-
 # --- the reader itself, on known answers -----------------------------------------------------
 
 def test_graph_reads_every_module_and_resolves_imports():
@@ -289,9 +260,6 @@ def _cycles_in(package):
 
 @pytest.mark.parametrize("package", ["shipid", "fmu_builder", "shipid_common"])
 def test_no_import_cycles(package):
-    pending = {module for path in _cycles_in(package) for module in path}
-    if pending and pending <= PENDING.keys():
-        pytest.xfail("; ".join(PENDING[name] for name in sorted(pending)))
     cycles = _cycles_in(package)
     assert cycles == [], "import cycles: " + "; ".join(" -> ".join(path) for path in cycles)
 
@@ -302,8 +270,7 @@ def _cli_importers():
                   and any(_in(target, "shipid.cli") for target in edges))
 
 
-@pytest.mark.parametrize("check", [_pending(_cli_importers(), "library never imports cli")])
-def test_library_never_imports_cli(check):
+def test_library_never_imports_cli():
     offenders = {name: sorted(t for t in GRAPH[name] if _in(t, "shipid.cli"))
                  for name in _cli_importers()}
     assert offenders == {}, f"library modules import shipid.cli: {offenders}"
@@ -315,9 +282,7 @@ def _crossings(package, forbidden):
             and any(_in(t, f) for t in GRAPH[name] for f in forbidden)}
 
 
-@pytest.mark.parametrize("check", [_pending(_crossings("fmu_builder", ["shipid"]),
-                                            "fmu_builder imports no shipid")])
-def test_fmu_builder_imports_nothing_of_shipid(check):
+def test_fmu_builder_imports_nothing_of_shipid():
     offenders = _crossings("fmu_builder", ["shipid"])
     assert offenders == {}, f"fmu_builder modules import shipid (expected none): {offenders}"
 
@@ -327,9 +292,7 @@ def test_shipid_common_imports_neither_package():
     assert offenders == {}, f"shipid_common modules import shipid or fmu_builder: {offenders}"
 
 
-@pytest.mark.parametrize("check", [_pending(_crossings("shipid", ["fmu_builder"]),
-                                            "shipid imports no fmu_builder")])
-def test_shipid_imports_nothing_of_fmu_builder(check):
+def test_shipid_imports_nothing_of_fmu_builder():
     offenders = _crossings("shipid", ["fmu_builder"])
     assert offenders == {}, f"shipid modules import fmu_builder (expected none): {offenders}"
 
@@ -348,9 +311,7 @@ def _upward_imports():
     return found
 
 
-@pytest.mark.parametrize("check", [_pending({line.split()[0] for line in _upward_imports()},
-                                            "imports point down the pipeline")])
-def test_imports_point_down_the_pipeline(check):
+def test_imports_point_down_the_pipeline():
     assert _upward_imports() == [], "imports against the pipeline:\n" + "\n".join(
         _upward_imports())
 
@@ -372,8 +333,7 @@ def _long_modules():
             and name not in LONG_MODULES}
 
 
-@pytest.mark.parametrize("check", [_pending(_long_modules(), "modules of 500 lines or fewer")])
-def test_no_module_over_500_lines(check):
+def test_no_module_over_500_lines():
     assert _long_modules() == {}, (f"modules over {MAX_LINES} lines (expected none outside "
                                    f"the allow-list): {_long_modules()}")
 

@@ -12,10 +12,7 @@ it from ``shipid.identification.identify`` or from ``shipid``.
 from shipid._lazy import exports
 
 __all__, __getattr__, __dir__ = exports(__name__, {
-    "check_model_dt": "identify",
     "fit_expansion": "identify",
-    "MAX_DT_RATIO": "identify",
-    "model_from_expansions": "identify",
     "model_from_training_set": "identify",
     "check_starting_points": "holdout",
     "displacement_score": "holdout",

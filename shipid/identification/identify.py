@@ -16,42 +16,18 @@ Examples
 """
 from __future__ import annotations
 
-import datetime as _dt
-import math
 import time
 
 import numpy as np
 
 from shipid.conventions import OUTPUTS
-from shipid.errors import ModelError
 from shipid.regression.estimators import check_settings, hyperparameters, make_estimator
 from shipid.regression.expansion import KernelExpansion
+from shipid.model.assembly import check_model_dt, model_from_expansions
 from shipid.model.ship_model import ShipModel
-from shipid.numerics import numerics_provenance
 from shipid.training.sets import TrainingSet, training_set
 
-__all__ = ["check_model_dt", "fit_expansion", "identify", "MAX_DT_RATIO", "model_from_expansions",
-           "model_from_training_set"]
-
-#: Largest model step :func:`identify` accepts, in sample steps of the training set: the
-#: accelerations are fitted on states one sample step apart, and an explicit step many times
-#: longer leaves the region where they describe the motion (``dt`` 1e9 s diverges at its first step).
-MAX_DT_RATIO = 10.0
-
-
-def check_model_dt(dt, sample_dt: float) -> None:
-    """Refuse a model step that is not positive or longer than :data:`MAX_DT_RATIO` times the
-    training set's sample step ``sample_dt`` (s)."""
-    if dt is None:
-        return
-    if not (math.isfinite(dt) and dt > 0):
-        raise ModelError(f"dt {dt!r}; expected a positive model step in s")
-    if dt > MAX_DT_RATIO * sample_dt:
-        raise ModelError(
-            f"dt {dt:g} s is {dt / sample_dt:.3g} times the records' sample step {sample_dt:g} s; "
-            f"expected at most {MAX_DT_RATIO:g} times it ({MAX_DT_RATIO * sample_dt:g} s): the "
-            "accelerations were fitted one sample step apart")
-
+__all__ = ["fit_expansion", "identify", "model_from_training_set"]
 
 def _standardisation(values):
     mean = values.mean(axis=0)
@@ -111,37 +87,6 @@ def model_from_training_set(ts: TrainingSet, method: str = "rvm", *, settings=No
                                  dt=dt, provenance=provenance, fit_time=time.perf_counter() - start)
 
 
-def model_from_expansions(ts: TrainingSet, method: str, expansions: dict, *, settings: dict,
-                          integrator: str = "euler", dt: float | None = None, provenance=None,
-                          fit_time: float | None = None) -> ShipModel:
-    """The :class:`ShipModel` of expansions fitted on ``ts`` with ``settings`` (per output):
-    its envelope, initial state and provenance from the training set."""
-    check_model_dt(dt, ts.dt)
-    low, high = ts.envelope
-    prov = {
-        "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-        "shipid_version": _version(),
-        "method": method,
-        "hyperparameters": {k: dict(settings[k]) for k in OUTPUTS},
-        "pairing": ts.pairing,
-        "samples": len(ts),
-        "sample_dt_s": ts.dt,
-        "records": ts.sources,
-        "rudder": dict(ts.rudder),
-        "n_vectors": {k: expansions[k].n_vectors for k in OUTPUTS},
-        "n_monomials": {k: expansions[k].n_monomials for k in OUTPUTS},
-        "fit_time_s": fit_time,
-        # how the fit computed: an RVR fit on finely sampled records follows its BLAS kernels
-        "numerics": numerics_provenance(),
-    }
-    prov.update(provenance or {})
-    return ShipModel(
-        expansions=expansions, ship=ts.ship, lpp=ts.lpp, scale=ts.scale, method=integrator,
-        dt=float(dt if dt is not None else ts.dt), envelope_low=low, envelope_high=high,
-        initial_state=ts.initial_state, provenance=prov,
-    )
-
-
 def identify(records, method: str = "rvm", *, gamma=None, C=None, epsilon=None, nu=None,
              noise_variance=None, u_scale=None, polynomial_degree=None,
              window=None, every=1, pairing="same", smoothing=None, resample_dt=None,
@@ -197,12 +142,3 @@ def identify(records, method: str = "rvm", *, gamma=None, C=None, epsilon=None, 
     extra.update(provenance or {})
     return model_from_training_set(ts, method, settings=settings, integrator=integrator, dt=dt,
                                    rvr_options=rvr_options, provenance=extra)
-
-
-def _version() -> str:
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version("shipid")
-    except PackageNotFoundError:  # an uninstalled checkout
-        return "unknown"

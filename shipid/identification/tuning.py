@@ -37,7 +37,8 @@ from shipid.conventions import OUTPUTS
 from shipid.errors import ModelError
 from shipid.identification.holdout import (check_starting_points, holdout_score, holdout_segments,
                                            product_scores)
-from shipid.identification.identify import check_model_dt, fit_expansion, model_from_training_set
+from shipid.identification.identify import fit_expansion, model_from_training_set
+from shipid.model.assembly import check_model_dt
 from shipid.identification.jobs import check_n_jobs, connect_scheduler, run_jobs
 from shipid.model.ship_model import check_integrator
 from shipid.records.record import Record

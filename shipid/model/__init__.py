@@ -7,6 +7,9 @@ simulated as one batch).
 from shipid._lazy import exports
 
 __all__, __getattr__, __dir__ = exports(__name__, {
+    "check_model_dt": "assembly",
+    "MAX_DT_RATIO": "assembly",
+    "model_from_expansions": "assembly",
     "ModelGrid": "grid",
     "batch_kinematics": "ship_model",
     "check_integrator": "ship_model",

@@ -25,6 +25,7 @@ import numpy as np
 from shipid.errors import ModelError
 from shipid.conventions import OUTPUTS
 from shipid.model import stepping
+from shipid.model.assembly import model_from_expansions
 from shipid.model.ship_model import ShipModel, batch_kinematics
 from shipid.records.scaling import FroudeScaling
 
@@ -63,7 +64,6 @@ class ModelGrid:
                dt: float | None = None) -> "ModelGrid":
         """The grid of expansions fitted on the training set ``ts`` with ``settings`` (one dict
         per candidate of each output), its models stepped by ``integrator`` at ``dt``."""
-        from shipid.identification.identify import model_from_expansions
 
         _check_candidates(candidates)
         first = {o: candidates[o][0] for o in OUTPUTS}
