@@ -179,7 +179,7 @@ def fmu_stage(out: Path, model) -> tuple[Path, list[str]]:
 
     The FMU is built and validated by the ``fmu-builder`` command in a child process, as a user
     would (shipid never imports fmu_builder: the model JSON is their one contract)."""
-    from shipid.autopilot.maneuvers import fmu_maneuver
+    from shipid.autopilot.adapter_maneuvers import fmu_maneuver
     from shipid.evaluation.turning import turning_metrics
     from shipid.evaluation.zigzag import zigzag_metrics
 

@@ -583,7 +583,7 @@ def test_write_rudder_csv_round_trip(tmp_path):
 @pytest.mark.parametrize("maneuver", ["zigzag 20 20", "turning -35"])
 def test_fmu_maneuver_equals_python_closed_loop(built, version, maneuver):
     """``shipid fmu-maneuver``: the same program, gear and hold as ShipModel.simulate."""
-    from shipid.autopilot.maneuvers import fmu_maneuver
+    from shipid.autopilot.adapter_maneuvers import fmu_maneuver
     from shipid.evaluation.metrics import maneuver_metrics
 
     model_json, fmu, _ = built["rvr", version]

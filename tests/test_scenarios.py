@@ -10,7 +10,7 @@ import pytest
 
 from shipid.cli import main as shipid_main
 from shipid.autopilot.cosim import CosimResult, FMUShip, TankShip
-from shipid.autopilot.maneuvers import design_from_ship
+from shipid.autopilot.adapter_maneuvers import design_from_ship
 from shipid.identification.identify import identify
 from shipid.autopilot.scenarios import (SCENARIOS, LineOfSight, compare_ships, get_scenario,
                               heading_metrics, run_course_change_comparison, run_scenario,

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from shipid.autopilot.cosim import ModelShip
-from shipid.autopilot.maneuvers import zigzag_record
+from shipid.autopilot.adapter_maneuvers import zigzag_record
 from shipid.conventions import INPUTS, OUTPUTS, STATE, STATE_UNITS
 from shipid.errors import DivergenceError, ModelError
 from shipid.identification.refine import _simulate_batch
@@ -127,7 +127,7 @@ def test_fmu_maneuver_runner_equals_the_model(tmp_path):
     pytest.importorskip("fmpy")
     from fmu_builder import build
 
-    from shipid.autopilot.maneuvers import fmu_maneuver
+    from shipid.autopilot.adapter_maneuvers import fmu_maneuver
 
     model = _load("kcs_rvr")
     fmu = build(MODELS / "kcs_rvr.json", tmp_path / "KCS.fmu", fmi_version=2)

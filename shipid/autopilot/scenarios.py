@@ -45,7 +45,7 @@ import numpy as np
 
 from shipid.autopilot.design import HeadingAutopilot
 from shipid.autopilot.cosim import CosimResult, run_closed_loop
-from shipid.autopilot.maneuvers import RUDDER_LIMIT_DEG, design_from_ship
+from shipid.autopilot.adapter_maneuvers import RUDDER_LIMIT_DEG, design_from_ship
 from shipid_common.files import atomic_write
 
 DEG = math.pi / 180.0
@@ -406,7 +406,7 @@ def run_comparison(fmu_path, tank: str = "kcs", scenarios=("course-change-20",),
     """The identified FMU and the tank ship under one autopilot, over a list of scenarios.
 
     The autopilot is designed once, from a Nomoto fit of a 20/20 zigzag of the **identified
-    FMU** (:func:`shipid.autopilot.maneuvers.design_from_ship`), with the tank ship's rudder rate and a rudder limit of
+    FMU** (:func:`shipid.autopilot.adapter_maneuvers.design_from_ship`), with the tank ship's rudder rate and a rudder limit of
     ``rudder_limit_deg``; both ships start in straight running at the tank ship's ``u0``.
 
     Parameters

@@ -10,14 +10,14 @@ starboard). The rudder program of :mod:`shipid.rudder` reads the FMU's outputs a
 communication step, its order goes through the rate-limited steering gear, and the rudder is
 held over each step exactly as ``ShipModel.simulate`` does; so the FMU's maneuver equals the
 Python model's, overshoots included. The library call is
-:func:`shipid.autopilot.maneuvers.fmu_maneuver`; this module parses, calls and prints.
+:func:`shipid.autopilot.adapter_maneuvers.fmu_maneuver`; this module parses, calls and prints.
 """
 from __future__ import annotations
 
 import json
 import math
 
-from shipid.autopilot.maneuvers import fmu_maneuver
+from shipid.autopilot.adapter_maneuvers import fmu_maneuver
 from shipid.cli._options import check_steps, finite_float, positive_float
 
 
