@@ -58,13 +58,14 @@ def connect_scheduler(address: str, timeout: float | None = None):
     ConnectionError
         When no scheduler answers at ``address`` within ``timeout`` (or the address is not one).
     ValueError
-        When the package ``distributed`` is not installed.
+        When the package ``distributed`` is not installed (the extra ``shipid[cluster]``).
     """
     try:
         from distributed import Client
     except ImportError:
-        raise ValueError(f"scheduler {address!r}: running on a Dask cluster needs the package "
-                         "'distributed' (pip install distributed)") from None
+        raise ValueError(f"scheduler {address!r}: the Dask scheduler needs shipid[cluster] "
+                         "(the package 'distributed' is not installed): "
+                         "pip install 'shipid[cluster]'") from None
     timeout = SCHEDULER_TIMEOUT_S if timeout is None else timeout
     try:
         return Client(address, timeout=timeout)
