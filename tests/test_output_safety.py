@@ -226,7 +226,6 @@ def test_os_errors_of_the_work_are_one_line(here, capsys, monkeypatch):
         raise PermissionError(errno.EACCES, "Permission denied", str(path))
 
     monkeypatch.setattr(shipid.records.io, "read_record", denied)
-    monkeypatch.setattr("shipid.cli.metrics.read_record", denied)
     assert shipid_main(["metrics", "zz10.csv"]) == 2
     assert _one_line(capsys) == "shipid metrics: error: zz10.csv: Permission denied\n"
     import fmu_builder.inputs

@@ -7,7 +7,12 @@ import math
 import sys
 
 from shipid.cli._options import finite_float, positive_float
-from shipid.autopilot.scenarios import RUDDER_LIMIT_DEG, SCENARIOS, get_scenario, run_comparison
+from shipid.autopilot.adapter_maneuvers import RUDDER_LIMIT_DEG
+
+#: The names of :data:`shipid.autopilot.scenarios.SCENARIOS` (tests/test_cli_startup.py checks
+#: they agree), written out so that building the parser imports no numerics.
+SCENARIO_NAMES = ("course-change-10", "course-change-20", "course-change-45", "keeping-constant",
+                  "keeping-varying", "keeping-noise", "waypoints")
 
 #: Metrics printed in the table (the JSON has all of them).
 TABLE = ("overshoot_deg", "settling_time_s", "rms_heading_error_deg", "max_heading_error_deg",
@@ -22,7 +27,7 @@ def register(subparsers) -> None:
         description="Design a PID heading autopilot (Nomoto fit of a 20/20 zigzag of the FMU, "
         "pole placement) and co-simulate the FMU (fmpy) and the virtual tank's ship under it "
         "over course changes, course keeping and waypoint following; print the metrics of "
-        "both. Scenarios: " + ", ".join(SCENARIOS) + ".",
+        "both. Scenarios: " + ", ".join(SCENARIO_NAMES) + ".",
     )
     parser.add_argument("fmu", metavar="FMU", help="ship FMU (input delta; outputs u v r psi x y)")
     parser.add_argument("--tank", default="kcs", choices=("kcs", "kvlcc2"),
@@ -51,6 +56,8 @@ def _jsonable(value):
 
 
 def run(args) -> int:
+    from shipid.autopilot.scenarios import SCENARIOS, get_scenario, run_comparison
+
     if args.course_change is not None:
         names = [f"course-change-{args.course_change:g}"]
     elif args.scenario in (None, ""):

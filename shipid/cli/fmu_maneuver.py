@@ -17,7 +17,6 @@ from __future__ import annotations
 import json
 import math
 
-from shipid.autopilot.adapter_maneuvers import fmu_maneuver
 from shipid.cli._options import check_steps, finite_float, positive_float
 
 
@@ -43,6 +42,7 @@ def register(subparsers):
 
 
 def run(args) -> int:
+    from shipid.autopilot.adapter_maneuvers import fmu_maneuver
     from shipid_common.files import check_output
     from shipid.evaluation.metrics import maneuver_metrics
 

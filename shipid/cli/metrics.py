@@ -4,8 +4,7 @@ from __future__ import annotations
 import json
 import sys
 
-from shipid.records.io import FORMATS, read_record
-from shipid.evaluation.metrics import maneuver_metrics
+from shipid.records.io import FORMATS
 
 
 def register(subparsers) -> None:
@@ -25,6 +24,9 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     """Compute and print the metrics of every file; returns the exit status."""
+    from shipid.evaluation.metrics import maneuver_metrics
+    from shipid.records.io import read_record
+
     rows = [maneuver_metrics(read_record(path, format=args.format)) for path in args.files]
     if args.json:
         for row in rows:

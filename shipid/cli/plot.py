@@ -5,7 +5,7 @@ import sys
 from pathlib import Path
 
 from shipid.cli._options import positive_int
-from shipid.records.io import FORMATS, read_record
+from shipid.records.io import FORMATS
 
 
 def register(subparsers) -> None:
@@ -26,6 +26,7 @@ def run(args) -> int:
     """Read the record and write its figure; prints the PNG's path."""
     from shipid_common.files import check_output
     from shipid.evaluation.plotting import save_record_plot
+    from shipid.records.io import read_record
 
     output = Path(args.output) if args.output else Path(Path(args.file).stem + ".png")
     check_output(args.output or output, [args.file])

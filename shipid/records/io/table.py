@@ -46,7 +46,6 @@ import re
 from pathlib import Path
 
 import numpy as np
-from scipy.integrate import cumulative_trapezoid
 
 from shipid.errors import RecordError
 from shipid.records.io._text import body_speeds, check_time, earth_velocities, parse_table
@@ -280,6 +279,8 @@ def read_table(path, *, ship: str, lpp: float, scale: float = 1.0, rudder_conven
             xdot, ydot = col["xdot"], col["ydot"]
         else:
             xdot, ydot = earth_velocities(psi, u, v)
+        from scipy.integrate import cumulative_trapezoid  # here: shipid --help stays light
+
         x, y = (cumulative_trapezoid(w, t, initial=0.0) for w in (xdot, ydot))
         derived["x, y"] = "earth-fixed velocity integrated (trapezoid) from (0, 0)"
     if "n" in col:
