@@ -22,3 +22,28 @@ def test_building_the_parser_imports_no_heavy_library():
 
 def test_the_autopilot_help_names_every_scenario_of_the_suite():
     assert SCENARIO_NAMES == tuple(SCENARIOS)
+
+
+
+def _subcommand_help(name):
+    """The help of ``shipid NAME`` with its whitespace made single spaces."""
+    import argparse
+
+    from shipid.cli import build_parser
+
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    return " ".join(sub.choices[name].format_help().split())
+
+
+def test_help_shows_a_default_only_where_there_is_one():
+    text = _subcommand_help("identify")
+    assert "--every EVERY keep every k-th sample (default: 1) --pairing" in text
+    assert "--method {rvm,eps-svr,nu-svr} kernel regressor (default: rvm) --gamma" in text
+    # a default of None or False is not shown
+    assert "--gamma GAMMA RBF width(s), e.g. 0.176,0.0312,0.0442 --C C" in text
+    assert "--tune grid search by dynamic simulation on --holdout (nu-SVR paper) --holdout" in text
+    # a help that names its default keeps its own words only
+    assert ("of u,v,r,psi,x,y (default u,v,r,psi; add x,y to fit the measured track as well) "
+            "--refine-prior") in text
+    # a list default is shown as it is typed
+    assert "or turning -35 (default: other) --columns" in _subcommand_help("convert")

@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 
 from shipid import __version__
+from shipid.cli._options import DefaultsHelpFormatter
 from shipid.errors import ModelError, RecordError
 from shipid_common.files import describe_os_error
 
@@ -24,6 +25,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="shipid",
         description="Identify sparse ship maneuvering models from free-running records.",
+        formatter_class=DefaultsHelpFormatter,
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     subparsers = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -32,6 +34,8 @@ def build_parser() -> argparse.ArgumentParser:
             continue
         module = importlib.import_module(f"{__name__}.{info.name}")
         module.register(subparsers)
+    for subparser in subparsers.choices.values():  # every option's help shows its default
+        subparser.formatter_class = DefaultsHelpFormatter
     return parser
 
 

@@ -26,6 +26,7 @@ from shipid.conventions import MAX_STEPS, check_steps
 from shipid.errors import ModelError
 
 __all__ = [
+    "DefaultsHelpFormatter",
     "MAX_STEPS",
     "check_steps",
     "finite_float",
@@ -139,3 +140,26 @@ def time_window(text: str) -> tuple:
     if t0 is not None and t1 is not None and not t0 < t1:
         raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}")
     return (t0, t1)
+
+
+class DefaultsHelpFormatter(argparse.HelpFormatter):
+    """The help formatter of every ``shipid`` parser: an option's help ends with its default.
+
+    Like :class:`argparse.ArgumentDefaultsHelpFormatter`, but ``(default: ...)`` is added only
+    where it says something: not for a default of ``None`` or ``False`` (an option that is off
+    unless given), not for positional arguments, and not where the help already names its
+    default (``(default 0.1)``, ``(default: detect)``). A list default is shown as it is typed
+    (``--maneuver other``, not ``['other']``).
+    """
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        default = action.default
+        if (not action.option_strings or default is None or default is False
+                or default is argparse.SUPPRESS or "default" in text.lower()):
+            return text
+        if isinstance(default, (list, tuple)):
+            shown = " ".join(str(v) for v in default).replace("%", "%%")
+        else:
+            shown = "%(default)s"
+        return f"{text} (default: {shown})"

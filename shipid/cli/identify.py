@@ -19,7 +19,7 @@ def register(subparsers):
                     "space; give one value or three comma-separated values (u, v, r).")
     p.add_argument("records", nargs="+", metavar="RECORD", help="record files (any supported format)")
     p.add_argument("--format", default=None, help="force the record format (default: detect)")
-    p.add_argument("--method", choices=METHODS, default="rvm")
+    p.add_argument("--method", choices=METHODS, default="rvm", help="kernel regressor")
     p.add_argument("--gamma", type=per_output(nonnegative_float), default=None, help="RBF width(s), e.g. 0.176,0.0312,0.0442")
     p.add_argument("--C", dest="C", type=per_output(positive_float), default=None, help="SVR penalty(ies), e.g. 5,5,4.5")
     p.add_argument("--epsilon", type=per_output(nonnegative_float), default=None, help="eps-SVR tube width(s)")
@@ -38,7 +38,8 @@ def register(subparsers):
                    help="rudder of the same sample, or of the next (RVM paper)")
     p.add_argument("--resample-dt", type=positive_float, default=None, help="resample to this step, s")
     p.add_argument("--smoothing", type=nonnegative_float, default=None, help="smoothing spline parameter")
-    p.add_argument("--integrator", choices=("euler", "rk4"), default="euler")
+    p.add_argument("--integrator", choices=("euler", "rk4"), default="euler",
+                   help="integration scheme of the model")
     p.add_argument("--dt", type=positive_float, default=None, help="model step, s (default: sample step)")
     p.add_argument("--tune", action="store_true",
                    help="grid search by dynamic simulation on --holdout (nu-SVR paper)")
