@@ -12,12 +12,13 @@ autopilot.
 """
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 BACKENDS = ("c", "pythonfmu")
 
 
-def build(model_json, out_fmu, backend: str = "c", fmi_version: int = 2) -> Path:
+def build(model_json, out_fmu, backend: str = "c", fmi_version: int = 2, stop_time: float | None = None) -> Path:
     """Build an FMU from a shipid model JSON.
 
     Parameters
@@ -30,16 +31,26 @@ def build(model_json, out_fmu, backend: str = "c", fmi_version: int = 2) -> Path
         ``"c"``: native shared library compiled with the system C compiler (FMI 2 or 3);
         ``"pythonfmu"``: a PythonFMU FMU (FMI 2).
     fmi_version : {2, 3}
+    stop_time : float, optional
+        Stop time of the C FMU's DefaultExperiment, s (default 100); positive and finite.
+        The pythonfmu backend writes its own and refuses one.
 
     Returns
     -------
     Path
         The FMU written.
     """
+    if stop_time is not None and not (isinstance(stop_time, (int, float)) and math.isfinite(stop_time)
+                                      and stop_time > 0):
+        raise ValueError(f"stop_time {stop_time!r}; expected a positive finite DefaultExperiment stop time in s")
     if backend == "c":
         from fmu_builder.c_backend import build as build_c
 
-        return build_c(model_json, out_fmu, fmi_version=int(fmi_version))
+        return build_c(model_json, out_fmu, fmi_version=int(fmi_version),
+                       stop_time=100.0 if stop_time is None else float(stop_time))
+    if stop_time is not None and backend == "pythonfmu":
+        raise ValueError(f"stop_time {stop_time!r} with backend 'pythonfmu'; expected none: only the c "
+                         "backend writes a DefaultExperiment stop time")
     if backend == "pythonfmu":
         try:
             from fmu_builder.pythonfmu_backend import build as build_py

@@ -15,6 +15,7 @@ builds the shared library, and the FMU archive holds::
 """
 from __future__ import annotations
 
+import math
 import os
 import platform
 import re
@@ -116,7 +117,7 @@ def build(model_json, out_fmu, fmi_version: int = 2, model_identifier: str | Non
     cc : str, optional
         C compiler (default ``$CC`` or ``cc``).
     stop_time : float
-        DefaultExperiment stop time, s.
+        DefaultExperiment stop time, s (positive and finite).
 
     Returns
     -------
@@ -129,9 +130,13 @@ def build(model_json, out_fmu, fmi_version: int = 2, model_identifier: str | Non
         The model file is not a valid shipid model.
     FMUBuildError
         Unknown FMI version, unsupported platform or a compiler error.
+    ValueError
+        ``stop_time`` is not a positive finite number.
     """
     if fmi_version not in FMI_VERSIONS:
         raise FMUBuildError(f"fmi_version {fmi_version!r}, expected one of {FMI_VERSIONS}")
+    if not (isinstance(stop_time, (int, float)) and math.isfinite(stop_time) and stop_time > 0):
+        raise ValueError(f"stop_time {stop_time!r}; expected a positive finite DefaultExperiment stop time in s")
     model = load_model(model_json)
     out_fmu = Path(out_fmu)
     ident = check_identifier(model_identifier or model_identifier_for(out_fmu))

@@ -2,7 +2,7 @@
 
 ::
 
-    fmu-builder build model.json -o KCS.fmu [--backend c|pythonfmu] [--fmi-version 2|3]
+    fmu-builder build model.json -o KCS.fmu [--backend c|pythonfmu] [--fmi-version 2|3] [--stop-time S]
     fmu-builder validate KCS.fmu [--model model.json] [--trusted]
     fmu-builder rudder-csv --turn -35 --duration 60 --step 0.5 -o turn35.csv
 """
@@ -19,7 +19,8 @@ def _build(args) -> int:
     from fmu_builder import build
 
     check_output(args.output, [args.model_json])
-    path = build(args.model_json, args.output, backend=args.backend, fmi_version=args.fmi_version)
+    path = build(args.model_json, args.output, backend=args.backend, fmi_version=args.fmi_version,
+                 stop_time=args.stop_time)
     print(f"wrote {path} ({args.backend} backend, FMI {args.fmi_version}.0)")
     return 0
 
@@ -63,6 +64,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="c: native shared library (default); pythonfmu: a PythonFMU FMU")
     p.add_argument("--fmi-version", type=int, choices=(2, 3), default=2,
                    help="FMI version of the co-simulation interface (default 2)")
+    p.add_argument("--stop-time", type=float, default=None, metavar="S",
+                   help="stop time of the DefaultExperiment, s (c backend; default 100)")
     p.set_defaults(func=_build)
     p = sub.add_parser("validate", help="validate an FMU (fmpy, fmutool, value references, outputs)")
     p.add_argument("fmu", help="FMU to check")

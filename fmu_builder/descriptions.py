@@ -3,22 +3,60 @@
 
 The variables come from the one table :data:`fmu_builder.ship_variables.TABLE`; the texts from
 the model file are escaped (the ship's name, the provenance), everything else is generated.
+
+The identity attributes of the description:
+
+- ``version``: the first 12 hex digits of the model's sha256 (of its canonical JSON, the hash
+  the ``guid`` / ``instantiationToken`` is made of): two FMUs of one model carry one version,
+  any change of a number gives another; a date would not tell two models of one day apart.
+- ``author``: ``"shipid"`` (the tool that identified the model; who ran it is in the provenance).
+- ``copyright`` and ``license``: the FMU carries the model of whoever identified it, under their
+  terms, which fmu_builder cannot know; the C sources in ``sources/`` are fmu_builder's (MIT).
+  Both attributes say so and point at ``documentation/index.html``.
+- ``generationTool``: :data:`GENERATION_TOOL` with the installed shipid version
+  (:func:`generation_tool`).
 """
 from __future__ import annotations
 
 import html
+import importlib.metadata
 import json
+import math
 from datetime import datetime, timezone
 from xml.sax.saxutils import quoteattr
 
 from fmu_builder.c_layout import check_identifier, template
 from fmu_builder.model_json import OUTPUTS, ModelData
-from fmu_builder.ship_variables import STATE_UNITS, Variable, variables
+from fmu_builder.ship_variables import INTEGRATORS, STATE_UNITS, Variable, rudder_limit, variables
 
-__all__ = ["GENERATION_TOOL", "UNITS", "render_build_description", "render_documentation",
+__all__ = ["AUTHOR", "COPYRIGHT", "DISPLAY_UNIT_FACTORS", "GENERATION_TOOL", "LICENSE", "UNITS",
+           "generation_tool", "model_version", "render_build_description", "render_documentation",
            "render_model_description"]
 
 GENERATION_TOOL = "shipid fmu_builder (C backend)"
+AUTHOR = "shipid"
+COPYRIGHT = ("the model: whoever identified it (see documentation/index.html and the provenance in "
+             "resources/model.json); the C sources: the shipid authors")
+LICENSE = ("the model: the terms of whoever identified it (see documentation/index.html); "
+           "the C sources (fmu_builder): MIT")
+#: Knots per m/s (1 kn = 1852 m / 3600 s).
+_KNOTS_PER_M_S = 3600.0 / 1852.0
+
+
+def generation_tool() -> str:
+    """``"shipid <version> fmu_builder (C backend)"``: the version of the installed shipid
+    distribution (read from its metadata: fmu_builder imports nothing of shipid), or
+    ``unknown`` when none is installed."""
+    try:
+        version = importlib.metadata.version("shipid")
+    except importlib.metadata.PackageNotFoundError:
+        version = "unknown"
+    return GENERATION_TOOL.replace("shipid ", f"shipid {version} ", 1)
+
+
+def model_version(model: ModelData) -> str:
+    """The ``version`` attribute: the first 12 hex digits of the model's sha256."""
+    return model.sha256[:12]
 
 
 def _xml_number(value) -> str:
@@ -36,8 +74,12 @@ def _variable_xml(var: Variable, fmi_version: int) -> str:
     if var.initial is not None and var.causality != "input":
         attrs.append(f'initial="{var.initial}"')
     type_attrs = []
+    if var.declared_type and fmi_version == 2:
+        type_attrs.append(f'declaredType="{var.declared_type}"')
     if var.unit:
         type_attrs.append(f'unit="{var.unit}"')
+    if var.display_unit:
+        type_attrs.append(f'displayUnit="{var.display_unit}"')
     if var.min is not None:
         type_attrs.append(f'min="{_xml_number(var.min)}"')
     if var.max is not None:
@@ -48,7 +90,9 @@ def _variable_xml(var: Variable, fmi_version: int) -> str:
             start = bool(start)
         type_attrs.append(f'start="{_xml_number(start)}"')
     if fmi_version == 2:
-        inner = f"<{var.type}" + "".join(" " + a for a in type_attrs) + "/>"
+        # an Integer with an enumeration type is an FMI 2 Enumeration (set with fmi2SetInteger)
+        tag = "Enumeration" if var.declared_type else var.type
+        inner = f"<{tag}" + "".join(" " + a for a in type_attrs) + "/>"
         return ("    <ScalarVariable " + " ".join(attrs) + ">\n      " + inner
                 + "\n    </ScalarVariable>")
     tag = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean"}[var.type]
@@ -59,6 +103,9 @@ UNITS = {
     "m": {"m": 1}, "s": {"s": 1}, "m/s": {"m": 1, "s": -1}, "m/s2": {"m": 1, "s": -2},
     "rad": {"rad": 1}, "rad/s": {"s": -1, "rad": 1}, "rad/s2": {"s": -2, "rad": 1},
 }
+#: unit -> (display unit, factor): display value = factor * value (FMI 2 and 3 alike).
+DISPLAY_UNIT_FACTORS = {"rad": ("deg", 180.0 / math.pi), "rad/s": ("deg/s", 180.0 / math.pi),
+                        "m/s": ("kn", _KNOTS_PER_M_S)}
 
 
 def _unit_definitions(used: list[str]) -> str:
@@ -66,9 +113,23 @@ def _unit_definitions(used: list[str]) -> str:
     for name in UNITS:
         if name in used:
             base = " ".join(f'{k}="{v}"' for k, v in UNITS[name].items())
-            rows.append(f'    <Unit name="{name}">\n      <BaseUnit {base}/>\n    </Unit>')
+            inner = [f"      <BaseUnit {base}/>"]
+            if name in DISPLAY_UNIT_FACTORS:
+                display, factor = DISPLAY_UNIT_FACTORS[name]
+                inner.append(f'      <DisplayUnit name="{display}" factor="{_xml_number(factor)}"/>')
+            rows.append(f'    <Unit name="{name}">\n' + "\n".join(inner) + "\n    </Unit>")
     rows.append("  </UnitDefinitions>")
     return "\n".join(rows)
+
+
+def _type_definitions(fmi_version: int) -> str:
+    """The enumeration type ``Integrator`` of FMI 2 (FMI 3 declares ``integrator`` an Int32)."""
+    if fmi_version != 2:
+        return ""
+    items = "\n".join(f"        <Item name={quoteattr(name)} value=\"{value}\" description={quoteattr(text)}/>"
+                      for name, value, text in INTEGRATORS)
+    return ("  <TypeDefinitions>\n    <SimpleType name=\"Integrator\" description=\"integration method\">\n"
+            f"      <Enumeration>\n{items}\n      </Enumeration>\n    </SimpleType>\n  </TypeDefinitions>\n")
 
 
 def render_model_description(model: ModelData, fmi_version: int, model_identifier: str,
@@ -109,7 +170,12 @@ def render_model_description(model: ModelData, fmi_version: int, model_identifie
         model_name=html.escape(model.ship, quote=True),
         token=model.token,
         description=html.escape(description, quote=True),
-        generation_tool=GENERATION_TOOL,
+        generation_tool=html.escape(generation_tool(), quote=True),
+        version=model_version(model),
+        author=AUTHOR,
+        copyright=html.escape(COPYRIGHT, quote=True),
+        license=html.escape(LICENSE, quote=True),
+        type_definitions=_type_definitions(fmi_version),
         date=datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
         model_identifier=model_identifier,
         source_files=files,
@@ -131,6 +197,21 @@ def render_build_description(model_identifier: str, source_files: list[str]) -> 
                                                            source_files=files)
 
 
+#: The inputs of the training envelope, in the model JSON's order: (name, unit, display unit, factor).
+_ENVELOPE = (("u", "m/s", "kn", _KNOTS_PER_M_S), ("v", "m/s", "kn", _KNOTS_PER_M_S),
+             ("r", "rad/s", "deg/s", 180.0 / math.pi), ("delta", "rad", "deg", 180.0 / math.pi))
+
+
+def _envelope_rows(model: ModelData) -> str:
+    """The training envelope as table rows: each input's range in its unit and display unit."""
+    rows = []
+    for k, (name, unit, display, factor) in enumerate(_ENVELOPE):
+        low, high = model.envelope_low[k], model.envelope_high[k]
+        rows.append(f"<tr><td>training range of {name}</td><td>{low:.6g} .. {high:.6g} {unit} "
+                    f"({low * factor:.4g} .. {high * factor:.4g} {display})</td></tr>")
+    return "\n".join(rows)
+
+
 def render_documentation(model: ModelData, fmi_version: int) -> str:
     """``documentation/index.html``: variables, units and provenance."""
     rows = "\n".join(
@@ -148,7 +229,10 @@ def render_documentation(model: ModelData, fmi_version: int) -> str:
             "; monomials " + ", ".join(str(e[k].n_monomials) for k in OUTPUTS)
             if any(e[k].n_monomials for k in OUTPUTS) else ""),
         estimators=html.escape(", ".join(e[k].estimator or "?" for k in OUTPUTS)),
-        envelope=html.escape(f"low {model.envelope_low}, high {model.envelope_high}"),
+        envelope=_envelope_rows(model),
+        limit_deg=f"{math.degrees(rudder_limit(model)):.6g}",
+        version=model_version(model),
+        license=html.escape(LICENSE),
         method=model.method,
         dt=_xml_number(model.dt),
         sha256=model.sha256,

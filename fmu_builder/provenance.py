@@ -2,8 +2,8 @@
 
 The packed model JSON must pass the shared validator (:func:`shipid_common.model_format.check_model`)
 and what the FMU holds must be byte for byte what fmu_builder generates from that model: for a C
-FMU every file of ``sources/`` and ``modelDescription.xml`` (all but its generation date), for a
-pythonfmu FMU the slave script and PythonFMU's own binary.
+FMU every file of ``sources/`` and ``modelDescription.xml`` (all but its generation date and
+``generationTool``, which names the shipid version that built it), for a pythonfmu FMU the slave script and PythonFMU's own binary.
 """
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ __all__ = ["NOT_LOADED", "provenance_problems"]
 
 #: the end of every provenance problem: the FMU's binary is not loaded
 NOT_LOADED = "; the binary is not loaded"
-_DATE = re.compile(r'generationDateAndTime="[^"]*"')
+_DATE = re.compile(r'generation(?:DateAndTime|Tool)="[^"]*"')
 
 
 def provenance_problems(fmu_path: Path) -> list[Problem]:

@@ -8,10 +8,11 @@ the other sources, so that a rebuild from ``sources/`` alone compiles.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
-__all__ = ["ACC_UNITS", "STATE_TEXT", "STATE_UNITS", "TABLE", "VR_HEADER", "Variable", "render_vr_header",
-           "variables"]
+__all__ = ["ACC_UNITS", "DISPLAY_UNITS", "INTEGRATORS", "MAX_RUDDER_RAD", "STATE_TEXT", "STATE_UNITS", "TABLE",
+           "VR_HEADER", "Variable", "render_vr_header", "rudder_limit", "variables"]
 
 #: The generated header of the value references (``sources/sm_vr.h``).
 VR_HEADER = "sm_vr.h"
@@ -23,6 +24,15 @@ STATE_TEXT = {
     "x": "position north (earth frame)", "y": "position east (earth frame)",
 }
 ACC_UNITS = {"u": "m/s2", "v": "m/s2", "r": "rad/s2"}
+#: The display unit a variable names (the unit definitions declare each one's factor).
+DISPLAY_UNITS = {"delta": "deg", "psi": "deg", "psi0": "deg", "r": "deg/s", "r0": "deg/s",
+                 "u": "kn", "v": "kn", "u0": "kn", "v0": "kn"}
+#: The items of the enumeration ``integrator`` (name, value, description), as shipmodel.h numbers them.
+INTEGRATORS = (("euler", 0, "explicit Euler"), ("rk4", 1, "classical Runge-Kutta of order 4"))
+#: The largest rudder angle the engine accepts at run time (``SM_MAX_RUDDER`` of shipmodel.h), rad.
+MAX_RUDDER_RAD = math.pi / 2
+#: The steering limit of a model that stores none, and the least one (as shipid.rudder.steering_gear).
+_DEFAULT_LIMIT_RAD = math.radians(35.0)
 _STD = {"std_du": "u", "std_dv": "v", "std_dr": "r"}
 
 #: (name, value reference, type, causality, variability, unit), in the order of the model
@@ -55,12 +65,33 @@ class Variable:
     initial: str | None = None
     min: object = None
     max: object = None
+    display_unit: str | None = None
+    declared_type: str | None = None  # FMI 2: the enumeration type (TypeDefinitions) of an Integer
+
+
+def rudder_limit(model) -> float:
+    """The steering limit of ``model``, rad: the bound ``delta`` declares as min/max.
+
+    The limit of the model's provenance (``provenance["rudder"]["limit_rad"]``), raised to 35 deg
+    as ``shipid.rudder.steering_gear`` raises it (a model trained on 20 deg zigzags still turns at
+    35 deg), and at most pi/2, the largest angle the engine accepts at run time. A stored limit
+    that is not a positive finite number is ignored (35 deg).
+    """
+    info = model.provenance.get("rudder") if isinstance(model.provenance, dict) else None
+    stored = info.get("limit_rad") if isinstance(info, dict) else None
+    limit = _DEFAULT_LIMIT_RAD
+    if isinstance(stored, (int, float)) and not isinstance(stored, bool) and math.isfinite(stored) and stored > 0:
+        limit = max(float(stored), _DEFAULT_LIMIT_RAD)
+    return min(limit, MAX_RUDDER_RAD)
 
 
 def _details(name: str, model) -> dict:
     """The model-dependent part of a variable: its description, start value, initial, bounds."""
     if name == "delta":
-        return dict(description="rudder angle, MMG sign: positive turns to starboard", start=0.0)
+        limit = rudder_limit(model)
+        return dict(description=f"rudder angle, MMG sign: positive turns to starboard; declared within the "
+                                f"steering limit +-{math.degrees(limit):.6g} deg (the engine refuses only "
+                                "beyond +-90 deg)", start=0.0, min=-limit, max=limit)
     if name in STATE_TEXT:
         return dict(description=STATE_TEXT[name], initial="calculated")
     if name[:-1] in STATE_TEXT:
@@ -68,7 +99,8 @@ def _details(name: str, model) -> dict:
                     initial="exact")
     if name == "dt":
         return dict(description="internal integration step; a communication interval H takes "
-                                "ceil(H/dt - 1e-9) equal sub-steps", start=model.dt, initial="exact", min=0.0)
+                                "ceil(H/dt - 1e-9) equal sub-steps; must be > 0 (0 is refused)",
+                    start=model.dt, initial="exact")
     if name in _STD:
         has = model.expansions[_STD[name]].has_variance
         return dict(description=f"predictive standard deviation of d{_STD[name]}/dt (RVR)"
@@ -76,7 +108,8 @@ def _details(name: str, model) -> dict:
                     initial="calculated")
     if name == "integrator":
         return dict(description="integrator: 0 explicit Euler, 1 classical RK4",
-                    start=0 if model.method == "euler" else 1, initial="exact", min=0, max=1)
+                    start=0 if model.method == "euler" else 1, initial="exact", min=0, max=1,
+                    declared_type="Integrator")
     if name == "out_of_envelope":
         return dict(description="true while (u, v, r, delta) lie outside the training range",
                     initial="calculated")
@@ -93,7 +126,8 @@ def variables(model, fmi_version: int) -> list[Variable]:
     fmi_version : {2, 3}
         FMI 3 declares the independent variable ``time`` first; FMI 2 has none.
     """
-    out = [Variable(name, vr, type_, causality, variability, unit, **_details(name, model))
+    out = [Variable(name, vr, type_, causality, variability, unit, display_unit=DISPLAY_UNITS.get(name),
+                    **_details(name, model))
            for name, vr, type_, causality, variability, unit in TABLE if causality != "independent"]
     if fmi_version == 3:
         name, vr, type_, causality, variability, unit = TABLE[-1]
