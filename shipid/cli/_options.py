@@ -22,13 +22,8 @@ from __future__ import annotations
 import argparse
 import math
 
-from shipid.conventions import MAX_STEPS, check_steps
-from shipid.errors import ModelError
-
 __all__ = [
     "DefaultsHelpFormatter",
-    "MAX_STEPS",
-    "check_steps",
     "finite_float",
     "float_list",
     "fraction",
@@ -41,6 +36,7 @@ __all__ = [
     "positive_int",
     "time_window",
 ]
+
 
 def _named(check, expected: str):
     check.expected = expected

@@ -17,7 +17,8 @@ from __future__ import annotations
 import json
 import math
 
-from shipid.cli._options import check_steps, finite_float, positive_float
+from shipid.cli._options import finite_float, positive_float
+from shipid.conventions import check_steps
 
 
 def register(subparsers):

@@ -5,8 +5,10 @@ import json
 import math
 import warnings
 
-from shipid.cli._options import check_steps, open_fraction, positive_float
 from pathlib import Path
+
+from shipid.cli._options import open_fraction, positive_float
+from shipid.conventions import check_steps
 
 
 def register(subparsers):

@@ -3,7 +3,8 @@ from __future__ import annotations
 
 import sys
 
-from shipid.cli._options import check_steps, nonnegative_float, nonnegative_int, positive_float
+from shipid.cli._options import nonnegative_float, nonnegative_int, positive_float
+from shipid.conventions import check_steps
 from shipid.records.maneuvers import Maneuver
 
 
