@@ -43,26 +43,27 @@ def _c_double(value: float) -> str:
     return text
 
 
-def _c_array(name: str, values: list) -> str:
-    if not values:
-        values = [0.0]  # C has no empty arrays; n_vectors = 0 keeps it unread
-    body = ",\n    ".join(", ".join(_c_double(v) for v in values[i:i + 4])
-                          for i in range(0, len(values), 4))
-    return f"static const double {name}[{len(values)}] = {{\n    {body}\n}};\n"
-
-
 def _c_int(value) -> str:
     if isinstance(value, bool) or not isinstance(value, int) or not -2**31 < value < 2**31:
         raise FMUBuildError(f"an integer for the C source: expected a C int, got {value!r}")
     return str(value)
 
 
-def _c_int_array(name: str, values: list) -> str:
+def _c_table(ctype: str, literal, name: str, values: list) -> str:
+    """``static const <ctype> name[n] = {...};``, four ``literal(v)`` a line."""
     if not values:
-        values = [0]  # C has no empty arrays; n_monomials = 0 keeps it unread
-    body = ",\n    ".join(", ".join(_c_int(v) for v in values[i:i + 4])
+        values = [0]  # C has no empty arrays; a count of 0 (n_vectors, n_monomials) keeps it unread
+    body = ",\n    ".join(", ".join(literal(v) for v in values[i:i + 4])
                           for i in range(0, len(values), 4))
-    return f"static const int {name}[{len(values)}] = {{\n    {body}\n}};\n"
+    return f"static const {ctype} {name}[{len(values)}] = {{\n    {body}\n}};\n"
+
+
+def _c_array(name: str, values: list) -> str:
+    return _c_table("double", _c_double, name, values)
+
+
+def _c_int_array(name: str, values: list) -> str:
+    return _c_table("int", _c_int, name, values)
 
 
 def _c_bytes(text: str) -> tuple[int, str]:
