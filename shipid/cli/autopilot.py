@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 
-from shipid.cli._options import finite_float, positive_float
 from shipid.autopilot.adapter_maneuvers import RUDDER_LIMIT_DEG
+from shipid.cli._options import finite_float, positive_float
+from shipid.errors import ModelError
 
 #: The names of :data:`shipid.autopilot.scenarios.SCENARIOS` (tests/test_cli_startup.py checks
 #: they agree), written out so that building the parser imports no numerics.
@@ -64,20 +64,12 @@ def run(args) -> int:
         names = ["course-change-20"]
     elif args.scenario == "all":
         names = list(SCENARIOS)
-    else:
-        try:
-            names = [get_scenario(args.scenario).name]
-        except ValueError as err:
-            print(f"shipid autopilot: error: {err}", file=sys.stderr)
-            return 2
-    if not (args.step > 0 and math.isfinite(args.step)):
-        print(f"shipid autopilot: error: --step must be a positive time in s, got {args.step!r}",
-              file=sys.stderr)
-        return 2
-    if not (0 < args.rudder_limit <= 90):
-        print(f"shipid autopilot: error: --rudder-limit must be in (0, 90] deg, got {args.rudder_limit!r}",
-              file=sys.stderr)
-        return 2
+    else:  # an unknown name: get_scenario's ValueError, printed by shipid.cli.main
+        names = [get_scenario(args.scenario).name]
+    # --step and --rudder-limit are positive and finite (their option types); the design refuses
+    # a limit beyond 90 deg too, but only after the FMU's zigzag: refused here before the work
+    if args.rudder_limit > 90:
+        raise ModelError(f"--rudder-limit must be in (0, 90] deg, got {args.rudder_limit!r}")
     if args.figures is not None:  # before the design and the co-simulations
         from shipid_common.files import check_output_folder
 
