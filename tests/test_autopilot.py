@@ -109,6 +109,28 @@ def test_rudder_never_exceeds_its_limits():
     assert np.max(np.abs(np.diff(delta))) <= RATE * 0.1 + 1e-12
 
 
+def test_the_rate_limit_is_the_steering_gear():
+    # The pilot moves its rudder with the one rate limiter, RudderActuator.step of the design's
+    # gear (rate and limit): bit for bit the clamp it had of its own (and the C autopilot has),
+    # on orders that saturate, ramp and settle, from a start beyond the limit.
+    from shipid.rudder import RudderActuator
+
+    d = design_pid(PLANT, dt=0.1, rudder_limit=math.radians(20), rudder_rate=RATE)
+    assert isinstance(d.gear, RudderActuator) and d.gear is d.gear
+    assert (d.gear.rate_rad_s, d.gear.limit_rad) == (d.rudder_rate, d.rudder_limit)
+    pilot = HeadingAutopilot(d, delta=math.radians(50))
+    own = math.radians(50)
+    rng = np.random.default_rng(3)
+    for k in range(2000):
+        psi_ref = math.radians(60 if (k // 300) % 2 == 0 else -30)
+        psi, r = rng.normal(0.0, 0.5), rng.normal(0.0, 0.05)
+        error = math.remainder(psi_ref - psi, 2 * math.pi)
+        limited = min(max(d.Kp * error + d.Ki * pilot.integral - d.Kd * r, -d.rudder_limit), d.rudder_limit)
+        step = d.rudder_rate * d.dt
+        own = min(max(limited, own - step), own + step)
+        assert pilot.update(psi_ref, psi, r) == own, k
+
+
 class FreeIntegral(HeadingAutopilot):
     """The same PID with the integral running during saturation (no anti-windup)."""
 
@@ -117,8 +139,7 @@ class FreeIntegral(HeadingAutopilot):
         error = math.remainder(psi_ref - psi, 2 * math.pi)
         self.integral += error * d.dt
         cmd = min(max(d.Kp * error + d.Ki * self.integral - d.Kd * r, -d.rudder_limit), d.rudder_limit)
-        step = d.rudder_rate * d.dt
-        self.delta = min(max(cmd, self.delta - step), self.delta + step)
+        self.delta = d.gear.step(self.delta, cmd, d.dt)
         return self.delta
 
 

@@ -18,6 +18,7 @@ co-simulation step (plant by zero-order hold, controller by its own difference e
 """
 from __future__ import annotations
 
+import functools
 import math
 import warnings
 from dataclasses import asdict, dataclass, field
@@ -27,6 +28,7 @@ import numpy as np
 
 from shipid_common.files import atomic_write
 from shipid.records.record import Record
+from shipid.rudder import RudderActuator
 
 __all__ = ["AutopilotDesign", "design_pid", "fit_nomoto", "HeadingAutopilot",
            "MAX_RUDDER_LIMIT_RAD", "MAX_RUDDER_RATE_RAD_S", "Nomoto"]
@@ -153,6 +155,13 @@ class AutopilotDesign:
 
     def __post_init__(self):
         _check_steering(self.rudder_limit, self.rudder_rate)
+
+    @functools.cached_property
+    def gear(self) -> RudderActuator:
+        """The steering gear of the design (``rudder_rate``, ``rudder_limit``): the one rate
+        limiter, :meth:`shipid.rudder.RudderActuator.step`, that :meth:`HeadingAutopilot.update`
+        moves its rudder with."""
+        return RudderActuator(self.rudder_rate, self.rudder_limit)
 
     def gains(self) -> dict:
         """The gains and design settings as plain numbers (for reports and JSON)."""
@@ -325,8 +334,7 @@ class HeadingAutopilot:
             self.integral += error * d.dt
         else:
             self.saturated_steps += 1
-        step = d.rudder_rate * d.dt
-        self.delta = min(max(limited, self.delta - step), self.delta + step)
+        self.delta = d.gear.step(self.delta, limited, d.dt)
         return self.delta
 
     def as_iosystem(self) -> control.NonlinearIOSystem:
