@@ -4,7 +4,6 @@ from __future__ import annotations
 import sys
 
 from shipid.cli._options import nonnegative_float, nonnegative_int, positive_float
-from shipid.conventions import check_steps
 from shipid.records.maneuvers import Maneuver
 
 
@@ -40,17 +39,12 @@ def run(args) -> int:
     from shipid.tank import run_maneuver
 
     check_output(args.output)  # a folder, a missing folder: refused before the simulation
-    name = " ".join(args.maneuver)
-    if args.duration is not None:
-        check_steps(args.duration, args.dt)
-    try:
-        maneuver = Maneuver.parse(name)
-        record = run_maneuver(args.ship, maneuver, duration_s=args.duration, noise=args.noise,
-                              seed=args.seed, dt=args.dt, output_dt=args.output_dt,
-                              pull_out_after_s=args.pull_out)
-    except ValueError as err:
-        print(f"shipid tank: error: {err}", file=sys.stderr)
-        return 2
+    # a bad name or setting (run_maneuver checks the steps with check_steps before it simulates)
+    # is a ValueError of shipid's, printed by shipid.cli.main
+    maneuver = Maneuver.parse(" ".join(args.maneuver))
+    record = run_maneuver(args.ship, maneuver, duration_s=args.duration, noise=args.noise,
+                          seed=args.seed, dt=args.dt, output_dt=args.output_dt,
+                          pull_out_after_s=args.pull_out)
     path = record.to_csv(args.output)
     sys.stdout.write(
         f"{path}: {record.meta.ship} {record.meta.maneuver}, {len(record)} samples over "
