@@ -14,10 +14,10 @@ Python model's, overshoots included. The library call is
 """
 from __future__ import annotations
 
-import json
 import math
 
 from shipid.cli._options import finite_float, positive_float
+from shipid.cli._summary import print_maneuver
 from shipid.conventions import check_steps
 
 
@@ -45,7 +45,6 @@ def register(subparsers):
 def run(args) -> int:
     from shipid.autopilot.adapter_maneuvers import fmu_maneuver
     from shipid_common.files import check_output
-    from shipid.evaluation.metrics import maneuver_metrics
 
     if args.output:
         check_output(args.output, [args.fmu])
@@ -62,11 +61,5 @@ def run(args) -> int:
     record = fmu_maneuver(args.fmu, name, args.duration, dt=args.dt, rudder_rate=rate)
     if args.output:
         record.to_csv(args.output)
-    metrics = maneuver_metrics(record)
-    if args.json:
-        print(json.dumps(metrics))
-    else:
-        keys = ("overshoots_deg", "advance_L", "transfer_L", "tactical_diameter_L", "steady_diameter_L")
-        shown = ", ".join(f"{k} {metrics[k]}" for k in keys if metrics.get(k) is not None)
-        print(f"{record.meta.maneuver}: {len(record)} samples, {record.t[-1] - record.t[0]:g} s; {shown}")
+    print_maneuver(record, args.json)
     return 0

@@ -1,13 +1,12 @@
 """``shipid simulate``: a model JSON driven by a maneuver program or a record's rudder."""
 from __future__ import annotations
 
-import json
 import math
 import warnings
-
 from pathlib import Path
 
 from shipid.cli._options import open_fraction, positive_float
+from shipid.cli._summary import print_maneuver
 from shipid.conventions import check_steps
 
 
@@ -43,7 +42,6 @@ def run(args) -> int:
 
     from shipid.errors import ExtrapolationWarning, ModelError
     from shipid_common.files import atomic_write, check_output
-    from shipid.evaluation.metrics import maneuver_metrics
     from shipid.model.ship_model import ShipModel
 
     if args.rudder_from and (args.dt is not None or args.rudder_rate is not None):  # ignored before
@@ -90,11 +88,5 @@ def run(args) -> int:
         from shipid.evaluation.evaluate import plot_comparison
 
         plot_comparison(record, record, band, path=args.plot, title=f"{model.ship}: {record.meta.maneuver} (model)")
-    metrics = maneuver_metrics(record)
-    if args.json:
-        print(json.dumps(metrics))
-    else:
-        keys = ("overshoots_deg", "advance_L", "transfer_L", "tactical_diameter_L", "steady_diameter_L")
-        shown = ", ".join(f"{k} {metrics[k]}" for k in keys if metrics.get(k) is not None)
-        print(f"{record.meta.maneuver}: {len(record)} samples, {record.t[-1] - record.t[0]:g} s; {shown}")
+    print_maneuver(record, args.json)
     return 0
