@@ -18,6 +18,7 @@ __all__, __getattr__, __dir__ = exports(__name__, {
     "CHANNELS": "record",
     "check_yaw_rate_units": "record",
     "CSV_MAGIC": "record",
+    "csv_version": "record",
     "heading_to_yaw_ratio": "record",
     "MAX_NONDIMENSIONAL_YAW_RATE": "record",
     "MAX_STEP_RATIO": "record",

@@ -36,7 +36,7 @@ from shipid_common.files import atomic_write
 from shipid.records.maneuvers import Maneuver
 from shipid.records.scaling import FroudeScaling, G
 
-__all__ = ["CHANNELS", "check_yaw_rate_units", "CSV_MAGIC", "heading_to_yaw_ratio",
+__all__ = ["CHANNELS", "check_yaw_rate_units", "CSV_MAGIC", "csv_version", "heading_to_yaw_ratio",
            "MAX_NONDIMENSIONAL_YAW_RATE", "MAX_STEP_RATIO", "MAX_YAW_RATE_RAD",
            "MIN_JUDGED_TURN_RAD", "Record", "RecordMeta", "STATE", "SURGE_LIMITS"]
 
@@ -53,6 +53,8 @@ CHANNELS = {
     "n": "1/s",
 }
 CSV_MAGIC = "# shipid-record 1"
+#: The first line of a shipid record CSV of any version: ``# shipid-record <version>``.
+_CSV_PREFIX, _, _CSV_VERSION = CSV_MAGIC.rpartition(" ")
 
 #: Cuts a record's name in its repr (a file path, a tank label) to 60 characters.
 _SHORT = reprlib.Repr()
@@ -95,6 +97,14 @@ _RATIO_FACTOR = 2.0
 #: 1e6 steps). The SIMMAN 2008 files' largest step is 1.0000000000003 times their median; a
 #: logger that drops a sample or two gives 2-3.
 MAX_STEP_RATIO = 10.0
+
+
+def csv_version(line: str) -> str | None:
+    """The version a shipid record CSV's first line names (``"1"`` of ``# shipid-record 1``), or
+    None for a line that is no shipid record CSV's; :meth:`Record.from_csv` reads
+    :data:`CSV_MAGIC`'s."""
+    line = line.strip()
+    return line[len(_CSV_PREFIX) + 1:] if line.startswith(_CSV_PREFIX + " ") else None
 
 
 def check_yaw_rate_units(record: "Record") -> None:
@@ -458,13 +468,12 @@ class Record:
             text = path.read_text(encoding="utf-8-sig").splitlines()
         except UnicodeDecodeError as err:
             raise RecordError(f"{path}: not a UTF-8 text file ({err}); expected a shipid record CSV") from None
-        first = text[0].strip() if text else ""
-        magic, _, version = first.rpartition(" ")
-        if first != CSV_MAGIC and magic == CSV_MAGIC.rpartition(" ")[0]:
-            raise RecordError(f"{path}: line 1 says shipid record CSV version {version}, this shipid "
-                              f"reads version {CSV_MAGIC.rpartition(' ')[2]} ({CSV_MAGIC!r})")
-        if first != CSV_MAGIC:
+        version = csv_version(text[0]) if text else None
+        if version is None:
             raise RecordError(f"{path}: line 1 is not {CSV_MAGIC!r}; not a shipid record CSV")
+        if version != _CSV_VERSION:
+            raise RecordError(f"{path}: line 1 says shipid record CSV version {version}, this shipid "
+                              f"reads version {_CSV_VERSION} ({CSV_MAGIC!r})")
         meta = {}
         i = 1
         while i < len(text) and text[i].startswith("#"):

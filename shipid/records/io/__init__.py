@@ -25,7 +25,7 @@ from shipid.errors import RecordError
 from shipid.records.io._text import BOM
 from shipid.records.io.simman import looks_like_hsva, looks_like_marin, read_hsva, read_marin
 from shipid.records.io.table import read_table
-from shipid.records.record import CSV_MAGIC, Record
+from shipid.records.record import CSV_MAGIC, Record, csv_version
 
 __all__ = ["FORMATS", "detect_format", "read_record", "read_hsva", "read_marin", "read_table"]
 
@@ -73,7 +73,7 @@ def detect_format(path: str | Path) -> str:
     if not path.exists():
         raise FileNotFoundError(f"{path}: no such file")
     head = _head(path)
-    if head and head[0].strip().startswith(CSV_MAGIC.rpartition(" ")[0] + " "):
+    if head and csv_version(head[0]) is not None:
         return "shipid-csv"  # of any version: the reader says which versions it reads
     if looks_like_hsva(path, head):
         return "hsva"
