@@ -45,8 +45,7 @@ def _head(path: Path, n: int = 4) -> list[str]:
             raw = [stream.readline() for _ in range(n)]
     except IsADirectoryError:
         raise RecordError(f"{path}: is a directory; expected a record file") from None
-    if raw and raw[0].startswith(BOM):  # a spreadsheet's byte order mark (Excel's UTF-8 CSV)
-        raw[0] = raw[0][len(BOM):]
+    raw[0] = raw[0].removeprefix(BOM)  # a spreadsheet's byte order mark (Excel's UTF-8 CSV)
     return [line.decode("cp1252", errors="replace").rstrip("\r\n") for line in raw if line]
 
 

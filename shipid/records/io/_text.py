@@ -2,6 +2,7 @@
 rotation of earth-fixed velocities into the body frame."""
 from __future__ import annotations
 
+import codecs
 import math
 from pathlib import Path
 
@@ -10,8 +11,8 @@ import numpy as np
 from shipid.errors import RecordError
 
 #: The UTF-8 byte order mark that spreadsheets (Excel's "CSV UTF-8") put before the first line;
-#: every text reader of shipid skips it.
-BOM = b"\xef\xbb\xbf"
+#: every text reader of shipid skips it (the UTF-8 ones by reading with the codec "utf-8-sig").
+BOM = codecs.BOM_UTF8
 
 
 def parse_table(path: Path, lines: list[str], first: int, columns, units, sep=None,
