@@ -102,7 +102,6 @@ def validate(fmu_path, model_json=None, tolerance: float = 1e-9, *, t=None, delt
     problems += [Problem("fmutool", p) for p in _fmutool_problems(fmu_path)]
     problems += _unit_problems(fmu_path)
 
-    # ----------------------------------------------------------- the oracle, in a child process
     if t is not None and delta is not None:
         t, delta = np.asarray(t, dtype=float), np.asarray(delta, dtype=float)
         if t.ndim != 1 or delta.shape != t.shape or t.size < 2 or np.any(np.diff(t) <= 0):
@@ -111,6 +110,10 @@ def validate(fmu_path, model_json=None, tolerance: float = 1e-9, *, t=None, delt
         series = {"t": t.tolist(), "delta": delta.tolist()}
     else:
         series = {"t": None, "delta": None}
+    if foreign:
+        return problems  # not fmu_builder's own: its binary is not loaded, so (d) has nothing to compare
+
+    # ----------------------------------------------------------- the oracle, in a child process
     oracle, problem = _oracle(model_json, packed_model, series, timeout)
     problems += [problem] if problem is not None else []
     if oracle is not None:
@@ -118,9 +121,6 @@ def validate(fmu_path, model_json=None, tolerance: float = 1e-9, *, t=None, delt
     elif series["t"] is None:
         t, delta = default_rudder_series(0.1)
     t, delta = np.asarray(t, dtype=float), np.asarray(delta, dtype=float)
-
-    if foreign:
-        return problems  # not fmu_builder's own: its binary is not loaded
 
     # ----------------------------------------------------------- (c) and (d) in a child process
     result, crash = probe_fmu(fmu_path, t, delta, timeout)
