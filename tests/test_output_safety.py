@@ -282,6 +282,9 @@ FAILURES = {"read-only folder": (_fail_mkstemp, "tempfile.mkstemp", "Permission 
     ("shipid", ["plot", "zz10.csv", "-o", "{out}"], "old.png"),
     ("shipid", ["simulate", "model.json", "--maneuver", "turning", "-35", "--duration", "5",
                 "--rudder-rate", "5", "-o", "{out}"], "old.csv"),
+    ("shipid", ["identify", "zz10.csv", "--every", "3", "-o", "{out}"], "old.json"),
+    ("shipid", ["convert", "table.csv", "--ship", "X", "--lpp", "2", "-o", "{out}"], "old.csv"),
+    ("fmu-builder", ["build", "model.json", "-o", "{out}"], "old.fmu"),
     ("fmu-builder", ["rudder-csv", "--turn", "-35", "-o", "{out}"], "old.csv"),
 ], ids=lambda v: v if isinstance(v, str) else " ".join(v[:1]))
 def test_a_failed_write_keeps_the_old_file(tmp_path, work, capsys, monkeypatch, program, argv, name, failure):
