@@ -1,6 +1,7 @@
 """The README's tour runs verbatim: its commands, read from the fenced block under "## Tour" in
 README.md, are run one by one in an empty folder (the venv's scripts first on PATH, no shell), and
-each must exit 0 and write the file its ``-o`` names, holding what the README says it holds."""
+each must exit 0 and write the file its ``-o`` names, holding what the README says it holds. The
+README's Python example then runs verbatim in that folder and gives the tour's files."""
 import os
 import re
 import shlex
@@ -13,6 +14,9 @@ import numpy as np
 import pytest
 
 import shipid
+from shipid.conventions import STATE
+from shipid.records.record import CHANNELS
+from shipid.tank import run_maneuver
 
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
@@ -29,6 +33,14 @@ def tour_commands(text: str) -> list[list[str]]:
         raise AssertionError("README.md: no ```sh block under '## Tour'")
     commands = [shlex.split(line, comments=True) for line in block.group(1).splitlines()]
     return [argv for argv in commands if argv]
+
+
+def python_example(text: str) -> str:
+    """The one ``python`` block of ``text`` (the README's example of the top-level API)."""
+    blocks = re.findall(r"^```python\n(.*?)^```", text, re.MULTILINE | re.DOTALL)
+    if len(blocks) != 1:
+        raise AssertionError(f"README.md: {len(blocks)} ```python blocks; expected one")
+    return blocks[0]
 
 
 def test_tour_commands_are_parsed():
@@ -68,33 +80,69 @@ def test_five_commands_from_nothing_to_an_fmu(tour):
 
 
 def test_the_files_hold_what_the_readme_says(tour):
-    folder, _ = tour
+    folder, runs = tour
     record = shipid.read_record(folder / "zz20.csv")
     assert (record.meta.ship, record.meta.scale, record.meta.maneuver) == ("KCS", 37.89, "zigzag -20 -20")
     assert (len(record), record.meta.extra["seed"]) == (601, 1)
     assert record.t[-1] == pytest.approx(60.0)
+    # the tank's zigzag with its seeded sensor noise, written without loss
+    noisy = run_maneuver("kcs", "zigzag -20 -20", 60.0, noise=True, seed=1)
+    for channel in CHANNELS:
+        np.testing.assert_array_equal(getattr(record, channel), getattr(noisy, channel), err_msg=channel)
+    assert np.abs(record.u - run_maneuver("kcs", "zigzag -20 -20", 60.0).u).max() > 1e-3  # noisy
 
     model = shipid.ShipModel.load(folder / "kcs.json")
     assert (model.ship, model.scale) == ("KCS", 37.89)
     assert {name: e.estimator for name, e in model.expansions.items()} == {"u": "RVR", "v": "RVR", "r": "RVR"}
     assert [model.expansions[k].gamma for k in "uvr"] == pytest.approx([0.1, 0.03, 0.03])
+    # the training envelope (the rudder's is the record's own range) and the provenance
+    assert np.all(model.envelope_low < model.envelope_high)
+    assert (model.envelope_low[3], model.envelope_high[3]) == (record.delta.min(), record.delta.max())
+    assert model.provenance["command"] == " ".join(runs[1][0])
+    assert [(r["maneuver"], r["samples"]) for r in model.provenance["records"]] == [("zigzag -20 -20", 601)]
 
     prediction = shipid.read_record(folder / "pred.csv")
     assert (prediction.meta.maneuver, len(prediction)) == ("zigzag 20 20", 601)
     # 20/20 starts to port: in the MMG convention a negative rudder, then a heading to port
     assert prediction.delta[20] == pytest.approx(-np.radians(20.0))
     assert np.degrees(prediction.psi[100]) < -20.0
+    # the model's own prediction, bit for bit
+    python_20 = model.simulate("zigzag 20 20", 60.0)
+    for channel in ("t",) + STATE + ("delta",):
+        np.testing.assert_array_equal(getattr(prediction, channel), getattr(python_20, channel), err_msg=channel)
 
     with zipfile.ZipFile(folder / "KCS.fmu") as fmu:
         description = fmu.read("modelDescription.xml").decode()
         assert 'fmiVersion="2.0"' in description
         assert fmu.read("resources/model.json") == (folder / "kcs.json").read_bytes()
+        assert any(n.startswith("binaries/") for n in fmu.namelist())  # native code, no Python
 
-    # the FMU's zigzag is the Python model's
+    # the FMU's zigzag is the Python model's, to the C FMU's 1e-12 oracle (the CSV keeps every
+    # digit)
     steered = shipid.read_record(folder / "fmu_zz20.csv")
     python = model.simulate("zigzag -20 -20", 60.0)
     assert len(steered) == len(python) == 601
-    for channel in ("u", "v", "r", "psi", "x", "y", "delta"):
+    np.testing.assert_allclose(steered.t, python.t, rtol=0, atol=1e-12 * python.t[-1])
+    for channel in STATE + ("delta",):
         got, want = getattr(steered, channel), getattr(python, channel)
-        np.testing.assert_allclose(got, want, rtol=0, atol=1e-9 * max(1.0, np.abs(want).max()),
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-12 * max(1.0, np.abs(want).max()),
                                    err_msg=channel)
+
+
+def test_the_python_example_runs_verbatim(tour, monkeypatch):
+    """The README's Python example, run as it stands in the tour's folder, reads the tour's record
+    and model and predicts the tour's pred.csv bit for bit."""
+    folder, _ = tour
+    monkeypatch.chdir(folder)
+    names = {}
+    exec(compile(python_example(README.read_text(encoding="utf-8")), "README.md", "exec"), names)
+    written = shipid.read_record(folder / "zz20.csv")
+    for channel in CHANNELS:
+        np.testing.assert_array_equal(getattr(names["record"], channel), getattr(written, channel))
+    assert names["model"].to_dict() == shipid.ShipModel.load(folder / "kcs.json").to_dict()
+    predicted = shipid.read_record(folder / "pred.csv")
+    for channel in ("t",) + STATE + ("delta",):
+        np.testing.assert_array_equal(getattr(names["prediction"], channel), getattr(predicted, channel),
+                                      err_msg=channel)
+    assert sorted(p.name for p in folder.iterdir()) == sorted(
+        ["zz20.csv", "kcs.json", "pred.csv", "KCS.fmu", "fmu_zz20.csv"])  # it writes nothing
