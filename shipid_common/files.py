@@ -253,11 +253,11 @@ def atomic_write(path, mode: str = "w", *, encoding: str | None = "utf-8", newli
     """
     if mode not in ("w", "wb"):
         raise ValueError(f"mode {mode!r}: expected 'w' (text) or 'wb' (binary)")
-    binary = mode == "wb"
+    text = {} if mode == "wb" else {"encoding": encoding, "newline": newline}
     target = Path(os.path.realpath(path))
     if target.exists() and not target.is_file() and not target.is_dir():
         try:
-            with open(target, mode, **({} if binary else {"encoding": encoding, "newline": newline})) as fh:
+            with open(target, mode, **text) as fh:
                 yield fh
         except OSError as err:
             raise _output_error(path, err, option) from err
@@ -267,7 +267,7 @@ def atomic_write(path, mode: str = "w", *, encoding: str | None = "utf-8", newli
     except OSError as err:
         raise _output_error(path, err, option) from err
     try:
-        with os.fdopen(fd, mode, **({} if binary else {"encoding": encoding, "newline": newline})) as fh:
+        with os.fdopen(fd, mode, **text) as fh:
             yield fh
             fh.flush()
             os.fsync(fh.fileno())
