@@ -7,7 +7,7 @@ from pathlib import Path
 
 from shipid.cli._options import open_fraction, positive_float
 from shipid.cli._summary import print_maneuver
-from shipid.conventions import check_steps
+from shipid.conventions import STATE, check_steps
 
 
 def register(subparsers):
@@ -78,10 +78,8 @@ def run(args) -> int:
     if args.output:
         record.to_csv(args.output)
         if band is not None:
-            from shipid.conventions import STATE as names
-
-            header = "t[s]," + ",".join(f"{n}_low,{n}_high" for n in names)
-            cols = [band.t] + [c for j in range(6) for c in (band.lower[:, j], band.upper[:, j])]
+            header = "t[s]," + ",".join(f"{n}_low,{n}_high" for n in STATE)
+            cols = [band.t] + [c for j in range(len(STATE)) for c in (band.lower[:, j], band.upper[:, j])]
             with atomic_write(band_path, option="--band") as fh:
                 np.savetxt(fh, np.column_stack(cols), delimiter=",", header=header, comments="")
     if args.plot:
