@@ -9,8 +9,9 @@ The state of every simulation is :data:`STATE` ``(u, v, r, psi, x, y)``: surge a
 (:mod:`shipid_common.model_format`, which fmu_builder shares and which may not import shipid)
 holds the input and output names, and they are imported from it here.
 
-:data:`MAX_STEPS` bounds the time steps of one simulation (a model's, the virtual tank's or a
-co-simulation's): a step of 1e-9 s or a duration of 1e12 s is a mistake of units, not a
+:data:`MAX_RUDDER_RAD` bounds a rudder angle (90 deg): a larger one is degrees given where
+radians are expected. :data:`MAX_STEPS` bounds the time steps of one simulation (a model's, the
+virtual tank's or a co-simulation's): a step of 1e-9 s or a duration of 1e12 s is a mistake of units, not a
 maneuver, and would otherwise run for days. :func:`check_steps` refuses such a simulation before
 it starts.
 """
@@ -21,8 +22,8 @@ import math
 from shipid.errors import ModelError
 from shipid_common.model_format import INITIAL_STATE, INPUTS, OUTPUTS
 
-__all__ = ["INITIAL_STATE", "INPUTS", "MAX_STEPS", "OUTPUTS", "STATE", "STATE_UNITS", "UNITS",
-           "check_steps"]
+__all__ = ["INITIAL_STATE", "INPUTS", "MAX_RUDDER_RAD", "MAX_STEPS", "OUTPUTS", "STATE",
+           "STATE_UNITS", "UNITS", "check_steps"]
 
 #: The state of every simulation, in this order (MMG axes).
 STATE = ("u", "v", "r", "psi", "x", "y")
@@ -30,6 +31,10 @@ STATE = ("u", "v", "r", "psi", "x", "y")
 STATE_UNITS = {"u": "m/s", "v": "m/s", "r": "rad/s", "psi": "rad", "x": "m", "y": "m"}
 #: SI unit of every channel of a record and a model: the states, the rudder and the propeller.
 UNITS = {**STATE_UNITS, "delta": "rad", "n": "1/s", "t": "s"}
+
+#: Largest rudder angle either side, rad (90 deg): no rudder turns further, so a larger angle is
+#: one in degrees.
+MAX_RUDDER_RAD = math.pi / 2
 
 #: Most time steps one simulation may take (10 million): a Python simulation steps some 10^5 times
 #: a second, so more is a mistake of units (``--dt 1e-9``, ``--duration 1e12``), not a maneuver.

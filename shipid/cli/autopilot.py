@@ -7,6 +7,7 @@ import math
 
 from shipid.autopilot.adapter_maneuvers import RUDDER_LIMIT_DEG
 from shipid.cli._options import finite_float, positive_float
+from shipid.conventions import MAX_RUDDER_RAD
 from shipid.errors import ModelError
 
 #: The names of :data:`shipid.autopilot.scenarios.SCENARIOS` (tests/test_cli_startup.py checks
@@ -68,8 +69,9 @@ def run(args) -> int:
         names = [get_scenario(args.scenario).name]
     # --step and --rudder-limit are positive and finite (their option types); the design refuses
     # a limit beyond 90 deg too, but only after the FMU's zigzag: refused here before the work
-    if args.rudder_limit > 90:
-        raise ModelError(f"--rudder-limit must be in (0, 90] deg, got {args.rudder_limit!r}")
+    largest = math.degrees(MAX_RUDDER_RAD)
+    if args.rudder_limit > largest:
+        raise ModelError(f"--rudder-limit must be in (0, {largest:g}] deg, got {args.rudder_limit!r}")
     if args.figures is not None:  # before the design and the co-simulations
         from shipid_common.files import check_output_folder
 

@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from shipid.conventions import STATE
+from shipid.conventions import MAX_RUDDER_RAD, STATE
 from shipid.errors import RecordError
 from shipid_common.files import atomic_write
 from shipid.records.maneuvers import Maneuver
@@ -60,8 +60,6 @@ _CSV_PREFIX, _, _CSV_VERSION = CSV_MAGIC.rpartition(" ")
 _SHORT = reprlib.Repr()
 _SHORT.maxstring = 60
 
-#: Rudder angles beyond this (rad) cannot be radians: 90 deg.
-_MAX_RUDDER_RAD = math.pi / 2
 #: Yaw rates beyond this (rad/s) are taken for deg/s put where rad/s was expected (no ship
 #: or model turns at 2 rad/s; a simulation reaching it has diverged).
 MAX_YAW_RATE_RAD = 2.0
@@ -323,7 +321,7 @@ class Record:
                 f"of at most {MAX_STEP_RATIO:g} times the median (a gap in the record: split it "
                 "into one record per part)"
             )
-        if np.max(np.abs(self.delta)) > _MAX_RUDDER_RAD:
+        if np.max(np.abs(self.delta)) > MAX_RUDDER_RAD:
             raise RecordError(
                 f"{label}: channel 'delta' reaches {np.max(np.abs(self.delta)):.3g} rad; expected "
                 "radians within +-pi/2 (were degrees given?)"
