@@ -155,8 +155,6 @@ def _run(model, t, s0, *, replay, program, maneuver, uncertainty, level, n_sampl
     from shipid.records.record import Record, RecordMeta
 
     u_ref = model.reference_speed(s0)
-    if np.any(np.diff(t) <= 0):
-        raise ModelError("t must be strictly increasing")
     if replay is not None and not np.all(np.isfinite(replay)):
         raise ModelError("delta holds NaN or infinity; expected finite rudder angles in rad")
     width = model.envelope_high - model.envelope_low

@@ -257,8 +257,6 @@ class ShipModel:
         delta = np.asarray(delta, dtype=float)
         if t.ndim != 1 or delta.shape != t.shape:
             raise ModelError(f"delta: wrong shape {delta.shape}, expected {t.shape} like t")
-        if np.any(np.diff(t) <= 0):
-            raise ModelError("t must be strictly increasing")
         if not np.all(np.isfinite(delta)):
             raise ModelError("delta holds NaN or infinity; expected finite rudder angles in rad")
         return stepping.run(self._advance, t, self.state_vector(state0), rudder=delta).states
