@@ -83,15 +83,15 @@ def uncertainty_band(model, t, s0, *, rudder=None, program=None, actuator=None, 
         xi = a * xi + math.sqrt(1.0 - a * a) * rng.standard_normal(xi.shape)
         return S
 
-    S0 = np.tile(np.asarray(s0, float), (n_s, 1))
     if program is not None:
         rate, limit, d = actuator
-        run = stepping.run(advance, t, S0, program=[copy.deepcopy(program) for _ in range(n_s)],
-                           actuator=RudderActuator(rate, limit), delta0=d, pairing=model.pairing,
-                           u_ref=model.reference_speed(s0), on_divergence="mark", check_start=False)
+        drive = dict(program=[copy.deepcopy(program) for _ in range(n_s)],
+                     actuator=RudderActuator(rate, limit), delta0=d)
     else:
-        run = stepping.run(advance, t, S0, rudder=rudder, pairing=model.pairing,
-                           u_ref=model.reference_speed(s0), on_divergence="mark", check_start=False)
+        drive = dict(rudder=rudder)
+    run = stepping.run(advance, t, np.tile(np.asarray(s0, float), (n_s, 1)), **drive,
+                       pairing=model.pairing, u_ref=model.reference_speed(s0), on_divergence="mark",
+                       check_start=False)
     q = 0.5 * (1.0 - level)
     with np.errstate(invalid="ignore"):
         lower = np.nanquantile(run.states, q, axis=1)
