@@ -146,3 +146,69 @@ def test_the_python_example_runs_verbatim(tour, monkeypatch):
                                       err_msg=channel)
     assert sorted(p.name for p in folder.iterdir()) == sorted(
         ["zz20.csv", "kcs.json", "pred.csv", "KCS.fmu", "fmu_zz20.csv"])  # it writes nothing
+
+
+# ------------------------------------------------------------- the commands the docs name exist
+DOCS = [README, ROOT / "benchmarks" / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+
+
+def _doc_commands():
+    """(page, argv) of every ``shipid`` and ``fmu-builder`` line of the ``sh`` blocks of the
+    README, benchmarks/README.md and docs/ (continuation lines joined, comments dropped)."""
+    found = []
+    for page in DOCS:
+        for block in re.findall(r"^```sh\n(.*?)^```", page.read_text(encoding="utf-8"), re.MULTILINE | re.DOTALL):
+            for line in block.replace("\\\n", " ").splitlines():
+                argv = shlex.split(line, comments=True)
+                if argv and argv[0] in ("shipid", "fmu-builder"):
+                    found.append((page.relative_to(ROOT).as_posix(), argv))
+    return found
+
+
+def test_every_documented_command_parses():
+    """Each command the pages show is accepted by the parser as written: option names, choices
+    and values (a renamed option or a value the parser now refuses fails here)."""
+    from fmu_builder.cli import build_parser as fmu_builder_parser
+    from shipid.cli import build_parser
+
+    commands = _doc_commands()
+    assert len(commands) >= 25 and {page for page, _ in commands} >= {
+        "README.md", "docs/records.md", "docs/fmu_export.md", "docs/autopilot.md"}
+    refused = []
+    for page, argv in commands:
+        parser = build_parser() if argv[0] == "shipid" else fmu_builder_parser()
+        try:
+            parser.parse_args(argv[1:])
+        except SystemExit:
+            refused.append(f"{page}: {' '.join(argv)}")
+    assert refused == []
+
+
+def test_every_documented_script_and_make_target_exists():
+    """The commands that reproduce the pages' numbers: each ``make`` target a page names is a
+    target of the Makefile, each script path it names is in the repository."""
+    targets = set(re.findall(r"^([a-z0-9-]+):", (ROOT / "Makefile").read_text(), re.MULTILINE))
+    named, scripts = set(), set()
+    for page in DOCS:
+        text = page.read_text(encoding="utf-8")
+        named |= set(re.findall(r"`make ([a-z0-9-]+)", text))
+        scripts |= set(re.findall(r"\b((?:examples|benchmarks)/[A-Za-z0-9_./-]+\.(?:py|c|txt))", text))
+    assert {"demo", "test", "bench", "kcs", "kvlcc2", "sinc", "tank"} <= named
+    assert sorted(named - targets) == []
+    assert len(scripts) >= 10 and sorted(s for s in scripts if not (ROOT / s).is_file()) == []
+
+
+def test_every_cited_revision_holds_its_file():
+    """The pages cite earlier runs as ``git show REV:PATH``: each must name a file at that
+    revision (in a clone with its history)."""
+    shallow = subprocess.run(["git", "rev-parse", "--is-shallow-repository"], cwd=ROOT,
+                             capture_output=True, text=True)
+    if shallow.returncode != 0 or shallow.stdout.strip() != "false":
+        pytest.skip("not a git checkout with its whole history: the cited revisions cannot be looked up")
+    cited = set()
+    for page in [*DOCS, *sorted((ROOT / "examples").glob("*.py"))]:
+        cited |= set(re.findall(r"git show ([0-9a-f]{7,40}\^?:[A-Za-z0-9_./-]+)", page.read_text(encoding="utf-8")))
+    assert len(cited) >= 8
+    missing = [spec for spec in sorted(cited)
+               if subprocess.run(["git", "cat-file", "-e", spec], cwd=ROOT, capture_output=True).returncode != 0]
+    assert missing == []
