@@ -44,6 +44,7 @@ def register(subparsers):
 
 def run(args) -> int:
     from shipid.autopilot.adapter_maneuvers import fmu_maneuver
+    from shipid.rudder import program_from_maneuver
     from shipid_common.files import check_output
 
     if args.output:
@@ -52,9 +53,9 @@ def run(args) -> int:
         name = f"zigzag {args.zigzag[0]:g} {args.zigzag[1]:g}"
     else:
         name = f"turning {args.turn:g}"
-    from shipid.rudder import program_from_maneuver
-
-    program_from_maneuver(name)  # angles beyond any rudder refused, in degrees, before the FMU loads
+    # fmu_maneuver checks the angles and the steps too, but after it has loaded the FMU: the
+    # settings the command line gives are refused here before the FMU's binary runs
+    program_from_maneuver(name)  # angles beyond any rudder, judged in degrees
     if args.duration is not None and args.dt is not None:
         check_steps(args.duration, args.dt)
     rate = None if args.rudder_rate is None else math.radians(args.rudder_rate)
