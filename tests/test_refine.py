@@ -164,6 +164,12 @@ def test_residual_training_set_of_the_models_own_records(truth_model):
         residual_training_set(truth_model, records)
     with pytest.raises(ModelError, match="not among the records"):
         residual_training_set(refined, [_record(truth_model, "zigzag 15 15", 20.0)])
+    # a refined model whose replay diverges: the engine's DivergenceError, where and why
+    e = refined.expansions["r"]
+    wild = replace(refined, expansions={**refined.expansions, "r": replace(e, output_mean=e.output_mean + 1.0)})
+    with pytest.raises(DivergenceError, match=r"the refined model's simulation diverges: the simulation "
+                                              r"diverged at t = .* expected finite values, \|r\| <= 2"):
+        residual_training_set(wild, records, every=2)
 
 
 def test_reselect_and_refine_bookkeeping(truth_model):

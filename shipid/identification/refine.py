@@ -232,10 +232,10 @@ class _Problem:
         return ((rows[1:] - rows[0]) / steps[:, None]).T
 
 
-def _simulate_batch(model: ShipModel, t, delta, S0, W):
+def _simulate_batch(model: ShipModel, t, delta, S0, W, on_divergence: str = "mark"):
     """States ``(len(t), n, 6)`` of ``n`` weight sets replaying the rudder ``delta``; a diverged
     row is NaN from there on (:func:`shipid.model.stepping.run`, policy ``"mark"``; the start is
-    the refinement's parameter, not judged)."""
+    the refinement's parameter, not judged), or ``on_divergence="raise"``: DivergenceError."""
     W = model.pack_weights(W)
     S0 = np.array(S0, dtype=float)
     u_ref = max(model.reference_speed(), float(np.max(np.abs(S0[:, 0]))))
@@ -244,7 +244,7 @@ def _simulate_batch(model: ShipModel, t, delta, S0, W):
         return model.advance_batch(S, held, W, h)
 
     return stepping.run(advance, t, S0, rudder=delta, pairing=model.pairing, u_ref=u_ref,
-                        on_divergence="mark", check_start=False).states
+                        on_divergence=on_divergence, check_start=False).states
 
 
 def _covariance(J):

@@ -17,7 +17,7 @@ from dataclasses import replace
 import numpy as np
 
 from shipid.conventions import OUTPUTS
-from shipid.errors import ModelError
+from shipid.errors import DivergenceError, ModelError
 from shipid.identification.identify import model_from_training_set
 from shipid.identification.refine import _simulate_batch, _training_records, refine_output_error
 from shipid.model.ship_model import ShipModel
@@ -65,9 +65,10 @@ def residual_training_set(model: ShipModel, records, *, window=None, every=1,
         s0 = rec.state()[first].copy()
         fitted = np.asarray(starts[rec.label], dtype=float)
         s0[:fitted.size] = fitted
-        sim = _simulate_batch(model, t, delta, s0[None, :], W)[:, 0, :3]
-        if not np.all(np.isfinite(sim)):
-            raise ModelError(f"{rec.label}: the refined model's simulation diverges")
+        try:
+            sim = _simulate_batch(model, t, delta, s0[None, :], W, on_divergence="raise")[:, 0, :3]
+        except DivergenceError as err:
+            raise DivergenceError(f"{rec.label}: the refined model's simulation diverges: {err}") from None
         cutoff = cutoff_period if cutoff_period is not None else default_cutoff_period(rec)
         measured = np.column_stack([rec.u, rec.v, rec.r])[first:end]
         splines = [smoothing_spline(t, measured[:, k] - sim[:, k], cutoff_period=cutoff) for k in range(3)]
