@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from shipid.conventions import STATE
 from shipid.regression.expansion import KernelExpansion
 from shipid.model.ship_model import ShipModel
 
@@ -179,7 +180,7 @@ def turn_series(t_end: float = 60.0, step: float = 0.5, angle_deg: float = 35.0,
 
 
 # ---------------------------------------------------------------------- driving an FMU with fmpy
-STATES = ("u", "v", "r", "psi", "x", "y")
+STATES = STATE  # the FMU's outputs, in the order of the state vector
 
 
 def diverging_model(path, output: str = "r", offset: float = 1.0) -> Path:
