@@ -17,6 +17,7 @@ Examples
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -28,6 +29,7 @@ from shipid.model.ship_model import ShipModel
 from shipid.training.sets import TrainingSet, training_set
 
 __all__ = ["fit_expansion", "identify", "model_from_training_set"]
+
 
 def _standardisation(values):
     mean = values.mean(axis=0)
@@ -62,14 +64,7 @@ def fit_expansion(ts: TrainingSet, output: str, method: str, params: dict, *,
     hyper = dict(expansion.hyperparameters)
     hyper.update({k: float(v) for k, v in params.items() if v is not None})
     hyper["method"] = method
-    return KernelExpansion(**{**_fields(expansion), "hyperparameters": hyper})
-
-
-def _fields(expansion: KernelExpansion) -> dict:
-    return {name: getattr(expansion, name) for name in (
-        "centres", "weights", "bias", "kernel", "gamma", "input_mean", "input_scale",
-        "output_mean", "output_scale", "estimator", "noise_variance", "sigma", "hyperparameters",
-        "monomials", "monomial_weights")}
+    return replace(expansion, hyperparameters=hyper)
 
 
 def model_from_training_set(ts: TrainingSet, method: str = "rvm", *, settings=None,
