@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from shipid.errors import RecordError
-from shipid.records.io._text import BOM, body_speeds, check_time, parse_table
+from shipid.records.io._text import BOM, _is_float, body_speeds, check_time, parse_table
 from shipid.records.maneuvers import Maneuver
 from shipid.records.record import Record, RecordMeta
 
@@ -221,8 +221,6 @@ def read_marin(path: str | Path) -> Record:
     while first < len(lines) and not _is_numeric_line(lines[first]):
         first += 1
     header = lines[:first]
-    if first >= len(lines):
-        first = len(lines)
     table, numbers = parse_table(path, lines, first, MARIN_COLUMNS, MARIN_UNITS, sep="\t")
     col = {name: table[:, k] for k, name in enumerate(MARIN_COLUMNS)}
     printed = col["t"]
@@ -249,10 +247,4 @@ def read_marin(path: str | Path) -> Record:
 
 def _is_numeric_line(line: str) -> bool:
     fields = line.split()
-    if not fields:
-        return False
-    try:
-        float(fields[0])
-    except ValueError:
-        return False
-    return True
+    return bool(fields) and _is_float(fields[0])
