@@ -281,7 +281,7 @@ class Record:
     name: str = ""
 
     def __post_init__(self):
-        label = self.name or self.meta.source or "record"
+        label = self.label
         length = None
         for channel in CHANNELS:
             value = np.array(getattr(self, channel), dtype=float)
