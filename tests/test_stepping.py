@@ -199,6 +199,13 @@ def test_the_tank_raises_the_same_error():
     vessel = Vessel("kcs")
     with pytest.raises(DivergenceError, match=r"the ship diverged \(u = .*expected \|u\| < 1e6 m/s"):
         vessel.advance((2e6, 0.0, 0.0, 0.0, 0.0, 0.0), 0.0, 0.1)
+    # the tank's maneuvers raise it too, naming the step it happened in
+    from shipid.rudder import Constant
+    from shipid.tank.simulator import simulate
+
+    with pytest.raises(DivergenceError, match=r"the ship diverged at t = 0 s \(u = .*, r = .*; expected "
+                                              r"\|u\| < 1e6 m/s and \|r\| < 1e3 rad/s\)"):
+        simulate("kcs", Constant(0.0), 1.0, state0=(vessel.u0, 0.0, 2e3, 0.0, 0.0, 0.0))
 
 
 def test_bad_arguments_name_what_was_expected():

@@ -18,7 +18,6 @@ import warnings
 import numpy as np
 
 from shipid.conventions import check_steps
-from shipid.errors import DivergenceError
 from shipid.records.maneuvers import rudder_beyond
 from shipid.rudder import PseudoRandom, Replay, RudderActuator
 from shipid.records.record import Record, RecordMeta
@@ -26,7 +25,7 @@ from shipid.tank.mmg import make_derivative
 from shipid.tank.noise import SensorNoise, add_noise
 from shipid.tank.propulsion import check_revolutions, self_propulsion_n
 from shipid.tank.ships import get_ship
-from shipid.tank.vessel import rk4_step
+from shipid.tank.vessel import check_bounded, rk4_step
 
 __all__ = ["check_rudder_angle", "RUDDER_HELD_TOLERANCE_RAD", "simulate", "SOURCE",
            "warn_rudder_held"]
@@ -203,9 +202,7 @@ def simulate(ship, program, duration_s: float, dt: float = 0.01, output_dt: floa
         d1 = step(delta, command(t + h if ahead else t, (u, v, r, psi, x, y)), h)
         u, v, r, psi, x, y = rk4_step(f, u, v, r, psi, x, y, delta, d1, h)
         delta = d1
-        if not (abs(u) < 1e6 and abs(r) < 1e3):
-            raise DivergenceError(f"{p.name}: the simulation diverged at t = {t:g} s (u = {u!r}, r = {r!r}); "
-                                  "expected |u| < 1e6 m/s and |r| < 1e3 rad/s")
+        check_bounded(p.name, u, r, t)
 
     meta = RecordMeta(
         ship=p.name,

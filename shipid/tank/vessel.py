@@ -27,10 +27,23 @@ from shipid.tank.mmg import make_derivative
 from shipid.tank.propulsion import check_revolutions, self_propulsion_n
 from shipid.tank.ships import get_ship
 
-__all__ = ["rk4_step", "RUDDER_MODES", "Vessel"]
+__all__ = ["check_bounded", "rk4_step", "RUDDER_MODES", "Vessel"]
 
 #: Rudder models of :meth:`Vessel.advance`.
 RUDDER_MODES = ("hold", "gear")
+
+
+def check_bounded(name: str, u: float, r: float, t: float | None = None) -> None:
+    """Raise DivergenceError where the integration has blown up: ``|u| >= 1e6`` m/s or
+    ``|r| >= 1e3`` rad/s (or NaN), bounds no ship comes near.
+
+    The tank is the truth, not a model: no training envelope or reference speed applies, so it
+    does not use the divergence check of :func:`shipid.model.stepping.diverged`.
+    """
+    if not (abs(u) < 1e6 and abs(r) < 1e3):
+        at = "" if t is None else f" at t = {t:g} s"
+        raise DivergenceError(f"{name}: the ship diverged{at} (u = {u!r}, r = {r!r}; expected "
+                              "|u| < 1e6 m/s and |r| < 1e3 rad/s)")
 
 
 def rk4_step(f, u, v, r, psi, x, y, delta0, delta1, h):
@@ -147,9 +160,7 @@ class Vessel:
             d1 = d0 if rudder == "hold" else self.gear.step(d0, float(delta), h)
             u, v, r, psi, x, y = rk4_step(f, u, v, r, psi, x, y, d0, d1, h)
             d0 = d1
-        if not (abs(u) < 1e6 and abs(r) < 1e3):
-            raise DivergenceError(f"{self.ship.name}: the ship diverged (u = {u!r}, r = {r!r}; expected "
-                                  "|u| < 1e6 m/s and |r| < 1e3 rad/s)")
+        check_bounded(self.ship.name, u, r)
         self.last_delta = d0
         return np.array([u, v, r, psi, x, y])
 
