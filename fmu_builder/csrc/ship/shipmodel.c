@@ -78,17 +78,34 @@ static int check_settable(sm_instance *inst, unsigned int vr, const char *fname)
     return SM_OK;
 }
 
+static const int GET_MODES = SM_MODE_INIT | SM_MODE_STEP | SM_MODE_TERMINATED | SM_MODE_ERROR;
+static const int SET_MODES = SM_MODE_INSTANTIATED | SM_MODE_INIT | SM_MODE_STEP;
+
+/* What every getter and setter checks first: the call order, the arrays, and that each vr names a
+ * variable of `type` (that a setter may set now). SM_OK, or the status to return (logged, and the
+ * instance failed). A setter checks its values after this, before it changes anything. */
+static int check_access(sm_instance *inst, int set, const unsigned int vr[], size_t nvr, const void *value,
+                        int type, const char *fname)
+{
+    size_t i;
+    int status = sm_require_mode(inst, set ? SET_MODES : GET_MODES, fname);
+    if (status != SM_OK) return status;
+    if (fu_check_arrays(&inst->core, vr, nvr, value, fname) != SM_OK) return sm_fail(inst, SM_ERROR);
+    for (i = 0; i < nvr; i++) {
+        if (check_vr(inst, vr[i], type, fname) != SM_OK) return sm_fail(inst, SM_ERROR);
+        if (set && check_settable(inst, vr[i], fname) != SM_OK) return sm_fail(inst, SM_ERROR);
+    }
+    return SM_OK;
+}
+
 int sm_set_real(sm_instance *inst, const unsigned int vr[], size_t nvr, const double value[],
                 const char *fname)
 {
     size_t i;
-    int status = sm_require_mode(inst, SM_MODE_INSTANTIATED | SM_MODE_INIT | SM_MODE_STEP, fname);
+    int status = check_access(inst, 1, vr, nvr, value, T_REAL, fname);
     if (status != SM_OK) return status;
-    if (fu_check_arrays(&inst->core, vr, nvr, value, fname) != SM_OK) return sm_fail(inst, SM_ERROR);
     /* check every value first: a call that fails changes nothing */
     for (i = 0; i < nvr; i++) {
-        if (check_vr(inst, vr[i], T_REAL, fname) != SM_OK) return sm_fail(inst, SM_ERROR);
-        if (check_settable(inst, vr[i], fname) != SM_OK) return sm_fail(inst, SM_ERROR);
         if (!isfinite(value[i])) {
             sm_logf(inst, SM_ERROR, "logStatusError",
                     "%s: '%s' (vr %u) = %g is not finite; expected a finite number%s", fname,
@@ -130,17 +147,12 @@ static double std_of(sm_instance *inst, int k)
     return sm_expansion_std(&inst->model->expansion[k], x, inst->work);
 }
 
-static const int GET_MODES = SM_MODE_INIT | SM_MODE_STEP | SM_MODE_TERMINATED | SM_MODE_ERROR;
-
 int sm_get_real(sm_instance *inst, const unsigned int vr[], size_t nvr, double value[],
                 const char *fname)
 {
     size_t i;
-    int status = sm_require_mode(inst, GET_MODES, fname);
+    int status = check_access(inst, 0, vr, nvr, value, T_REAL, fname);
     if (status != SM_OK) return status;
-    if (fu_check_arrays(&inst->core, vr, nvr, value, fname) != SM_OK) return sm_fail(inst, SM_ERROR);
-    for (i = 0; i < nvr; i++)
-        if (check_vr(inst, vr[i], T_REAL, fname) != SM_OK) return sm_fail(inst, SM_ERROR);
     for (i = 0; i < nvr; i++) {
         unsigned int r = vr[i];
         if (r == SM_VR_DELTA) value[i] = inst->s.delta;
@@ -157,12 +169,9 @@ int sm_set_int(sm_instance *inst, const unsigned int vr[], size_t nvr, const int
                const char *fname)
 {
     size_t i;
-    int status = sm_require_mode(inst, SM_MODE_INSTANTIATED | SM_MODE_INIT | SM_MODE_STEP, fname);
+    int status = check_access(inst, 1, vr, nvr, value, T_INT, fname);
     if (status != SM_OK) return status;
-    if (fu_check_arrays(&inst->core, vr, nvr, value, fname) != SM_OK) return sm_fail(inst, SM_ERROR);
     for (i = 0; i < nvr; i++) {
-        if (check_vr(inst, vr[i], T_INT, fname) != SM_OK) return sm_fail(inst, SM_ERROR);
-        if (check_settable(inst, vr[i], fname) != SM_OK) return sm_fail(inst, SM_ERROR);
         if (value[i] != SM_EULER && value[i] != SM_RK4) {
             sm_logf(inst, SM_ERROR, "logStatusError",
                     "%s: 'integrator' = %d; expected 0 (euler) or 1 (rk4)", fname, value[i]);
@@ -177,11 +186,8 @@ int sm_get_int(sm_instance *inst, const unsigned int vr[], size_t nvr, int value
                const char *fname)
 {
     size_t i;
-    int status = sm_require_mode(inst, GET_MODES, fname);
+    int status = check_access(inst, 0, vr, nvr, value, T_INT, fname);
     if (status != SM_OK) return status;
-    if (fu_check_arrays(&inst->core, vr, nvr, value, fname) != SM_OK) return sm_fail(inst, SM_ERROR);
-    for (i = 0; i < nvr; i++)
-        if (check_vr(inst, vr[i], T_INT, fname) != SM_OK) return sm_fail(inst, SM_ERROR);
     for (i = 0; i < nvr; i++) value[i] = inst->s.integrator;
     return SM_OK;
 }
@@ -189,26 +195,15 @@ int sm_get_int(sm_instance *inst, const unsigned int vr[], size_t nvr, int value
 int sm_set_bool(sm_instance *inst, const unsigned int vr[], size_t nvr, const int value[],
                 const char *fname)
 {
-    size_t i;
-    int status = sm_require_mode(inst, SM_MODE_INSTANTIATED | SM_MODE_INIT | SM_MODE_STEP, fname);
-    if (status != SM_OK) return status;
-    if (fu_check_arrays(&inst->core, vr, nvr, value, fname) != SM_OK) return sm_fail(inst, SM_ERROR);
-    for (i = 0; i < nvr; i++) {
-        if (check_vr(inst, vr[i], T_BOOL, fname) != SM_OK) return sm_fail(inst, SM_ERROR);
-        if (check_settable(inst, vr[i], fname) != SM_OK) return sm_fail(inst, SM_ERROR);
-    }
-    return SM_OK; /* no settable Boolean exists: nvr == 0 here */
+    return check_access(inst, 1, vr, nvr, value, T_BOOL, fname); /* no settable Boolean exists: nvr == 0 here */
 }
 
 int sm_get_bool(sm_instance *inst, const unsigned int vr[], size_t nvr, int value[],
                 const char *fname)
 {
     size_t i;
-    int status = sm_require_mode(inst, GET_MODES, fname);
+    int status = check_access(inst, 0, vr, nvr, value, T_BOOL, fname);
     if (status != SM_OK) return status;
-    if (fu_check_arrays(&inst->core, vr, nvr, value, fname) != SM_OK) return sm_fail(inst, SM_ERROR);
-    for (i = 0; i < nvr; i++)
-        if (check_vr(inst, vr[i], T_BOOL, fname) != SM_OK) return sm_fail(inst, SM_ERROR);
     for (i = 0; i < nvr; i++) value[i] = sm_outside_envelope(inst->model, inst->s.state, inst->s.delta);
     return SM_OK;
 }
