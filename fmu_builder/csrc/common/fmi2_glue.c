@@ -66,8 +66,6 @@ static void log2_cb(void *owner, int status, const char *category, const char *m
     (void)core_;                                                                               \
     (void)(fname_)
 
-static const char *const CATEGORIES[] = {"logStatusWarning", "logStatusError", "logAll"};
-
 /* ------------------------------------------------------------------ common functions */
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 
@@ -76,25 +74,8 @@ const char *fmi2GetVersion(void) { return fmi2Version; }
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
                                const fmi2String categories[])
 {
-    size_t i, k;
     GET_INSTANCE(c, "fmi2SetDebugLogging");
-    if (nCategories > 0 && categories == NULL) {
-        fu_logf(core_, FU_ERROR, "logStatusError",
-                "fmi2SetDebugLogging: categories is NULL, expected %lu category names",
-                (unsigned long)nCategories);
-        return (fmi2Status)fu_fail(core_, FU_ERROR);
-    }
-    for (i = 0; i < nCategories; i++) {
-        int known = 0;
-        for (k = 0; k < sizeof(CATEGORIES) / sizeof(CATEGORIES[0]); k++)
-            if (categories[i] != NULL && strcmp(categories[i], CATEGORIES[k]) == 0) known = 1;
-        if (!known) {
-            fu_logf(core_, FU_ERROR, "logStatusError",
-                    "fmi2SetDebugLogging: unknown log category '%s', expected logStatusWarning, logStatusError or logAll",
-                    categories[i] ? categories[i] : "(null)");
-            return (fmi2Status)fu_fail(core_, FU_ERROR);
-        }
-    }
+    if (fu_check_categories(core_, nCategories, categories, "fmi2SetDebugLogging") != FU_OK) return fmi2Error;
     inst_->logging_on = loggingOn ? 1 : 0;
     return fmi2OK;
 }
@@ -104,7 +85,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                               const fmi2CallbackFunctions *functions, fmi2Boolean visible,
                               fmi2Boolean loggingOn)
 {
-    const char *token = fu_token();
+    char msg[400];
     Fmi2Instance *c;
     int use_cb;
     size_t len;
@@ -121,13 +102,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                  "fmi2Instantiate: fmuType is not fmi2CoSimulation; this FMU implements co-simulation only");
         return NULL;
     }
-    if (fmuGUID == NULL || strcmp(fmuGUID, token) != 0) {
-        char msg[300];
-        strcpy(msg, "fmi2Instantiate: wrong GUID '");
-        strncat(msg, fmuGUID ? fmuGUID : "(null)", 100);
-        strcat(msg, "', expected '");
-        strncat(msg, token, 100);
-        strcat(msg, "' (the modelDescription.xml does not belong to this binary)");
+    if (fu_token_mismatch(fmuGUID, "GUID", "fmi2Instantiate", msg, sizeof(msg)) != NULL) {
         send_log(functions, instanceName, FU_ERROR, "logStatusError", msg);
         return NULL;
     }

@@ -13,8 +13,6 @@
 
 #include "fmi3_glue.h"
 
-static const char *const CATEGORIES[] = {"logStatusWarning", "logStatusError", "logAll"};
-
 static void log3_cb(void *owner, int status, const char *category, const char *message)
 {
     Fmi3Instance *c = (Fmi3Instance *)owner;
@@ -45,21 +43,8 @@ const char *fmi3GetVersion(void) { return fmi3Version; }
 fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, size_t nCategories,
                                const fmi3String categories[])
 {
-    size_t i, k;
     GET_INSTANCE(instance);
-    if (nCategories > 0 && categories == NULL)
-        return fmi3_fail(core_, "fmi3SetDebugLogging", "categories is NULL, expected category names");
-    for (i = 0; i < nCategories; i++) {
-        int known = 0;
-        for (k = 0; k < sizeof(CATEGORIES) / sizeof(CATEGORIES[0]); k++)
-            if (categories[i] != NULL && strcmp(categories[i], CATEGORIES[k]) == 0) known = 1;
-        if (!known) {
-            fu_logf(core_, FU_ERROR, "logStatusError",
-                    "fmi3SetDebugLogging: unknown log category '%s', expected logStatusWarning, logStatusError or logAll",
-                    categories[i] ? categories[i] : "(null)");
-            return (fmi3Status)fu_fail(core_, FU_ERROR);
-        }
-    }
+    if (fu_check_categories(core_, nCategories, categories, "fmi3SetDebugLogging") != FU_OK) return fmi3Error;
     inst_->logging_on = loggingOn ? 1 : 0;
     return fmi3OK;
 }
@@ -92,7 +77,7 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
                                          fmi3LogMessageCallback logMessage,
                                          fmi3IntermediateUpdateCallback intermediateUpdate)
 {
-    const char *token = fu_token();
+    char msg[400];
     Fmi3Instance *c;
     size_t len;
     (void)resourcePath; (void)visible; (void)earlyReturnAllowed;
@@ -102,13 +87,8 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
                   "fmi3InstantiateCoSimulation: instanceName is NULL or empty, expected a non-empty name");
         return NULL;
     }
-    if (instantiationToken == NULL || strcmp(instantiationToken, token) != 0) {
-        char msg[300];
-        strcpy(msg, "fmi3InstantiateCoSimulation: wrong instantiationToken '");
-        strncat(msg, instantiationToken ? instantiationToken : "(null)", 100);
-        strcat(msg, "', expected '");
-        strncat(msg, token, 100);
-        strcat(msg, "' (the modelDescription.xml does not belong to this binary)");
+    if (fu_token_mismatch(instantiationToken, "instantiationToken", "fmi3InstantiateCoSimulation", msg,
+                          sizeof(msg)) != NULL) {
         early_log(logMessage, instanceEnvironment, msg);
         return NULL;
     }

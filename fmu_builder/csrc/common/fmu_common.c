@@ -66,6 +66,38 @@ int fu_check_arrays(fu_core *c, const void *vr, size_t nvr, const void *value, c
     return FU_OK;
 }
 
+static const char *const CATEGORIES[] = {"logStatusWarning", "logStatusError", "logAll"};
+
+int fu_check_categories(fu_core *c, size_t n, const char *const categories[], const char *fname)
+{
+    size_t i, k;
+    if (n > 0 && categories == NULL) {
+        fu_logf(c, FU_ERROR, "logStatusError", "%s: categories is NULL, expected %lu category names", fname,
+                (unsigned long)n);
+        return fu_fail(c, FU_ERROR);
+    }
+    for (i = 0; i < n; i++) {
+        int known = 0;
+        for (k = 0; k < sizeof(CATEGORIES) / sizeof(CATEGORIES[0]); k++)
+            if (categories[i] != NULL && strcmp(categories[i], CATEGORIES[k]) == 0) known = 1;
+        if (!known) {
+            fu_logf(c, FU_ERROR, "logStatusError",
+                    "%s: unknown log category '%s', expected logStatusWarning, logStatusError or logAll", fname,
+                    categories[i] ? categories[i] : "(null)");
+            return fu_fail(c, FU_ERROR);
+        }
+    }
+    return FU_OK;
+}
+
+const char *fu_token_mismatch(const char *got, const char *what, const char *fname, char *buf, size_t size)
+{
+    if (got != NULL && strcmp(got, fu_token()) == 0) return NULL;
+    snprintf(buf, size, "%s: wrong %s '%.100s', expected '%.100s' (the modelDescription.xml does not belong to "
+             "this binary)", fname, what, got ? got : "(null)", fu_token());
+    return buf;
+}
+
 /* ------------------------------------------------------------------ snapshots */
 size_t fu_snapshot_size(void) { return offsetof(fu_snapshot, state) + fu_state_size(); }
 

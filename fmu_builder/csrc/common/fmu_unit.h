@@ -48,6 +48,12 @@ int fu_require_mode(fu_core *c, int allowed, const char *fname);
 const char *fu_mode_name(int mode);
 /* FU_OK when vr and value are arrays (or nvr is 0); logs otherwise (the caller fails). */
 int fu_check_arrays(fu_core *c, const void *vr, size_t nvr, const void *value, const char *fname);
+/* FU_OK when every one of the n log categories is logStatusWarning, logStatusError or logAll;
+ * otherwise logs which is not and fails (fmi2SetDebugLogging, fmi3SetDebugLogging). */
+int fu_check_categories(fu_core *c, size_t n, const char *const categories[], const char *fname);
+/* NULL when `got` is this binary's token (fu_token); otherwise buf holding the message that says
+ * so, "fname: wrong <what> '<got>', expected '<token>' ...", for the instantiation to log. */
+const char *fu_token_mismatch(const char *got, const char *what, const char *fname, char *buf, size_t size);
 
 /* ------------------------------------------------------------------ the unit interface
  * `fname` is the FMI function name used in messages. Every function returns an FU_* status. */
