@@ -105,51 +105,34 @@ class _Worker:
         else:
             fmu.enterInitializationMode()
 
-    def get(self, fmu, var):
-        """The variable's value; an error status or an error logged during the call raises."""
+    def _checked(self, call, *args):
+        """``call(*args)``; an error status or an error logged during the call raises."""
         seen = len(self.log)
-        value = self._get(fmu, var)
+        result = call(*args)
         errors = [m for s, m in self.log[seen:] if s >= 3]
         if errors:
             raise ValueError(f"the FMU logged an error: {errors[0]}")
-        return value
+        return result
 
-    def _get(self, fmu, var):
+    def _accessor(self, var) -> str:
+        """The type in the name of fmpy's getter and setter of ``var`` (getReal, setFloat64, getInt32, ...)."""
         kind = self._kind(var)
-        vr = [var.valueReference]
         if kind == "real":
-            return fmu.getFloat64(vr)[0] if self.fmi3 else fmu.getReal(vr)[0]
+            return "Float64" if self.fmi3 else "Real"
         if kind == "int":
             if self.fmi3:
-                getter = getattr(fmu, "get" + (_ENUM_FMI3 if var.type == "Enumeration" else var.type))
-                return getter(vr)[0]
-            return fmu.getInteger(vr)[0]
-        if kind == "bool":
-            return bool(fmu.getBoolean(vr)[0])
-        return fmu.getString(vr)[0]
+                return _ENUM_FMI3 if var.type == "Enumeration" else var.type
+            return "Integer"
+        return "Boolean" if kind == "bool" else "String"
+
+    def get(self, fmu, var):
+        """The variable's value; an error status or an error logged during the call raises."""
+        value = self._checked(getattr(fmu, "get" + self._accessor(var)), [var.valueReference])[0]
+        return bool(value) if self._kind(var) == "bool" else value
 
     def set(self, fmu, var, value):
         """Set the variable; an error status or an error logged during the call raises."""
-        seen = len(self.log)
-        self._set(fmu, var, value)
-        errors = [m for s, m in self.log[seen:] if s >= 3]
-        if errors:
-            raise ValueError(f"the FMU logged an error: {errors[0]}")
-
-    def _set(self, fmu, var, value):
-        kind = self._kind(var)
-        vr = [var.valueReference]
-        if kind == "real":
-            (fmu.setFloat64 if self.fmi3 else fmu.setReal)(vr, [value])
-        elif kind == "int":
-            if self.fmi3:
-                getattr(fmu, "set" + (_ENUM_FMI3 if var.type == "Enumeration" else var.type))(vr, [value])
-            else:
-                fmu.setInteger(vr, [value])
-        elif kind == "bool":
-            fmu.setBoolean(vr, [value])
-        else:
-            fmu.setString(vr, [value])
+        self._checked(getattr(fmu, "set" + self._accessor(var)), [var.valueReference], [value])
 
     @staticmethod
     def _kind(var) -> str:
