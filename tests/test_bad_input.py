@@ -10,6 +10,7 @@ import pytest
 
 from shipid.identification import jobs
 from shipid.cli import build_parser, main
+from shipid.errors import RecordError
 from shipid.records.io import read_record
 from shipid.records.io._text import earth_velocities
 from shipid.records.record import CHANNELS
@@ -152,6 +153,22 @@ def test_bad_input_is_one_line_and_exit_2(name, argv, expected, inputs, tmp_path
     assert not out.exists()
     if name.startswith("hang"):
         assert elapsed < 1.0
+
+
+def test_a_refused_file_is_named_once_as_given(inputs, capsys):
+    """The readers name a record by its file's name and the message by the path the user gave:
+    a Record's refusal of a SIMMAN file or a table (the gap) names the file once, not both ways."""
+    assert main(["metrics", inputs["hsva_gap"]]) == 2
+    line = capsys.readouterr().err.strip()
+    assert line.startswith(f"shipid metrics: error: {inputs['hsva_gap']}: time jumps") and line.count(HSVA) == 1
+    table = Path(inputs["gap"]).with_name("gap_table.csv")
+    rows = [line for line in Path(inputs["gap"]).read_text().splitlines() if not line.startswith("#")]
+    table.write_text("\n".join(rows) + "\n", encoding="utf-8")
+    from shipid.records.io.table import read_table
+
+    with pytest.raises(RecordError) as refused:
+        read_table(table, ship="KCS", lpp=6.0)
+    assert str(refused.value).startswith(f"{table}: time jumps") and str(refused.value).count(table.name) == 1
 
 
 def test_a_byte_order_mark_is_read_past(inputs, tmp_path, capsys):

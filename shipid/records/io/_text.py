@@ -1,5 +1,5 @@
 """Text tables of numbers, as the record readers parse them: the lines, the time column, the
-rotation of earth-fixed velocities into the body frame."""
+rotation of earth-fixed velocities into the body frame, and the Record a reader returns."""
 from __future__ import annotations
 
 import codecs
@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from shipid.errors import RecordError
+from shipid.records.record import Record
 
 #: The UTF-8 byte order mark that spreadsheets (Excel's "CSV UTF-8") put before the first line;
 #: every text reader of shipid skips it (the UTF-8 ones by reading with the codec "utf-8-sig").
@@ -104,3 +105,12 @@ def earth_velocities(psi: np.ndarray, u: np.ndarray, v: np.ndarray) -> tuple[np.
     """Earth-fixed (xdot, ydot) of body-frame speeds: the inverse of :func:`body_speeds`."""
     c, s = np.cos(psi), np.sin(psi)
     return u * c - v * s, u * s + v * c
+
+
+def file_record(path: Path, **fields) -> Record:
+    """The Record a reader made of the file ``path``, named by the file's name; a refusal of
+    Record's (a gap, degrees, ...) names the file as it was given, once."""
+    try:
+        return Record(**fields, name=path.name)
+    except RecordError as err:
+        raise RecordError(f"{path}: {str(err).removeprefix(path.name + ': ')}") from None

@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from shipid.errors import RecordError
-from shipid.records.io._text import BOM, _is_float, body_speeds, check_time, parse_table
+from shipid.records.io._text import BOM, _is_float, body_speeds, check_time, file_record, parse_table
 from shipid.records.maneuvers import Maneuver
 from shipid.records.record import Record, RecordMeta
 
@@ -147,13 +147,8 @@ def _read_lines(path: Path) -> list[str]:
 def _record(path: Path, t, x, y, psi_deg, xdot, ydot, r_degs, delta_deg, n_rps, meta: RecordMeta) -> Record:
     psi = np.unwrap(np.radians(psi_deg))
     u, v = body_speeds(psi, xdot, ydot)
-    try:
-        return Record(
-            t=t, u=u, v=v, r=np.radians(r_degs), psi=psi, x=x, y=y,
-            delta=-np.radians(delta_deg), n=n_rps, meta=meta, name=path.name,
-        )
-    except RecordError as err:
-        raise RecordError(f"{path}: {err}") from None
+    return file_record(path, t=t, u=u, v=v, r=np.radians(r_degs), psi=psi, x=x, y=y,
+                       delta=-np.radians(delta_deg), n=n_rps, meta=meta)
 
 
 def read_hsva(path: str | Path) -> Record:

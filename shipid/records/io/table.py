@@ -48,7 +48,7 @@ from pathlib import Path
 import numpy as np
 
 from shipid.errors import RecordError
-from shipid.records.io._text import body_speeds, check_time, earth_velocities, parse_table
+from shipid.records.io._text import body_speeds, check_time, earth_velocities, file_record, parse_table
 from shipid.records.record import Record, RecordMeta
 
 __all__ = ["ALIASES", "aliases", "DEFAULT_UNITS", "DIRECTIONS", "FRAMES", "KINDS", "read_table",
@@ -293,8 +293,4 @@ def read_table(path, *, ship: str, lpp: float, scale: float = 1.0, rudder_conven
                       maneuver=maneuver, rudder_convention=rudder_convention,
                       extra={"format": "table", "frame": frame, "columns": {c: names[k] for c, (k, _) in found.items()},
                              "units": {c: unit for c, (_, unit) in found.items()}, "derived": derived})
-    try:
-        return Record(t=t, u=u, v=v, r=r, psi=psi, x=x, y=y, delta=delta, n=revs, meta=meta,
-                      name=path.name)
-    except RecordError as err:
-        raise RecordError(f"{path}: {err}") from None
+    return file_record(path, t=t, u=u, v=v, r=r, psi=psi, x=x, y=y, delta=delta, n=revs, meta=meta)
