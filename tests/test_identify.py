@@ -109,6 +109,21 @@ def test_per_output_hyperparameters():
         hyperparameters("svm")
 
 
+def test_fit_expansion_refuses_a_bad_setting_naming_its_output(kcs_zigzag):
+    """fit_expansion takes settings directly (the searches' candidates): every one of them is
+    checked before the fit, u_scale (which scales the inputs, not an estimator's) too."""
+    from shipid.errors import ModelError
+    from shipid.identification.identify import fit_expansion
+
+    ts = training_set([kcs_zigzag], every=4)
+    for params, said in (({"gamma": 0.1, "u_scale": 0.0}, "rvm: u_scale of output 'v' is 0.0; expected a positive number"),
+                         ({"gamma": 0.1, "u_scale": "abc"}, "rvm: u_scale of output 'v' is 'abc'; expected a positive number"),
+                         ({"gamma": -1.0}, "rvm: gamma of output 'v' is -1.0; expected a number >= 0")):
+        with pytest.raises(ModelError) as err:
+            fit_expansion(ts, "v", "rvm", params)
+        assert str(err.value) == said
+
+
 def test_polynomial_rvr_model_equals_a_direct_fit(kcs_noisy, tmp_path):
     """polynomial_degree reaches the RVR per output (gamma 0: monomials only); the model's
     acceleration is that RVR on the standardised data, de-standardised; CLI and provenance."""
@@ -180,7 +195,6 @@ def test_svr_model_equals_a_direct_fit(kcs_noisy):
 # ---------------------------------------------------------------------------- KCS paper protocol
 def _kcs_example():
     import importlib.util
-    from pathlib import Path
 
     path = Path(__file__).resolve().parents[1] / "examples" / "kcs_rvm_paper.py"
     spec = importlib.util.spec_from_file_location("kcs_rvm_paper", path)

@@ -22,7 +22,7 @@ from dataclasses import replace
 import numpy as np
 
 from shipid.conventions import OUTPUTS
-from shipid.regression.estimators import check_settings, hyperparameters, make_estimator
+from shipid.regression.estimators import hyperparameters, make_estimator
 from shipid.regression.expansion import KernelExpansion
 from shipid.model.assembly import check_model_dt, model_from_expansions
 from shipid.model.ship_model import ShipModel
@@ -45,17 +45,16 @@ def fit_expansion(ts: TrainingSet, output: str, method: str, params: dict, *,
     training set's own, so that fits on different sets share one input space (and can be
     averaged: :func:`shipid.regression.expansion.average`)."""
     j = OUTPUTS.index(output)
+    # every setting (u_scale too) is checked here, before it is used
+    estimator = make_estimator(method, params, rvr_options=rvr_options, output=output)
     x_mean, x_scale = _standardisation(ts.X) if standardisation is None else \
         (np.asarray(standardisation[0], float), np.asarray(standardisation[1], float))
-    check_settings(method, params, output)
     u_scale = 1.0 if params.get("u_scale") is None else float(params["u_scale"])
     x_scale = x_scale * np.array([u_scale, 1.0, 1.0, 1.0])
     y = ts.Y[:, j]
     y_mean, y_scale = _standardisation(y[:, None])
     Z = (ts.X - x_mean) / x_scale
     target = (y - y_mean[0]) / y_scale[0]
-    estimator = make_estimator(method, {k: v for k, v in params.items() if k != "u_scale"},
-                               rvr_options=rvr_options)
     estimator.fit(Z, target)
     expansion = KernelExpansion.from_estimator(
         estimator, input_mean=x_mean, input_scale=x_scale,

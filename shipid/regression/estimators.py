@@ -139,9 +139,11 @@ def check_settings(method: str, params: dict, output: str | None = None) -> None
         raise ModelError(f"{method}: gamma 0{where} {needs}")
 
 
-def make_estimator(method: str, params: dict, *, rvr_options=None):
-    """An unfitted estimator for one output (its settings checked by :func:`check_settings`)."""
-    check_settings(method, params)
+def make_estimator(method: str, params: dict, *, rvr_options=None, output: str | None = None):
+    """An unfitted estimator for one output (its settings checked by :func:`check_settings`,
+    ``output`` named in a refusal). ``u_scale`` is checked but not the estimator's: it scales
+    the inputs the estimator is fitted on."""
+    check_settings(method, params, output)
     if method == "rvm":
         from shipid.regression.rvr import RVR
 
