@@ -126,7 +126,6 @@ class FastSBL(WorkingSetPosterior):
         # a sweep's single-precision gain nominates from half the tolerance: a candidate just
         # above tol is not lost to round-off (its exact gain decides in the working set)
         self.nominate = 0.5 * tol
-        self.counts = {}
 
     # ------------------------------------------------------------------ sweeps
     def sweep(self, exclude: np.ndarray, need: int | None = None):
@@ -346,7 +345,6 @@ class FastSBL(WorkingSetPosterior):
                 converged = True
                 break
             what = self.apply(i, float(inv_new[i]), bool(active[i]))
-            self.counts[what] = self.counts.get(what, 0) + 1
             self.logml += float(gain[i])
             n_iter += 1
             changes += 1
