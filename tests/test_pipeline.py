@@ -1,8 +1,10 @@
 """The identification pipeline (shipid.identification.pipeline): what ``shipid identify`` calls.
 
 Known answers: without a search or a refinement the pipeline is ``identify`` itself (the same
-weights to the bit); with a refinement it is ``identify`` then ``refine_output_error`` with the
-selection of the training set; its refusals name the option and what was expected.
+weights to the bit); with a hold-out record it is the dynamic-simulation search then ``identify``
+with the search's best settings; with a refinement it is ``identify`` then
+``refine_output_error`` with the selection of the training set; its refusals name the option and
+what was expected.
 """
 import copy
 
@@ -12,6 +14,7 @@ import pytest
 from shipid.identification.identify import identify
 from shipid.identification.pipeline import identify_pipeline
 from shipid.identification.refine import refine_output_error
+from shipid.identification.tuning import dynamic_simulation_search
 from shipid.tank import run_maneuver
 
 
@@ -39,6 +42,28 @@ def test_pipeline_without_search_or_refinement_is_identify(kcs_zigzag):
     assert got.method == "rk4" and got.provenance["pairing"] == "next"
     assert got.provenance["command"] == "a test" and "tuning" not in got.provenance
     assert provenance == given  # the caller's dict is not changed
+
+
+def test_pipeline_with_holdout_is_the_search_then_identify(kcs_zigzag):
+    holdout = run_maneuver("kcs", "zigzag -10 -10", 40.0)
+    training = {"every": 2, "pairing": "next"}
+    tuning = {"C_grid": [1.0, 4.0], "gamma_grid": [0.05, 0.2], "k": 2, "horizon_s": 10.0}
+    got = identify_pipeline([kcs_zigzag], "nu-svr", settings={"nu": 0.4}, training=training,
+                            holdout=holdout, tuning=tuning)
+    search = dynamic_simulation_search([kcs_zigzag], holdout, "nu-svr", fixed={"nu": 0.4},
+                                       training_options=training, **tuning)
+    best = search.best
+    assert {(s["C"], s["gamma"], s["nu"]) for s in best.values()} <= {
+        (c, g, 0.4) for c in tuning["C_grid"] for g in tuning["gamma_grid"]}
+    want = identify([kcs_zigzag], "nu-svr", **{name: {o: best[o][name] for o in best}
+                                               for name in ("C", "gamma", "nu", "u_scale")},
+                    **training)
+    for output in ("u", "v", "r"):
+        assert np.array_equal(_weights(got)[output], _weights(want)[output])
+    assert got.provenance["hyperparameters"] == want.provenance["hyperparameters"]
+    tuned = got.provenance["tuning"]
+    assert tuned["holdout"] == holdout.label and tuned["best"] == best
+    assert tuned["best_score"] == search.best_score and tuned["n_candidates"] == 4
 
 
 @pytest.mark.filterwarnings("ignore::sklearn.exceptions.ConvergenceWarning")  # 3 evaluations
