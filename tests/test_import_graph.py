@@ -316,6 +316,25 @@ def test_imports_point_down_the_pipeline():
         _upward_imports())
 
 
+@pytest.mark.parametrize("package", sorted(name for name, names in LAZY.items() if names))
+def test_every_lazy_name_is_the_one_its_module_defines(package):
+    """Each name a package ``__init__`` maps (``shipid._lazy.exports``) is listed in the
+    ``__all__`` of the module it is mapped to and imports from the package as that module's
+    object; the package lists it in its ``__all__`` and ``dir()``. (The one check here that
+    imports the modules: a name mapped to the wrong module would otherwise fail only when a user
+    reaches for it.)"""
+    import importlib
+
+    imported = importlib.import_module(package)
+    wrong = {}
+    for name, module in sorted(LAZY[package].items()):
+        home = importlib.import_module(module)
+        if name not in getattr(home, "__all__", ()) or getattr(imported, name) is not getattr(home, name):
+            wrong[name] = module
+    assert wrong == {}, f"{package}: names not defined and exported where they are mapped: {wrong}"
+    assert set(LAZY[package]) <= set(imported.__all__) & set(dir(imported))
+
+
 def test_every_subpackage_says_what_it_holds():
     missing = {}
     for name in sorted(SOURCES):
