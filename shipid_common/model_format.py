@@ -114,10 +114,17 @@ def _keys(data, allowed, at: str) -> None:
         raise ModelFormatError(f"{at}: unknown keys {_show(unknown)}; expected keys among {list(allowed)}")
 
 
+def _object(value, at: str, keys: str = "") -> dict:
+    """``value`` if it is a JSON object (``keys`` says which keys it is expected to hold)."""
+    if not isinstance(value, dict):
+        got = _type(value) if value is None else f"{_type(value)} {_show(value)}"
+        raise ModelFormatError(f"{at}: expected an object{keys}, got {got}")
+    return value
+
+
 def _json_object(value, at: str) -> dict:
     """A free-form JSON object of strict JSON (no NaN or infinity anywhere in it)."""
-    if not isinstance(value, dict):
-        raise ModelFormatError(f"{at}: expected an object, got {_type(value)} {_show(value)}")
+    _object(value, at)
     try:
         json.dumps(value, allow_nan=False)
     except (TypeError, ValueError) as err:
@@ -279,10 +286,7 @@ def check_model(data, where: str = "model") -> dict:
     _schema_version(data, at)
     if data.get("inputs") != list(INPUTS):
         raise ModelFormatError(f"{where}: inputs {_show(data.get('inputs'))}, expected {list(INPUTS)}")
-    outputs = data.get("outputs")
-    if not isinstance(outputs, dict):
-        raise ModelFormatError(f"{where}: outputs: expected an object with keys {list(OUTPUTS)}, "
-                               f"got {_type(outputs)}")
+    outputs = _object(data.get("outputs"), f"{at}outputs", f" with keys {list(OUTPUTS)}")
     if set(outputs) != set(OUTPUTS):
         raise ModelFormatError(f"{where}: outputs {_show(sorted(outputs))}, expected an object with keys "
                                f"{list(OUTPUTS)}")
@@ -295,26 +299,19 @@ def check_model(data, where: str = "model") -> dict:
     check_ship_name(data["ship"], f"{where}: ship")
     _positive(data["lpp_m"], f"{at}lpp_m")
     _positive(data["scale"], f"{at}scale")
-    integrator = data["integrator"]
-    if not isinstance(integrator, dict):
-        raise ModelFormatError(f"{where}: integrator: expected an object {{method, dt}}, got {_type(integrator)}")
+    integrator = _object(data["integrator"], f"{at}integrator", " {method, dt}")
     _keys(integrator, ("method", "dt"), f"{where}: integrator")
     if integrator.get("method") not in INTEGRATORS:
         raise ModelFormatError(f"{where}: integrator.method {_show(integrator.get('method'))}, "
                                f"expected one of {INTEGRATORS}")
     _positive(integrator.get("dt"), f"{at}integrator.dt", "a positive step in s")
-    envelope = data["envelope"]
-    if not isinstance(envelope, dict):
-        raise ModelFormatError(f"{where}: envelope: expected an object {{low, high}}, got {_type(envelope)}")
+    envelope = _object(data["envelope"], f"{at}envelope", " {low, high}")
     _keys(envelope, ("low", "high"), f"{where}: envelope")
     low = _envelope_side(envelope.get("low"), f"{at}envelope.low")
     high = _envelope_side(envelope.get("high"), f"{at}envelope.high")
     if any(a is not None and b is not None and a > b for a, b in zip(low, high)):
         raise ModelFormatError(f"{where}: envelope low {low} above high {high}; expected numbers with low <= high")
-    initial = data["initial_state"]
-    if not isinstance(initial, dict):
-        raise ModelFormatError(f"{where}: initial_state: expected an object with the keys {list(INITIAL_STATE)}, "
-                               f"got {_type(initial)} {_show(initial)}")
+    initial = _object(data["initial_state"], f"{at}initial_state", f" with the keys {list(INITIAL_STATE)}")
     if set(initial) != set(INITIAL_STATE):
         raise ModelFormatError(f"{where}: initial_state keys {_show(sorted(initial))}, expected the keys "
                                f"{list(INITIAL_STATE)}")
