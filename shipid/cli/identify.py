@@ -9,6 +9,7 @@ from shipid.cli._options import (float_list, fraction, n_jobs, nonnegative_float
 from shipid.errors import ModelError
 from shipid.regression.estimators import METHODS
 from shipid.training.sets import PAIRINGS
+from shipid_common.model_format import INTEGRATORS
 
 
 def register(subparsers):
@@ -38,7 +39,7 @@ def register(subparsers):
                    help="rudder of the same sample, or of the next (RVM paper)")
     p.add_argument("--resample-dt", type=positive_float, default=None, help="resample to this step, s")
     p.add_argument("--smoothing", type=nonnegative_float, default=None, help="smoothing spline parameter")
-    p.add_argument("--integrator", choices=("euler", "rk4"), default="euler",
+    p.add_argument("--integrator", choices=INTEGRATORS, default="euler",
                    help="integration scheme of the model")
     p.add_argument("--dt", type=positive_float, default=None, help="model step, s (default: sample step)")
     p.add_argument("--tune", action="store_true",
