@@ -23,8 +23,7 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 
 from shipid_common.files import atomic_write, check_output
-
-STATES = ("u", "v", "r", "psi", "x", "y")
+from fmu_builder.ship_variables import STATE as STATES
 #: connections (from element, from variable, to element, to variable)
 CONNECTIONS = (("ship", "psi", "autopilot", "psi"), ("ship", "r", "autopilot", "r"),
                ("autopilot", "delta", "ship", "delta"))

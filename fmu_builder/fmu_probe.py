@@ -16,11 +16,12 @@ import json
 from pathlib import Path
 
 from fmu_builder.child_process import run_child
+from fmu_builder.ship_variables import STATE
 
 __all__ = ["STATE_OUTPUTS", "probe_fmu"]
 
 #: Outputs of a shipid FMU that hold the state, in the order of ``ShipModel`` states.
-STATE_OUTPUTS = ("u", "v", "r", "psi", "x", "y")
+STATE_OUTPUTS = STATE
 _REAL_TYPES = ("Real", "Float64", "Float32")
 _INT_TYPES = ("Integer", "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64", "UInt64", "Enumeration")
 _ENUM_FMI3 = "Int64"

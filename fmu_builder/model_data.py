@@ -12,12 +12,14 @@ import re
 from fmu_builder.c_layout import template
 from fmu_builder.errors import FMUBuildError
 from fmu_builder.model_json import INITIAL_STATE, OUTPUTS, ModelData
+from fmu_builder.ship_variables import INTEGRATORS
 
 __all__ = ["INTEGRATOR_CODE", "KERNEL_CODE", "render_model_data"]
 
-#: The C engine's codes of the kernels and integrators (csrc/ship/shipmodel.h).
+#: The C engine's codes of the kernels and integrators (csrc/ship/shipmodel.h; the integrators'
+#: from ship_variables.INTEGRATORS, the enumeration the model description declares).
 KERNEL_CODE = {"rbf": 0, "linear": 1}
-INTEGRATOR_CODE = {"euler": 0, "rk4": 1}
+INTEGRATOR_CODE = {name: code for name, code, _ in INTEGRATORS}
 
 _C_DOUBLE = re.compile(r"-?[0-9]+(\.[0-9]+)?(e[-+]?[0-9]+)?")
 

@@ -11,13 +11,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["ACC_UNITS", "DISPLAY_UNITS", "INTEGRATORS", "MAX_RUDDER_RAD", "STATE_TEXT", "STATE_UNITS", "TABLE",
+__all__ = ["ACC_UNITS", "DISPLAY_UNITS", "INTEGRATORS", "MAX_RUDDER_RAD", "STATE", "STATE_TEXT", "STATE_UNITS", "TABLE",
            "VR_HEADER", "Variable", "render_vr_header", "rudder_limit", "variables"]
 
 #: The generated header of the value references (``sources/sm_vr.h``).
 VR_HEADER = "sm_vr.h"
 
 STATE_UNITS = {"u": "m/s", "v": "m/s", "r": "rad/s", "psi": "rad", "x": "m", "y": "m"}
+#: The ship's state, in the order of shipid's ShipModel states and of the outputs u ... y (vr 1-6).
+STATE = tuple(STATE_UNITS)
 STATE_TEXT = {
     "u": "surge velocity (forward)", "v": "sway velocity (to starboard)",
     "r": "yaw rate (clockwise seen from above)", "psi": "heading (clockwise from north)",
