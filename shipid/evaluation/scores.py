@@ -10,7 +10,7 @@ import math
 import numpy as np
 
 from shipid.errors import RecordError
-from shipid.records.record import Record
+from shipid.records.record import CHANNELS, Record
 
 __all__ = ["channel_errors"]
 
@@ -37,8 +37,6 @@ def channel_errors(measured: Record, predicted: Record, channels=("u", "v", "r",
         If the records are of different ships or scales (convert one with ``froude_scaled``),
         do not overlap in time (fewer than 2 common samples), or a channel is unknown.
     """
-    from shipid.records.record import CHANNELS
-
     a, b = measured.meta, predicted.meta
     if a.ship.lower() != b.ship.lower() or not math.isclose(a.scale, b.scale, rel_tol=1e-9):
         raise RecordError(f"{predicted.label} ({b.ship} at scale {b.scale:g}) against {measured.label} "

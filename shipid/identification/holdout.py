@@ -10,14 +10,16 @@ of a :class:`~shipid.model.grid.ModelGrid`, simulated together.
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 
-from shipid.errors import DivergenceError, RecordError
+from shipid.errors import DivergenceError, ExtrapolationWarning, RecordError
 from shipid.records.record import Record
 
 __all__ = ["check_starting_points", "displacement_score", "holdout_score", "holdout_segments",
            "product_scores", "segment_starts"]
+
 
 def check_starting_points(k) -> None:
     """Refuse a number of starting points that is not a positive whole number."""
@@ -62,10 +64,6 @@ def holdout_score(model, holdout: Record, *, k: int = 5, horizon_s: float | None
     replays the record's rudder; the RMSE of x and of y over the segment are averaged, then over
     the segments. A simulation that diverges scores ``inf``.
     """
-    import warnings
-
-    from shipid.errors import ExtrapolationWarning
-
     scores = []
     for part in holdout_segments(holdout, k, horizon_s):
         try:

@@ -82,11 +82,11 @@ def per_output(value, name: str) -> dict:
 
 
 def hyperparameters(method: str, **given) -> dict:
-    # noise_variance (RVR only): None estimates it; a float fixes it, in standardised target units.
     """The per-output settings ``{"u": {...}, "v": {...}, "r": {...}}`` of a method.
 
-    Unset values take :data:`DEFAULTS`; a setting the method does not use, or a value outside
-    those it may take (:func:`check_settings`), raises.
+    Unset values take :data:`DEFAULTS` (``noise_variance`` None: estimated by the RVR); a setting
+    the method does not use, or a value outside those it may take (:func:`check_settings`),
+    raises.
     """
     if method not in METHODS:
         raise ValueError(f"method {method!r}; expected one of {METHODS}")
