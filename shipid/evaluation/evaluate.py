@@ -43,7 +43,7 @@ def evaluate_record(model, record: Record, *, uncertainty: bool | None = None, l
     uncertainty : bool, optional
         Compute the uncertainty band (default: when the model is an RVR model).
     level, n_samples
-        Band probability and posterior samples (see :meth:`ShipModel.simulate`).
+        Band probability and posterior samples (see :meth:`shipid.model.ship_model.ShipModel.simulate`).
     plot : path, optional
         Write the comparison figure (PNG) there.
 

@@ -114,7 +114,7 @@ def identify(records, method: str = "rvm", *, gamma=None, C=None, epsilon=None, 
         Integrator stored in the model (the papers use Euler).
     dt : float, optional
         Internal step of the model, s; default the sample step of the training records; at most
-        :data:`MAX_DT_RATIO` (10) times it.
+        :data:`~shipid.model.assembly.MAX_DT_RATIO` (10) times it.
     rvr_options : dict, optional
         Extra keyword arguments of :class:`shipid.regression.rvr.RVR` (e.g. ``max_iter``).
     provenance : dict, optional
