@@ -22,7 +22,7 @@ from shipid.model import stepping
 from shipid.model.grid import ModelGrid
 from shipid.model.ship_model import ShipModel
 from shipid.model.uncertainty import uncertainty_band
-from shipid.rudder import Constant, RudderActuator, Zigzag, program_from_maneuver
+from shipid.rudder import Constant, RudderActuator, Zigzag, program_from_maneuver, steering_gear
 
 MODELS = Path(__file__).resolve().parents[1] / "models"
 #: Relative agreement of the batched kernel evaluation with the one-point one (round-off of a
@@ -145,7 +145,7 @@ def _turn_that_diverges():
     at t = 60.9 s: u falls below -0.1 x 1.179 m/s (the times of ShipModel.simulate at its dt)."""
     model = _load("kvlcc2_rvr_ds")
     t = model.dt * np.arange(int(round(100.0 / model.dt)) + 1)
-    rate, limit = model._actuator(None, None)
+    rate, limit = steering_gear(model.provenance)
     return model, t, dict(program=program_from_maneuver("turning -35"),
                           actuator=RudderActuator(rate, limit), pairing=model.pairing,
                           u_ref=model.reference_speed())

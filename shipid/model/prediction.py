@@ -19,7 +19,7 @@ from shipid.conventions import INPUTS, check_steps
 from shipid.errors import ExtrapolationWarning, ModelError
 from shipid.model import stepping
 from shipid.model.uncertainty import uncertainty_band
-from shipid.rudder import RudderActuator, as_program, check_rudder_angle
+from shipid.rudder import RudderActuator, as_program, check_rudder_angle, steering_gear
 
 __all__ = ["simulate"]
 
@@ -124,7 +124,7 @@ def simulate(model, rudder, duration: float | None = None, *, dt: float | None =
     check_steps(duration, step, "dt", unit_step=model.dt)
     n = max(1, int(round(duration / step)))
     t = t0 + step * np.arange(n + 1)
-    rate, limit = model._actuator(rudder_rate, rudder_limit)
+    rate, limit = steering_gear(model.provenance, rudder_rate, rudder_limit)
     check_rudder_angle(maneuver, limit)
     return _run(model, t, model.state_vector(state0), replay=None, program=program,
                 maneuver=maneuver, actuator=(rate, limit, float(delta0)), tau=correlation_time,

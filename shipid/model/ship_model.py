@@ -45,7 +45,6 @@ from shipid._jsonfile import read_json, write_checked_json
 from shipid.errors import ModelError
 from shipid.model import stepping
 from shipid.regression.expansion import KernelExpansion
-from shipid.rudder import steering_gear
 # the model format's constants are defined once, in the validator shared with fmu_builder
 from shipid_common.model_format import (FORMAT, INITIAL_STATE, INPUTS, INTEGRATORS, OUTPUTS, SCHEMA_VERSION,
                            ModelFormatError, check_model)
@@ -297,9 +296,6 @@ class ShipModel:
                         rudder_limit=rudder_limit, delta0=delta0, uncertainty=uncertainty, level=level,
                         n_samples=n_samples, seed=seed, scale=scale, warn=warn,
                         envelope_margin=envelope_margin, correlation_time=correlation_time)
-
-    def _actuator(self, rate, limit):
-        return steering_gear(self.provenance, rate, limit)
 
     def at_own_scale(self, record):
         """``record`` at the model's scale (converted by Froude similarity where it is at
