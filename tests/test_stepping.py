@@ -208,6 +208,25 @@ def test_the_tank_raises_the_same_error():
         simulate("kcs", Constant(0.0), 1.0, state0=(vessel.u0, 0.0, 2e3, 0.0, 0.0, 0.0))
 
 
+def test_the_reference_speed_is_one_rule():
+    """The speed the divergence check scales SURGE_LIMITS by: the largest of the start's |u|, the
+    model's |u0| and the envelope's top u where it is known; a model and the FMU maneuver (from
+    the model JSON the FMU ships, where an infinite bound is null) take it from the same rule."""
+    from shipid.autopilot.adapter_maneuvers import _reference_speed
+
+    assert stepping.reference_speed(0.5, -1.2, 1.1) == 1.2
+    assert stepping.reference_speed(-2.0, 1.2, None) == 2.0
+    assert stepping.reference_speed(0.0, 1.0, math.inf) == 1.0
+    for name in ("kcs_rvr", "kvlcc2_rvr_ds"):
+        model = _load(name)
+        info = model.to_dict()
+        unbounded = dataclasses.replace(model, envelope_high=np.full(4, np.inf))
+        for s0 in (model.state_vector(), [3.0, 0.0, 0.0, 0.0, 0.0, 0.0], [-0.1, 0.0, 0.0, 0.0, 0.0, 0.0]):
+            assert _reference_speed(info, s0) == model.reference_speed(s0)
+            assert _reference_speed(unbounded.to_dict(), s0) == unbounded.reference_speed(s0)
+        assert model.reference_speed() == max(abs(model.initial_state["u0"]), model.envelope_high[0])
+
+
 def test_bad_arguments_name_what_was_expected():
     model = _load("kvlcc2_rvr_ds")
     t = np.arange(3.0)

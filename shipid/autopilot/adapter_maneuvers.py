@@ -31,12 +31,10 @@ RUDDER_LIMIT_DEG = 20.0
 
 
 def _reference_speed(info: dict, s0) -> float:
-    """:meth:`ShipModel.reference_speed` from the FMU's model JSON: the largest of the start's u,
-    the model's u0 and the training envelope's u (what is known of them)."""
+    """:meth:`ShipModel.reference_speed` from the FMU's model JSON (what is known of it)."""
     high = ((info.get("envelope") or {}).get("high") or [None])[0]
-    u0 = (info.get("initial_state") or {}).get("u0", 0.0)
-    known = [abs(float(s0[0])), abs(float(u0))] + ([float(high)] if high is not None else [])
-    return max(x for x in known if math.isfinite(x))
+    return stepping.reference_speed(s0[0], (info.get("initial_state") or {}).get("u0", 0.0),
+                                    None if high is None else float(high))
 
 
 def fmu_maneuver(fmu_path, maneuver, duration: float | None = None, *, dt: float | None = None,

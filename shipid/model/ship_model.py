@@ -233,10 +233,9 @@ class ShipModel:
     def reference_speed(self, state0=None) -> float:
         """The speed that the divergence check of a simulation from ``state0`` scales
         :data:`~shipid.records.record.SURGE_LIMITS` by, m/s: the largest of the training envelope's u,
-        the model's u0 and the start's u."""
-        high = float(self.envelope_high[0])
-        start = abs(float(self.state_vector(state0)[0])) if state0 is not None else 0.0
-        return max(start, abs(self.initial_state["u0"]), high if math.isfinite(high) else 0.0)
+        the model's u0 and the start's u (:func:`shipid.model.stepping.reference_speed`)."""
+        start = float(self.state_vector(state0)[0]) if state0 is not None else 0.0
+        return stepping.reference_speed(start, self.initial_state["u0"], float(self.envelope_high[0]))
 
     def diverged(self, S, u_ref: float) -> np.ndarray:
         """True for the states ``S`` (one, or ``(n, 6)``) of a diverged simulation: non-finite, a

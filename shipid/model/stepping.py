@@ -46,12 +46,21 @@ import numpy as np
 from shipid.errors import DivergenceError, ModelError
 from shipid.records.record import MAX_YAW_RATE_RAD, SURGE_LIMITS
 
-__all__ = ["diverged", "divergence_message", "PAIRINGS", "Run", "run"]
+__all__ = ["diverged", "divergence_message", "PAIRINGS", "reference_speed", "Run", "run"]
 
 #: Rudder pairings of a model's training set: the sample held over an interval.
 PAIRINGS = ("same", "next")
 #: Divergence policies of :func:`run`.
 POLICIES = ("raise", "mark")
+
+
+def reference_speed(u_start: float, u0: float, u_high: float | None = None) -> float:
+    """The speed that :func:`diverged` scales :data:`~shipid.records.record.SURGE_LIMITS` by, m/s:
+    the largest of the start's ``|u|``, the model's ``|u0|`` and the top ``u_high`` of its
+    training envelope (None or not finite: not known). :meth:`ShipModel.reference_speed` and the
+    FMU maneuvers (from the model JSON an FMU ships) both take it from here."""
+    high = u_high if u_high is not None and math.isfinite(u_high) else 0.0
+    return max(abs(float(u_start)), abs(float(u0)), float(high))
 
 
 def diverged(S, u_ref) -> np.ndarray:
