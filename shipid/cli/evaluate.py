@@ -20,19 +20,31 @@ def register(subparsers):
     p.set_defaults(func=run)
 
 
-def run(args) -> int:
-    import sys
-
-    from shipid.evaluation.evaluate import evaluate, figure_name, summary_table
-    from shipid_common.files import check_output_folder
-    from shipid.records.io import read_record
+def read_inputs(args, figures=None, option: str = "--plots"):
+    """The model and the records of ``shipid evaluate`` and ``shipid report``, once the folder
+    ``figures`` (None: no figures) is refused or accepted by
+    :func:`shipid_common.files.check_output_folder` before anything is read: each record is
+    named by its path as given, the name its figure is named by
+    (:func:`shipid.evaluation.evaluate.figure_name`), so the check knows the files to come."""
+    from shipid.evaluation.evaluate import figure_name
     from shipid.model.ship_model import ShipModel
+    from shipid.records.io import read_record
+    from shipid_common.files import check_output_folder
 
-    if args.plots is not None:
-        check_output_folder(args.plots, [args.model, *args.records], option="--plots",
+    if figures is not None:
+        check_output_folder(figures, [args.model, *args.records], option=option,
                             names=[figure_name(k, str(path)) for k, path in enumerate(args.records)])
     model = ShipModel.load(args.model)
     records = [read_record(path, format=args.format).with_channels(name=str(path)) for path in args.records]
+    return model, records
+
+
+def run(args) -> int:
+    import sys
+
+    from shipid.evaluation.evaluate import evaluate, summary_table
+
+    model, records = read_inputs(args, args.plots)
     options = {"uncertainty": False} if args.no_band else {}
     results = evaluate(model, records, plot_dir=args.plots, **options)
     for res, path in zip(results, args.records):

@@ -53,19 +53,14 @@ def _setting(name: str, value) -> str:
 
 
 def run(args) -> int:
-    from shipid.evaluation.evaluate import evaluate, figure_name, summary_table
-    from shipid_common.files import atomic_write, check_output, check_output_folder
-    from shipid.records.io import read_record
-    from shipid.model.ship_model import ShipModel
+    from shipid.cli.evaluate import read_inputs
+    from shipid.evaluation.evaluate import evaluate, summary_table
+    from shipid_common.files import atomic_write, check_output
 
     out = Path(args.output)
     figures = out.parent / (out.stem + "_figures")
-    inputs = [args.model, *args.records]
-    check_output(args.output, inputs)
-    check_output_folder(figures, inputs, option="figures folder of -o",
-                        names=[figure_name(k, str(path)) for k, path in enumerate(args.records)])
-    model = ShipModel.load(args.model)
-    records = [read_record(path, format=args.format).with_channels(name=str(path)) for path in args.records]
+    check_output(args.output, [args.model, *args.records])
+    model, records = read_inputs(args, figures, option="figures folder of -o")
     results = evaluate(model, records, plot_dir=figures)
     lines = [f"# shipid report: {Path(args.model).name}", ""] + model_section(model)
     lines += ["", "## Free-running predictions against the records", "",
