@@ -55,7 +55,7 @@ static void log2_cb(void *owner, int status, const char *category, const char *m
     send_log(&c->cb, c->name, status, category, message);
 }
 
-#define GET_INSTANCE(arg_, fname_)                                                             \
+#define GET_INSTANCE(arg_)                                                                     \
     Fmi2Instance *inst_ = (Fmi2Instance *)(arg_);                                              \
     fu_unit *u_;                                                                               \
     fu_core *core_;                                                                            \
@@ -63,8 +63,7 @@ static void log2_cb(void *owner, int status, const char *category, const char *m
     u_ = inst_->unit;                                                                          \
     core_ = fu_core_of(u_);                                                                    \
     (void)u_;                                                                                  \
-    (void)core_;                                                                               \
-    (void)(fname_)
+    (void)core_
 
 /* ------------------------------------------------------------------ common functions */
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
@@ -74,7 +73,7 @@ const char *fmi2GetVersion(void) { return fmi2Version; }
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
                                const fmi2String categories[])
 {
-    GET_INSTANCE(c, "fmi2SetDebugLogging");
+    GET_INSTANCE(c);
     if (fu_check_categories(core_, nCategories, categories, "fmi2SetDebugLogging") != FU_OK) return fmi2Error;
     inst_->logging_on = loggingOn ? 1 : 0;
     return fmi2OK;
@@ -151,7 +150,7 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
                                fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime)
 {
     int status;
-    GET_INSTANCE(c, "fmi2SetupExperiment");
+    GET_INSTANCE(c);
     (void)toleranceDefined;
     (void)tolerance;
     status = fu_require_mode(core_, FU_MODE_INSTANTIATED, "fmi2SetupExperiment");
@@ -168,25 +167,25 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
 
 fmi2Status fmi2EnterInitializationMode(fmi2Component c)
 {
-    GET_INSTANCE(c, "fmi2EnterInitializationMode");
+    GET_INSTANCE(c);
     return (fmi2Status)fu_enter_init(u_, inst_->start_time, "fmi2EnterInitializationMode");
 }
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c)
 {
-    GET_INSTANCE(c, "fmi2ExitInitializationMode");
+    GET_INSTANCE(c);
     return (fmi2Status)fu_exit_init(u_, "fmi2ExitInitializationMode");
 }
 
 fmi2Status fmi2Terminate(fmi2Component c)
 {
-    GET_INSTANCE(c, "fmi2Terminate");
+    GET_INSTANCE(c);
     return (fmi2Status)fu_terminate(u_, "fmi2Terminate");
 }
 
 fmi2Status fmi2Reset(fmi2Component c)
 {
-    GET_INSTANCE(c, "fmi2Reset");
+    GET_INSTANCE(c);
     fu_reset(u_);
     inst_->start_time = 0.0;
     return fmi2OK;
@@ -195,21 +194,21 @@ fmi2Status fmi2Reset(fmi2Component c)
 /* ------------------------------------------------------------------ values */
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[])
 {
-    GET_INSTANCE(c, "fmi2GetReal");
+    GET_INSTANCE(c);
     return (fmi2Status)fu_get_real(u_, vr, nvr, value, "fmi2GetReal");
 }
 
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           fmi2Integer value[])
 {
-    GET_INSTANCE(c, "fmi2GetInteger");
+    GET_INSTANCE(c);
     return (fmi2Status)fu_get_int(u_, vr, nvr, value, "fmi2GetInteger");
 }
 
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           fmi2Boolean value[])
 {
-    GET_INSTANCE(c, "fmi2GetBoolean");
+    GET_INSTANCE(c);
     return (fmi2Status)fu_get_bool(u_, vr, nvr, value, "fmi2GetBoolean");
 }
 
@@ -235,35 +234,35 @@ static fmi2Status no_strings(fu_core *sm, const fmi2ValueReference vr[], size_t 
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                          fmi2String value[])
 {
-    GET_INSTANCE(c, "fmi2GetString");
+    GET_INSTANCE(c);
     return no_strings(core_, vr, nvr, value, 1, "fmi2GetString");
 }
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                        const fmi2Real value[])
 {
-    GET_INSTANCE(c, "fmi2SetReal");
+    GET_INSTANCE(c);
     return (fmi2Status)fu_set_real(u_, vr, nvr, value, "fmi2SetReal");
 }
 
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           const fmi2Integer value[])
 {
-    GET_INSTANCE(c, "fmi2SetInteger");
+    GET_INSTANCE(c);
     return (fmi2Status)fu_set_int(u_, vr, nvr, value, "fmi2SetInteger");
 }
 
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           const fmi2Boolean value[])
 {
-    GET_INSTANCE(c, "fmi2SetBoolean");
+    GET_INSTANCE(c);
     return (fmi2Status)fu_set_bool(u_, vr, nvr, value, "fmi2SetBoolean");
 }
 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                          const fmi2String value[])
 {
-    GET_INSTANCE(c, "fmi2SetString");
+    GET_INSTANCE(c);
     return no_strings(core_, vr, nvr, value, 0, "fmi2SetString");
 }
 
@@ -280,7 +279,7 @@ static fu_snapshot *new_snapshot(Fmi2Instance *c)
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
 {
     fu_snapshot *snap;
-    GET_INSTANCE(c, "fmi2GetFMUstate");
+    GET_INSTANCE(c);
     if (FMUstate == NULL) {
         fu_logf(core_, FU_ERROR, "logStatusError", "fmi2GetFMUstate: FMUstate is NULL, expected a pointer");
         return (fmi2Status)fu_fail(core_, FU_ERROR);
@@ -303,7 +302,7 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate)
 {
     fu_snapshot *snap;
-    GET_INSTANCE(c, "fmi2SetFMUstate");
+    GET_INSTANCE(c);
     snap = fu_snapshot_check(u_, FMUstate, GETTER, "fmi2SetFMUstate");
     if (snap == NULL) return (fmi2Status)fu_fail(core_, FU_ERROR);
     fu_load_state(u_, snap->state);
@@ -312,7 +311,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate)
 
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
 {
-    GET_INSTANCE(c, "fmi2FreeFMUstate");
+    GET_INSTANCE(c);
     if (FMUstate == NULL) {
         fu_logf(core_, FU_ERROR, "logStatusError", "fmi2FreeFMUstate: FMUstate is NULL, expected a pointer");
         return (fmi2Status)fu_fail(core_, FU_ERROR);
@@ -328,7 +327,7 @@ fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size)
 {
-    GET_INSTANCE(c, "fmi2SerializedFMUstateSize");
+    GET_INSTANCE(c);
     if (fu_snapshot_check(u_, FMUstate, GETTER, "fmi2SerializedFMUstateSize") == NULL)
         return (fmi2Status)fu_fail(core_, FU_ERROR);
     if (size == NULL) {
@@ -343,7 +342,7 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byt
                                  size_t size)
 {
     fu_snapshot *snap;
-    GET_INSTANCE(c, "fmi2SerializeFMUstate");
+    GET_INSTANCE(c);
     snap = fu_snapshot_check(u_, FMUstate, GETTER, "fmi2SerializeFMUstate");
     if (snap == NULL) return (fmi2Status)fu_fail(core_, FU_ERROR);
     return (fmi2Status)fu_serialize(u_, snap, (unsigned char *)serializedState, size, "fmi2SerializeFMUstate");
@@ -354,7 +353,7 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
 {
     fu_snapshot *snap;
     int status;
-    GET_INSTANCE(c, "fmi2DeSerializeFMUstate");
+    GET_INSTANCE(c);
     if (FMUstate == NULL) {
         fu_logf(core_, FU_ERROR, "logStatusError", "fmi2DeSerializeFMUstate: FMUstate is NULL, expected a pointer");
         return (fmi2Status)fu_fail(core_, FU_ERROR);
@@ -380,7 +379,7 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
                                         size_t nUnknown, const fmi2ValueReference vKnown_ref[],
                                         size_t nKnown, const fmi2Real dvKnown[], fmi2Real dvUnknown[])
 {
-    GET_INSTANCE(c, "fmi2GetDirectionalDerivative");
+    GET_INSTANCE(c);
     (void)vUnknown_ref; (void)nUnknown; (void)vKnown_ref; (void)nKnown; (void)dvKnown; (void)dvUnknown;
     fu_logf(core_, FU_ERROR, "logStatusError",
             "fmi2GetDirectionalDerivative: not provided (providesDirectionalDerivative = false)");
@@ -391,7 +390,7 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                        const fmi2Integer order[], const fmi2Real value[])
 {
-    GET_INSTANCE(c, "fmi2SetRealInputDerivatives");
+    GET_INSTANCE(c);
     (void)vr; (void)nvr; (void)order; (void)value;
     fu_logf(core_, FU_ERROR, "logStatusError",
             "fmi2SetRealInputDerivatives: not supported (canInterpolateInputs = false)");
@@ -401,7 +400,7 @@ fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference
 fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                         const fmi2Integer order[], fmi2Real value[])
 {
-    GET_INSTANCE(c, "fmi2GetRealOutputDerivatives");
+    GET_INSTANCE(c);
     (void)vr; (void)nvr; (void)order; (void)value;
     fu_logf(core_, FU_ERROR, "logStatusError",
             "fmi2GetRealOutputDerivatives: not supported (maxOutputDerivativeOrder = 0)");
@@ -411,14 +410,14 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
                       fmi2Real communicationStepSize, fmi2Boolean noSetFMUStatePriorToCurrentPoint)
 {
-    GET_INSTANCE(c, "fmi2DoStep");
+    GET_INSTANCE(c);
     (void)noSetFMUStatePriorToCurrentPoint;
     return (fmi2Status)fu_do_step(u_, currentCommunicationPoint, communicationStepSize, "fmi2DoStep");
 }
 
 fmi2Status fmi2CancelStep(fmi2Component c)
 {
-    GET_INSTANCE(c, "fmi2CancelStep");
+    GET_INSTANCE(c);
     fu_logf(core_, FU_ERROR, "logStatusError",
             "fmi2CancelStep: fmi2DoStep is synchronous and never returns fmi2Pending; nothing to cancel");
     return (fmi2Status)fu_fail(core_, FU_ERROR);
@@ -426,14 +425,14 @@ fmi2Status fmi2CancelStep(fmi2Component c)
 
 fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value)
 {
-    GET_INSTANCE(c, "fmi2GetStatus");
+    GET_INSTANCE(c);
     (void)s; (void)value;
     return fmi2Discard;
 }
 
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value)
 {
-    GET_INSTANCE(c, "fmi2GetRealStatus");
+    GET_INSTANCE(c);
     if (s == fmi2LastSuccessfulTime && value != NULL) {
         *value = fu_time(u_);
         return fmi2OK;
@@ -443,14 +442,14 @@ fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *
 
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value)
 {
-    GET_INSTANCE(c, "fmi2GetIntegerStatus");
+    GET_INSTANCE(c);
     (void)s; (void)value;
     return fmi2Discard;
 }
 
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value)
 {
-    GET_INSTANCE(c, "fmi2GetBooleanStatus");
+    GET_INSTANCE(c);
     if (s == fmi2Terminated && value != NULL) {
         *value = fmi2False;
         return fmi2OK;
@@ -460,7 +459,7 @@ fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boo
 
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value)
 {
-    GET_INSTANCE(c, "fmi2GetStringStatus");
+    GET_INSTANCE(c);
     (void)s; (void)value;
     return fmi2Discard;
 }
