@@ -20,7 +20,7 @@ from string import Template
 
 from fmu_builder.errors import FMUBuildError
 
-__all__ = ["AUTOPILOT", "CFLAGS", "COMMON", "CSRC", "GLUE", "GLUE_HEADERS", "HEADERS", "INCLUDE", "SHIP",
+__all__ = ["AUTOPILOT", "CFLAGS", "COMMON", "CSRC", "GLUE", "GLUE_HEADERS", "HEADERS", "IDENTIFIER", "INCLUDE", "SHIP",
            "TEMPLATES", "UNIT_INTERFACE", "check_identifier", "common_sources", "fmi_headers", "template"]
 
 HERE = Path(__file__).resolve().parent
@@ -41,6 +41,8 @@ GLUE = {2: ("fmi2_glue.c",), 3: ("fmi3_glue.c", "fmi3_values.c")}
 GLUE_HEADERS = {2: (), 3: ("fmi3_glue.h",)}
 #: What every unit links with the glue (in ``csrc/common/``): the unit interface and its helpers.
 UNIT_INTERFACE = ("fmu_unit.h", "fmu_common.c")
+#: A C identifier: what a model identifier must be (it names the binary and its symbols).
+IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 #: compiler flags: C99, optimised, position independent, only the FMI symbols exported, no FMA
 #: contraction (keeps the arithmetic identical to the Python model's).
 CFLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-ffp-contract=off",
@@ -66,7 +68,7 @@ def template(name: str) -> Template:
 
 def check_identifier(ident) -> str:
     """``ident`` when it is a C identifier (a model identifier names the binary and its symbols)."""
-    if not isinstance(ident, str) or not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", ident):
+    if not isinstance(ident, str) or not IDENTIFIER.fullmatch(ident):
         raise FMUBuildError(f"model_identifier {str(ident)[:80]!r}: expected a C identifier "
                             "([A-Za-z_][A-Za-z0-9_]*)")
     return ident

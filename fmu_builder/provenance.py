@@ -62,6 +62,7 @@ def _xml_root(files: dict):
 
 def _c_provenance(files: dict, model) -> list[Problem]:
     from fmu_builder import c_backend as cb
+    from fmu_builder.c_layout import IDENTIFIER
 
     root = _xml_root(files)
     version = {"2.0": 2, "3.0": 3}.get(root.get("fmiVersion") if root is not None else None)
@@ -72,7 +73,7 @@ def _c_provenance(files: dict, model) -> list[Problem]:
         stop_time = float(experiment.get("stopTime"))
     except (AttributeError, TypeError, ValueError):
         stop_time = math.nan
-    if version is None or not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", ident) or not math.isfinite(stop_time):
+    if version is None or not IDENTIFIER.fullmatch(ident) or not math.isfinite(stop_time):
         return [Problem("modelDescription.xml", "expected fmu_builder's description (fmiVersion 2.0 or 3.0, a C "
                                                 "modelIdentifier, a DefaultExperiment stopTime)" + NOT_LOADED)]
     expected = {f"sources/{name}": data for name, data in cb.c_sources(model, version, ident).items()}
