@@ -57,15 +57,19 @@ def _jsonable(value):
 
 
 def run(args) -> int:
-    from shipid.autopilot.scenarios import SCENARIOS, get_scenario, run_comparison
-
+    # the scenarios and the folder are judged before python-control and fmpy load (about a
+    # second): the suite's names are SCENARIO_NAMES
     if args.course_change is not None:
         names = [f"course-change-{args.course_change:g}"]
     elif args.scenario in (None, ""):
         names = ["course-change-20"]
     elif args.scenario == "all":
-        names = list(SCENARIOS)
-    else:  # an unknown name: get_scenario's ValueError, printed by shipid.cli.main
+        names = list(SCENARIO_NAMES)
+    elif args.scenario in SCENARIO_NAMES:
+        names = [args.scenario]
+    else:  # course-change-N, or an unknown name: get_scenario's ValueError, printed by cli.main
+        from shipid.autopilot.scenarios import get_scenario
+
         names = [get_scenario(args.scenario).name]
     # --step and --rudder-limit are positive and finite (their option types); the design refuses
     # a limit beyond 90 deg too, but only after the FMU's zigzag: refused here before the work
@@ -77,6 +81,8 @@ def run(args) -> int:
 
         check_output_folder(args.figures, [args.fmu], option="--figures",
                             names=["autopilot_bode.png"] + [f"autopilot_{n}.png" for n in names])
+    from shipid.autopilot.scenarios import run_comparison
+
     out = run_comparison(args.fmu, args.tank, names, step=args.step,
                          rudder_limit_deg=args.rudder_limit, out_dir=args.figures)
     single = len(names) == 1
