@@ -12,7 +12,6 @@ autopilot.
 """
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 BACKENDS = ("c", "pythonfmu")
@@ -40,14 +39,12 @@ def build(model_json, out_fmu, backend: str = "c", fmi_version: int = 2, stop_ti
     Path
         The FMU written.
     """
-    if stop_time is not None and not (isinstance(stop_time, (int, float)) and math.isfinite(stop_time)
-                                      and stop_time > 0):
-        raise ValueError(f"stop_time {stop_time!r}; expected a positive finite DefaultExperiment stop time in s")
     if backend == "c":
         from fmu_builder.c_backend import build as build_c
 
+        # c_backend.build refuses a stop time that is not positive and finite
         return build_c(model_json, out_fmu, fmi_version=int(fmi_version),
-                       stop_time=100.0 if stop_time is None else float(stop_time))
+                       stop_time=100.0 if stop_time is None else stop_time)
     if stop_time is not None and backend == "pythonfmu":
         raise ValueError(f"stop_time {stop_time!r} with backend 'pythonfmu'; expected none: only the c "
                          "backend writes a DefaultExperiment stop time")
