@@ -24,6 +24,40 @@ def test_the_autopilot_help_names_every_scenario_of_the_suite():
     assert SCENARIO_NAMES == tuple(SCENARIOS)
 
 
+#: A command of each kind whose output is refused (``{missing}``: a folder that does not exist;
+#: ``{file}``: a file given as the figures folder); the inputs need not exist.
+REFUSED = [
+    ["identify", "a.csv", "-o", "{missing}/m.json"],
+    ["simulate", "m.json", "--maneuver", "turning", "-35", "-o", "{missing}/s.csv"],
+    ["tank", "--ship", "kcs", "--maneuver", "straight", "-o", "{missing}/t.csv"],
+    ["plot", "a.csv", "-o", "{missing}/a.png"],
+    ["convert", "a.csv", "--ship", "X", "--lpp", "2", "-o", "{missing}/c.csv"],
+    ["report", "m.json", "a.csv", "-o", "{missing}/r.md"],
+    ["fmu-maneuver", "a.fmu", "--turn", "-35", "-o", "{missing}/f.csv"],
+    ["evaluate", "m.json", "a.csv", "--plots", "{file}"],
+    ["autopilot", "a.fmu", "--figures", "{file}"],
+]
+
+
+def test_a_refused_output_is_refused_before_the_numerics_load(tmp_path):
+    """Every command checks its outputs before it imports its numerics (scikit-learn, scipy,
+    matplotlib, python-control, fmpy: 1-5 s from a cold start), so a refusal is as quick as
+    --help: the issue's "found before the work starts" holds in a fresh process too, where
+    tests/test_output_safety.py's timings run warm."""
+    (tmp_path / "file").write_text("not a folder\n")
+    argvs = [[a.format(missing=tmp_path / "missing", file=tmp_path / "file") for a in argv]
+             for argv in REFUSED]
+    code = ("import contextlib, io, sys; from shipid.cli import main\n"
+            f"for argv in {argvs!r}:\n"
+            "    err = io.StringIO()\n"
+            "    with contextlib.redirect_stderr(err):\n"
+            "        print(argv[0], main(argv), 'output folder' in err.getvalue() or 'is a file' in err.getvalue())\n"
+            f"print(sorted(m for m in {HEAVY!r} if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         cwd=tmp_path).stdout.splitlines()
+    assert out[:-1] == [f"{argv[0]} 2 True" for argv in REFUSED]
+    assert out[-1] == "[]"
+
 
 def _subcommand_help(name):
     """The help of ``shipid NAME`` with its whitespace made single spaces."""

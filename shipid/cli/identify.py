@@ -80,10 +80,8 @@ def register(subparsers):
 
 
 def run(args) -> int:
-    from shipid_common.files import check_output
-    from shipid.identification.pipeline import identify_pipeline
-    from shipid.records.io import read_record
     from shipid.regression.estimators import hyperparameters
+    from shipid_common.files import check_output
 
     check_output(args.output, [*args.records, args.holdout])  # before the records are read and fitted
     if args.refine_average and not args.refine_reselect:
@@ -101,6 +99,10 @@ def run(args) -> int:
                     noise_variance=args.noise_variance, u_scale=args.u_scale,
                     polynomial_degree=args.polynomial_degree)
     hyperparameters(args.method, **settings)  # the method's settings checked before any record is read
+    # scipy and scikit-learn load only once every option passed (a refusal takes no import time)
+    from shipid.identification.pipeline import identify_pipeline
+    from shipid.records.io import read_record
+
     records = [read_record(path, format=args.format) for path in args.records]
     holdout = read_record(args.holdout, format=args.format) if args.tune else None
     tuning = dict(C_grid=args.C_grid, gamma_grid=args.gamma_grid, mode=args.tune_mode, k=args.k,

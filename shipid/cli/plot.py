@@ -25,11 +25,12 @@ def register(subparsers) -> None:
 def run(args) -> int:
     """Read the record and write its figure; prints the PNG's path."""
     from shipid_common.files import check_output
-    from shipid.evaluation.plotting import save_record_plot
-    from shipid.records.io import read_record
 
     output = Path(args.output) if args.output else Path(Path(args.file).stem + ".png")
     check_output(args.output or output, [args.file])
+    from shipid.evaluation.plotting import save_record_plot  # matplotlib: after the check
+    from shipid.records.io import read_record
+
     record = read_record(args.file, format=args.format)
     save_record_plot(record, output, dpi=args.dpi)
     sys.stdout.write(f"{output}\n")

@@ -36,9 +36,9 @@ def register(subparsers) -> None:
 def run(args) -> int:
     """Simulate and write the record; prints one line saying what was written."""
     from shipid_common.files import check_output
-    from shipid.tank import run_maneuver
 
     check_output(args.output)  # a folder, a missing folder: refused before the simulation
+    from shipid.tank import run_maneuver  # scipy: after the check
     # a bad name or setting (run_maneuver checks the steps with check_steps before it simulates)
     # is a ValueError of shipid's, printed by shipid.cli.main
     maneuver = Maneuver.parse(" ".join(args.maneuver))
