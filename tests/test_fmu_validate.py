@@ -332,6 +332,21 @@ def test_cli_refuses_to_load_an_edited_fmu_unless_trusted(fmus, tmp_path, capsys
     assert capsys.readouterr().out.strip() == f"{broken}: valid"
 
 
+@needs_cc
+def test_foreign_fmu_runs_neither_its_binary_nor_the_oracle(fmus, tmp_path, monkeypatch):
+    """An FMU that is not fmu_builder's own is refused before either child process starts: with
+    both runners made to fail the test, validate() still returns the one provenance problem."""
+    from fmu_builder import validate as validate_module
+
+    def no_child(*args, **kwargs):
+        raise AssertionError("a child process was started for an FMU that is not fmu_builder's own")
+
+    broken = rewrite(fmus["c2"], tmp_path / "B.fmu", "sources/shipmodel.c", lambda data: data + b"\n")
+    monkeypatch.setattr(validate_module, "run_oracle", no_child)
+    monkeypatch.setattr(validate_module, "probe_fmu", no_child)
+    assert wheres(validate(broken)) == ["sources/shipmodel.c"]
+
+
 # ---------------------------------------------------------------------- the oracle in a child process
 def test_fmu_builder_runs_the_oracle_in_a_child_process(fmus, monkeypatch):
     """fmu_builder imports nothing of shipid (tests/test_import_graph.py reads the imports); step (d)
