@@ -95,8 +95,13 @@ def test_pairing_next_holds_the_following_rudder(noisy_train):
 
 
 def test_extrapolation_warning(svr_model, noisy_train):
-    with pytest.warns(ExtrapolationWarning, match=r"turning -35: inputs .*'delta'.* leave the training envelope"):
+    with pytest.warns(ExtrapolationWarning, match=r"turning -35: inputs .*'delta'.* leave the training envelope") as seen:
         svr_model.simulate("turning -35", 5.0)
+    # the warning names the caller's line, for a program as for a record's replay
+    assert [w.filename for w in seen] == [__file__]
+    with pytest.warns(ExtrapolationWarning, match=r"turning -35: inputs .*'delta'.* leave the training envelope") as seen:
+        svr_model.simulate(run_maneuver("kcs", "turning -35", 20.0))
+    assert [w.filename for w in seen] == [__file__]
     with warnings.catch_warnings():
         warnings.simplefilter("error", ExtrapolationWarning)
         svr_model.simulate(noisy_train[0], 20.0)  # the training maneuver itself stays inside

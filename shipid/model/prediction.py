@@ -145,13 +145,15 @@ def _simulate_record(model, record, duration, *, state0, uncertainty, level, n_s
                 uncertainty=uncertainty, level=level, n_samples=n_samples, seed=seed,
                 out_scale=own_scale if scale is None else scale, warn=warn,
                 margin=envelope_margin, n_channel=rec.n[: t.size], tau=tau,
-                source=f"shipid model replay of {record.label}")
+                source=f"shipid model replay of {record.label}", stacklevel=4)
 
 
 def _run(model, t, s0, *, replay, program, maneuver, uncertainty, level, n_samples, seed,
          out_scale, warn, margin, n_channel, actuator=None, source="shipid model simulation",
-         tau=None):
-    """Step the model through the engine and make the prediction's Record (and band)."""
+         tau=None, stacklevel=3):
+    """Step the model through the engine and make the prediction's Record (and band);
+    ``stacklevel`` of the ExtrapolationWarning: the frames from here to the caller of
+    :func:`simulate` (``ShipModel.simulate`` is :func:`simulate` itself)."""
     from shipid.records.record import Record, RecordMeta
 
     u_ref = model.reference_speed(s0)
@@ -172,7 +174,7 @@ def _run(model, t, s0, *, replay, program, maneuver, uncertainty, level, n_sampl
             f"{INPUTS[j]} = {x[j]:.4g} outside [{model.envelope_low[j]:.4g}, {model.envelope_high[j]:.4g}]"
             for j in range(4) if x[j] < low[j] or x[j] > high[j])
         warnings.warn(f"{maneuver}: inputs {names} leave the training envelope (first at t = {tk:g} s: "
-                      f"{detail}); the model extrapolates", ExtrapolationWarning, stacklevel=4)
+                      f"{detail}); the model extrapolates", ExtrapolationWarning, stacklevel=stacklevel)
     meta = RecordMeta(ship=model.ship, lpp=model.lpp, scale=model.scale, source=source,
                       maneuver=maneuver, rudder_convention="mmg",
                       extra={"model_method": model.provenance.get("method", ""),

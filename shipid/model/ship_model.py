@@ -44,6 +44,7 @@ import numpy as np
 from shipid._jsonfile import read_json, write_checked_json
 from shipid.errors import ModelError
 from shipid.model import stepping
+from shipid.model.prediction import simulate as _simulate
 from shipid.regression.expansion import KernelExpansion
 # the model format's constants are defined once, in the validator shared with fmu_builder
 from shipid_common.model_format import (FORMAT, INITIAL_STATE, INPUTS, INTEGRATORS, OUTPUTS, SCHEMA_VERSION,
@@ -281,20 +282,9 @@ class ShipModel:
         """Input pairing of the training set: ``"same"`` rudder sample or ``"next"`` one."""
         return str(self.provenance.get("pairing", "same"))
 
-    def simulate(self, rudder, duration: float | None = None, *, dt: float | None = None,
-                 state0=None, t0: float = 0.0, rudder_rate: float | None = None,
-                 rudder_limit: float | None = None, delta0: float = 0.0,
-                 uncertainty: bool = False, level: float = 0.95, n_samples: int = 200,
-                 seed: int | None = 0, scale: float | None = None, warn: bool = True,
-                 envelope_margin: float = 0.05, correlation_time: float | None = None):
-        """Free-running simulation of a whole maneuver: :func:`shipid.model.prediction.simulate`
-        of this model (its parameters, returns and notes)."""
-        from shipid.model.prediction import simulate
-
-        return simulate(self, rudder, duration, dt=dt, state0=state0, t0=t0, rudder_rate=rudder_rate,
-                        rudder_limit=rudder_limit, delta0=delta0, uncertainty=uncertainty, level=level,
-                        n_samples=n_samples, seed=seed, scale=scale, warn=warn,
-                        envelope_margin=envelope_margin, correlation_time=correlation_time)
+    #: Free-running simulation of a whole maneuver: :func:`shipid.model.prediction.simulate`
+    #: with this model as ``model`` (its parameters, returns and notes; one signature, not a copy).
+    simulate = _simulate
 
     def at_own_scale(self, record):
         """``record`` at the model's scale (converted by Froude similarity where it is at
