@@ -26,8 +26,8 @@ from datetime import datetime, timezone
 from xml.sax.saxutils import quoteattr
 
 from fmu_builder.c_layout import check_identifier, template
-from fmu_builder.model_json import OUTPUTS, ModelData
-from fmu_builder.ship_variables import INTEGRATORS, STATE_UNITS, Variable, rudder_limit, variables
+from fmu_builder.model_json import INPUTS, OUTPUTS, ModelData
+from fmu_builder.ship_variables import INTEGRATORS, STATE_UNITS, TABLE, Variable, rudder_limit, variables
 
 __all__ = ["AUTHOR", "COPYRIGHT", "DISPLAY_UNIT_FACTORS", "GENERATION_TOOL", "LICENSE", "UNITS",
            "generation_tool", "model_version", "render_build_description", "render_documentation",
@@ -140,24 +140,21 @@ def render_model_description(model: ModelData, fmi_version: int, model_identifie
     outputs = [v for v in vars_ if v.causality == "output"]
     # Direct feedthrough: the state outputs u ... y depend on no input within a step (they are
     # states); the predictive std and the envelope flag are functions of the current delta.
+    # FMI 2 names a dependency by its 1-based position in ModelVariables, FMI 3 by its value reference
+    index = {v.vr: i + 1 for i, v in enumerate(vars_)}
+    (delta_vr,) = [v.vr for v in vars_ if v.name == "delta"]
+    delta = index[delta_vr] if fmi_version == 2 else delta_vr
+
+    def deps(v):
+        if v.name in STATE_UNITS:
+            return ' dependencies=""'
+        return f' dependencies="{delta}" dependenciesKind="dependent"'
+
     if fmi_version == 2:
-        index = {v.vr: i + 1 for i, v in enumerate(vars_)}  # 1-based positions
-        delta = index[0]
-
-        def deps(v):
-            if v.name in STATE_UNITS:
-                return ' dependencies=""'
-            return f' dependencies="{delta}" dependenciesKind="dependent"'
-
         out_xml = "\n".join(f'      <Unknown index="{index[v.vr]}"{deps(v)}/>' for v in outputs)
         init_xml = "\n".join(f'      <Unknown index="{index[v.vr]}"/>' for v in outputs)
         files = "\n".join(f'      <File name="{f}"/>' for f in source_files)
     else:
-        def deps(v):
-            if v.name in STATE_UNITS:
-                return ' dependencies=""'
-            return ' dependencies="0" dependenciesKind="dependent"'
-
         out_xml = "\n".join(f'    <Output valueReference="{v.vr}"{deps(v)}/>' for v in outputs)
         init_xml = "\n".join(f'    <InitialUnknown valueReference="{v.vr}"/>' for v in outputs)
         files = ""
@@ -197,15 +194,13 @@ def render_build_description(model_identifier: str, source_files: list[str]) -> 
                                                            source_files=files)
 
 
-#: The inputs of the training envelope, in the model JSON's order: (name, unit, display unit, factor).
-_ENVELOPE = (("u", "m/s", "kn", _KNOTS_PER_M_S), ("v", "m/s", "kn", _KNOTS_PER_M_S),
-             ("r", "rad/s", "deg/s", 180.0 / math.pi), ("delta", "rad", "deg", 180.0 / math.pi))
-
-
 def _envelope_rows(model: ModelData) -> str:
     """The training envelope as table rows: each input's range in its unit and display unit."""
+    units = {row[0]: row[5] for row in TABLE}
     rows = []
-    for k, (name, unit, display, factor) in enumerate(_ENVELOPE):
+    for k, name in enumerate(INPUTS):  # the envelope's order: u, v, r, delta
+        unit = units[name]
+        display, factor = DISPLAY_UNIT_FACTORS[unit]
         low, high = model.envelope_low[k], model.envelope_high[k]
         rows.append(f"<tr><td>training range of {name}</td><td>{low:.6g} .. {high:.6g} {unit} "
                     f"({low * factor:.4g} .. {high * factor:.4g} {display})</td></tr>")
