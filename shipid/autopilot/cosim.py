@@ -22,6 +22,11 @@ One communication step of the master, at ``t_k = k H``:
 4. the plant input ``delta_k + d(t_k)``: the disturbance ``d`` is an equivalent rudder offset,
    so any ship with only a ``delta`` input takes it (see :mod:`shipid.autopilot.scenarios`);
 5. ``state_{k+1} = ship.step(t_k, delta_k + d(t_k), H)``.
+
+This loop is not :func:`shipid.model.stepping.run` (its module docstring says why: the
+controller rate-limits its own order, the disturbance comes after it, the measurements are
+recorded at every point and the adapter judges divergence); whole maneuvers of an adapter
+(:mod:`shipid.autopilot.adapter_maneuvers`) do step through the engine.
 """
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The one simulation engine: every simulation in shipid steps through :func:`run`.
+"""The one simulation engine: every simulation of an identified model steps through :func:`run`.
 
 The time-stepping contract, written once:
 
@@ -19,6 +19,16 @@ The time-stepping contract, written once:
   ``on_divergence="raise"`` raises :class:`~shipid.errors.DivergenceError` at the first diverged
   sample; ``"mark"`` stops that row: its states from the diverged sample on are NaN and
   :attr:`Run.first_diverged` holds the sample's index (a search turns it into an infinite score).
+
+Two loops of shipid are not this one, as their contracts differ: the virtual tank
+(:func:`shipid.tank.simulator.simulate`, the truth: its rudder ramps linearly inside every RK4
+step, an open-loop program is asked at the step's end, the output is decimated and its
+divergence bound is a blown-up integration, not a model's envelope) and the co-simulation master
+(:func:`shipid.autopilot.cosim.run_closed_loop`: the autopilot's order is rate-limited by the
+controller itself and the disturbance is added after it, at the plant input, so no steering gear
+of the engine stands between them; the measurements, with their noise, and the order are recorded
+at every communication point including the last; the ship adapter judges its own divergence, as
+an FMU refuses its step).
 
 One model (a state of shape ``(6,)``) or a batch (``(n, 6)``: one row per model, weight set or
 segment) runs through the same function; a batch may drop the rows that diverged from the calls

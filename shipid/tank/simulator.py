@@ -8,7 +8,9 @@ rudder is taken linear in time over the step (its value at ``t``, the mid-point 
 enter the RK4 stages). The step is :func:`shipid.tank.vessel.rk4_step`, shared with the
 steppable :class:`~shipid.tank.vessel.Vessel`. The propeller turns at a constant ``n``, by
 default the self-propulsion point at the initial speed (the root of ``X_H + X_P = 0`` in straight
-running).
+running). The rudder inside the step, the order asked ahead and the decimated output are the
+tank's own contract, so this loop is not :func:`shipid.model.stepping.run` (the engine of the
+identified models holds one rudder over an interval).
 """
 from __future__ import annotations
 
