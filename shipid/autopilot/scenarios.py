@@ -44,7 +44,7 @@ from pathlib import Path
 import numpy as np
 
 from shipid.autopilot.design import HeadingAutopilot
-from shipid.autopilot.cosim import CosimResult, run_closed_loop
+from shipid.autopilot.cosim import CosimResult, FMUShip, TankShip, run_closed_loop
 from shipid.autopilot.adapter_maneuvers import RUDDER_LIMIT_DEG, design_from_ship
 from shipid_common.files import atomic_write
 
@@ -432,7 +432,6 @@ def run_comparison(fmu_path, tank: str = "kcs", scenarios=("course-change-20",),
         "bode_figure": path}`` in SI units and degrees; the figures, and the Bode plot of the
         loop with its margins, only with ``out_dir``.
     """
-    from shipid.autopilot.cosim import FMUShip, TankShip
 
     p, lpp, u0 = _tank_units(tank)
     fmu = FMUShip(fmu_path)
