@@ -6,6 +6,7 @@ from __future__ import annotations
 import datetime as _dt
 import math
 
+from shipid import __version__ as _shipid_version
 from shipid.conventions import OUTPUTS
 from shipid.errors import ModelError
 from shipid.model.ship_model import ShipModel
@@ -43,7 +44,7 @@ def model_from_expansions(ts: TrainingSet, method: str, expansions: dict, *, set
     low, high = ts.envelope
     prov = {
         "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-        "shipid_version": _version(),
+        "shipid_version": _shipid_version,
         "method": method,
         "hyperparameters": {k: dict(settings[k]) for k in OUTPUTS},
         "pairing": ts.pairing,
@@ -63,12 +64,3 @@ def model_from_expansions(ts: TrainingSet, method: str, expansions: dict, *, set
         dt=float(dt if dt is not None else ts.dt), envelope_low=low, envelope_high=high,
         initial_state=ts.initial_state, provenance=prov,
     )
-
-
-def _version() -> str:
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version("shipid")
-    except PackageNotFoundError:  # an uninstalled checkout
-        return "unknown"
