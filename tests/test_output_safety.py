@@ -402,3 +402,30 @@ def test_check_output_messages(tmp_path, monkeypatch):
     assert files.describe_os_error(FileNotFoundError(errno.ENOENT, "No such file or directory", "m.json")) \
         == "m.json: No such file or directory"
     assert files.describe_os_error(FileNotFoundError("--tune needs --holdout RECORD")) == "--tune needs --holdout RECORD"
+
+
+def test_save_png_writes_atomically_and_releases_pyplot_figures(tmp_path, monkeypatch):
+    """The one PNG writer of the library: a pyplot figure is closed whether the write succeeds or
+    fails (the old file then stays whole); a plain Figure has no pyplot state to release."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from shipid.evaluation.plotting import save_png
+
+    fig = plt.figure()
+    assert save_png(fig, tmp_path / "a.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not plt.fignum_exists(fig.number)
+    target = tmp_path / "b.png"
+    target.write_bytes(OLD)
+    fig = plt.figure()
+    monkeypatch.setattr(fig, "savefig", lambda *a, **k: (_ for _ in ()).throw(OSError(errno.ENOSPC, "No space left on device")))
+    with pytest.raises(files.OutputError, match="No space left on device"):
+        save_png(fig, target)
+    assert target.read_bytes() == OLD and not plt.fignum_exists(fig.number)
+    plain = Figure()
+    FigureCanvasAgg(plain)
+    assert save_png(plain, tmp_path / "c.png").stat().st_size > 0

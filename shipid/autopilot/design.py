@@ -26,7 +26,6 @@ from dataclasses import asdict, dataclass, field
 import control
 import numpy as np
 
-from shipid_common.files import atomic_write
 from shipid.records.record import Record
 from shipid.rudder import RudderActuator
 
@@ -212,16 +211,14 @@ class AutopilotDesign:
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        plt.figure(figsize=(7, 6))
+        from shipid.evaluation.plotting import save_png
+
+        fig = plt.figure(figsize=(7, 6))
         omega = np.logspace(-3, math.log10(math.pi / self.dt) - 1e-3, 400)
         control.bode_plot(self.discrete_loop(), omega, display_margins=True, dB=True)
         plt.suptitle("Heading autopilot loop C(z) P(z) (Nomoto K = %.3g 1/s, T = %.3g s)"
                      % (self.nomoto.K, self.nomoto.T))
-        try:
-            with atomic_write(path, "wb") as fh:
-                plt.savefig(fh, dpi=110, format="png")
-        finally:
-            plt.close("all")
+        save_png(fig, path)
 
 
 def design_pid(nomoto: Nomoto, *, dt: float, rudder_limit: float, rudder_rate: float,

@@ -46,7 +46,6 @@ import numpy as np
 from shipid.autopilot.design import HeadingAutopilot
 from shipid.autopilot.cosim import CosimResult, FMUShip, TankShip, run_closed_loop
 from shipid.autopilot.adapter_maneuvers import RUDDER_LIMIT_DEG, design_from_ship
-from shipid_common.files import atomic_write
 
 DEG = math.pi / 180.0
 #: Settling band: a fraction of the course change, with a floor in degrees.
@@ -348,6 +347,8 @@ def plot_runs(runs: dict, path, title: str = "") -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from shipid.evaluation.plotting import save_png
+
     track = any("cross_track_m" in r.extra for r in runs.values())
     fig, axes = plt.subplots(3 if track else 2, 1, figsize=(7, 8 if track else 6))
     for label, r in runs.items():
@@ -371,12 +372,7 @@ def plot_runs(runs: dict, path, title: str = "") -> Path:
     fig.tight_layout()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    try:
-        with atomic_write(path, "wb") as fh:
-            fig.savefig(fh, dpi=110, format="png")
-    finally:
-        plt.close(fig)
-    return path
+    return save_png(fig, path)
 
 
 def _tank_units(tank: str):

@@ -13,7 +13,6 @@ from pathlib import Path
 import numpy as np
 
 from shipid.errors import ExtrapolationWarning, RecordError
-from shipid_common.files import atomic_write
 from shipid.records.record import Record
 
 __all__ = ["ERROR_CHANNELS", "evaluate", "evaluate_record", "figure_name", "plot_comparison",
@@ -124,6 +123,8 @@ def plot_comparison(measured: Record, predicted: Record, band=None, *, path=None
     matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
+    from shipid.evaluation.plotting import save_png
+
     fig, axes = plt.subplots(3, 2, figsize=(11, 9))
     panels = [("u", "u [m/s]", 1.0), ("v", "v [m/s]", 1.0), ("r", "r [deg/s]", 180 / math.pi),
               ("psi", "psi [deg]", 180 / math.pi), ("delta", "delta [deg]", 180 / math.pi)]
@@ -148,11 +149,7 @@ def plot_comparison(measured: Record, predicted: Record, band=None, *, path=None
     fig.suptitle(title or f"{measured.meta.ship} {measured.meta.maneuver}: {measured.label}")
     fig.tight_layout()
     if path is not None:
-        try:
-            with atomic_write(path, "wb") as fh:
-                fig.savefig(fh, dpi=110, format="png")
-        finally:
-            plt.close(fig)
+        save_png(fig, path)
     return fig
 
 

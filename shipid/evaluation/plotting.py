@@ -15,7 +15,7 @@ from matplotlib.figure import Figure
 from shipid_common.files import atomic_write
 from shipid.records.record import Record
 
-__all__ = ["plot_record", "save_record_plot"]
+__all__ = ["plot_record", "save_png", "save_record_plot"]
 
 #: Panels of the time-series column: channel, label, factor from SI.
 _SERIES = (
@@ -78,7 +78,20 @@ def plot_record(record: Record, *others: Record, labels=None) -> Figure:
 def save_record_plot(record: Record, path: str | Path, *others: Record, labels=None, dpi: int = 100) -> Path:
     """Write :func:`plot_record` as a PNG; returns the path."""
     path = Path(path)
-    fig = plot_record(record, *others, labels=labels)
-    with atomic_write(path, "wb") as fh:
-        fig.savefig(fh, dpi=dpi, format="png")
+    return save_png(plot_record(record, *others, labels=labels), path, dpi=dpi)
+
+
+def save_png(fig, path, dpi: int = 110) -> Path:
+    """Write ``fig`` as a PNG through :func:`shipid_common.files.atomic_write` (the old file stays
+    whole if the write fails); a figure made by pyplot is closed afterwards, written or not, so
+    that pyplot's registry does not keep it. Returns the path."""
+    path = Path(path)
+    try:
+        with atomic_write(path, "wb") as fh:
+            fig.savefig(fh, dpi=dpi, format="png")
+    finally:
+        if getattr(fig.canvas, "manager", None) is not None:  # a pyplot figure
+            import matplotlib.pyplot as plt
+
+            plt.close(fig)
     return path
