@@ -412,7 +412,7 @@ class ShipModel:
             raise ModelError(str(err)) from None
         integrator, envelope = data["integrator"], data["envelope"]
         return cls(
-            expansions={k: KernelExpansion.from_dict(data["outputs"][k], where=f"{where}: outputs.{k}")
+            expansions={k: KernelExpansion.from_checked_dict(data["outputs"][k], where=f"{where}: outputs.{k}")
                         for k in OUTPUTS},
             ship=data["ship"],
             lpp=float(data["lpp_m"]),

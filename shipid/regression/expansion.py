@@ -331,6 +331,13 @@ class KernelExpansion:
             check_expansion(data, where)
         except ModelFormatError as err:
             raise ModelError(str(err)) from None
+        return cls.from_checked_dict(data, where)
+
+    @classmethod
+    def from_checked_dict(cls, data: dict, where: str = "expansion") -> "KernelExpansion":
+        """Build from an object that :func:`~shipid_common.model_format.check_expansion` (or
+        :func:`~shipid_common.model_format.check_model`, which checks each expansion) has already
+        accepted: :meth:`from_dict` without checking it a second time."""
         try:
             return cls(
                 centres=np.asarray(data["centres"], float).reshape(len(data["centres"]), -1)
