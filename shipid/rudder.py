@@ -30,6 +30,7 @@ import math
 
 import numpy as np
 
+from shipid.conventions import MAX_RUDDER_RAD
 from shipid.errors import ModelError
 from shipid.records.maneuvers import Maneuver, rudder_beyond
 
@@ -47,7 +48,7 @@ __all__ = [
 ]
 
 
-def _check_angle(name: str, value: float, low: float = 0.0, high: float = math.pi / 2) -> float:
+def _check_angle(name: str, value: float, low: float = 0.0, high: float = MAX_RUDDER_RAD) -> float:
     value = float(value)
     if not (math.isfinite(value) and low <= value <= high):
         raise ValueError(
@@ -186,7 +187,7 @@ class Turning:
     open_loop = True
 
     def __init__(self, delta_rad: float, pull_out_after_s: float | None = None):
-        self.delta_rad = _check_angle("delta_rad", delta_rad, low=-math.pi / 2)
+        self.delta_rad = _check_angle("delta_rad", delta_rad, low=-MAX_RUDDER_RAD)
         if pull_out_after_s is not None and not (pull_out_after_s >= 0 and math.isfinite(pull_out_after_s)):
             raise ValueError(f"pull_out_after_s must be a non-negative time in s or None, got {pull_out_after_s!r}")
         self.pull_out_after_s = pull_out_after_s
@@ -219,7 +220,7 @@ class Constant:
     open_loop = True
 
     def __init__(self, delta_rad: float = 0.0):
-        self.delta_rad = _check_angle("delta_rad", delta_rad, low=-math.pi / 2)
+        self.delta_rad = _check_angle("delta_rad", delta_rad, low=-MAX_RUDDER_RAD)
 
     @property
     def maneuver(self) -> Maneuver:
@@ -267,7 +268,7 @@ class Replay:
         if np.any(np.diff(t) <= 0):
             i = int(np.flatnonzero(np.diff(t) <= 0)[0])
             raise ValueError(f"t must be strictly increasing; t[{i}] = {t[i]:g}, t[{i + 1}] = {t[i + 1]:g}")
-        if np.max(np.abs(delta)) > math.pi / 2:
+        if np.max(np.abs(delta)) > MAX_RUDDER_RAD:
             raise ValueError(
                 f"delta reaches {np.max(np.abs(delta)):.3g} rad; expected radians within +-pi/2 "
                 "(were degrees given?)"
@@ -466,7 +467,7 @@ def steering_gear(provenance, rate=None, limit=None) -> tuple[float, float]:
         raise ModelError(f"rudder_rate {rate!r}; expected a positive rudder rate in rad/s")
     if limit is None:
         limit = max(float(info.get("limit_rad", math.radians(35.0))), math.radians(35.0))
-    elif not (math.isfinite(limit) and 0 < limit <= math.pi / 2):
+    elif not (math.isfinite(limit) and 0 < limit <= MAX_RUDDER_RAD):
         raise ModelError(f"rudder_limit {limit!r}; expected a rudder limit in rad, in (0, pi/2] "
                          "(35 deg = 0.611)")
     return float(rate), float(limit)

@@ -26,6 +26,7 @@ from dataclasses import asdict, dataclass, field
 import control
 import numpy as np
 
+from shipid.conventions import MAX_RUDDER_RAD
 from shipid.records.record import Record
 from shipid.rudder import RudderActuator
 
@@ -36,7 +37,7 @@ __all__ = ["AutopilotDesign", "design_pid", "fit_nomoto", "HeadingAutopilot",
 #: rudder turns at most 35-45 deg either side, and steering gears turn it at 2.3 deg/s at full
 #: scale (SOLAS: 35 deg to 30 deg the other side in 28 s), 14-16 deg/s for the tank's Froude-scaled
 #: models; a limit or a rate in degrees (35, 2.32, 14.28) lies beyond.
-MAX_RUDDER_LIMIT_RAD = math.pi / 2
+MAX_RUDDER_LIMIT_RAD = MAX_RUDDER_RAD
 MAX_RUDDER_RATE_RAD_S = math.pi / 2
 
 
