@@ -136,6 +136,9 @@ def test_bad_input_is_one_line_and_exit_2(name, argv, expected, inputs, tmp_path
     monkeypatch.setattr(jobs, "SCHEDULER_TIMEOUT_S", 0.5)
     out = tmp_path / "out.file"
     argv = [a.format(out=out, **inputs) for a in argv]
+    monkeypatch.chdir(tmp_path)  # a default output (plot's PNG, report.md) would land here
+    folder = Path(inputs["rec"]).parent
+    before = {p.name: p.stat().st_mtime_ns for p in folder.iterdir()}
     start = time.perf_counter()
     try:
         code = main(argv)
@@ -150,7 +153,8 @@ def test_bad_input_is_one_line_and_exit_2(name, argv, expected, inputs, tmp_path
     assert expected in lines[-1]
     # one message line: argparse's usage lines come before its error line, nothing else does
     assert all(line.startswith(("usage:", " ")) for line in lines[:-1])
-    assert not out.exists()
+    assert list(tmp_path.iterdir()) == []  # nothing written: no -o file, no default output
+    assert {p.name: p.stat().st_mtime_ns for p in folder.iterdir()} == before  # inputs untouched
     if name.startswith("hang"):
         assert elapsed < 1.0
 
