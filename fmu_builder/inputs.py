@@ -15,6 +15,10 @@ import numpy as np
 
 from shipid_common.files import atomic_write
 
+#: Most samples a rudder file may hold (10 million rows, about 400 MB of CSV that fmpy reads into
+#: memory whole): more is a mistake of units (``--duration 1e12`` or ``--step 1e-6``).
+MAX_SAMPLES = 10_000_000
+
 
 def write_rudder_csv(path, t, delta) -> Path:
     """Write a rudder time series as an fmpy input file.
@@ -74,8 +78,14 @@ def turn_rudder(angle_deg: float, duration: float, step: float, start: float = 0
         raise ValueError(f"duration and step: expected positive times in s, got {duration!r}, {step!r}")
     if not (math.isfinite(angle_deg) and abs(angle_deg) <= 90):
         raise ValueError(f"angle_deg: expected a rudder angle in [-90, 90] deg, got {angle_deg!r}")
-    if rate_deg_s is not None and not rate_deg_s > 0:
+    if rate_deg_s is not None and not (rate_deg_s > 0 and math.isfinite(rate_deg_s)):
         raise ValueError(f"rate_deg_s: expected a positive rudder rate in deg/s, got {rate_deg_s!r}")
+    if not (math.isfinite(start) and 0 <= start < duration):
+        raise ValueError(f"start: expected the time of the execute within [0, {duration:g}) s (the "
+                         f"series' span), got {start!r}")
+    if duration / step > MAX_SAMPLES:
+        raise ValueError(f"{duration:g} s in steps of {step:g} s is {duration / step:.3g} samples; "
+                         f"expected at most {MAX_SAMPLES:,} (a longer step or a shorter duration)")
     n = max(1, int(round(duration / step)))
     t = step * np.arange(n + 1)
     target = math.radians(-angle_deg)

@@ -663,3 +663,20 @@ def test_rudder_csv_command_writes_the_simman_turn(tmp_path):
     assert data["delta"][data["time"] <= 2.0].tolist() == [0.0] * 5
     np.testing.assert_allclose(data["delta"][data["time"] == 4.0], math.radians(10.0), rtol=1e-15)
     assert data["delta"][-1] == math.radians(35.0) and data["delta"].max() == math.radians(35.0)
+
+
+@pytest.mark.parametrize("argv, said", [
+    (["--duration", "1e12", "--step", "1e-6"], "1e+18 samples; expected at most 10,000,000"),
+    (["--start", "nan"], "start: expected the time of the execute within [0, 100) s"),
+    (["--start", "200"], "start: expected the time of the execute within [0, 100) s (the series' span), got 200.0"),
+    (["--rate", "inf"], "rate_deg_s: expected a positive rudder rate in deg/s, got inf"),
+], ids=["a trillion samples", "start NaN", "start after the end", "infinite rate"])
+def test_rudder_csv_refuses_what_would_crash_or_write_nothing_useful(tmp_path, capsys, argv, said):
+    """A series too long for memory was a MemoryError traceback; a NaN or late start a silent
+    all-zero rudder. Each is now one line, exit 2, nothing written."""
+    from fmu_builder.cli import main
+
+    assert main(["rudder-csv", "--turn", "-35", *argv, "-o", str(tmp_path / "r.csv")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("fmu-builder rudder-csv: error: ") and said in err[0], err
+    assert list(tmp_path.iterdir()) == []
