@@ -107,12 +107,14 @@ def test_batch_paths_equal_the_single_model(case):
 
 def test_closed_loops_are_identical(case):
     """ShipModel.simulate's zigzag and zigzag_record through ModelShip: the same program, gear,
-    hold and steps (0.5 s: every interval exactly 0.5), so the same states bit for bit."""
+    hold and steps (0.5 s: every interval exactly 0.5), so the same states bit for bit. An adapter
+    holds the rudder of the interval's start whatever the model's pairing (the co-simulation
+    contract: set the input, then step), so a "next"-pairing model's zigzag_record is its
+    simulation with the "same" pairing -- asserted, not skipped."""
     model, _ = case
-    if model.pairing == "next":
-        pytest.skip("zigzag_record holds the rudder of the interval's start (an adapter's contract)")
     rate, limit = 0.2, math.radians(35.0)
-    by_model = model.simulate("zigzag -20 -20", 60.0, dt=0.5, rudder_rate=rate, rudder_limit=limit,
+    held = dataclasses.replace(model, provenance={**model.provenance, "pairing": "same"})
+    by_model = held.simulate("zigzag -20 -20", 60.0, dt=0.5, rudder_rate=rate, rudder_limit=limit,
                               warn=False)
     by_record = zigzag_record(ModelShip(model), step=0.5, duration=60.0, state0=model.state_vector(),
                               rudder_rate=rate)
@@ -120,6 +122,10 @@ def test_closed_loops_are_identical(case):
     np.testing.assert_array_equal(by_record.delta, by_model.delta)
     np.testing.assert_array_equal(by_record.state(), by_model.state())
     assert np.ptp(by_model.psi) > math.radians(20)  # a zigzag that switched
+    if model.pairing == "next":  # the pairing matters: the model's own simulation differs
+        own = model.simulate("zigzag -20 -20", 60.0, dt=0.5, rudder_rate=rate, rudder_limit=limit,
+                             warn=False)
+        assert not np.array_equal(own.state(), by_record.state())
 
 
 def test_fmu_maneuver_runner_equals_the_model(tmp_path):
